@@ -1,0 +1,103 @@
+"""String ids mapped to lazy ``"module:attr"`` entry points, for worlds, policies and
+sensors. Built-ins are declared here as strings; nothing in `harness` imports the
+plug-in packages except through `resolve`."""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+
+from .errors import PluginError, UnknownId
+
+KINDS = ("world", "policy", "sensor")
+
+
+@dataclass(frozen=True)
+class Entry:
+    kind: str
+    id: str
+    entry_point: str  # "module:attr"
+    description: str
+
+
+_REGISTRY: dict[str, dict[str, Entry]] = {kind: {} for kind in KINDS}
+
+
+def register(kind: str, id: str, entry_point: str, description: str = "") -> None:
+    """Register `id` of `kind` as the lazy entry point ``"module:attr"``."""
+    if kind not in _REGISTRY:
+        raise ValueError(f"unknown registry kind {kind!r}")
+    if ":" not in entry_point:
+        raise ValueError(f"entry point must be 'module:attr', got {entry_point!r}")
+    _REGISTRY[kind][id] = Entry(kind, id, entry_point, description)
+
+
+def entries(kind: str) -> list[Entry]:
+    return sorted(_REGISTRY[kind].values(), key=lambda e: e.id)
+
+
+def ids(kind: str) -> list[str]:
+    return sorted(_REGISTRY[kind])
+
+
+def is_known(kind: str, id: str) -> bool:
+    return id in _REGISTRY[kind] or ":" in id
+
+
+def check_known(kind: str, id: str, where: str | None = None) -> None:
+    """Raise `UnknownId` (with suggestions) unless `id` is registered or a 'module:attr'."""
+    if not is_known(kind, id):
+        raise UnknownId(kind, id, ids(kind), where)
+
+
+def load_entry_point(entry_point: str, where: str | None = None):
+    module_name, _, attr = entry_point.partition(":")
+    prefix = f"{where}: " if where else ""
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        raise PluginError(f"{prefix}cannot import module {module_name!r}: {exc}") from None
+    except Exception as exc:  # a plug-in that fails on import
+        raise PluginError(f"{prefix}module {module_name!r} fails on import: {type(exc).__name__}: {exc}") from None
+    try:
+        return getattr(module, attr)
+    except AttributeError:
+        raise PluginError(f"{prefix}module {module_name!r} has no attribute {attr!r}") from None
+
+
+def resolve(kind: str, id: str, where: str | None = None):
+    """The object registered as `id` (or named by a ``"module:attr"`` id)."""
+    entry = _REGISTRY[kind].get(id)
+    if entry is not None:
+        return load_entry_point(entry.entry_point, where)
+    if ":" in id:
+        return load_entry_point(id, where)
+    raise UnknownId(kind, id, ids(kind), where)
+
+
+def import_plugins(modules: list[str], where: str = "plugins") -> None:
+    """Import third-party plug-in modules; they call `register` on import."""
+    for index, name in enumerate(modules):
+        try:
+            importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            raise PluginError(f"{where}[{index}]: cannot import module {name!r}: {exc}") from None
+        except Exception as exc:
+            raise PluginError(
+                f"{where}[{index}]: module {name!r} fails on import: {type(exc).__name__}: {exc}"
+            ) from None
+
+
+# Built-ins (strings only: importing them is deferred to `resolve`).
+_BUILTINS = [
+    ("world", "office_desk", "worlds.office_desk:WORLD", "a desk with 3-10 random objects on it (targets)"),
+    ("world", "forest", "worlds.forest:WORLD", "Poisson forest of cylindrical trunks with optional crowns"),
+    ("world", "blocks", "worlds.blocks:WORLD", "rectangular blocks distributed around the map's periphery"),
+    ("world", "parallel_lines", "worlds.parallel_lines:WORLD", "two parallel thin walls under a random affine transform"),
+    ("sensor", "depth_camera", "harness.sensors:DepthCamera", "pinhole depth camera, PyBullet TinyRenderer (3D)"),
+    ("sensor", "planar_laser", "harness.sensors:PlanarLaser", "planar laser scanner via rayTestBatch (2D)"),
+    ("policy", "random", "heuristics.random_policy:RandomPolicy", "uniformly random feasible node (seeded)"),
+    ("policy", "oracle_greedy", "oracles.greedy:GreedyOracle", "clairvoyant: best one-step coverage gain"),
+]
+for _kind, _id, _ep, _desc in _BUILTINS:
+    register(_kind, _id, _ep, _desc)

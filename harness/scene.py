@@ -1,0 +1,146 @@
+"""A world `phi`: rigid bodies with poses inside an axis-aligned workspace, available as
+trimesh meshes (for voxelization and previews) and as a PyBullet DIRECT client (for
+rendering). Both views are built from the same triangle meshes, so they agree exactly."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, dataclass, field, replace
+
+import numpy as np
+
+ROLES = ("target", "clutter", "support")
+SHAPES = ("box", "cylinder", "sphere")
+
+
+@dataclass(frozen=True)
+class Body:
+    """One rigid body. `size` is (x, y, z) extents for a box, (radius, height) for an
+    upright cylinder, (radius,) for a sphere; `position` is the body centre in metres,
+    `yaw` its rotation about z in radians."""
+
+    shape: str
+    size: tuple[float, ...]
+    position: tuple[float, float, float]
+    yaw: float = 0.0
+    role: str = "clutter"
+    color: tuple[float, float, float, float] = (0.6, 0.6, 0.6, 1.0)
+
+    @property
+    def is_target(self) -> bool:
+        return self.role == "target"
+
+    def mesh(self):
+        """The body as a `trimesh.Trimesh` in world coordinates."""
+        import trimesh
+
+        if self.shape == "box":
+            mesh = trimesh.creation.box(extents=self.size)
+        elif self.shape == "cylinder":
+            mesh = trimesh.creation.cylinder(radius=self.size[0], height=self.size[1], sections=24)
+        elif self.shape == "sphere":
+            mesh = trimesh.creation.icosphere(subdivisions=2, radius=self.size[0])
+        else:
+            raise ValueError(f"unknown shape {self.shape!r}")
+        transform = trimesh.transformations.rotation_matrix(self.yaw, [0, 0, 1])
+        transform[:3, 3] = self.position
+        mesh.apply_transform(transform)
+        return mesh
+
+    def footprint_prism(self, height: float) -> "Body":
+        """The body extruded in z from the ground to `height` (for 2D worlds)."""
+        if self.shape == "box":
+            size = (self.size[0], self.size[1], height)
+            shape = "box"
+        else:
+            size = (self.size[0], height)
+            shape = "cylinder"
+        position = (self.position[0], self.position[1], height / 2)
+        return replace(self, shape=shape, size=size, position=position)
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Bodies plus the workspace box `[lo, hi]` (metres) that the voxel grid covers.
+    In 2D (`dimension == 2`) every body is a vertical prism and the sensor plane is at
+    `plane_height`."""
+
+    bodies: tuple[Body, ...]
+    workspace_lo: tuple[float, float, float]
+    workspace_hi: tuple[float, float, float]
+    dimension: int = 3
+    plane_height: float = 0.5
+    meta: dict = field(default_factory=dict, compare=False)
+
+    @property
+    def targets(self) -> list[Body]:
+        return [b for b in self.bodies if b.is_target]
+
+    @property
+    def centre(self) -> np.ndarray:
+        return (np.asarray(self.workspace_lo) + np.asarray(self.workspace_hi)) / 2
+
+    def to_2d(self, wall_height: float = 1.0, plane_height: float = 0.5) -> "Scene":
+        """The 2D version: supports dropped, everything else extruded to prisms."""
+        bodies = tuple(b.footprint_prism(wall_height) for b in self.bodies if b.role != "support")
+        lo = (self.workspace_lo[0], self.workspace_lo[1], 0.0)
+        hi = (self.workspace_hi[0], self.workspace_hi[1], wall_height)
+        return Scene(bodies, lo, hi, dimension=2, plane_height=plane_height, meta=self.meta)
+
+    def to_json(self) -> dict:
+        return {
+            "bodies": [asdict(b) for b in self.bodies],
+            "workspace_lo": list(self.workspace_lo),
+            "workspace_hi": list(self.workspace_hi),
+            "dimension": self.dimension,
+            "plane_height": self.plane_height,
+        }
+
+    def fingerprint(self) -> str:
+        """A stable hash of the geometry (same scene, same fingerprint, in any process)."""
+        text = json.dumps(self.to_json(), sort_keys=True, default=float)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def meshes(self) -> list:
+        return [b.mesh() for b in self.bodies]
+
+    def bullet(self) -> "BulletScene":
+        return BulletScene(self)
+
+
+class BulletScene:
+    """The scene loaded into its own PyBullet DIRECT client. `body_ids[k]` is the PyBullet
+    unique id of `scene.bodies[k]`; `target_ids` those of the targets."""
+
+    def __init__(self, scene: Scene):
+        from .bullet import new_client, pybullet
+
+        p = pybullet()
+        self.scene = scene
+        self.client = new_client()
+        self.body_ids: list[int] = []
+        for body in scene.bodies:
+            mesh = body.mesh()
+            vertices = np.asarray(mesh.vertices, dtype=float).tolist()
+            indices = np.asarray(mesh.faces, dtype=int).reshape(-1).tolist()
+            visual = self.client.createVisualShape(
+                p.GEOM_MESH, vertices=vertices, indices=indices, rgbaColor=list(body.color)
+            )
+            collision = self.client.createCollisionShape(p.GEOM_MESH, vertices=vertices, indices=indices)
+            self.body_ids.append(self.client.createMultiBody(0, collision, visual))
+        self.target_ids = np.array(
+            [uid for uid, b in zip(self.body_ids, scene.bodies) if b.is_target], dtype=np.int64
+        )
+
+    def close(self) -> None:
+        try:
+            self.client.disconnect()
+        except Exception:
+            pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()

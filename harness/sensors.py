@@ -1,0 +1,136 @@
+"""Sensors `H(v, phi)`. A sensor is a fixed bundle of rays in its own frame (unit
+directions, OpenGL camera convention: x right, y up, looking along -z); a measurement
+is, per ray, the range to the first surface (metres, `max_range` where nothing was hit)
+and the PyBullet id of the body hit (-1 for none)."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from .bullet import pybullet
+
+MAX_RAYS_PER_BATCH = 16_383  # rayTestBatch limit (DESIGN §9)
+
+
+class DepthCameraParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    width: int = Field(160, ge=4, le=1280)
+    height: int = Field(120, ge=4, le=960)
+    fov: float = Field(60.0, gt=1.0, lt=170.0, description="vertical field of view, degrees")
+    near: float = Field(0.05, gt=0.0)
+    far: float = Field(4.0, gt=0.0, le=1000.0)
+
+
+class DepthCamera:
+    """Pinhole depth camera rendered with PyBullet's TinyRenderer. Depth comes back as an
+    OpenGL z-buffer; it is linearised to metric depth along the camera axis and turned
+    into range along each pixel's ray."""
+
+    Params = DepthCameraParams
+    dimension = 3
+
+    def __init__(self, **params):
+        self.params = DepthCameraParams(**params)
+        p = self.params
+        self.max_range = p.far
+        self.shape = (p.height, p.width)
+        tan_v = np.tan(np.radians(p.fov) / 2)
+        tan_h = tan_v * p.width / p.height
+        cols, rows = np.meshgrid(np.arange(p.width), np.arange(p.height))
+        # TinyRenderer samples pixel (row i, col j) at NDC x = 2j/w - 1, y = 1 - 2(i+1)/h,
+        # not at the pixel centre (DESIGN §9); centres give ~1 cm errors at 2 m.
+        ndc_x = 2.0 * cols / p.width - 1.0
+        ndc_y = 1.0 - 2.0 * (rows + 1) / p.height
+        axis_dirs = np.stack([ndc_x * tan_h, ndc_y * tan_v, -np.ones_like(ndc_x)], -1).reshape(-1, 3)
+        self._axis_norm = np.linalg.norm(axis_dirs, axis=1)  # range = depth * norm
+        self.directions = axis_dirs / self._axis_norm[:, None]
+        self._projection = None
+
+    @property
+    def n_rays(self) -> int:
+        return len(self.directions)
+
+    def view_matrix(self, position, rotation) -> list[float]:
+        """Column-major world-to-camera matrix for PyBullet."""
+        world_to_camera = np.eye(4)
+        world_to_camera[:3, :3] = rotation.T
+        world_to_camera[:3, 3] = -rotation.T @ position
+        return world_to_camera.reshape(-1, order="F").tolist()
+
+    def render(self, bullet_scene, positions, rotations):
+        """Ranges (n, R) float32 and hit body ids (n, R) int32 for n poses."""
+        p = pybullet()
+        prm = self.params
+        client = bullet_scene.client
+        if self._projection is None:
+            self._projection = client.computeProjectionMatrixFOV(prm.fov, prm.width / prm.height, prm.near, prm.far)
+        ranges = np.empty((len(positions), self.n_rays), np.float32)
+        hits = np.empty((len(positions), self.n_rays), np.int32)
+        for k, (position, rotation) in enumerate(zip(positions, rotations)):
+            _, _, _, zbuffer, segmentation = client.getCameraImage(
+                prm.width, prm.height, self.view_matrix(position, rotation), self._projection,
+                renderer=p.ER_TINY_RENDERER,
+            )
+            zbuffer = np.asarray(zbuffer, np.float64).reshape(-1)
+            segmentation = np.asarray(segmentation, np.int64).reshape(-1)
+            depth = prm.far * prm.near / (prm.far - (prm.far - prm.near) * zbuffer)
+            hit = (segmentation >= 0) & (zbuffer < 1.0)
+            ranges[k] = np.where(hit, depth * self._axis_norm, self.max_range)
+            hits[k] = np.where(hit, segmentation & ((1 << 24) - 1), -1)
+        return ranges, hits
+
+    def depth_image(self, ranges: np.ndarray) -> np.ndarray:
+        """Metric depth along the camera axis (h, w) from one node's ranges."""
+        return (ranges / self._axis_norm).reshape(self.shape)
+
+
+class PlanarLaserParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    n_rays: int = Field(181, ge=2, le=100_000)
+    fov: float = Field(180.0, gt=0.0, le=360.0, description="degrees")
+    max_range: float = Field(6.0, gt=0.0, le=1000.0)
+
+
+class PlanarLaser:
+    """A 2D laser scanner in the sensor's x/-z plane (horizontal for an upright pose),
+    rendered with `rayTestBatch` in chunks of at most 16,383 rays."""
+
+    Params = PlanarLaserParams
+    dimension = 2
+
+    def __init__(self, **params):
+        self.params = PlanarLaserParams(**params)
+        p = self.params
+        self.max_range = p.max_range
+        self.shape = (p.n_rays,)
+        full_circle = p.fov >= 360.0
+        half = np.radians(p.fov) / 2
+        angles = np.linspace(-half, half, p.n_rays, endpoint=not full_circle)
+        self.directions = np.stack([np.sin(angles), np.zeros_like(angles), -np.cos(angles)], -1)
+
+    @property
+    def n_rays(self) -> int:
+        return len(self.directions)
+
+    def render(self, bullet_scene, positions, rotations):
+        positions = np.asarray(positions, float)
+        world_dirs = np.einsum("nij,rj->nri", rotations, self.directions)
+        starts = np.repeat(positions[:, None, :], self.n_rays, 1).reshape(-1, 3)
+        ends = starts + world_dirs.reshape(-1, 3) * self.max_range
+        fractions, ids = ray_test(bullet_scene.client, starts, ends)
+        ranges = np.where(ids >= 0, fractions * self.max_range, self.max_range)
+        shape = (len(positions), self.n_rays)
+        return ranges.reshape(shape).astype(np.float32), ids.reshape(shape).astype(np.int32)
+
+
+def ray_test(client, starts: np.ndarray, ends: np.ndarray):
+    """Hit fraction (m,) and hit body id (m,) for segments `starts -> ends`, batched."""
+    fractions = np.ones(len(starts))
+    ids = np.full(len(starts), -1, np.int64)
+    for lo in range(0, len(starts), MAX_RAYS_PER_BATCH):
+        hi = min(lo + MAX_RAYS_PER_BATCH, len(starts))
+        results = client.rayTestBatch(starts[lo:hi].tolist(), ends[lo:hi].tolist())
+        ids[lo:hi] = [r[0] for r in results]
+        fractions[lo:hi] = [r[2] for r in results]
+    return fractions, ids

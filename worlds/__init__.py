@@ -1,0 +1,1 @@
+"""Built-in world generators, one per file; each exposes `WORLD` (a `WorldGenerator`)."""
