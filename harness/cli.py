@@ -1,0 +1,158 @@
+"""`python -m harness run|list|preview|report`. User errors print one line and exit 2."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .errors import HarnessError
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m harness", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run a suite: render, execute, store, report")
+    run.add_argument("suite", help="suite file (YAML)")
+    run.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    run.add_argument("--results", default="results", help="results root (default: results/)")
+    run.add_argument("--cache", default=None, help="instance cache (default: <results>/.cache/instances)")
+    run.add_argument("--quiet", action="store_true", help="no progress bars")
+    sub.add_parser("list", help="registered worlds, policies and sensors")
+    preview = sub.add_parser("preview", help="picture of one world and its pose graph")
+    preview.add_argument("world")
+    preview.add_argument("--seed", type=int, default=0)
+    preview.add_argument("--dimension", type=int, choices=(2, 3), default=3)
+    preview.add_argument("--params", default="{}", help="world parameters as JSON")
+    preview.add_argument("-o", "--output", default=None, help="PNG path (default: preview_<world>_<seed>.png)")
+    report = sub.add_parser("report", help="re-render tables and plots from a results folder")
+    report.add_argument("folder")
+    report.add_argument("--ci", choices=("t", "bootstrap"), default=None)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return {"run": cmd_run, "list": cmd_list, "preview": cmd_preview, "report": cmd_report}[args.command](args)
+    except HarnessError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("interrupted: finished episodes are stored; run again to resume", file=sys.stderr)
+        return 130
+
+
+def _console(quiet: bool):
+    from rich.console import Console
+
+    return Console(stderr=True, quiet=quiet)
+
+
+def print_summary(records, console, title="final cumulative reward on test worlds") -> None:
+    from rich.table import Table
+
+    table = Table(title=title)
+    for column in ("dataset", "policy", "n", "mean", "median", "95% CI"):
+        table.add_column(column, justify="left" if column in ("dataset", "policy") else "right")
+    best = {}
+    for r in records:
+        if r["dataset"] not in best or r["median"] > best[r["dataset"]]["median"]:
+            best[r["dataset"]] = r
+    for r in records:
+        style = "bold" if best[r["dataset"]] is r else None
+        table.add_row(r["dataset"], r["policy"], str(r["n"]), f"{r['mean']:.3f}", f"{r['median']:.3f}",
+                      f"[{r['ci_lo']:.3f}, {r['ci_hi']:.3f}]", style=style)
+    console.print(table)
+
+
+def cmd_run(args) -> int:
+    from rich.console import Console
+
+    from .config import load_suite
+    from .runner import run
+
+    if args.workers is not None and args.workers < 1:
+        raise HarnessError(f"--workers: must be at least 1 (got {args.workers})")
+    resolved = load_suite(args.suite)
+    console = _console(args.quiet)
+    outcome = run(resolved, Path(args.results), args.cache, args.workers, None if args.quiet else console)
+    out = Console()
+    print_summary(outcome.records, out)
+    out.print(f"{outcome.planned} episodes planned, {outcome.skipped} already stored, {outcome.stored} run now; "
+              f"report in {Path(args.results) / resolved.suite.name}/")
+    if outcome.failures:
+        print(f"{len(outcome.failures)} unit(s) failed:", file=sys.stderr)
+        for failure in outcome.failures:
+            print(f"  {failure.unit_id}: {failure.error}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def cmd_list(args) -> int:
+    from rich.console import Console
+    from rich.table import Table
+
+    from . import registry
+
+    console = Console()
+    for kind in registry.KINDS:
+        table = Table(title=f"{kind}s", show_header=True)
+        table.add_column("id")
+        table.add_column("description")
+        for entry in registry.entries(kind):
+            table.add_row(entry.id, entry.description)
+        console.print(table)
+    return 0
+
+
+def cmd_preview(args) -> int:
+    from .config import ConfigError, DatasetSpec, resolve_dataset
+    from .instance import build_instance
+    from .report import save_figure
+
+    try:
+        params = json.loads(args.params)
+    except json.JSONDecodeError as exc:
+        raise ConfigError("--params", f"not valid JSON: {exc}") from None
+    if not isinstance(params, dict):
+        raise ConfigError("--params", "must be a JSON object", params)
+    dataset = resolve_dataset(DatasetSpec(name="preview", world=args.world, params=params,
+                                          dimension=args.dimension, test=1), None, where="preview")
+    from .preview import preview_figure
+
+    instance = build_instance(dataset, args.seed)
+    fig = preview_figure(instance, f"{args.world} (seed {args.seed}, {args.dimension}D): "
+                                   f"{instance.n_nodes} nodes, {instance.n_surface} target surface voxels")
+    output = Path(args.output or f"preview_{args.world}_{args.seed}.png")
+    save_figure(fig, output)
+    print(output)
+    return 0
+
+
+def cmd_report(args) -> int:
+    from rich.console import Console
+
+    from .config import ResolvedSuite
+    from .errors import StoreError
+    from .runner import plan, report
+    from .store import STORE_NAME, Store
+
+    folder = Path(args.folder)
+    if not (folder / STORE_NAME).exists():
+        raise StoreError(f"{folder}: no results store ({STORE_NAME}) here")
+    store = Store(folder, None, create=False)
+    try:
+        text = store.get_meta("resolved_suite")
+        if text is None:
+            raise StoreError(f"{folder}: the store holds no suite configuration yet (run the suite first)")
+        resolved = ResolvedSuite.model_validate(json.loads(text))
+        if args.ci is not None:
+            suite = resolved.suite.model_copy(update={"report": resolved.suite.report.model_copy(update={"ci": args.ci})})
+            resolved = resolved.model_copy(update={"suite": suite})
+        records = report(resolved, plan(resolved), store, folder)
+    finally:
+        store.close()
+    print_summary(records, Console())
+    return 0

@@ -1,0 +1,62 @@
+"""Executors run task functions over argument tuples and yield results as they finish.
+`local` is a process pool (spawned workers); with one worker it runs in-process."""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+from .tasks import prepare_worker
+
+
+def default_workers() -> int:
+    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
+
+
+class LocalExecutor:
+    def __init__(self, workers: int | None = None, plugins: list[str] | None = None):
+        self.workers = workers or default_workers()
+        self.plugins = list(plugins or [])
+        self._pool = None
+
+    def __enter__(self):
+        if self.workers > 1:
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
+                                             initializer=prepare_worker, initargs=(self.plugins,))
+        else:
+            prepare_worker(self.plugins)
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if self._pool is not None:
+            self._pool.shutdown(wait=exc_type is None, cancel_futures=True)
+            self._pool = None
+
+    def run(self, fn, arg_tuples):
+        """Yield `fn(*args)` for each tuple, in completion order (in-process: in order)."""
+        if self._pool is None:
+            for args in arg_tuples:
+                yield fn(*args)
+            return
+        pending = set()
+        queue = iter(arg_tuples)
+        limit = self.workers * 4  # bounded look-ahead keeps memory flat for big suites
+        while True:
+            for args in queue:
+                pending.add(self._pool.submit(fn, *args))
+                if len(pending) >= limit:
+                    break
+            if not pending:
+                return
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for future in finished:
+                yield future.result()
+
+
+def make_executor(spec, workers_override: int | None = None, plugins=None):
+    if spec.kind == "local":
+        return LocalExecutor(workers_override or spec.workers, plugins)
+    from .dask_executor import DaskExecutor  # optional extra
+
+    return DaskExecutor(spec.address, workers_override or spec.workers, plugins)

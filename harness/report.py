@@ -1,0 +1,158 @@
+"""The report: `table.md`, `table.csv`, `table.tex` (rows datasets, columns policies,
+cells the CI of final cumulative reward on the test worlds, best median in bold),
+`curves_<dataset>.png` and `manifest.json`. Every file is written atomically."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .stats import curve_band, summarize
+
+
+def atomic_write(path: Path, data: bytes | str) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data.encode() if isinstance(data, str) else data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def summary_table(rows: list[dict], datasets: list[str], policies: list[str], confidence: float = 0.95,
+                  method: str = "t", seed: int = 0) -> list[dict]:
+    """One record per (dataset, policy) over the test-split rows."""
+    out = []
+    for d_index, dataset in enumerate(datasets):
+        for p_index, policy in enumerate(policies):
+            scores = [r["final_reward"] for r in rows
+                      if r["dataset"] == dataset and r["policy"] == policy and r["split"] == "test"]
+            if not scores:
+                continue
+            record = summarize(np.array(scores), confidence, method, seed=seed + 1000 * d_index + p_index)
+            out.append({"dataset": dataset, "policy": policy, **record})
+    return out
+
+
+def _best(records, dataset):
+    candidates = [r for r in records if r["dataset"] == dataset]
+    return max(candidates, key=lambda r: r["median"])["policy"] if candidates else None
+
+
+def table_csv(records) -> str:
+    lines = ["dataset,policy,n,mean,median,ci_lo,ci_hi"]
+    for r in records:
+        lines.append(f"{r['dataset']},{r['policy']},{r['n']},{r['mean']:.6f},{r['median']:.6f},"
+                     f"{r['ci_lo']:.6f},{r['ci_hi']:.6f}")
+    return "\n".join(lines) + "\n"
+
+
+def _cells(records, datasets, policies):
+    lookup = {(r["dataset"], r["policy"]): r for r in records}
+    for dataset in datasets:
+        best = _best(records, dataset)
+        yield dataset, [(lookup.get((dataset, p)), p == best) for p in policies]
+
+
+def table_md(records, datasets, policies, confidence) -> str:
+    head = "| dataset | " + " | ".join(policies) + " |"
+    rule = "|---|" + "---|" * len(policies)
+    lines = [f"Final cumulative reward on the test worlds, {confidence:.0%} CI `[lo, hi]`; "
+             "best median in bold.", "", head, rule]
+    for dataset, cells in _cells(records, datasets, policies):
+        texts = []
+        for record, best in cells:
+            if record is None:
+                texts.append("-")
+                continue
+            text = f"[{record['ci_lo']:.3f}, {record['ci_hi']:.3f}]"
+            texts.append(f"**{text}**" if best else text)
+        lines.append(f"| {dataset} | " + " | ".join(texts) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _tex_escape(text: str) -> str:
+    return text.replace("\\", r"\textbackslash{}").replace("_", r"\_").replace("&", r"\&").replace("%", r"\%")
+
+
+def table_tex(records, datasets, policies, confidence) -> str:
+    lines = [r"\begin{tabular}{l" + "c" * len(policies) + "}", r"\toprule",
+             "Dataset & " + " & ".join(_tex_escape(p) for p in policies) + r" \\", r"\midrule"]
+    for dataset, cells in _cells(records, datasets, policies):
+        texts = []
+        for record, best in cells:
+            if record is None:
+                texts.append("--")
+                continue
+            text = f"[{record['ci_lo']:.3f}, {record['ci_hi']:.3f}]"
+            texts.append(r"\textbf{" + text + "}" if best else text)
+        lines.append(_tex_escape(dataset) + " & " + " & ".join(texts) + r" \\")
+    lines += [r"\bottomrule", r"\end{tabular}",
+              f"% cells: {confidence:.0%} CI of the final cumulative reward on the test worlds; "
+              "bold: best median"]
+    return "\n".join(lines) + "\n"
+
+
+def plot_curves(rows, dataset, policies, confidence=0.95, ax=None):
+    """Cumulative reward vs step (mean and CI band per policy) on `ax`; returns the axes."""
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6.4, 4.2))
+    for policy in policies:
+        curves = [r["cumulative"] for r in rows
+                  if r["dataset"] == dataset and r["policy"] == policy and r["split"] == "test"]
+        if not curves:
+            continue
+        mean, lo, hi = curve_band(np.array(curves), confidence)
+        steps = np.arange(len(mean))
+        line, = ax.plot(steps, mean, label=f"{policy} (n={len(curves)})", lw=1.8)
+        ax.fill_between(steps, lo, hi, color=line.get_color(), alpha=0.2, lw=0)
+    ax.set_xlabel("step t")
+    ax.set_ylabel("cumulative reward (coverage / F(V))")
+    ax.set_title(f"{dataset}: mean and {confidence:.0%} CI over test worlds")
+    ax.set_ylim(0, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    return ax
+
+
+def save_figure(fig, path: Path) -> None:
+    import io
+
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=120, bbox_inches="tight", metadata={"Software": None})
+    atomic_write(path, buffer.getvalue())
+
+
+def write_report(out_dir: Path, rows: list[dict], datasets: list[str], policies: list[str],
+                 manifest: dict, confidence: float = 0.95, method: str = "t", seed: int = 0) -> list[dict]:
+    """Write every report file into `out_dir`; returns the summary records."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out_dir = Path(out_dir)
+    records = summary_table(rows, datasets, policies, confidence, method, seed)
+    atomic_write(out_dir / "table.csv", table_csv(records))
+    atomic_write(out_dir / "table.md", table_md(records, datasets, policies, confidence))
+    atomic_write(out_dir / "table.tex", table_tex(records, datasets, policies, confidence))
+    for dataset in datasets:
+        fig, ax = plt.subplots(figsize=(6.4, 4.2))
+        plot_curves(rows, dataset, policies, confidence, ax=ax)
+        save_figure(fig, out_dir / f"curves_{dataset}.png")
+        plt.close(fig)
+    atomic_write(out_dir / "manifest.json", json.dumps(manifest, indent=2, sort_keys=True, default=str) + "\n")
+    return records

@@ -1,0 +1,218 @@
+"""`run`: a short pipeline of named steps — plan, skip_done, render, execute (each
+finished episode stored at once), report."""
+
+from __future__ import annotations
+
+import json
+import platform
+import subprocess
+import sys
+from dataclasses import asdict, dataclass, field
+from importlib import metadata
+from pathlib import Path
+
+from .config import ResolvedSuite, stable_hash
+from .instance import CACHE_VERSION, instance_key
+from .report import write_report
+from .seeding import derive_seed
+from .store import Store, check_writable
+from .tasks import TaskFailure, episode_task, render_task
+
+EPISODE_VERSION = 1
+SPLITS = ("train", "test")
+
+
+@dataclass(frozen=True)
+class World:
+    """One world of one split of one dataset."""
+
+    dataset_index: int
+    dataset: str
+    split: str
+    index: int
+    seed: int
+    key: str
+
+
+@dataclass(frozen=True)
+class Unit:
+    """One episode: a policy on a test world."""
+
+    unit_id: str
+    dataset_index: int
+    dataset: str
+    split: str
+    world_index: int
+    world_seed: int
+    instance_key: str
+    policy_index: int
+    policy: str
+    episode_seed: int
+
+
+@dataclass
+class RunOutcome:
+    planned: int = 0
+    skipped: int = 0
+    stored: int = 0
+    rendered: int = 0
+    failures: list = field(default_factory=list)
+    records: list = field(default_factory=list)
+
+
+def worlds(resolved: ResolvedSuite, split: str) -> list[World]:
+    """The worlds of `split` for every dataset, seeds derived by name from the root seed."""
+    out = []
+    root = resolved.suite.seed
+    for d_index, dataset in enumerate(resolved.datasets):
+        for index in range(getattr(dataset, split)):
+            seed = derive_seed(root, "world", dataset.name, split, index)
+            out.append(World(d_index, dataset.name, split, index, seed, instance_key(dataset, seed)))
+    return out
+
+
+def plan(resolved: ResolvedSuite) -> list[Unit]:
+    """Every evaluation episode: dataset x test world x policy."""
+    units = []
+    root = resolved.suite.seed
+    for world in worlds(resolved, "test"):
+        dataset = resolved.datasets[world.dataset_index]
+        for p_index, policy in enumerate(resolved.policies):
+            policy_hash = stable_hash({"id": policy.id, "params": policy.params})
+            episode_seed = derive_seed(root, "episode", world.dataset, world.split, world.index, policy_hash)
+            unit_id = stable_hash({"instance": world.key, "problem": dataset.problem.model_dump(mode="json"),
+                                   "policy": policy_hash, "seed": episode_seed, "version": EPISODE_VERSION,
+                                   "belief": resolved_belief(resolved)}, length=20)
+            units.append(Unit(unit_id, world.dataset_index, world.dataset, world.split, world.index, world.seed,
+                              world.key, p_index, policy.label, episode_seed))
+    return units
+
+
+def resolved_belief(resolved: ResolvedSuite):
+    belief = getattr(resolved.suite, "belief", None)
+    return belief.model_dump(mode="json") if belief is not None else None
+
+
+def skip_done(units: list[Unit], store: Store) -> list[Unit]:
+    done = store.done_ids()
+    return [u for u in units if u.unit_id not in done]
+
+
+def missing_worlds(units: list[Unit], cache_dir: Path) -> list[World]:
+    """Distinct worlds the units need whose instance is not in the cache yet."""
+    seen, out = set(), []
+    for u in units:
+        if u.instance_key in seen:
+            continue
+        seen.add(u.instance_key)
+        if not (Path(cache_dir) / u.instance_key / "meta.json").exists():
+            out.append(World(u.dataset_index, u.dataset, u.split, u.world_index, u.world_seed, u.instance_key))
+    return out
+
+
+def world_unit_id(world: World) -> str:
+    return f"world {world.dataset}/{world.split}/{world.index} (seed {world.seed})"
+
+
+def render(missing: list[World], resolved: ResolvedSuite, executor, cache_dir: Path, progress=None):
+    """Render missing instances into the cache; returns {instance key: failure}."""
+    failures = {}
+    args = [(w.key, resolved.datasets[w.dataset_index], w.seed, str(cache_dir)) for w in missing]
+    names = {w.key: world_unit_id(w) for w in missing}
+    for result in executor.run(render_task, args):
+        if isinstance(result, TaskFailure):
+            failures[result.unit_id] = TaskFailure(names[result.unit_id], result.error, result.detail)
+        if progress:
+            progress()
+    return failures
+
+
+def execute(units: list[Unit], resolved: ResolvedSuite, executor, store: Store, cache_dir: Path,
+            progress=None, broken_worlds=frozenset()):
+    """Run the units, storing each finished episode at once; returns the failures."""
+    failures = []
+    belief = getattr(resolved.suite, "belief", None)
+    runnable = [u for u in units if u.instance_key not in broken_worlds]
+    args = [(u, resolved.datasets[u.dataset_index], resolved.policies[u.policy_index], str(cache_dir), belief)
+            for u in sorted(runnable, key=lambda u: (u.instance_key, u.policy_index))]
+    for result in executor.run(episode_task, args):
+        if isinstance(result, TaskFailure):
+            failures.append(result)
+        else:
+            store.put(result)
+        if progress:
+            progress()
+    return failures
+
+
+def manifest(resolved: ResolvedSuite, units: list[Unit]) -> dict:
+    packages = {}
+    for name in ("numpy", "scipy", "pybullet", "trimesh", "numba", "scikit-learn", "pandas", "matplotlib",
+                 "pydantic", "PyYAML", "open3d", "infogather-bench"):
+        try:
+            packages[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            packages[name] = None
+    return {
+        "suite": resolved.suite.name,
+        "root_seed": resolved.suite.seed,
+        "config": resolved.to_json(),
+        "versions": {"python": platform.python_version(), "cache_format": CACHE_VERSION,
+                     "episode_format": EPISODE_VERSION, **packages},
+        "git_revision": git_revision(),
+        "units": [asdict(u) for u in units],
+    }
+
+
+def git_revision() -> str | None:
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
+                             cwd=Path(__file__).resolve().parent)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None
+
+
+def report(resolved: ResolvedSuite, units: list[Unit], store: Store, out_dir: Path) -> list[dict]:
+    rows = store.rows({u.unit_id for u in units})
+    spec = resolved.suite.report
+    store.set_meta("resolved_suite", json.dumps(resolved.to_json(), sort_keys=True))
+    return write_report(out_dir, rows, [d.name for d in resolved.datasets], [p.label for p in resolved.policies],
+                        manifest(resolved, units), spec.confidence, spec.ci, resolved.suite.seed)
+
+
+def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = None, workers: int | None = None,
+        console=None) -> RunOutcome:
+    """Plan, skip what is stored, render what is missing, execute, report."""
+    from .executors import make_executor
+    from .progress import progress_bar
+
+    results_root = Path(results_root)
+    out_dir = results_root / resolved.suite.name
+    cache_dir = Path(cache_dir) if cache_dir else results_root / ".cache" / "instances"
+    check_writable(results_root)
+    check_writable(cache_dir)
+    store = Store(out_dir, resolved.suite.name)
+    outcome = RunOutcome()
+    try:
+        units = plan(resolved)
+        todo = skip_done(units, store)
+        outcome.planned, outcome.skipped = len(units), len(units) - len(todo)
+        if todo:
+            missing = missing_worlds(todo, cache_dir)
+            with make_executor(resolved.suite.executor, workers, resolved.suite.plugins) as executor:
+                with progress_bar(console) as bar:
+                    broken = {}
+                    if missing:
+                        tick = bar.task("rendering worlds", len(missing))
+                        broken = render(missing, resolved, executor, cache_dir, tick)
+                        outcome.rendered = len(missing) - len(broken)
+                        outcome.failures += list(broken.values())
+                    tick = bar.task("episodes", len(todo))
+                    failed = execute(todo, resolved, executor, store, cache_dir, tick, frozenset(broken))
+                    outcome.failures += failed
+                    outcome.stored = sum(1 for u in todo if u.instance_key not in broken) - len(failed)
+        outcome.records = report(resolved, units, store, out_dir)
+    finally:
+        store.close()
+    return outcome

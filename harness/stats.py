@@ -1,0 +1,49 @@
+"""Statistics as small pure functions. `scores` is a 1-D array of final cumulative
+rewards over test worlds; `curves` is (n_worlds, T + 1)."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import stats as sps
+
+
+def t_interval(scores: np.ndarray, confidence: float = 0.95) -> tuple[float, float]:
+    """Student-t confidence interval of the mean; a single score gives [x, x]."""
+    scores = np.asarray(scores, float)
+    mean = float(scores.mean())
+    if len(scores) < 2:
+        return mean, mean
+    sem = float(scores.std(ddof=1) / np.sqrt(len(scores)))
+    half = float(sps.t.ppf(0.5 + confidence / 2, len(scores) - 1)) * sem
+    return mean - half, mean + half
+
+
+def bootstrap_interval(scores: np.ndarray, confidence: float = 0.95, n_boot: int = 2000,
+                       seed: int = 0) -> tuple[float, float]:
+    """Percentile bootstrap CI of the mean, from a seeded `numpy.random.Generator`."""
+    scores = np.asarray(scores, float)
+    if len(scores) < 2:
+        return float(scores.mean()), float(scores.mean())
+    rng = np.random.default_rng(seed)
+    means = scores[rng.integers(0, len(scores), size=(n_boot, len(scores)))].mean(axis=1)
+    alpha = (1 - confidence) / 2
+    return float(np.quantile(means, alpha)), float(np.quantile(means, 1 - alpha))
+
+
+def summarize(scores: np.ndarray, confidence: float = 0.95, method: str = "t", seed: int = 0) -> dict:
+    scores = np.asarray(scores, float)
+    lo, hi = (t_interval(scores, confidence) if method == "t"
+              else bootstrap_interval(scores, confidence, seed=seed))
+    return {"n": len(scores), "mean": float(scores.mean()), "median": float(np.median(scores)),
+            "ci_lo": lo, "ci_hi": hi}
+
+
+def curve_band(curves: np.ndarray, confidence: float = 0.95):
+    """Per-step mean and t-interval band of cumulative-reward curves: three (T + 1,) arrays."""
+    curves = np.asarray(curves, float)
+    mean = curves.mean(axis=0)
+    if len(curves) < 2:
+        return mean, mean.copy(), mean.copy()
+    sem = curves.std(axis=0, ddof=1) / np.sqrt(len(curves))
+    half = float(sps.t.ppf(0.5 + confidence / 2, len(curves) - 1)) * sem
+    return mean, mean - half, mean + half

@@ -1,0 +1,13 @@
+"""`random`: a uniformly random feasible node, from the episode's own generator."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from harness.policy import Observation, Policy
+
+
+class RandomPolicy(Policy):
+    def act(self, obs: Observation, world=None) -> int:
+        candidates = np.flatnonzero(obs.feasible)
+        return int(candidates[self.rng.integers(len(candidates))])

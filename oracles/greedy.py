@@ -1,0 +1,18 @@
+"""`oracle_greedy`: clairvoyant one-step reward, `argmax_a |C_a minus covered|` over the
+feasible actions (popcount over packed bitsets); ties go to the lowest node index."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from harness.policy import Observation, Policy, WorldView
+from harness.voxels import marginal_gains
+
+
+class GreedyOracle(Policy):
+    clairvoyant = True
+
+    def act(self, obs: Observation, world: WorldView | None = None) -> int:
+        gains = marginal_gains(world.node_bits, world.covered).astype(np.float64)
+        gains[~obs.feasible] = -1.0
+        return int(np.argmax(gains))

@@ -1,0 +1,27 @@
+# Quickstart: three small datasets, both hidden problem kinds, random vs the clairvoyant
+# greedy oracle. Finishes in well under a minute on a 2-core machine from an empty cache.
+name: quickstart
+seed: 7
+problem: {kind: hidden_unc, T: 10}
+datasets:
+  - name: office_desk_3d
+    world: office_desk
+    pose_graph: {kind: dome, n: 30, radius: 1.3, elevation: [20, 65]}
+    problem: {kind: hidden_unc, T: 4}
+    train: 3
+    test: 6
+  - name: lines_2d
+    world: parallel_lines
+    dimension: 2
+    pose_graph: {kind: uniform, n: 80, look: random, lo: [-4.5, -4.5, 0.5], hi: [4.5, 4.5, 0.5]}
+    train: 3
+    test: 6
+  - name: blocks_2d_budget
+    world: blocks
+    dimension: 2
+    problem: {kind: hidden_con, T: 10, budget: 20.0}
+    train: 3
+    test: 6
+policies:
+  - id: random
+  - id: oracle_greedy
