@@ -118,10 +118,11 @@ def make_sensor(sensor_spec: dict):
     return registry.resolve("sensor", kind)(**params)
 
 
-def render_instance(dataset: ResolvedDataset, seed: int) -> Instance:
-    """Generate the world for `seed`, render every node, compute the covered sets."""
+def render_instance(dataset: ResolvedDataset, seed: int, graph: pg.PoseGraph | None = None) -> Instance:
+    """Generate the world for `seed`, render every node (of `graph`, else of the dataset's
+    pose graph), compute the covered sets."""
     scene = make_scene(dataset, seed)
-    graph = make_pose_graph(dataset.pose_graph, scene, seed)
+    graph = graph if graph is not None else make_pose_graph(dataset.pose_graph, scene, seed)
     sensor = make_sensor(dataset.sensor)
     grid = Grid.for_scene(scene, dataset.voxel_size)
     surface = surface_voxels([b.mesh() for b in scene.targets], grid)

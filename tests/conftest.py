@@ -1,0 +1,54 @@
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+TINY_SUITE = """
+name: tiny
+seed: 3
+problem: {kind: hidden_unc, T: 4}
+datasets:
+  - name: lines
+    world: parallel_lines
+    dimension: 2
+    pose_graph: {kind: uniform, n: 20, look: random, lo: [-4, -4, 0.5], hi: [4, 4, 0.5]}
+    sensor: {kind: planar_laser, n_rays: 61}
+    train: 1
+    test: 3
+  - name: desk
+    world: office_desk
+    pose_graph: {kind: dome, n: 10, radius: 1.3}
+    sensor: {kind: depth_camera, width: 40, height: 30}
+    problem: {kind: hidden_con, T: 3, budget: 3.0}
+    test: 2
+policies:
+  - id: random
+  - id: oracle_greedy
+"""
+
+
+@pytest.fixture
+def write_suite(tmp_path):
+    def write(text: str, name: str = "suite.yaml") -> Path:
+        path = tmp_path / name
+        path.write_text(textwrap.dedent(text))
+        return path
+
+    return write
+
+
+@pytest.fixture
+def tiny_suite(write_suite):
+    return write_suite(TINY_SUITE)
+
+
+def run_cli(*args, cwd=None, timeout=600):
+    """Run `python -m harness ...` in a subprocess; returns CompletedProcess."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.run([sys.executable, "-m", "harness", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd or ROOT, env=env, timeout=timeout)

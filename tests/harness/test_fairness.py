@@ -1,0 +1,73 @@
+"""Only clairvoyant policies see the true world: a non-clairvoyant policy's observation
+has no reference path to the instance, the scene or the coverage bitsets."""
+
+import gc
+
+import numpy as np
+import pytest
+
+from harness.config import DatasetSpec, ProblemSpec, resolve_dataset
+from harness.episode import run_episode
+from harness.instance import Instance, render_instance
+from harness.policy import Policy, WorldView
+from harness.problem import Problem
+
+
+def reachable(root, limit=200_000):
+    """Every object reachable from `root` through references."""
+    seen, stack, out = set(), [root], []
+    while stack and len(seen) < limit:
+        obj = stack.pop()
+        if id(obj) in seen or isinstance(obj, type):
+            continue
+        seen.add(id(obj))
+        out.append(obj)
+        stack.extend(gc.get_referents(obj))
+    return out
+
+
+class Spy(Policy):
+    def __init__(self):
+        super().__init__()
+        self.calls = []
+
+    def act(self, obs, *extra):
+        self.calls.append((obs, extra))
+        return int(np.flatnonzero(obs.feasible)[0])
+
+
+@pytest.fixture(scope="module")
+def instance():
+    ds = resolve_dataset(DatasetSpec(name="x", world="parallel_lines", dimension=2, test=1), None)
+    return render_instance(ds, 0)
+
+
+def test_observation_has_no_path_to_the_world(instance):
+    spy = Spy()
+    run_episode(spy, instance, Problem(ProblemSpec(T=4), instance.distances), 0)
+    assert len(spy.calls) == 4
+    forbidden_arrays = [instance.covered, instance.hit_kind, instance.ranges, instance.surface]
+    for obs, extra in spy.calls:
+        assert extra == ()  # no world argument
+        for obj in reachable(obs):
+            assert not isinstance(obj, (Instance, WorldView))
+            if isinstance(obj, np.ndarray):
+                assert not any(obj is a or np.shares_memory(obj, a) for a in forbidden_arrays)
+                assert obj.dtype != np.uint64  # no coverage bitsets of any kind
+
+
+def test_observation_carries_only_visited_measurements(instance):
+    spy = Spy()
+    run_episode(spy, instance, Problem(ProblemSpec(T=3), instance.distances), 0)
+    obs = spy.calls[-1][0]
+    assert [m.node for m in obs.measurements] == list(obs.visited)
+    assert not any(a.flags.writeable for a in (obs.graph.positions, obs.graph.distances))
+
+
+def test_clairvoyant_policy_gets_the_world(instance):
+    class Clairvoyant(Spy):
+        clairvoyant = True
+
+    spy = Clairvoyant()
+    run_episode(spy, instance, Problem(ProblemSpec(T=2), instance.distances), 0)
+    assert all(isinstance(extra[0], WorldView) for _, extra in spy.calls)

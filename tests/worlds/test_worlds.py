@@ -1,0 +1,74 @@
+"""Every registered world passes `check_world`, in 3D and 2D, also across processes."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from harness import registry
+from harness.world import COVERAGE_FLOOR, check_world
+from tests.conftest import ROOT
+
+WORLDS = [w for w in registry.ids("world") if not w.startswith("_")]
+
+
+@pytest.mark.parametrize("dimension", [3, 2])
+@pytest.mark.parametrize("world", WORLDS)
+def test_check_world(world, dimension):
+    report = check_world(world, seed=5, dimension=dimension)
+    assert report["surface_voxels"] > 0
+    assert report["visible_share"] >= COVERAGE_FLOOR
+    assert report["target_hit_in_surface"] > 0.98
+
+
+_CHILD = """
+import hashlib, json, sys
+from harness.config import DatasetSpec, resolve_dataset
+from harness.instance import render_instance
+ds = resolve_dataset(DatasetSpec(name="x", world=sys.argv[1], test=1, dimension=int(sys.argv[2])), None)
+inst = render_instance(ds, 11)
+print(json.dumps({"scene": inst.scene_fingerprint, "covered": hashlib.sha256(inst.covered.tobytes()).hexdigest(),
+                  "ranges": hashlib.sha256(inst.ranges.tobytes()).hexdigest()}))
+"""
+
+
+@pytest.mark.parametrize("world", WORLDS)
+def test_same_seed_same_instance_across_processes(world):
+    import hashlib
+
+    from harness.config import DatasetSpec, resolve_dataset
+    from harness.instance import render_instance
+
+    ds = resolve_dataset(DatasetSpec(name="x", world=world, test=1, dimension=2), None)
+    here = render_instance(ds, 11)
+    out = subprocess.run([sys.executable, "-c", _CHILD, world, "2"], capture_output=True, text=True, cwd=ROOT,
+                         check=True)
+    there = json.loads(out.stdout.strip().splitlines()[-1])
+    assert there["scene"] == here.scene_fingerprint
+    assert there["covered"] == hashlib.sha256(here.covered.tobytes()).hexdigest()
+    assert there["ranges"] == hashlib.sha256(np.ascontiguousarray(here.ranges).tobytes()).hexdigest()
+
+
+def test_worlds_vary_with_seed():
+    from harness.config import DatasetSpec, resolve_dataset
+    from harness.instance import make_scene
+
+    ds = resolve_dataset(DatasetSpec(name="x", world="blocks", test=1), None)
+    prints = {make_scene(ds, seed).fingerprint() for seed in range(6)}
+    assert len(prints) == 6
+
+
+def test_parallel_lines_are_parallel_and_inside_the_map():
+    from harness.config import DatasetSpec, resolve_dataset
+    from harness.instance import make_scene
+
+    ds = resolve_dataset(DatasetSpec(name="x", world="parallel_lines", test=1), None)
+    for seed in range(10):
+        scene = make_scene(ds, seed)
+        a, b = scene.targets
+        assert a.yaw == b.yaw
+        for body in (a, b):
+            vertices = body.mesh().vertices
+            assert np.all(np.abs(vertices[:, :2]) <= 5.0 + 1e-6)
