@@ -9,12 +9,15 @@ from pathlib import Path
 
 from .errors import HarnessError
 
+QUICKSTART = Path(__file__).resolve().parents[1] / "suites" / "quickstart.yaml"
+
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m harness", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run a suite: render, execute, store, report")
-    run.add_argument("suite", help="suite file (YAML)")
+    run.add_argument("suite", nargs="?", default=str(QUICKSTART),
+                     help="suite file (YAML); default: the quickstart suite")
     run.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     run.add_argument("--results", default="results", help="results root (default: results/)")
     run.add_argument("--cache", default=None, help="instance cache (default: <results>/.cache/instances)")
