@@ -118,6 +118,28 @@ class ReportSpec(Strict):
     snapshots: list[int] = Field(default_factory=list)
 
 
+class BeliefSpec(Strict):
+    """Occupancy belief and information-gain settings (DESIGN §3; OctoMap's defaults)."""
+
+    prior: float = Field(0.5, gt=0.0, lt=1.0)
+    p_hit: float = Field(0.7, gt=0.5, lt=1.0)
+    p_miss: float = Field(0.4, gt=0.0, lt=0.5)
+    clamp: tuple[float, float] = (0.12, 0.97)
+    occupied_margin: float = Field(0.0, ge=0.0, lt=0.5, description="occupied: P_o > 0.5 + margin")
+    ig_rays: tuple[int, int] = (24, 18)
+    ig_max_range: float | None = Field(None, gt=0.0, description="default: the sensor's max range")
+    visibility_stop: float = Field(0.0, ge=0.0, lt=1.0, description="stop a ray once visibility drops below")
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        lo, hi = self.clamp
+        if not 0.0 < lo < self.prior < hi < 1.0:
+            raise ValueError(f"clamp must satisfy 0 < lo < prior < hi < 1 (got {self.clamp}, prior {self.prior})")
+        if min(self.ig_rays) < 1 or self.ig_rays[0] * self.ig_rays[1] > 100_000:
+            raise ValueError(f"ig_rays must be positive with at most 100000 rays (got {self.ig_rays})")
+        return self
+
+
 class Suite(Strict):
     name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$", max_length=64)
     seed: int = Field(0, ge=0, le=2**63 - 1)
@@ -127,6 +149,7 @@ class Suite(Strict):
     policies: list[PolicySpec] = Field(min_length=1)
     executor: ExecutorSpec = ExecutorSpec()
     report: ReportSpec = ReportSpec()
+    belief: BeliefSpec = BeliefSpec()
     plugins: list[str] = Field(default_factory=list)
 
 
