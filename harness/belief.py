@@ -15,6 +15,14 @@ def logit(p: float) -> float:
     return float(np.log(p / (1.0 - p)))
 
 
+def entropy(p: np.ndarray) -> np.ndarray:
+    """Binary entropy in nats, 0 at p in {0, 1}."""
+    p = np.asarray(p, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        h = -p * np.log(p) - (1.0 - p) * np.log1p(-p)
+    return np.where((p > 0.0) & (p < 1.0), h, 0.0)
+
+
 def subsample_directions(directions: np.ndarray, image_shape: tuple, ig_rays: tuple[int, int]) -> np.ndarray:
     """An evenly spread subset of the sensor's rays: a `ig_rays` = (cols, rows) grid of an
     image sensor's pixels, or `cols * rows` rays (at most all) of a 1-D scanner."""
@@ -38,7 +46,10 @@ class OccupancyBelief:
         size = grid.size
         self.log_odds = np.full(size, logit(self.spec.prior))
         self.prob = np.full(size, self.spec.prior)
+        self.entropy = entropy(self.prob)
         self.known = np.zeros(size, bool)
+        self.ig_table = np.empty((size, 2), np.float32)  # (signed P_o, H) for the IG kernel
+        self._refresh_table(slice(None))
         self._scan_mark = np.zeros(size, np.int8)
         self._touched = np.empty(size, np.int64)
         self._lo = np.asarray(grid.lo, float)
@@ -63,7 +74,21 @@ class OccupancyBelief:
                                  self.l_hit, self.l_miss, self.l_min, self.l_max)
         cells = self._touched[:touched]
         self.prob[cells] = 1.0 / (1.0 + np.exp(-self.log_odds[cells]))
+        self.entropy[cells] = entropy(self.prob[cells])
+        self._refresh_table(cells)
         return touched
+
+    def _refresh_table(self, cells) -> None:
+        self.ig_table[cells, 0] = np.where(self.known[cells], self.prob[cells], -self.prob[cells])
+        self.ig_table[cells, 1] = self.entropy[cells]
+
+    def set_probabilities(self, prob: np.ndarray, known: np.ndarray) -> None:
+        """Overwrite the belief (for tests and hand-built grids)."""
+        self.prob[:] = prob
+        self.known[:] = known
+        self.log_odds[:] = np.log(self.prob / (1.0 - self.prob))
+        self.entropy[:] = entropy(self.prob)
+        self._refresh_table(slice(None))
 
     @property
     def occupied(self) -> np.ndarray:
@@ -80,15 +105,13 @@ class OccupancyBelief:
         directions = self.ig_directions if directions is None else directions
         max_range = self.ig_max_range if max_range is None else max_range
         positions = np.ascontiguousarray(positions, dtype=float)
-        n_views, n_rays = len(positions), len(directions)
-        world = np.einsum("vij,rj->vri", np.asarray(rotations, float), np.asarray(directions, float))
-        world = np.ascontiguousarray(world.reshape(-1, 3))
-        view_of_ray = np.repeat(np.arange(n_views, dtype=np.int64), n_rays)
-        per_ray = np.empty((n_views * n_rays, 7))
-        ig_rays(self.prob, self.known, positions, world, view_of_ray, float(max_range), self._lo,
+        rotations = np.ascontiguousarray(rotations, dtype=float)
+        directions = np.ascontiguousarray(directions, dtype=float)
+        per_ray = np.empty((len(positions) * len(directions), 7))
+        ig_rays(self.ig_table, positions, rotations, directions, float(max_range), self._lo,
                 self.grid.voxel_size, self._shape, 0.5 + self.spec.occupied_margin,
                 self.spec.visibility_stop, per_ray)
-        return reduce_views(per_ray, view_of_ray, n_views)
+        return reduce_views(per_ray, len(positions))
 
 
 def belief_factory(spec: BeliefSpec | None):

@@ -142,50 +142,78 @@ def integrate_scan(log_odds, known, scan_mark, touched_buf, origin, ends, hit, l
     return n_touched
 
 
-@njit(cache=True, inline="always")
-def _entropy(p):
-    if p <= 0.0 or p >= 1.0:
-        return 0.0
-    return -p * np.log(p) - (1.0 - p) * np.log(1.0 - p)
-
-
-@njit(cache=True, parallel=True)
-def ig_rays(prob, known, origins, dirs, view_of_ray, max_range, lo, size, shape, occupied_above,
+@njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+def ig_rays(table, origins, rotations, directions, max_range, lo, size, shape, occupied_above,
             visibility_stop, out):
-    """Per-ray sums of the six information-gain terms (DESIGN §3) into `out` (n_rays, 7);
-    column 6 counts the voxels traversed. Rays stop at max range, at the first voxel with
-    P_o > `occupied_above` (that voxel included), or once visibility < `visibility_stop`."""
-    ny, nz = shape[1], shape[2]
-    n_rays = dirs.shape[0]
-    max_cells = shape[0] + shape[1] + shape[2] + 3
-    for r in prange(n_rays):
-        cells = np.empty((max_cells, 3), np.int64)
-        o = origins[view_of_ray[r]]
-        m = traverse(o, dirs[r], max_range, lo, size, shape, cells)
+    """Per-ray sums of the six information-gain terms (DESIGN §3) into `out` (V * R, 7)
+    for V views at `origins` (V, 3) with camera-to-world `rotations` (V, 3, 3), each
+    casting the sensor-frame `directions` (R, 3); column 6 counts the voxels traversed. `table` (n_voxels, 2) float32 holds per voxel
+    (P_o, H(P_o)), with P_o negated for unknown voxels: one cache line serves both. Rays stop at max
+    range, at the first voxel with P_o > `occupied_above` (that voxel included), or once
+    visibility < `visibility_stop`. The traversal is `traverse`, inlined on the linear
+    index (the hot loop: no buffers, no logarithms)."""
+    nx, ny, nz = shape[0], shape[1], shape[2]
+    hix, hiy, hiz = lo[0] + nx * size, lo[1] + ny * size, lo[2] + nz * size
+    n_dirs = directions.shape[0]
+    for r in prange(origins.shape[0] * n_dirs):
+        for a in range(7):
+            out[r, a] = 0.0
+        v = r // n_dirs
+        k = r - v * n_dirs
+        ox, oy, oz = origins[v, 0], origins[v, 1], origins[v, 2]
+        ex, ey, ez = directions[k, 0], directions[k, 1], directions[k, 2]
+        dx = rotations[v, 0, 0] * ex + rotations[v, 0, 1] * ey + rotations[v, 0, 2] * ez
+        dy = rotations[v, 1, 0] * ex + rotations[v, 1, 1] * ey + rotations[v, 1, 2] * ez
+        dz = rotations[v, 2, 0] * ex + rotations[v, 2, 1] * ey + rotations[v, 2, 2] * ez
+        # clip the segment [0, max_range] to the grid box
+        t0, t1 = 0.0, max_range
+        empty = False
+        for (o_, d_, l_, h_) in ((ox, dx, lo[0], hix), (oy, dy, lo[1], hiy), (oz, dz, lo[2], hiz)):
+            if d_ != 0.0:
+                ta = (l_ - o_) / d_
+                tb = (h_ - o_) / d_
+                if ta > tb:
+                    ta, tb = tb, ta
+                t0 = max(t0, ta)
+                t1 = min(t1, tb)
+            elif o_ < l_ or o_ >= h_:
+                empty = True
+        if empty or t0 > t1:
+            continue
+        ix = min(max(int(np.floor((ox + dx * t0 - lo[0]) / size)), 0), nx - 1)
+        iy = min(max(int(np.floor((oy + dy * t0 - lo[1]) / size)), 0), ny - 1)
+        iz = min(max(int(np.floor((oz + dz * t0 - lo[2]) / size)), 0), nz - 1)
+        sx = 1 if dx > 0 else (-1 if dx < 0 else 0)
+        sy = 1 if dy > 0 else (-1 if dy < 0 else 0)
+        sz = 1 if dz > 0 else (-1 if dz < 0 else 0)
+        tmx = (lo[0] + (ix + (sx > 0)) * size - ox) / dx if sx != 0 else INF
+        tmy = (lo[1] + (iy + (sy > 0)) * size - oy) / dy if sy != 0 else INF
+        tmz = (lo[2] + (iz + (sz > 0)) * size - oz) / dz if sz != 0 else INF
+        tdx = size / abs(dx) if sx != 0 else INF
+        tdy = size / abs(dy) if sy != 0 else INF
+        tdz = size / abs(dz) if sz != 0 else INF
+        stride_x, stride_y = sx * ny * nz, sy * nz
+        c = (ix * ny + iy) * nz + iz
         visibility = 1.0
-        entropy_sum = 0.0
-        occlusion = 0.0
-        unobserved = 0.0
-        unobserved_entropy = 0.0
-        rear_voxel = 0.0
-        rear_entropy = 0.0
+        entropy_sum = occlusion = unobserved = unobserved_entropy = rear_voxel = rear_entropy = 0.0
         run = 0.0            # P_v H summed over the current contiguous unknown run
         previous_unknown = False
         count = 0
-        for q in range(m):
-            c = (cells[q, 0] * ny + cells[q, 1]) * nz + cells[q, 2]
-            p = prob[c]
-            unknown = not known[c]
-            h = _entropy(p)
+        while True:
+            p = table[c, 0]
+            h = table[c, 1]
+            unknown = p < 0.0
+            if unknown:
+                p = -p
             count += 1
             entropy_sum += h
-            occlusion += visibility * h
-            occupied = p > occupied_above
+            vh = visibility * h
+            occlusion += vh
             if unknown:
                 unobserved += 1.0
-                unobserved_entropy += visibility * h
-                run += visibility * h
-            if occupied:
+                unobserved_entropy += vh
+                run += vh
+            if p > occupied_above:
                 if previous_unknown:
                     rear_voxel += 1.0
                     rear_entropy += run
@@ -196,6 +224,41 @@ def ig_rays(prob, known, origins, dirs, view_of_ray, max_range, lo, size, shape,
             visibility *= 1.0 - p
             if visibility < visibility_stop:
                 break
+            # step to the next voxel: the axis whose boundary comes first (ties: x, y, z)
+            if tmy < tmx:
+                if tmz < tmy:
+                    if tmz >= t1:
+                        break
+                    iz += sz
+                    if iz < 0 or iz >= nz:
+                        break
+                    c += sz
+                    tmz += tdz
+                else:
+                    if tmy >= t1:
+                        break
+                    iy += sy
+                    if iy < 0 or iy >= ny:
+                        break
+                    c += stride_y
+                    tmy += tdy
+            else:
+                if tmz < tmx:
+                    if tmz >= t1:
+                        break
+                    iz += sz
+                    if iz < 0 or iz >= nz:
+                        break
+                    c += sz
+                    tmz += tdz
+                else:
+                    if tmx >= t1:
+                        break
+                    ix += sx
+                    if ix < 0 or ix >= nx:
+                        break
+                    c += stride_x
+                    tmx += tdx
         out[r, 0] = entropy_sum
         out[r, 1] = occlusion
         out[r, 2] = unobserved
@@ -205,16 +268,17 @@ def ig_rays(prob, known, origins, dirs, view_of_ray, max_range, lo, size, shape,
         out[r, 6] = count
 
 
-@njit(cache=True)
-def reduce_views(per_ray, view_of_ray, n_views):
-    """Sum per-ray terms per view; average entropy = entropy sum / voxels traversed."""
+@njit(cache=True, parallel=True)
+def reduce_views(per_ray, n_views):
+    """Sum per-ray terms per view (rays of view v are rows v*R .. v*R + R - 1); average
+    entropy = entropy sum / voxels traversed. Returns (V, 6)."""
+    n_dirs = per_ray.shape[0] // n_views
     out = np.zeros((n_views, N_METRICS))
-    counts = np.zeros(n_views)
-    for r in range(per_ray.shape[0]):
-        v = view_of_ray[r]
-        for a in range(N_METRICS):
-            out[v, a] += per_ray[r, a]
-        counts[v] += per_ray[r, 6]
-    for v in range(n_views):
-        out[v, 0] = out[v, 0] / counts[v] if counts[v] > 0 else 0.0
+    for v in prange(n_views):
+        count = 0.0
+        for r in range(v * n_dirs, (v + 1) * n_dirs):
+            for a in range(N_METRICS):
+                out[v, a] += per_ray[r, a]
+            count += per_ray[r, 6]
+        out[v, 0] = out[v, 0] / count if count > 0 else 0.0
     return out

@@ -79,8 +79,7 @@ def line_belief(probabilities, known=None):
     """A 1 x 1 x n grid (voxel 1 m) with the given occupancy per voxel."""
     probabilities = np.asarray(probabilities, float)
     belief = OccupancyBelief(Grid((0.0, 0.0, 0.0), 1.0, (len(probabilities), 1, 1)))
-    belief.prob[:] = probabilities
-    belief.known[:] = True if known is None else known
+    belief.set_probabilities(probabilities, True if known is None else known)
     return belief
 
 
@@ -187,8 +186,8 @@ def test_compiled_metric_matches_numpy_reference():
     rng = np.random.default_rng(0)
     grid = Grid((0.0, 0.0, 0.0), 0.1, (16, 16, 16))
     belief = OccupancyBelief(grid)
-    belief.prob[:] = rng.choice([0.12, 0.3, 0.5, 0.7, 0.97], size=grid.size, p=[0.5, 0.1, 0.3, 0.05, 0.05])
-    belief.known[:] = belief.prob != 0.5
+    prob = rng.choice([0.12, 0.3, 0.5, 0.7, 0.97], size=grid.size, p=[0.5, 0.1, 0.3, 0.05, 0.05])
+    belief.set_probabilities(prob, prob != 0.5)
     positions = rng.uniform(0, 1.6, size=(20, 3))
     rotations = np.array([np.linalg.qr(rng.normal(size=(3, 3)))[0] for _ in range(20)])
     directions = subsample_directions(rng.normal(size=(300, 3)) / 1.7, (300,), (10, 3))
@@ -198,7 +197,7 @@ def test_compiled_metric_matches_numpy_reference():
     view_of_ray = np.repeat(np.arange(20), len(directions))
     slow = occlusion_aware_numpy(belief.prob, belief.known, positions, world, view_of_ray, 3.0,
                                  grid.lo, grid.voxel_size, grid.shape)
-    np.testing.assert_allclose(fast, slow, rtol=1e-10)
+    np.testing.assert_allclose(fast, slow, rtol=1e-4)  # the kernel reads float32 occupancy
 
 
 def test_subsample_directions_of_a_camera():
