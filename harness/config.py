@@ -115,7 +115,7 @@ class ExecutorSpec(Strict):
 class ReportSpec(Strict):
     ci: Literal["t", "bootstrap"] = "t"
     confidence: float = Field(0.95, gt=0.5, lt=1.0)
-    snapshots: list[int] = Field(default_factory=list)
+    snapshots: list[int] | None = Field(None, description="steps to show; default 1, T/2, T; [] for none")
 
 
 class BeliefSpec(Strict):

@@ -98,6 +98,16 @@ _BUILTINS = [
     ("sensor", "planar_laser", "harness.sensors:PlanarLaser", "planar laser scanner via rayTestBatch (2D)"),
     ("policy", "random", "heuristics.random_policy:RandomPolicy", "uniformly random feasible node (seeded)"),
     ("policy", "oracle_greedy", "oracles.greedy:GreedyOracle", "clairvoyant: best one-step coverage gain"),
+    ("policy", "lawnmower", "heuristics.lawnmower:Lawnmower", "non-adaptive boustrophedon sweep over the pose graph"),
+    ("policy", "average_entropy", "heuristics.information_gain:AverageEntropy", "IG: mean entropy along the rays"),
+    ("policy", "occlusion_aware", "heuristics.information_gain:OcclusionAware", "IG: visibility-weighted entropy"),
+    ("policy", "unobserved_voxel", "heuristics.information_gain:UnobservedVoxel", "IG: count of unknown voxels"),
+    ("policy", "unobserved_entropy", "heuristics.information_gain:UnobservedEntropy",
+     "IG: visibility-weighted entropy of unknown voxels"),
+    ("policy", "rear_side_voxel", "heuristics.information_gain:RearSideVoxel",
+     "IG: unknown voxels just in front of occupied ones"),
+    ("policy", "rear_side_entropy", "heuristics.information_gain:RearSideEntropy",
+     "IG: entropy of unknown runs that end at an occupied voxel"),
 ]
 for _kind, _id, _ep, _desc in _BUILTINS:
     register(_kind, _id, _ep, _desc)

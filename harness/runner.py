@@ -173,12 +173,40 @@ def git_revision() -> str | None:
     return out.stdout.strip() or None
 
 
-def report(resolved: ResolvedSuite, units: list[Unit], store: Store, out_dir: Path) -> list[dict]:
+def report(resolved: ResolvedSuite, units: list[Unit], store: Store, out_dir: Path,
+           cache_dir: Path | None = None) -> list[dict]:
     rows = store.rows({u.unit_id for u in units})
     spec = resolved.suite.report
     store.set_meta("resolved_suite", json.dumps(resolved.to_json(), sort_keys=True))
-    return write_report(out_dir, rows, [d.name for d in resolved.datasets], [p.label for p in resolved.policies],
-                        manifest(resolved, units), spec.confidence, spec.ci, resolved.suite.seed)
+    records = write_report(out_dir, rows, [d.name for d in resolved.datasets], [p.label for p in resolved.policies],
+                           manifest(resolved, units), spec.confidence, spec.ci, resolved.suite.seed)
+    write_snapshots(resolved, units, rows, out_dir, cache_dir or Path(out_dir).parent / ".cache" / "instances")
+    return records
+
+
+def write_snapshots(resolved: ResolvedSuite, units: list[Unit], rows: list[dict], out_dir: Path,
+                    cache_dir: Path) -> None:
+    """`snapshots_<dataset>.png`: every policy on the dataset's first test world."""
+    from .instance import build_instance
+    from .report import save_figure
+    from .snapshots import snapshot_figure, snapshot_steps
+
+    if resolved.suite.report.snapshots == []:
+        return
+    import matplotlib.pyplot as plt
+
+    by_unit = {r["unit_id"]: r for r in rows}
+    for d_index, dataset in enumerate(resolved.datasets):
+        first = [u for u in units if u.dataset_index == d_index and u.world_index == 0 and u.unit_id in by_unit]
+        if not first:
+            continue
+        runs = {u.policy: by_unit[u.unit_id]["nodes"] for u in sorted(first, key=lambda u: u.policy_index)}
+        instance = build_instance(dataset, first[0].world_seed, cache_dir)
+        steps = snapshot_steps(resolved.suite.report.snapshots, dataset.problem.T)
+        fig = snapshot_figure(instance, runs, steps, resolved.suite.belief,
+                              f"{dataset.name}: test world 0 (seed {first[0].world_seed})")
+        save_figure(fig, Path(out_dir) / f"snapshots_{dataset.name}.png")
+        plt.close(fig)
 
 
 def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = None, workers: int | None = None,
@@ -212,7 +240,7 @@ def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = No
                     failed = execute(todo, resolved, executor, store, cache_dir, tick, frozenset(broken))
                     outcome.failures += failed
                     outcome.stored = sum(1 for u in todo if u.instance_key not in broken) - len(failed)
-        outcome.records = report(resolved, units, store, out_dir)
+        outcome.records = report(resolved, units, store, out_dir, cache_dir)
     finally:
         store.close()
     return outcome

@@ -1,5 +1,5 @@
-# Quickstart: three small datasets, both hidden problem kinds, random vs the clairvoyant
-# greedy oracle. Finishes in well under a minute on a 2-core machine from an empty cache.
+# Quickstart: three small datasets, both hidden problem kinds; floor baselines (random,
+# lawnmower), three information-gain heuristics and the clairvoyant greedy oracle.
 name: quickstart
 seed: 7
 problem: {kind: hidden_unc, T: 10}
@@ -24,4 +24,10 @@ datasets:
     test: 6
 policies:
   - id: random
+  - id: lawnmower
+  - id: average_entropy
+  - id: rear_side_voxel
+  - id: occlusion_aware
   - id: oracle_greedy
+report:
+  snapshots: [1, 2, 5, 10]   # steps shown in snapshots_<dataset>.png (clamped to each T)

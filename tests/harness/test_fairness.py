@@ -71,3 +71,21 @@ def test_clairvoyant_policy_gets_the_world(instance):
     spy = Clairvoyant()
     run_episode(spy, instance, Problem(ProblemSpec(T=2), instance.distances), 0)
     assert all(isinstance(extra[0], WorldView) for _, extra in spy.calls)
+
+
+def test_belief_observation_has_no_path_to_the_world(instance):
+    from harness.belief import OccupancyBelief, belief_factory
+
+    class BeliefSpy(Spy):
+        needs_belief = True
+
+    spy = BeliefSpy()
+    run_episode(spy, instance, Problem(ProblemSpec(T=3), instance.distances), 0, belief_factory(None))
+    forbidden = [instance.covered, instance.hit_kind, instance.ranges, instance.surface]
+    for obs, extra in spy.calls:
+        assert isinstance(obs.belief, OccupancyBelief) and extra == ()
+        for obj in reachable(obs):
+            assert not isinstance(obj, (Instance, WorldView))
+            if isinstance(obj, np.ndarray):
+                assert not any(np.shares_memory(obj, a) for a in forbidden)
+                assert obj.dtype != np.uint64

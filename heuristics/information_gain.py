@@ -1,0 +1,59 @@
+"""The information-gain heuristics (Isler et al., ICRA 2016, as the paper's baselines):
+`argmax_v m(v)/sum_u m(u) - lambda * d(prev, v)/sum_u d(prev, u)` over the feasible
+nodes, for one metric `m` on the current belief. `lambda` defaults to 0 for unconstrained
+problems and to `DEFAULT_CONSTRAINED_LAMBDA` when there is a travel budget."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from harness.kernels import METRICS
+from harness.policy import Observation, Policy
+
+DEFAULT_CONSTRAINED_LAMBDA = 0.5
+
+
+class Params(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+    motion_penalty: float | None = Field(None, alias="lambda", ge=0.0, le=100.0,
+                                         description="weight of the normalised travel distance")
+
+
+class InformationGainPolicy(Policy):
+    needs_belief = True
+    Params = Params
+    metric = "average_entropy"
+
+    def reset(self, rng, graph, problem) -> None:
+        super().reset(rng, graph, problem)
+        penalty = self.params.motion_penalty
+        self.penalty_ = penalty if penalty is not None else (
+            DEFAULT_CONSTRAINED_LAMBDA if problem.budget is not None else 0.0)
+        self.column_ = METRICS.index(self.metric)
+
+    def scores(self, obs: Observation, candidates: np.ndarray) -> np.ndarray:
+        values = obs.belief.ig(obs.graph.positions[candidates], obs.graph.rotations[candidates])[:, self.column_]
+        total = values.sum()
+        score = values / total if total > 0 else np.zeros_like(values)
+        if self.penalty_:
+            distance = obs.graph.distances[obs.current, candidates]
+            score = score - self.penalty_ * distance / max(distance.sum(), 1e-12)
+        return score
+
+    def act(self, obs: Observation, world=None) -> int:
+        candidates = np.flatnonzero(obs.feasible)
+        return int(candidates[np.argmax(self.scores(obs, candidates))])  # ties: lowest index
+
+
+def _metric_policy(name: str) -> type:
+    return type(f"{name.title().replace('_', '')}Policy", (InformationGainPolicy,),
+                {"metric": name, "__doc__": f"Information-gain heuristic on `{name}`."})
+
+
+AverageEntropy = _metric_policy("average_entropy")
+OcclusionAware = _metric_policy("occlusion_aware")
+UnobservedVoxel = _metric_policy("unobserved_voxel")
+UnobservedEntropy = _metric_policy("unobserved_entropy")
+RearSideVoxel = _metric_policy("rear_side_voxel")
+RearSideEntropy = _metric_policy("rear_side_entropy")
