@@ -52,55 +52,91 @@ def measurement(instance: Instance, node: int) -> Measurement:
     return Measurement(int(node), ranges, hit)
 
 
-def run_episode(policy: Policy, instance: Instance, problem: Problem, seed: int,
-                belief_factory=None) -> EpisodeResult:
-    """Run one episode; `belief_factory(instance_geometry)` makes the belief for policies
-    that need one (it is updated here from each measurement, never from the world)."""
-    started = time.perf_counter()
-    graph = graph_view(instance)
-    directions = np.array(instance.directions, copy=True)
-    policy.reset(generator(seed), graph, problem)
-    state = State(visited=[int(instance.start)])
-    covered = instance.covered[instance.start].copy()
-    visible = instance.visible_count
-    norm = float(visible) if visible else 1.0
-    measurements = [measurement(instance, instance.start)]
-    belief = None
-    if policy.needs_belief:
-        if belief_factory is None:
-            raise FairnessError("policy needs a belief but the runner gave no belief factory")
-        belief = belief_factory(instance)
-        belief.update(graph.positions[instance.start], graph.rotations[instance.start], directions,
-                      measurements[0].ranges, measurements[0].hit)
-    cumulative = [int(popcount(covered)) / norm]
-    rewards: list[float] = []
-    while not problem.done(state):
-        feasible = problem.feasible(state)
-        obs = Observation(t=state.t, horizon=problem.horizon, budget=problem.budget,
-                          visited=tuple(state.visited), travel=state.travel, feasible=feasible,
-                          graph=graph, directions=directions, max_range=instance.max_range,
-                          measurements=tuple(measurements), belief=belief)
-        if policy.clairvoyant:
-            action = policy.act(obs, WorldView(instance.covered, covered, visible, state, problem))
-        else:
-            action = policy.act(obs)
+class Episode:
+    """One episode stepped from outside: the observation a policy sees, the world view only
+    a clairvoyant policy may see, and `step(action)`. `run_episode` and the learners'
+    roll-ins both drive this, so there is one episode semantics."""
+
+    def __init__(self, instance: Instance, problem: Problem, with_belief: bool = False, belief_factory=None):
+        self.instance = instance
+        self.problem = problem
+        self.graph = graph_view(instance)
+        self.directions = np.array(instance.directions, copy=True)
+        self.state = State(visited=[int(instance.start)])
+        self.covered = instance.covered[instance.start].copy()
+        self.visible = instance.visible_count
+        self.norm = float(self.visible) if self.visible else 1.0
+        self.measurements = [measurement(instance, instance.start)]
+        self.belief = None
+        if with_belief:
+            if belief_factory is None:
+                raise FairnessError("policy needs a belief but the runner gave no belief factory")
+            self.belief = belief_factory(instance)
+            self._integrate(self.measurements[0])
+        self.cumulative = [int(popcount(self.covered)) / self.norm]
+        self.rewards: list[float] = []
+
+    def _integrate(self, m: Measurement) -> None:
+        self.belief.update(self.graph.positions[m.node], self.graph.rotations[m.node], self.directions,
+                           m.ranges, m.hit)
+
+    @property
+    def done(self) -> bool:
+        return self.problem.done(self.state)
+
+    def observation(self) -> Observation:
+        state = self.state
+        return Observation(t=state.t, horizon=self.problem.horizon, budget=self.problem.budget,
+                           visited=tuple(state.visited), travel=state.travel,
+                           feasible=self.problem.feasible(state), graph=self.graph, directions=self.directions,
+                           max_range=self.instance.max_range, measurements=tuple(self.measurements),
+                           belief=self.belief)
+
+    def world_view(self) -> WorldView:
+        """The true world: for clairvoyant policies and for training labels only."""
+        return WorldView(self.instance.covered, self.covered, self.visible, self.state, self.problem)
+
+    def gains(self, actions: np.ndarray) -> np.ndarray:
+        """Normalised one-step reward of each action (clairvoyant: labels only)."""
+        from .voxels import marginal_gains
+
+        return marginal_gains(self.instance.covered[np.asarray(actions, dtype=np.int64)], self.covered) / self.norm
+
+    def step(self, action: int) -> float:
+        feasible = self.problem.feasible(self.state)
         action = int(action)
         if not (0 <= action < len(feasible)) or not feasible[action]:
-            raise PolicyError(f"policy chose node {action}, which is not feasible at step {state.t}")
-        gain = int(popcount(instance.covered[action] & ~covered))
-        covered |= instance.covered[action]
-        state.travel += float(graph.distances[state.current, action])
-        state.visited.append(action)
-        state.t += 1
-        rewards.append(gain / norm)
-        cumulative.append(int(popcount(covered)) / norm)
-        measurements.append(measurement(instance, action))
-        if belief is not None:
-            belief.update(graph.positions[action], graph.rotations[action], directions,
-                          measurements[-1].ranges, measurements[-1].hit)
-    steps = state.t
+            raise PolicyError(f"policy chose node {action}, which is not feasible at step {self.state.t}")
+        gain = int(popcount(self.instance.covered[action] & ~self.covered))
+        self.covered |= self.instance.covered[action]
+        self.state.travel += float(self.graph.distances[self.state.current, action])
+        self.state.visited.append(action)
+        self.state.t += 1
+        self.rewards.append(gain / self.norm)
+        self.cumulative.append(int(popcount(self.covered)) / self.norm)
+        self.measurements.append(measurement(self.instance, action))
+        if self.belief is not None:
+            self._integrate(self.measurements[-1])
+        return gain / self.norm
+
+    def act(self, policy: Policy) -> int:
+        """Ask `policy` for an action: the world goes only to clairvoyant policies."""
+        obs = self.observation()
+        return policy.act(obs, self.world_view()) if policy.clairvoyant else policy.act(obs)
+
+
+def run_episode(policy: Policy, instance: Instance, problem: Problem, seed: int,
+                belief_factory=None) -> EpisodeResult:
+    """Run one episode; `belief_factory(instance)` makes the belief for policies that need
+    one (it is updated here from each measurement, never from the world)."""
+    started = time.perf_counter()
+    episode = Episode(instance, problem, policy.needs_belief, belief_factory)
+    policy.reset(generator(seed), episode.graph, problem)
+    while not episode.done:
+        episode.step(episode.act(policy))
+    rewards, cumulative = list(episode.rewards), list(episode.cumulative)
     while len(rewards) < problem.horizon:  # ended early: pad so curves align
         rewards.append(0.0)
         cumulative.append(cumulative[-1])
-    return EpisodeResult(state.visited, rewards, cumulative, state.travel, steps,
+    return EpisodeResult(episode.state.visited, rewards, cumulative, episode.state.travel, episode.state.t,
                          time.perf_counter() - started)

@@ -12,6 +12,7 @@ from importlib import metadata
 from pathlib import Path
 
 from .config import ResolvedSuite, stable_hash
+from .errors import FairnessError
 from .instance import CACHE_VERSION, instance_key
 from .report import write_report
 from .seeding import derive_seed
@@ -71,18 +72,50 @@ def worlds(resolved: ResolvedSuite, split: str) -> list[World]:
     return out
 
 
+@dataclass(frozen=True)
+class Training:
+    """One learner to train on one dataset's train split (once; the model is stored)."""
+
+    dataset_index: int
+    policy_index: int
+    key: str
+    seed: int
+    train_worlds: tuple
+
+
+def trainings(resolved: ResolvedSuite) -> dict[tuple[int, int], Training]:
+    """(dataset index, policy index) -> Training, for every learner policy."""
+    from . import registry
+    from .learning import is_learner, model_key
+
+    out = {}
+    train_worlds = worlds(resolved, "train")
+    for p_index, policy in enumerate(resolved.policies):
+        if not is_learner(registry.resolve("policy", policy.id)):
+            continue
+        for d_index, dataset in enumerate(resolved.datasets):
+            mine = tuple(w for w in train_worlds if w.dataset_index == d_index)
+            seed = derive_seed(resolved.suite.seed, "learner", dataset.name, policy.label)
+            key = model_key(dataset, [w.key for w in mine], policy, resolved.suite.belief, seed)
+            out[(d_index, p_index)] = Training(d_index, p_index, key, seed, mine)
+    return out
+
+
 def plan(resolved: ResolvedSuite) -> list[Unit]:
     """Every evaluation episode: dataset x test world x policy."""
     units = []
     root = resolved.suite.seed
+    models = trainings(resolved)
     for world in worlds(resolved, "test"):
         dataset = resolved.datasets[world.dataset_index]
         for p_index, policy in enumerate(resolved.policies):
             policy_hash = stable_hash({"id": policy.id, "params": policy.params})
             episode_seed = derive_seed(root, "episode", world.dataset, world.split, world.index, policy_hash)
+            training = models.get((world.dataset_index, p_index))
             unit_id = stable_hash({"instance": world.key, "problem": dataset.problem.model_dump(mode="json"),
                                    "policy": policy_hash, "seed": episode_seed, "version": EPISODE_VERSION,
-                                   "belief": resolved_belief(resolved)}, length=20)
+                                   "belief": resolved_belief(resolved),
+                                   "model": training.key if training else None}, length=20)
             units.append(Unit(unit_id, world.dataset_index, world.dataset, world.split, world.index, world.seed,
                               world.key, p_index, policy.label, episode_seed))
     return units
@@ -128,12 +161,16 @@ def render(missing: list[World], resolved: ResolvedSuite, executor, cache_dir: P
 
 
 def execute(units: list[Unit], resolved: ResolvedSuite, executor, store: Store, cache_dir: Path,
-            progress=None, broken_worlds=frozenset()):
-    """Run the units, storing each finished episode at once; returns the failures."""
+            progress=None, broken_worlds=frozenset(), models: dict | None = None):
+    """Run the units, storing each finished episode at once; returns the failures.
+    `models` maps (dataset index, policy index) to a trained model's path."""
     failures = []
+    models = models or {}
     belief = getattr(resolved.suite, "belief", None)
-    runnable = [u for u in units if u.instance_key not in broken_worlds]
-    args = [(u, resolved.datasets[u.dataset_index], resolved.policies[u.policy_index], str(cache_dir), belief)
+    runnable = [u for u in units if u.instance_key not in broken_worlds
+                and ((u.dataset_index, u.policy_index) in models or not _needs_model(resolved, u))]
+    args = [(u, resolved.datasets[u.dataset_index], resolved.policies[u.policy_index], str(cache_dir), belief,
+             models.get((u.dataset_index, u.policy_index)))
             for u in sorted(runnable, key=lambda u: (u.instance_key, u.policy_index))]
     for result in executor.run(episode_task, args):
         if isinstance(result, TaskFailure):
@@ -143,6 +180,50 @@ def execute(units: list[Unit], resolved: ResolvedSuite, executor, store: Store, 
         if progress:
             progress()
     return failures
+
+
+def _needs_model(resolved: ResolvedSuite, unit: Unit) -> bool:
+    from . import registry
+    from .learning import is_learner
+
+    return is_learner(registry.resolve("policy", resolved.policies[unit.policy_index].id))
+
+
+def train(todo: list[Unit], resolved: ResolvedSuite, out_dir: Path, cache_dir: Path, say=print):
+    """Train every learner the units need (once per dataset and configuration; stored
+    models are reused). Returns ({(dataset, policy): model path}, failures)."""
+    from . import registry
+    from .learning import TrainSplit, save_model
+    from .tasks import cached_instance
+
+    needed = {(u.dataset_index, u.policy_index) for u in todo}
+    models, failures = {}, []
+    test_keys = {w.key for w in worlds(resolved, "test")}
+    for (d_index, p_index), training in sorted(trainings(resolved).items()):
+        if (d_index, p_index) not in needed:
+            continue
+        path = Path(out_dir) / "models" / f"{training.key}.joblib"
+        if path.exists():
+            models[(d_index, p_index)] = str(path)
+            continue
+        dataset, spec = resolved.datasets[d_index], resolved.policies[p_index]
+        name = f"train {spec.label} on {dataset.name}"
+        try:
+            split = TrainSplit(tuple(cached_instance(dataset, w.seed, w.key, cache_dir) for w in training.train_worlds),
+                               frozenset(test_keys))
+            learner = registry.resolve("policy", spec.id)(**{**spec.params, "random_state": training.seed})
+            say(f"{name}: {len(split)} train worlds")
+            learner.fit(split, dataset.problem, belief_spec=resolved.suite.belief,
+                        progress=lambda message: say(f"  {name}: {message}"))
+            save_model(learner, path)
+            models[(d_index, p_index)] = str(path)
+        except Exception as exc:
+            import traceback
+
+            if isinstance(exc, FairnessError):
+                raise
+            failures.append(TaskFailure(name, f"{type(exc).__name__}: {exc}", traceback.format_exc()))
+    return models, failures
 
 
 def manifest(resolved: ResolvedSuite, units: list[Unit]) -> dict:
@@ -221,6 +302,7 @@ def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = No
     check_writable(results_root)
     check_writable(cache_dir)
     store = Store(out_dir, resolved.suite.name)
+    stored_before = store.count()
     outcome = RunOutcome()
     try:
         units = plan(resolved)
@@ -228,6 +310,11 @@ def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = No
         outcome.planned, outcome.skipped = len(units), len(units) - len(todo)
         if todo:
             missing = missing_worlds(todo, cache_dir)
+            needed = {(u.dataset_index, u.policy_index) for u in todo}
+            for key, training in trainings(resolved).items():
+                if key in needed and not (out_dir / "models" / f"{training.key}.joblib").exists():
+                    missing += [w for w in training.train_worlds if w not in missing
+                                and not (cache_dir / w.key / "meta.json").exists()]
             with make_executor(resolved.suite.executor, workers, resolved.suite.plugins) as executor:
                 with progress_bar(console) as bar:
                     broken = {}
@@ -236,10 +323,13 @@ def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = No
                         broken = render(missing, resolved, executor, cache_dir, tick)
                         outcome.rendered = len(missing) - len(broken)
                         outcome.failures += list(broken.values())
+                    say = (lambda message: console.print(message)) if console is not None else (lambda message: None)
+                    models, train_failures = train(todo, resolved, out_dir, cache_dir, say)
+                    outcome.failures += train_failures
                     tick = bar.task("episodes", len(todo))
-                    failed = execute(todo, resolved, executor, store, cache_dir, tick, frozenset(broken))
+                    failed = execute(todo, resolved, executor, store, cache_dir, tick, frozenset(broken), models)
                     outcome.failures += failed
-                    outcome.stored = sum(1 for u in todo if u.instance_key not in broken) - len(failed)
+                    outcome.stored = store.count() - stored_before
         outcome.records = report(resolved, units, store, out_dir, cache_dir)
     finally:
         store.close()

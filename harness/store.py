@@ -91,6 +91,9 @@ class Store:
             meta = {"format": str(FORMAT_VERSION), "suite": suite_name}
         self.suite_name = meta.get("suite", suite_name)
 
+    def count(self) -> int:
+        return int(self.db.execute("SELECT COUNT(*) FROM episodes").fetchone()[0])
+
     def done_ids(self) -> set[str]:
         return {row[0] for row in self.db.execute("SELECT unit_id FROM episodes")}
 

@@ -79,10 +79,17 @@ def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, be
     }
 
 
+_MODELS: dict[str, object] = {}
+
+
 def make_policy(policy_spec, model_path: str | None = None):
-    policy_cls = registry.resolve("policy", policy_spec.id)
+    """A fresh policy from its spec, or the trained policy stored at `model_path`."""
     if model_path is not None:
+        import copy
+
         import joblib
 
-        return joblib.load(model_path)
-    return policy_cls(**policy_spec.params)
+        if model_path not in _MODELS:
+            _MODELS[model_path] = joblib.load(model_path)
+        return copy.copy(_MODELS[model_path])
+    return registry.resolve("policy", policy_spec.id)(**policy_spec.params)

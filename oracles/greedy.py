@@ -16,3 +16,9 @@ class GreedyOracle(Policy):
         gains = marginal_gains(world.node_bits, world.covered).astype(np.float64)
         gains[~obs.feasible] = -1.0
         return int(np.argmax(gains))
+
+    @staticmethod
+    def q_values(world: WorldView, actions: np.ndarray) -> np.ndarray:
+        """The clairvoyant one-step reward of each action, normalised by F(V, phi)."""
+        gains = marginal_gains(world.node_bits[np.asarray(actions, dtype=np.int64)], world.covered)
+        return gains / max(world.visible_count, 1)

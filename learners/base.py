@@ -1,0 +1,122 @@
+"""Common machinery of the imitation learners (estimator contract: parameters in
+`__init__`, `fit(train, problem, oracle) -> self`, fitted state ending in `_`)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from harness.episode import Episode, run_episode
+from harness.features import feature_matrix
+from harness.problem import Problem
+from harness.registry import load_entry_point
+from harness.seeding import derive_seed, generator
+
+from .policy import LearnedPolicy
+
+DEFAULT_REGRESSOR = "sklearn.ensemble:RandomForestRegressor"
+DEFAULT_REGRESSOR_PARAMS = {"n_estimators": 40, "min_samples_leaf": 5, "max_features": 0.33}
+
+
+class LearnerParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    iterations: int = Field(5, ge=1, le=500, description="N: iterations of Alg. 2 (Agg learners)")
+    rollins: int = Field(20, ge=1, le=100_000, description="m: roll-ins per iteration (per time step for FT)")
+    alpha: float = Field(0.5, ge=0.0, le=1.0, description="mixture schedule beta_i = (1 - alpha)^(i - 1)")
+    q_actions: int = Field(8, ge=1, le=100_000, description="k: actions labelled per state by reward-to-go")
+    validation_fraction: float = Field(0.25, ge=0.0, lt=1.0)
+    regressor: str = Field(DEFAULT_REGRESSOR, description="'module:Class' of a scikit-learn regressor")
+    regressor_params: dict = Field(default_factory=lambda: dict(DEFAULT_REGRESSOR_PARAMS))
+    random_state: int | None = Field(None, ge=0)
+
+
+def split_train(train, fraction: float):
+    """(fit part, validation part). With one world, both are that world."""
+    n = len(train)
+    if n == 1 or fraction == 0.0:
+        return list(train), list(train)
+    n_val = min(n - 1, max(1, int(round(fraction * n))))
+    return list(train)[: n - n_val], list(train)[n - n_val:]
+
+
+class ImitationLearner:
+    """Base class; subclasses set `target` ("reward" or "qval") and implement `_fit`."""
+
+    is_learner = True
+    Params = LearnerParams
+    target = "reward"
+    stationary = True
+
+    def __init__(self, **params):
+        self.params = self.Params(**params)
+
+    # -- pieces ---------------------------------------------------------------------
+    def default_oracle(self):
+        if self.target == "reward":
+            from oracles.greedy import GreedyOracle
+
+            return GreedyOracle()
+        from oracles.gcb import GCBOracle
+
+        return GCBOracle()
+
+    def make_regressor(self, seed: int):
+        cls = load_entry_point(self.params.regressor, "regressor")
+        kwargs = dict(self.params.regressor_params)
+        try:
+            return cls(**kwargs, random_state=seed % (2**32))
+        except TypeError:
+            return cls(**kwargs)
+
+    def rollin(self, instance, problem: Problem, steps: int, policy, rng) -> Episode | None:
+        """Run `policy` for `steps` steps from the start; None if the episode ended first."""
+        episode = Episode(instance, problem, True, self._belief_factory)
+        if steps:
+            policy.reset(rng, episode.graph, problem)
+        for _ in range(steps):
+            if episode.done:
+                return None
+            episode.step(episode.act(policy))
+        return None if episode.done else episode
+
+    def label(self, episode: Episode, oracle, rng):
+        """Features and oracle labels at the episode's state: every feasible action for the
+        one-step reward, a random subset of `q_actions` for the reward-to-go."""
+        candidates, features = feature_matrix(episode.observation())
+        if self.target == "qval" and len(candidates) > self.params.q_actions:
+            subset = np.sort(rng.choice(len(candidates), self.params.q_actions, replace=False))
+            candidates, features = candidates[subset], features[subset]
+        return features, oracle.q_values(episode.world_view(), candidates)
+
+    def validate(self, policy, worlds, problem_spec) -> float:
+        scores = []
+        for index, instance in enumerate(worlds):
+            problem = Problem(problem_spec, instance.distances)
+            result = run_episode(policy, instance, problem, derive_seed(self._seed, "validate", index),
+                                 self._belief_factory)
+            scores.append(result.final_reward)
+        return float(np.mean(scores))
+
+    # -- estimator contract -----------------------------------------------------------
+    def fit(self, train, problem, oracle=None, belief_spec=None, progress=None):
+        """Train on the `TrainSplit` `train` for the problem spec `problem`; returns self."""
+        from harness.belief import belief_factory
+
+        self._seed = self.params.random_state if self.params.random_state is not None else 0
+        self._belief_factory = belief_factory(belief_spec)
+        self._progress = progress or (lambda message: None)
+        oracle = oracle or self.default_oracle()
+        started = time.perf_counter()
+        self._fit(train, problem, oracle, generator(derive_seed(self._seed, "fit")))
+        self.fit_seconds_ = time.perf_counter() - started
+        return self
+
+    def _fit(self, train, problem, oracle, rng):
+        raise NotImplementedError
+
+    def _fit_regressor(self, features: list, labels: list, seed: int):
+        regressor = self.make_regressor(seed)
+        regressor.fit(np.vstack(features), np.concatenate(labels))
+        return regressor
