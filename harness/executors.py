@@ -22,14 +22,20 @@ class LocalExecutor:
 
     def __enter__(self):
         if self.workers > 1:
+            threads = max(1, default_workers() // self.workers)
             self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
-                                             initializer=prepare_worker, initargs=(self.plugins,))
+                                             initializer=prepare_worker, initargs=(self.plugins, threads))
         else:
-            prepare_worker(self.plugins)
+            from . import registry
+
+            registry.import_plugins(self.plugins)
         return self
 
     def __exit__(self, exc_type, exc, tb):
         if self._pool is not None:
+            if exc_type is not None:  # interrupted or failed: stop the workers now
+                for process in list((self._pool._processes or {}).values()):
+                    process.terminate()
             self._pool.shutdown(wait=exc_type is None, cancel_futures=True)
             self._pool = None
 

@@ -25,9 +25,21 @@ class TaskFailure:
     detail: str
 
 
-def prepare_worker(plugins: list[str]) -> None:
-    """Worker initialiser: import the suite's plug-in modules so their ids resolve."""
+def prepare_worker(plugins: list[str], threads: int | None = None) -> None:
+    """Worker initialiser: import the suite's plug-in modules so their ids resolve; give
+    the compiled kernels `threads` threads (so workers x threads fits the cores); leave
+    Ctrl-C to the main process."""
+    import signal
+
     registry.import_plugins(plugins)
+    if threads is not None:
+        import numba
+
+        numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread (a Dask worker thread): nothing to do
+        pass
 
 
 def cached_instance(dataset: ResolvedDataset, seed: int, key: str, cache_dir: Path) -> Instance:

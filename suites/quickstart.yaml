@@ -1,5 +1,6 @@
 # Quickstart: three small datasets, both hidden problem kinds; floor baselines (random,
-# lawnmower), three information-gain heuristics and the clairvoyant greedy oracle.
+# lawnmower), three information-gain heuristics, a learner (reward_agg, few iterations)
+# and the clairvoyant greedy oracle.
 name: quickstart
 seed: 7
 problem: {kind: hidden_unc, T: 10}
@@ -28,6 +29,8 @@ policies:
   - id: average_entropy
   - id: rear_side_voxel
   - id: occlusion_aware
+  - id: reward_agg             # trained on each dataset's train split (3 worlds), stored
+    params: {iterations: 2, rollins: 8}
   - id: oracle_greedy
 report:
   snapshots: [1, 2, 5, 10]   # steps shown in snapshots_<dataset>.png (clamped to each T)

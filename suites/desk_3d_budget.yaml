@@ -1,0 +1,24 @@
+# The paper's 3D office desk at small scale: hidden_con with a travel budget, a dome of
+# 50 camera poses, T = 10. Learned policies against the motion-penalised heuristics.
+name: desk_3d_budget
+seed: 5
+problem: {kind: hidden_con, T: 10, budget: 5.0}
+datasets:
+  - name: office_desk_3d
+    world: office_desk
+    params: {min_objects: 5, max_objects: 12}
+    pose_graph: {kind: dome, n: 50, radius: 1.3, elevation: [15, 70]}
+    train: 12
+    test: 12
+policies:
+  - id: random
+  - id: average_entropy
+  - id: occlusion_aware
+  - id: unobserved_voxel
+  - id: rear_side_voxel
+  - id: rear_side_entropy
+  - id: reward_agg
+    params: {iterations: 5, rollins: 20}
+  - id: qval_agg
+    params: {iterations: 5, rollins: 20, q_actions: 8}
+  - id: oracle_gcb

@@ -1,0 +1,25 @@
+# The paper's dataset 1 at small scale: 2D parallel lines, hidden_unc, uniform nodes with
+# random headings and a 180-degree laser. Learned policies against the heuristics.
+name: lines_2d
+seed: 11
+problem: {kind: hidden_unc, T: 15}
+datasets:
+  - name: parallel_lines_2d
+    world: parallel_lines
+    dimension: 2
+    pose_graph: {kind: uniform, n: 100, look: random, lo: [-4.5, -4.5, 0.5], hi: [4.5, 4.5, 0.5]}
+    train: 16
+    test: 16
+policies:
+  - id: random
+  - id: lawnmower
+  - id: average_entropy
+  - id: occlusion_aware
+  - id: unobserved_voxel
+  - id: rear_side_voxel
+  - id: rear_side_entropy
+  - id: reward_agg
+    params: {iterations: 6, rollins: 30}
+  - id: qval_agg
+    params: {iterations: 6, rollins: 30, q_actions: 10}
+  - id: oracle_greedy

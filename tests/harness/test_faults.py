@@ -1,0 +1,82 @@
+"""Faults: a run killed with SIGKILL at random moments, then resumed, ends with exactly
+the table of an uninterrupted run; Ctrl-C stops cleanly; the store is never corrupt."""
+
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from tests.conftest import ROOT, TINY_SUITE
+
+FAULT_SUITE = TINY_SUITE.replace("    test: 3\n", "    test: 6\n").replace(
+    "  - id: oracle_greedy\n", "  - id: oracle_greedy\n  - id: rear_side_voxel\n  - id: average_entropy\n")
+
+
+def start(suite, results, cache):
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.Popen([sys.executable, "-m", "harness", "run", str(suite), "--results", str(results),
+                             "--cache", str(cache), "--workers", "2", "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, cwd=ROOT,
+                            start_new_session=True)
+
+
+def integrity(db_path):
+    db = sqlite3.connect(db_path)
+    try:
+        assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+        return db.execute("SELECT COUNT(*) FROM episodes").fetchone()[0]
+    finally:
+        db.close()
+
+
+@pytest.mark.slow
+def test_kill_and_resume_gives_the_uninterrupted_table(write_suite, tmp_path):
+    suite = write_suite(FAULT_SUITE)
+    reference = start(suite, tmp_path / "ref", tmp_path / "ref_cache")
+    assert reference.wait(timeout=300) == 0
+    expected = (tmp_path / "ref" / "tiny" / "table.csv").read_bytes()
+    total = integrity(tmp_path / "ref" / "tiny" / "episodes.sqlite")
+
+    rng = np.random.default_rng(20261214)  # the kill moments, reproducible
+    counts = []
+    for delay in rng.uniform(1.0, 7.0, size=4):
+        run = start(suite, tmp_path / "killed", tmp_path / "killed_cache")
+        time.sleep(delay)
+        os.killpg(run.pid, signal.SIGKILL)  # the run and its workers, without warning
+        run.wait(timeout=60)
+        db = tmp_path / "killed" / "tiny" / "episodes.sqlite"
+        if db.exists():
+            counts.append(integrity(db))
+    assert counts == sorted(counts)  # finished episodes are never lost
+    final = start(suite, tmp_path / "killed", tmp_path / "killed_cache")
+    out, err = final.communicate(timeout=300)
+    assert final.returncode == 0, err.decode()
+    assert (tmp_path / "killed" / "tiny" / "table.csv").read_bytes() == expected
+    assert integrity(tmp_path / "killed" / "tiny" / "episodes.sqlite") == total
+    stored_before = counts[-1] if counts else 0
+    assert f"{total - stored_before} run now" in out.decode()
+
+
+@pytest.mark.slow
+def test_ctrl_c_stops_cleanly_and_resumes(write_suite, tmp_path):
+    suite = write_suite(FAULT_SUITE)
+    run = start(suite, tmp_path / "r", tmp_path / "cache")
+    time.sleep(5.0)
+    os.killpg(run.pid, signal.SIGINT)
+    out, err = run.communicate(timeout=60)
+    text = err.decode()
+    if run.returncode == 0:  # finished before the signal arrived: nothing to check
+        pytest.skip("the run finished before Ctrl-C")
+    assert run.returncode == 130, text
+    assert "Traceback" not in text
+    assert "interrupted" in text
+    db = tmp_path / "r" / "tiny" / "episodes.sqlite"
+    if db.exists():
+        integrity(db)
+    again = start(suite, tmp_path / "r", tmp_path / "cache")
+    assert again.wait(timeout=300) == 0

@@ -1,0 +1,140 @@
+"""The imitation learners: estimator contract, FT trains T regressors, the Agg mixture
+follows its schedule, validation picks the best iteration, and no test world reaches
+training code."""
+
+import numpy as np
+import pytest
+
+from harness.config import DatasetSpec, PoseGraphSpec, ProblemSpec, resolve_dataset
+from harness.errors import FairnessError
+from harness.instance import render_instance
+from harness.learning import TrainSplit
+from learners.aggrevate import QvalAgg, RewardAgg
+from learners.forward_training import QvalFT, RewardFT
+from learners.policy import LearnedPolicy
+
+SMALL_RF = {"n_estimators": 5, "min_samples_leaf": 3}
+
+
+@pytest.fixture(scope="module")
+def worlds():
+    ds = resolve_dataset(DatasetSpec(name="x", world="parallel_lines", dimension=2, test=1,
+                                     pose_graph=PoseGraphSpec(kind="uniform", n=25, look="random",
+                                                              lo=(-4.5, -4.5, 0.5), hi=(4.5, 4.5, 0.5)),
+                                     sensor={"kind": "planar_laser", "n_rays": 61}), None)
+    return [render_instance(ds, seed) for seed in range(4)]
+
+
+def split(worlds):
+    return TrainSplit(tuple(worlds), frozenset())
+
+
+def test_contract_init_only_stores_and_fit_returns_self(worlds):
+    learner = RewardAgg(iterations=2, rollins=3, regressor_params=SMALL_RF, random_state=0)
+    assert not [a for a in vars(learner) if a.endswith("_")]
+    assert learner.fit(split(worlds), ProblemSpec(T=4)) is learner
+    assert isinstance(learner.policy_, LearnedPolicy) and learner.policy_.stationary
+
+
+def test_forward_training_trains_exactly_T_regressors(worlds):
+    for cls in (RewardFT, QvalFT):
+        learner = cls(rollins=2, q_actions=4, regressor_params=SMALL_RF, random_state=1)
+        learner.fit(split(worlds), ProblemSpec(T=5))
+        assert len(learner.regressors_) == 5 and len(learner.policy_.regressors) == 5
+        assert not learner.policy_.stationary
+        assert len({id(r) for r in learner.regressors_}) == 5
+
+
+def test_mixture_follows_schedule_and_is_seeded(worlds):
+    learner = RewardAgg(iterations=4, rollins=150, alpha=0.4, regressor_params=SMALL_RF, random_state=3)
+    assert [learner.beta(i) for i in (1, 2, 3)] == pytest.approx([1.0, 0.6, 0.36])
+    learner.fit(split(worlds[:2]), ProblemSpec(T=2))
+    for record in learner.history_:
+        share = np.mean(record["oracle_rollins"])
+        assert abs(share - record["beta"]) < 0.12, record["iteration"]
+    assert all(learner.history_[0]["oracle_rollins"])  # beta_1 = 1: the oracle only
+    again = RewardAgg(iterations=4, rollins=150, alpha=0.4, regressor_params=SMALL_RF, random_state=3)
+    again.fit(split(worlds[:2]), ProblemSpec(T=2))
+    assert [h["oracle_rollins"] for h in again.history_] == [h["oracle_rollins"] for h in learner.history_]
+    other = RewardAgg(iterations=4, rollins=150, alpha=0.4, regressor_params=SMALL_RF, random_state=4)
+    other.fit(split(worlds[:2]), ProblemSpec(T=2))
+    assert [h["oracle_rollins"] for h in other.history_] != [h["oracle_rollins"] for h in learner.history_]
+
+
+def test_validation_picks_the_best_iteration(worlds):
+    problem = ProblemSpec(kind="hidden_con", T=4, budget=15.0)
+    learner = QvalAgg(iterations=4, rollins=4, q_actions=5, regressor_params=SMALL_RF, random_state=2)
+    learner.fit(split(worlds), problem)
+    scores = [h["validation"] for h in learner.history_]
+    assert learner.best_iteration_ == int(np.argmax(scores)) + 1
+    assert learner.policy_ is learner.policies_[learner.best_iteration_ - 1]
+    # the selected policy really scores what the history says on the validation world
+    assert learner.validate(learner.policy_, worlds[3:], problem) == pytest.approx(max(scores))
+
+
+def test_train_split_refuses_test_worlds(worlds):
+    with pytest.raises(FairnessError, match="test instances"):
+        TrainSplit(tuple(worlds), frozenset({worlds[2].key}))
+    with pytest.raises(FairnessError):
+        TrainSplit((), frozenset())
+
+
+def test_runner_gives_training_only_train_worlds(write_suite, tmp_path, monkeypatch):
+    """A learner plug-in that records what `fit` receives: only the train split's keys."""
+    (tmp_path / "spy_learner.py").write_text(
+        "import json, os\n"
+        "from harness import registry\n"
+        "from learners.aggrevate import RewardAgg\n"
+        "class Spy(RewardAgg):\n"
+        "    def fit(self, train, problem, oracle=None, belief_spec=None, progress=None):\n"
+        "        with open(os.environ['SPY_OUT'], 'a') as f:\n"
+        "            f.write(json.dumps([i.key for i in train]) + '\\n')\n"
+        "        return super().fit(train, problem, oracle, belief_spec, progress)\n"
+        "registry.register('policy', 'spy_learner', 'spy_learner:Spy', 'records its train keys')\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setenv("SPY_OUT", str(tmp_path / "keys.jsonl"))
+    import json
+
+    from harness import runner
+    from harness.config import load_suite
+
+    suite = write_suite("""
+        name: spy
+        seed: 2
+        problem: {kind: hidden_unc, T: 3}
+        datasets:
+          - name: lines
+            world: parallel_lines
+            dimension: 2
+            pose_graph: {kind: uniform, n: 15, look: random, lo: [-4, -4, 0.5], hi: [4, 4, 0.5]}
+            sensor: {kind: planar_laser, n_rays: 31}
+            train: 3
+            test: 2
+        policies:
+          - id: spy_learner
+            params: {iterations: 1, rollins: 2, regressor_params: {n_estimators: 3}}
+        plugins: [spy_learner]
+    """)
+    resolved = load_suite(suite)
+    outcome = runner.run(resolved, tmp_path / "r", workers=1)
+    assert not outcome.failures and outcome.stored == 2
+    seen = [json.loads(line) for line in (tmp_path / "keys.jsonl").read_text().splitlines()]
+    train_keys = {w.key for w in runner.worlds(resolved, "train")}
+    test_keys = {w.key for w in runner.worlds(resolved, "test")}
+    assert len(seen) == 1 and set(seen[0]) == train_keys and not set(seen[0]) & test_keys
+    # the model is stored and reused: a second run trains nothing
+    (tmp_path / "keys.jsonl").unlink()
+    runner.run(resolved, tmp_path / "r2", cache_dir=tmp_path / "r" / ".cache" / "instances", workers=1)
+    assert (tmp_path / "keys.jsonl").exists()  # new results folder: trains again
+    (tmp_path / "keys.jsonl").unlink()
+    store_dir = tmp_path / "r" / "spy"
+    for row in list((store_dir / "models").glob("*.joblib")):
+        assert row.stat().st_size > 0
+    import sqlite3
+
+    db = sqlite3.connect(store_dir / "episodes.sqlite")
+    db.execute("DELETE FROM episodes")
+    db.commit()
+    db.close()
+    runner.run(resolved, tmp_path / "r", workers=1)  # episodes re-run, model reused
+    assert not (tmp_path / "keys.jsonl").exists()
