@@ -31,11 +31,10 @@ def renders_per_second(world: str, seeds=range(3)) -> tuple[float, float]:
     for seed in seeds:
         scene = make_scene(dataset, seed)
         graph = make_pose_graph(dataset.pose_graph, scene, seed)
-        with scene.bullet() as bscene:
-            sensor.render(bscene, graph.positions[:1], graph.rotations[:1])  # warm up
-            start = time.perf_counter()
-            sensor.render(bscene, graph.positions, graph.rotations)
-            render_time += time.perf_counter() - start
+        sensor.render(scene, graph.positions[:1], graph.rotations[:1])  # warm up
+        start = time.perf_counter()
+        sensor.render(scene, graph.positions, graph.rotations)  # includes loading the scene
+        render_time += time.perf_counter() - start
         nodes += graph.n
         start = time.perf_counter()
         render_instance(dataset, seed)

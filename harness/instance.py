@@ -18,9 +18,10 @@ from . import posegraph as pg
 from . import registry
 from .config import ResolvedDataset, stable_hash
 from .seeding import derive_seed, generator
-from .voxels import Grid, pack_bits, popcount, surface_voxels
+from .voxels import Grid, hit_points_inset, pack_bits, popcount, surface_voxels
 
-CACHE_VERSION = 1
+CACHE_VERSION = 2
+POSE_CLEARANCE = 0.1  # metres: uniform poses keep this far from every body
 HIT_NONE, HIT_CLUTTER, HIT_TARGET = -1, 0, 1
 _ARRAYS = ("positions", "rotations", "directions", "ranges", "hit_kind", "surface", "covered")
 
@@ -105,7 +106,8 @@ def make_pose_graph(spec, scene, seed: int) -> pg.PoseGraph:
         radius = spec.radius or 0.6 * float(np.linalg.norm(np.subtract(scene.workspace_hi, scene.workspace_lo)))
         graph = pg.dome(focus, radius, spec.n, spec.elevation)
     elif spec.kind == "uniform":
-        graph = pg.uniform(rng, spec.n, lo, hi, spec.look, focus, planar)
+        graph = pg.uniform(rng, spec.n, lo, hi, spec.look, focus, planar,
+                           blocked=lambda points: scene.inside_any(points, margin=POSE_CLEARANCE))
     else:
         graph = pg.grid(rng, spec.counts, lo, hi, spec.look, focus, planar)
     return pg.PoseGraph(graph.positions, graph.rotations, spec.start)
@@ -114,7 +116,6 @@ def make_pose_graph(spec, scene, seed: int) -> pg.PoseGraph:
 def make_sensor(sensor_spec: dict):
     params = dict(sensor_spec)
     kind = params.pop("kind")
-    params.pop("backend", None)
     return registry.resolve("sensor", kind)(**params)
 
 
@@ -126,16 +127,16 @@ def render_instance(dataset: ResolvedDataset, seed: int, graph: pg.PoseGraph | N
     sensor = make_sensor(dataset.sensor)
     grid = Grid.for_scene(scene, dataset.voxel_size)
     surface = surface_voxels([b.mesh() for b in scene.targets], grid)
-    with scene.bullet() as bullet_scene:
-        ranges, hit_ids = sensor.render(bullet_scene, graph.positions, graph.rotations)
-        target_ids = bullet_scene.target_ids
-    hit_kind = np.where(hit_ids < 0, HIT_NONE, np.where(np.isin(hit_ids, target_ids), HIT_TARGET, HIT_CLUTTER))
+    ranges, hit_body = sensor.render(scene, graph.positions, graph.rotations)
+    is_target = np.array([b.is_target for b in scene.bodies] + [False])  # index -1: no body
+    hit_kind = np.where(hit_body < 0, HIT_NONE, np.where(is_target[hit_body], HIT_TARGET, HIT_CLUTTER))
     hit_kind = hit_kind.astype(np.int8)
     covered_mask = np.zeros((graph.n, len(surface)), bool)
     hits_total = hits_in_surface = 0
     for node in range(graph.n):
         rays = hit_kind[node] == HIT_TARGET
-        points = graph.positions[node] + (sensor.directions[rays] @ graph.rotations[node].T) * ranges[node][rays, None]
+        points = hit_points_inset(graph.positions[node], sensor.directions[rays] @ graph.rotations[node].T,
+                                  ranges[node][rays].astype(np.float64))
         linear = grid.index(points)
         if len(surface):
             slot = np.clip(np.searchsorted(surface, linear), 0, len(surface) - 1)

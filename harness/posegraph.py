@@ -84,10 +84,20 @@ def _orient(positions, rng, look: str, target, planar: bool) -> np.ndarray:
 
 
 def uniform(rng: np.random.Generator, n: int, lo, hi, look: str = "centre", target=None,
-            planar: bool = False) -> PoseGraph:
-    """`n` positions uniform in the box `[lo, hi]`, oriented toward `target` or at random."""
+            planar: bool = False, blocked=None) -> PoseGraph:
+    """`n` positions uniform in the box `[lo, hi]`, oriented toward `target` or at random.
+    `blocked(points) -> bool mask` rejects positions (inside bodies); they are redrawn."""
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-    positions = rng.uniform(lo, hi, size=(n, 3))
+    positions = np.zeros((0, 3))
+    for _ in range(100):
+        draw = rng.uniform(lo, hi, size=(n, 3))
+        if blocked is not None:
+            draw = draw[~blocked(draw)]
+        positions = np.concatenate([positions, draw])[:n]
+        if len(positions) == n:
+            break
+    else:
+        raise ValueError(f"could not place {n} poses outside the bodies in the region {lo} .. {hi}")
     target = (lo + hi) / 2 if target is None else target
     return PoseGraph(positions, _orient(positions, rng, look, target, planar), 0)
 

@@ -48,6 +48,19 @@ class Body:
         mesh.apply_transform(transform)
         return mesh
 
+    def contains(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
+        """(m,) bool: points (m, 3) inside the body grown by `margin` metres."""
+        local = np.asarray(points, float) - np.asarray(self.position)
+        c, s = np.cos(-self.yaw), np.sin(-self.yaw)
+        x, y = c * local[:, 0] - s * local[:, 1], s * local[:, 0] + c * local[:, 1]
+        z = local[:, 2]
+        if self.shape == "box":
+            hx, hy, hz = (np.asarray(self.size) / 2) + margin
+            return (np.abs(x) <= hx) & (np.abs(y) <= hy) & (np.abs(z) <= hz)
+        if self.shape == "cylinder":
+            return (np.hypot(x, y) <= self.size[0] + margin) & (np.abs(z) <= self.size[1] / 2 + margin)
+        return np.sqrt(x * x + y * y + z * z) <= self.size[0] + margin
+
     def footprint_prism(self, height: float) -> "Body":
         """The body extruded in z from the ground to `height` (for 2D worlds)."""
         if self.shape == "box":
@@ -102,6 +115,13 @@ class Scene:
         text = json.dumps(self.to_json(), sort_keys=True, default=float)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
+    def inside_any(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
+        """(m,) bool: points inside some body (grown by `margin`)."""
+        inside = np.zeros(len(points), bool)
+        for body in self.bodies:
+            inside |= body.contains(points, margin)
+        return inside
+
     def meshes(self) -> list:
         return [b.mesh() for b in self.bodies]
 
@@ -129,9 +149,14 @@ class BulletScene:
             )
             collision = self.client.createCollisionShape(p.GEOM_MESH, vertices=vertices, indices=indices)
             self.body_ids.append(self.client.createMultiBody(0, collision, visual))
-        self.target_ids = np.array(
-            [uid for uid, b in zip(self.body_ids, scene.bodies) if b.is_target], dtype=np.int64
-        )
+        self._index_of_uid = np.full(max(self.body_ids, default=-1) + 2, -1, np.int64)
+        self._index_of_uid[self.body_ids] = np.arange(len(self.body_ids))
+
+    def body_index(self, uids: np.ndarray) -> np.ndarray:
+        """Index into `scene.bodies` of each PyBullet unique id (-1 for none)."""
+        uids = np.asarray(uids, np.int64)
+        valid = (uids >= 0) & (uids < len(self._index_of_uid))
+        return np.where(valid, self._index_of_uid[np.where(valid, uids, 0)], -1)
 
     def close(self) -> None:
         try:

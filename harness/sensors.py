@@ -5,12 +5,45 @@ and the PyBullet id of the body hit (-1 for none)."""
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from .bullet import pybullet
 
 MAX_RAYS_PER_BATCH = 16_383  # rayTestBatch limit (DESIGN §9)
+Backend = Literal["pybullet", "open3d"]
+
+
+def cast_open3d(scene, origins: np.ndarray, directions: np.ndarray):
+    """Distance along each unit ray to the first surface (inf: none) and the index of the
+    body hit (-1: none), with Open3D's RaycastingScene (Embree), all rays in one call."""
+    import open3d as o3d
+
+    raycaster = o3d.t.geometry.RaycastingScene()
+    body_of_geometry = {}
+    for index, body in enumerate(scene.bodies):
+        mesh = body.mesh()
+        geometry = raycaster.add_triangles(o3d.core.Tensor(np.asarray(mesh.vertices, np.float32)),
+                                           o3d.core.Tensor(np.asarray(mesh.faces, np.uint32)))
+        body_of_geometry[int(geometry)] = index
+    rays = o3d.core.Tensor(np.hstack([origins, directions]).astype(np.float32))
+    answer = raycaster.cast_rays(rays)
+    distance = answer["t_hit"].numpy().astype(np.float64)
+    geometry_ids = answer["geometry_ids"].numpy().astype(np.int64)
+    lookup = np.full(max(body_of_geometry) + 2 if body_of_geometry else 1, -1, np.int64)
+    for geometry, index in body_of_geometry.items():
+        lookup[geometry] = index
+    hit = np.isfinite(distance)
+    body = np.where(hit, lookup[np.clip(geometry_ids, 0, len(lookup) - 1)], -1)
+    return np.where(hit, distance, np.inf), body
+
+
+def _world_rays(directions, positions, rotations):
+    world = np.einsum("nij,rj->nri", np.asarray(rotations, float), directions)
+    origins = np.repeat(np.asarray(positions, float)[:, None, :], len(directions), 1)
+    return origins.reshape(-1, 3), world.reshape(-1, 3)
 
 
 class DepthCameraParams(BaseModel):
@@ -20,6 +53,7 @@ class DepthCameraParams(BaseModel):
     fov: float = Field(60.0, gt=1.0, lt=170.0, description="vertical field of view, degrees")
     near: float = Field(0.05, gt=0.0)
     far: float = Field(4.0, gt=0.0, le=1000.0)
+    backend: Backend = Field("pybullet", description="pybullet (TinyRenderer) or open3d (ray casting)")
 
 
 class DepthCamera:
@@ -58,13 +92,21 @@ class DepthCamera:
         world_to_camera[:3, 3] = -rotation.T @ position
         return world_to_camera.reshape(-1, order="F").tolist()
 
-    def render(self, bullet_scene, positions, rotations):
-        """Ranges (n, R) float32 and hit body ids (n, R) int32 for n poses."""
+    def render(self, scene, positions, rotations):
+        """Ranges (n, R) float32 (max range: no return) and the index of the body hit
+        (n, R) int32 (-1: none) for n poses of the `Scene`."""
+        if self.params.backend == "open3d":
+            return self._render_open3d(scene, positions, rotations)
+        with scene.bullet() as bullet_scene:
+            return self._render_pybullet(bullet_scene, positions, rotations)
+
+    def _render_pybullet(self, bullet_scene, positions, rotations):
         p = pybullet()
         prm = self.params
         client = bullet_scene.client
         if self._projection is None:
             self._projection = client.computeProjectionMatrixFOV(prm.fov, prm.width / prm.height, prm.near, prm.far)
+        body_index = bullet_scene.body_index
         ranges = np.empty((len(positions), self.n_rays), np.float32)
         hits = np.empty((len(positions), self.n_rays), np.int32)
         for k, (position, rotation) in enumerate(zip(positions, rotations)):
@@ -77,8 +119,18 @@ class DepthCamera:
             depth = prm.far * prm.near / (prm.far - (prm.far - prm.near) * zbuffer)
             hit = (segmentation >= 0) & (zbuffer < 1.0)
             ranges[k] = np.where(hit, depth * self._axis_norm, self.max_range)
-            hits[k] = np.where(hit, segmentation & ((1 << 24) - 1), -1)
+            hits[k] = np.where(hit, body_index(segmentation & ((1 << 24) - 1)), -1)
         return ranges, hits
+
+    def _render_open3d(self, scene, positions, rotations):
+        prm = self.params
+        origins, directions = _world_rays(self.directions, positions, rotations)
+        distance, body = cast_open3d(scene, origins, directions)
+        depth = distance / np.tile(self._axis_norm, len(positions))
+        hit = (body >= 0) & (depth >= prm.near) & (depth < prm.far)  # the camera's clipping planes
+        shape = (len(positions), self.n_rays)
+        ranges = np.where(hit, distance, self.max_range).reshape(shape).astype(np.float32)
+        return ranges, np.where(hit, body, -1).reshape(shape).astype(np.int32)
 
     def depth_image(self, ranges: np.ndarray) -> np.ndarray:
         """Metric depth along the camera axis (h, w) from one node's ranges."""
@@ -90,6 +142,7 @@ class PlanarLaserParams(BaseModel):
     n_rays: int = Field(181, ge=2, le=100_000)
     fov: float = Field(180.0, gt=0.0, le=360.0, description="degrees")
     max_range: float = Field(6.0, gt=0.0, le=1000.0)
+    backend: Backend = Field("pybullet", description="pybullet (rayTestBatch) or open3d (ray casting)")
 
 
 class PlanarLaser:
@@ -113,15 +166,21 @@ class PlanarLaser:
     def n_rays(self) -> int:
         return len(self.directions)
 
-    def render(self, bullet_scene, positions, rotations):
-        positions = np.asarray(positions, float)
-        world_dirs = np.einsum("nij,rj->nri", rotations, self.directions)
-        starts = np.repeat(positions[:, None, :], self.n_rays, 1).reshape(-1, 3)
-        ends = starts + world_dirs.reshape(-1, 3) * self.max_range
-        fractions, ids = ray_test(bullet_scene.client, starts, ends)
-        ranges = np.where(ids >= 0, fractions * self.max_range, self.max_range)
+    def render(self, scene, positions, rotations):
+        """Ranges (n, R) float32 and hit body index (n, R) int32 (-1: none)."""
+        starts, directions = _world_rays(self.directions, positions, rotations)
         shape = (len(positions), self.n_rays)
-        return ranges.reshape(shape).astype(np.float32), ids.reshape(shape).astype(np.int32)
+        if self.params.backend == "open3d":
+            distance, body = cast_open3d(scene, starts, directions)
+            hit = (body >= 0) & (distance <= self.max_range)
+        else:
+            with scene.bullet() as bullet_scene:
+                fractions, ids = ray_test(bullet_scene.client, starts, starts + directions * self.max_range)
+                body = bullet_scene.body_index(ids)
+            hit = body >= 0
+            distance = fractions * self.max_range
+        ranges = np.where(hit, distance, self.max_range)
+        return ranges.reshape(shape).astype(np.float32), np.where(hit, body, -1).reshape(shape).astype(np.int32)
 
 
 def ray_test(client, starts: np.ndarray, ends: np.ndarray):

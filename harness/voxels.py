@@ -46,13 +46,30 @@ class Grid:
         return np.asarray(self.lo) + (ijk + 0.5) * self.voxel_size
 
 
-def surface_points(mesh, spacing: float) -> np.ndarray:
-    """Deterministic points on a mesh surface, no two neighbours further than `spacing`."""
+SURFACE_INSET = 1e-4  # metres: surface points and ray hits are taken this far inside the body
+
+
+def surface_points(mesh, spacing: float, inset: float = SURFACE_INSET) -> np.ndarray:
+    """Deterministic points just inside a mesh surface (`inset` along the inward normal),
+    no two neighbours further apart than `spacing`. The inset makes a face that lies
+    exactly on a voxel boundary belong to the voxel inside the body, consistently with
+    ray hits (`hit_points_inset`)."""
     import trimesh
 
     vertices, faces = trimesh.remesh.subdivide_to_size(mesh.vertices, mesh.faces, max_edge=spacing, max_iter=30)
-    centroids = vertices[faces].mean(axis=1)
-    return np.concatenate([vertices, centroids])
+    corners = vertices[faces]                       # (F, 3, 3)
+    centroids = corners.mean(axis=1)
+    normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-300)
+    near_corners = centroids[:, None, :] + 0.98 * (corners - centroids[:, None, :])
+    points = np.concatenate([centroids[:, None, :], near_corners], axis=1) - inset * normals[:, None, :]
+    return points.reshape(-1, 3)
+
+
+def hit_points_inset(origin: np.ndarray, directions: np.ndarray, ranges: np.ndarray,
+                     inset: float = SURFACE_INSET) -> np.ndarray:
+    """World points of ray hits moved `inset` further along the ray, into the body hit."""
+    return origin + directions * (ranges[:, None] + inset)
 
 
 def surface_voxels(target_meshes, grid: Grid) -> np.ndarray:

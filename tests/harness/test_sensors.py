@@ -18,15 +18,16 @@ def _scene():
 def test_depth_matches_ray_tests_at_2m():
     camera = DepthCamera(width=160, height=120, fov=60, near=0.05, far=6.0)
     eyes = [np.array([2.0, 0.3, 0.8]), np.array([-1.2, -1.5, 1.0]), np.array([0.2, 2.0, 1.4])]
-    with _scene().bullet() as bscene:
+    scene = _scene()
+    with scene.bullet() as bscene:
         errors = []
         for eye in eyes:
             rotation = look_at(eye, np.array([0.0, 0.0, 0.3]))
-            ranges, ids = camera.render(bscene, eye[None], rotation[None])
+            ranges, ids = camera.render(scene, eye[None], rotation[None])
             hit = ids[0] >= 0
             dirs = camera.directions[hit] @ rotation.T
             fractions, ray_ids = ray_test(bscene.client, np.repeat(eye[None], hit.sum(), 0), eye + dirs * 6.0)
-            agree = ray_ids == ids[0][hit]
+            agree = bscene.body_index(ray_ids) == ids[0][hit]
             assert agree.mean() > 0.97  # same body on nearly every pixel (edges differ)
             errors.append(np.abs(fractions[agree] * 6.0 - ranges[0][hit][agree]))
         errors = np.concatenate(errors)
@@ -40,8 +41,7 @@ def test_depth_image_is_axis_depth():
     # a wall facing the camera: axis depth is constant across the image, range is not
     wall = Scene((Body("box", (0.1, 6.0, 6.0), (0.0, 0.0, 0.0), role="target"),), (-3, -3, -3), (3, 3, 3))
     eye = np.array([2.05, 0.0, 0.0])
-    with wall.bullet() as bscene:
-        ranges, ids = camera.render(bscene, eye[None], look_at(eye, np.zeros(3))[None])
+    ranges, ids = camera.render(wall, eye[None], look_at(eye, np.zeros(3))[None])
     depth = camera.depth_image(ranges[0])
     assert np.all(ids >= 0)
     np.testing.assert_allclose(depth, 2.0, atol=0.003)
@@ -52,8 +52,7 @@ def test_laser_batches_beyond_ray_limit():
     laser = PlanarLaser(n_rays=20_000, fov=360, max_range=5.0)
     ring = Scene((Body("cylinder", (0.3, 2.0), (0.0, 0.0, 1.0), role="target"),), (-3, -3, 0), (3, 3, 2))
     eye = np.array([2.0, 0.0, 1.0])
-    with ring.bullet() as bscene:
-        ranges, ids = laser.render(bscene, eye[None], look_at(eye, np.array([0.0, 0.0, 1.0]))[None])
+    ranges, ids = laser.render(ring, eye[None], look_at(eye, np.array([0.0, 0.0, 1.0]))[None])
     assert ranges.shape == (1, 20_000)
     hits = ids[0] >= 0
     # the cylinder subtends 2 * asin(0.3 / 2) of the circle

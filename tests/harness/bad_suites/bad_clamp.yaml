@@ -1,0 +1,14 @@
+# expect: belief: clamp must satisfy 0 < lo < prior < hi < 1
+name: bad
+seed: 1
+problem: {kind: hidden_unc, T: 3}
+datasets:
+  - name: lines
+    world: parallel_lines
+    dimension: 2
+    pose_graph: {kind: uniform, n: 10}
+    train: 1
+    test: 2
+policies:
+  - id: random
+belief: {clamp: [0.9, 0.1]}

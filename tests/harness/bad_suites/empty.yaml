@@ -1,0 +1,1 @@
+# expect: the suite file is empty

@@ -1,0 +1,3 @@
+# expect: expected a mapping
+- a
+- list

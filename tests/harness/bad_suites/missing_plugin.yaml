@@ -1,0 +1,14 @@
+# expect: plugins[0]: cannot import module 'no_such_plugin_module'
+name: bad
+seed: 1
+problem: {kind: hidden_unc, T: 3}
+datasets:
+  - name: lines
+    world: parallel_lines
+    dimension: 2
+    pose_graph: {kind: uniform, n: 10}
+    train: 1
+    test: 2
+policies:
+  - id: random
+plugins: [no_such_plugin_module]

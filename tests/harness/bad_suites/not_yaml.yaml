@@ -1,0 +1,3 @@
+# expect: not valid YAML
+name: [unclosed
+seed: {

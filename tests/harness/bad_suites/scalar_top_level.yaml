@@ -1,0 +1,2 @@
+# expect: expected a mapping
+just a string

@@ -1,0 +1,14 @@
+# expect: unknown sensor id 'lidar'
+name: bad
+seed: 1
+problem: {kind: hidden_unc, T: 3}
+datasets:
+  - name: lines
+    world: parallel_lines
+    dimension: 2
+    pose_graph: {kind: uniform, n: 10}
+    sensor: {kind: lidar}
+    train: 1
+    test: 2
+policies:
+  - id: random

@@ -1,0 +1,13 @@
+# expect: unknown world id 'paralel_lines'; did you mean 'parallel_lines'
+name: bad
+seed: 1
+problem: {kind: hidden_unc, T: 3}
+datasets:
+  - name: lines
+    world: paralel_lines
+    dimension: 2
+    pose_graph: {kind: uniform, n: 10}
+    train: 1
+    test: 2
+policies:
+  - id: random

@@ -1,0 +1,111 @@
+"""Hostile and wrong input: every suite file in `bad_suites/` fails with a one-line error
+naming the place (the `# expect:` line of the file), exit code 2, and writes nothing;
+stores of another suite or format, and unusable results folders, are refused without
+touching what is stored."""
+
+import sqlite3
+from pathlib import Path
+
+import pytest
+
+from harness.cli import main
+from harness.store import Store
+
+BAD = Path(__file__).parent / "bad_suites"
+CASES = sorted(p.name for p in BAD.glob("*.yaml"))
+
+
+def expected(path: Path) -> str:
+    first = path.read_text().splitlines()[0] if path.read_text() else ""
+    return first.removeprefix("# expect:").strip()
+
+
+def test_there_are_cases():
+    assert len(CASES) >= 20
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_bad_suite(name, tmp_path, capsys, monkeypatch):
+    monkeypatch.syspath_prepend(str(BAD / "plugins"))
+    results = tmp_path / "results"
+    code = main(["run", str(BAD / name), "--results", str(results), "--quiet"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2
+    assert len(err.splitlines()) == 1, err
+    assert err.startswith("error: ") and str(BAD / name) in err
+    assert expected(BAD / name) in err, err
+    assert not results.exists()
+
+
+def _run_tiny(tiny_suite, results, capsys):
+    code = main(["run", str(tiny_suite), "--results", str(results), "--workers", "1", "--quiet"])
+    return code, capsys.readouterr()
+
+
+def test_results_path_that_is_a_file(tiny_suite, tmp_path, capsys):
+    (tmp_path / "file").write_text("not a folder")
+    code, out = _run_tiny(tiny_suite, tmp_path / "file" / "results", capsys)
+    assert code == 2 and "is not a directory" in out.err
+    assert (tmp_path / "file").read_text() == "not a folder"
+
+
+def test_unwritable_results_folder(tiny_suite, tmp_path, capsys):
+    import os
+
+    if os.geteuid() == 0:
+        pytest.skip("root can write anywhere: permission bits cannot make a folder unwritable")
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    folder.chmod(0o500)
+    code, out = _run_tiny(tiny_suite, folder / "results", capsys)
+    assert code == 2 and "not writable" in out.err
+
+
+def test_store_of_another_suite_is_refused_and_untouched(tiny_suite, tmp_path, capsys):
+    store = Store(tmp_path / "results" / "tiny", "someone_else")
+    store.put({"unit_id": "u1", "dataset": "d", "split": "test", "world_index": 0, "world_seed": 1,
+               "instance_key": "k", "policy": "p", "policy_spec": {}, "problem": {}, "episode_seed": 2,
+               "nodes": [0], "rewards": [], "cumulative": [0.5], "final_reward": 0.5, "travel": 0.0,
+               "steps": 0, "wall_time": 0.1})
+    store.close()
+    before = (tmp_path / "results" / "tiny" / "episodes.sqlite").read_bytes()
+    code, out = _run_tiny(tiny_suite, tmp_path / "results", capsys)
+    assert code == 2 and "belongs to suite 'someone_else'" in out.err
+    assert len(out.err.strip().splitlines()) == 1
+    assert (tmp_path / "results" / "tiny" / "episodes.sqlite").read_bytes() == before
+    assert not (tmp_path / "results" / "tiny" / "table.csv").exists()
+
+
+def test_store_of_an_older_format_is_refused(tiny_suite, tmp_path, capsys):
+    folder = tmp_path / "results" / "tiny"
+    folder.mkdir(parents=True)
+    db = sqlite3.connect(folder / "episodes.sqlite")
+    db.execute("CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)")
+    db.executemany("INSERT INTO meta VALUES (?, ?)", [("format", "0"), ("suite", "tiny")])
+    db.commit()
+    db.close()
+    code, out = _run_tiny(tiny_suite, tmp_path / "results", capsys)
+    assert code == 2 and "store format '0'" in out.err
+
+
+def test_not_a_store(tiny_suite, tmp_path, capsys):
+    folder = tmp_path / "results" / "tiny"
+    folder.mkdir(parents=True)
+    (folder / "episodes.sqlite").write_bytes(b"this is not sqlite at all" * 100)
+    code, out = _run_tiny(tiny_suite, tmp_path / "results", capsys)
+    assert code == 2 and "not a usable results store" in out.err
+
+
+def test_report_of_a_folder_without_store(tmp_path, capsys):
+    assert main(["report", str(tmp_path)]) == 2
+    assert "no results store" in capsys.readouterr().err
+
+
+def test_bad_cli_values(tiny_suite, tmp_path, capsys):
+    assert main(["run", str(tiny_suite), "--workers", "0", "--results", str(tmp_path / "r")]) == 2
+    assert "--workers" in capsys.readouterr().err
+    assert main(["preview", "forest", "--params", "{bad json"]) == 2
+    assert "--params: not valid JSON" in capsys.readouterr().err
+    assert main(["preview", "forest", "--params", '{"density": -1}']) == 2
+    assert "preview.params.density" in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()
