@@ -55,8 +55,13 @@ class DaskExecutor:
                                    f"({exc})") from None
             threads = 1
         else:
-            self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                        dashboard_address=None, silence_logs=logging.ERROR)
+            import dask
+
+            # the workers' statistical profiler samples task threads every 10 ms: it costs
+            # a third of the throughput of our short CPU-bound tasks, and we do not read it
+            with dask.config.set({"distributed.worker.profile.enabled": False}):
+                self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
+                                            dashboard_address=None, silence_logs=logging.ERROR)
             self.client = Client(self.cluster)
             threads = max(1, default_workers() // self.workers)
         self.client.register_plugin(_ImportPlugins(self.plugins, threads))

@@ -85,7 +85,7 @@ def traverse(o, d, length, lo, size, shape, out):
     return n
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def integrate_scan(log_odds, known, scan_mark, touched_buf, origin, ends, hit, lo, size, shape,
                    l_hit, l_miss, l_min, l_max):
     """Update the log-odds grid from one scan, OctoMap style: the voxel of each hit end
@@ -142,7 +142,7 @@ def integrate_scan(log_odds, known, scan_mark, touched_buf, origin, ends, hit, l
     return n_touched
 
 
-@njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, parallel=True, nogil=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def ig_rays(table, origins, rotations, directions, max_range, lo, size, shape, occupied_above,
             visibility_stop, out):
     """Per-ray sums of the six information-gain terms (DESIGN §3) into `out` (V * R, 7)
@@ -268,7 +268,7 @@ def ig_rays(table, origins, rotations, directions, max_range, lo, size, shape, o
         out[r, 6] = count
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, nogil=True)
 def reduce_views(per_ray, n_views):
     """Sum per-ray terms per view (rays of view v are rows v*R .. v*R + R - 1); average
     entropy = entropy sum / voxels traversed. Returns (V, 6)."""

@@ -4,6 +4,7 @@ rendering). Both views are built from the same triangle meshes, so they agree ex
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 from dataclasses import asdict, dataclass, field, replace
@@ -32,7 +33,10 @@ class Body:
         return self.role == "target"
 
     def mesh(self):
-        """The body as a `trimesh.Trimesh` in world coordinates."""
+        """The body as a `trimesh.Trimesh` in world coordinates (cached: do not modify it)."""
+        return _body_mesh(self)
+
+    def _build_mesh(self):
         import trimesh
 
         if self.shape == "box":
@@ -71,6 +75,11 @@ class Body:
             shape = "cylinder"
         position = (self.position[0], self.position[1], height / 2)
         return replace(self, shape=shape, size=size, position=position)
+
+
+@functools.lru_cache(maxsize=4096)
+def _body_mesh(body: Body):
+    return body._build_mesh()
 
 
 @dataclass(frozen=True)

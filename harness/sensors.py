@@ -16,33 +16,68 @@ MAX_RAYS_PER_BATCH = 16_383  # rayTestBatch limit (DESIGN §9)
 Backend = Literal["pybullet", "open3d"]
 
 
-def cast_open3d(scene, origins: np.ndarray, directions: np.ndarray):
-    """Distance along each unit ray to the first surface (inf: none) and the index of the
-    body hit (-1: none), with Open3D's RaycastingScene (Embree), all rays in one call."""
-    import open3d as o3d
+class Open3DScene:
+    """A scene's bodies in an Open3D `RaycastingScene` (Embree); `cast` maps hits back to
+    body indices."""
 
-    raycaster = o3d.t.geometry.RaycastingScene()
-    body_of_geometry = {}
-    for index, body in enumerate(scene.bodies):
-        mesh = body.mesh()
-        geometry = raycaster.add_triangles(o3d.core.Tensor(np.asarray(mesh.vertices, np.float32)),
-                                           o3d.core.Tensor(np.asarray(mesh.faces, np.uint32)))
-        body_of_geometry[int(geometry)] = index
-    rays = o3d.core.Tensor(np.hstack([origins, directions]).astype(np.float32))
-    answer = raycaster.cast_rays(rays)
-    distance = answer["t_hit"].numpy().astype(np.float64)
-    geometry_ids = answer["geometry_ids"].numpy().astype(np.int64)
-    lookup = np.full(max(body_of_geometry) + 2 if body_of_geometry else 1, -1, np.int64)
-    for geometry, index in body_of_geometry.items():
-        lookup[geometry] = index
-    hit = np.isfinite(distance)
-    body = np.where(hit, lookup[np.clip(geometry_ids, 0, len(lookup) - 1)], -1)
-    return np.where(hit, distance, np.inf), body
+    def __init__(self, scene):
+        import open3d as o3d
+
+        self._o3d = o3d
+        self.raycaster = o3d.t.geometry.RaycastingScene()
+        geometry_ids = []
+        for body in scene.bodies:
+            mesh = body.mesh()
+            geometry_ids.append(int(self.raycaster.add_triangles(
+                o3d.core.Tensor(np.asarray(mesh.vertices, np.float32)),
+                o3d.core.Tensor(np.asarray(mesh.faces, np.uint32)))))
+        self.body_of_geometry = np.full(max(geometry_ids, default=-1) + 2, -1, np.int64)
+        self.body_of_geometry[geometry_ids] = np.arange(len(geometry_ids))
+
+    def cast(self, origins: np.ndarray, directions: np.ndarray):
+        """Distance along each unit ray to the first surface (inf: none) and the index of the
+        body hit (-1: none), all rays in one call."""
+        rays = np.empty((len(origins), 6), np.float32)
+        rays[:, :3] = origins
+        rays[:, 3:] = directions
+        return self.cast_rays(rays)
+
+    def cast_rays(self, rays: np.ndarray):
+        """`cast` for a prepared (m, 6) float32 array of origins and unit directions."""
+        answer = self.raycaster.cast_rays(self._o3d.core.Tensor(rays))
+        distance = answer["t_hit"].numpy()
+        geometry = answer["geometry_ids"].numpy()
+        hit = np.isfinite(distance)
+        lookup = self.body_of_geometry
+        body = np.full(len(distance), -1, np.int32)
+        body[hit] = lookup[np.minimum(geometry[hit].astype(np.int64), len(lookup) - 1)]
+        return distance, body
+
+    def close(self) -> None:
+        self.raycaster = None
+
+
+def prepare_scene(scene, backend: str):
+    """The scene loaded for a backend: a PyBullet DIRECT client or an Open3D ray caster."""
+    return Open3DScene(scene) if backend == "open3d" else scene.bullet()
+
+
+def rays_float32(directions, positions, rotations) -> np.ndarray:
+    """(n * R, 6) float32 rays (origin, unit direction) of R sensor-frame rays at n poses,
+    filled node by node (no large float64 temporaries)."""
+    n, r = len(positions), len(directions)
+    rays = np.empty((n, r, 6), np.float32)
+    directions32 = np.asarray(directions, np.float32)
+    for k in range(n):
+        rays[k, :, :3] = positions[k]
+        np.matmul(directions32, np.asarray(rotations[k], np.float32).T, out=rays[k, :, 3:])
+    return rays.reshape(-1, 6)
 
 
 def _world_rays(directions, positions, rotations):
-    world = np.einsum("nij,rj->nri", np.asarray(rotations, float), directions)
-    origins = np.repeat(np.asarray(positions, float)[:, None, :], len(directions), 1)
+    """Origins and unit directions (n * R, 3) of R sensor-frame rays at n poses."""
+    world = np.matmul(directions[None, :, :], np.transpose(np.asarray(rotations, float), (0, 2, 1)))
+    origins = np.broadcast_to(np.asarray(positions, float)[:, None, :], world.shape)
     return origins.reshape(-1, 3), world.reshape(-1, 3)
 
 
@@ -95,10 +130,17 @@ class DepthCamera:
     def render(self, scene, positions, rotations):
         """Ranges (n, R) float32 (max range: no return) and the index of the body hit
         (n, R) int32 (-1: none) for n poses of the `Scene`."""
+        prepared = prepare_scene(scene, self.params.backend)
+        try:
+            return self.render_prepared(prepared, positions, rotations)
+        finally:
+            prepared.close()
+
+    def render_prepared(self, prepared, positions, rotations):
+        """`render` on a scene already loaded by `prepare_scene` for this backend."""
         if self.params.backend == "open3d":
-            return self._render_open3d(scene, positions, rotations)
-        with scene.bullet() as bullet_scene:
-            return self._render_pybullet(bullet_scene, positions, rotations)
+            return self._render_open3d(prepared, positions, rotations)
+        return self._render_pybullet(prepared, positions, rotations)
 
     def _render_pybullet(self, bullet_scene, positions, rotations):
         p = pybullet()
@@ -122,15 +164,16 @@ class DepthCamera:
             hits[k] = np.where(hit, body_index(segmentation & ((1 << 24) - 1)), -1)
         return ranges, hits
 
-    def _render_open3d(self, scene, positions, rotations):
+    def _render_open3d(self, raycaster, positions, rotations):
         prm = self.params
-        origins, directions = _world_rays(self.directions, positions, rotations)
-        distance, body = cast_open3d(scene, origins, directions)
-        depth = distance / np.tile(self._axis_norm, len(positions))
-        hit = (body >= 0) & (depth >= prm.near) & (depth < prm.far)  # the camera's clipping planes
         shape = (len(positions), self.n_rays)
-        ranges = np.where(hit, distance, self.max_range).reshape(shape).astype(np.float32)
-        return ranges, np.where(hit, body, -1).reshape(shape).astype(np.int32)
+        distance, body = raycaster.cast_rays(rays_float32(self.directions, positions, rotations))
+        distance, body = distance.reshape(shape), body.reshape(shape)
+        depth = distance / self._axis_norm.astype(np.float32)
+        hit = (body >= 0) & (depth >= prm.near) & (depth < prm.far)  # the camera's clipping planes
+        ranges = np.where(hit, distance, np.float32(self.max_range))
+        body[~hit] = -1
+        return ranges, body
 
     def depth_image(self, ranges: np.ndarray) -> np.ndarray:
         """Metric depth along the camera axis (h, w) from one node's ranges."""
@@ -168,15 +211,21 @@ class PlanarLaser:
 
     def render(self, scene, positions, rotations):
         """Ranges (n, R) float32 and hit body index (n, R) int32 (-1: none)."""
+        prepared = prepare_scene(scene, self.params.backend)
+        try:
+            return self.render_prepared(prepared, positions, rotations)
+        finally:
+            prepared.close()
+
+    def render_prepared(self, prepared, positions, rotations):
         starts, directions = _world_rays(self.directions, positions, rotations)
         shape = (len(positions), self.n_rays)
         if self.params.backend == "open3d":
-            distance, body = cast_open3d(scene, starts, directions)
+            distance, body = prepared.cast(starts, directions)
             hit = (body >= 0) & (distance <= self.max_range)
         else:
-            with scene.bullet() as bullet_scene:
-                fractions, ids = ray_test(bullet_scene.client, starts, starts + directions * self.max_range)
-                body = bullet_scene.body_index(ids)
+            fractions, ids = ray_test(prepared.client, starts, starts + directions * self.max_range)
+            body = prepared.body_index(ids)
             hit = body >= 0
             distance = fractions * self.max_range
         ranges = np.where(hit, distance, self.max_range)

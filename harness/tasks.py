@@ -14,6 +14,7 @@ from .instance import Instance, build_instance, load_instance
 
 _INSTANCES: "OrderedDict[str, Instance]" = OrderedDict()
 _LRU_SIZE = 6
+_KERNEL_THREADS: int | None = None  # set by prepare_worker; applied in the thread running a task
 
 
 @dataclass(frozen=True)
@@ -31,15 +32,23 @@ def prepare_worker(plugins: list[str], threads: int | None = None) -> None:
     Ctrl-C to the main process."""
     import signal
 
+    global _KERNEL_THREADS
     registry.import_plugins(plugins)
-    if threads is not None:
-        import numba
-
-        numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+    _KERNEL_THREADS = threads
+    _apply_thread_budget()
     try:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
     except ValueError:  # not the main thread (a Dask worker thread): nothing to do
         pass
+
+
+def _apply_thread_budget() -> None:
+    """numba's thread count is per calling thread: set it where the task runs (a Dask
+    worker runs tasks in a thread of its own)."""
+    if _KERNEL_THREADS is not None:
+        import numba
+
+        numba.set_num_threads(max(1, min(_KERNEL_THREADS, numba.config.NUMBA_NUM_THREADS)))
 
 
 def cached_instance(dataset: ResolvedDataset, seed: int, key: str, cache_dir: Path) -> Instance:
@@ -57,6 +66,7 @@ def cached_instance(dataset: ResolvedDataset, seed: int, key: str, cache_dir: Pa
 def render_task(unit_id: str, dataset: ResolvedDataset, seed: int, cache_dir: str):
     """Render one world's instance into the cache. Returns its key or a `TaskFailure`."""
     try:
+        _apply_thread_budget()
         return build_instance(dataset, seed, Path(cache_dir)).key
     except Exception as exc:
         return TaskFailure(unit_id, f"{type(exc).__name__}: {exc}", traceback.format_exc())
@@ -69,6 +79,7 @@ def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, be
     from .problem import Problem
 
     try:
+        _apply_thread_budget()
         instance = cached_instance(dataset, unit.world_seed, unit.instance_key, Path(cache_dir))
         policy = make_policy(policy_spec, model_path)
         problem = Problem(dataset.problem, instance.distances)

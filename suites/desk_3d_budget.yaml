@@ -18,7 +18,7 @@ policies:
   - id: rear_side_voxel
   - id: rear_side_entropy
   - id: reward_agg
-    params: {iterations: 5, rollins: 20}
+    params: {iterations: 6, rollins: 60}
   - id: qval_agg
-    params: {iterations: 5, rollins: 20, q_actions: 8}
+    params: {iterations: 6, rollins: 60, q_actions: 16}
   - id: oracle_gcb

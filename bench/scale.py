@@ -1,0 +1,109 @@
+"""Benchmark the harness at scale and print the figures:
+
+- episodes per second for a fixed suite (2D blocks, information-gain heuristics, 30 test
+  worlds x 4 policies, instances already cached) with `local` 1 worker, `local` 2
+  workers and `dask` 2 workers (executor start-up excluded);
+- node renders per second at 160x120 for the PyBullet and Open3D backends.
+
+    .venv/bin/python bench/scale.py
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from harness import runner  # noqa: E402
+from harness.config import DatasetSpec, resolve_dataset, resolve_suite, Suite  # noqa: E402
+from harness.executors import LocalExecutor  # noqa: E402
+from harness.instance import make_pose_graph, make_scene, make_sensor  # noqa: E402
+from harness.sensors import prepare_scene  # noqa: E402
+from harness.store import Store  # noqa: E402
+
+WARM = 8
+SUITE = {
+    "name": "scale", "seed": 3,
+    "problem": {"kind": "hidden_unc", "T": 12},
+    "datasets": [{"name": "blocks_2d", "world": "blocks", "dimension": 2, "test": 30,
+                  "pose_graph": {"kind": "uniform", "n": 120, "look": "random",
+                                 "lo": [-4, -4, 0.5], "hi": [4, 4, 0.5]}}],
+    "policies": [{"id": "average_entropy"}, {"id": "rear_side_voxel"}, {"id": "occlusion_aware"},
+                 {"id": "unobserved_voxel"}],
+    "report": {"snapshots": []},
+}
+
+
+def episodes_per_second(resolved, executor, cache_dir: Path) -> float:
+    units = runner.plan(resolved)
+    with tempfile.TemporaryDirectory() as tmp:
+        store = Store(Path(tmp), resolved.suite.name)
+        with executor as ex:
+            # warm every worker (imports, compiled kernels) on a few units, then time the rest
+            runner.execute(units[:WARM], resolved, ex, store, cache_dir)
+            start = time.perf_counter()
+            runner.execute(units[WARM:], resolved, ex, store, cache_dir)
+            seconds = time.perf_counter() - start
+        store.close()
+    return (len(units) - WARM) / seconds
+
+
+def renders_per_second(backend: str, world: str) -> float:
+    """Nodes rendered per second, the scene already loaded (as for every world's nodes)."""
+    dataset = resolve_dataset(DatasetSpec(name="b", world=world, test=1,
+                                          sensor={"kind": "depth_camera", "width": 160, "height": 120,
+                                                  "backend": backend}), None)
+    sensor = make_sensor(dataset.sensor)
+    total_nodes, total_time = 0, 0.0
+    for seed in range(4):
+        scene = make_scene(dataset, seed)
+        graph = make_pose_graph(dataset.pose_graph, scene, seed)
+        prepared = prepare_scene(scene, backend)
+        sensor.render_prepared(prepared, graph.positions[:1], graph.rotations[:1])  # warm up
+        start = time.perf_counter()
+        sensor.render_prepared(prepared, graph.positions, graph.rotations)  # all nodes in one call
+        total_time += time.perf_counter() - start
+        prepared.close()
+        total_nodes += graph.n
+    return total_nodes / total_time
+
+
+def main() -> None:
+    resolved = resolve_suite(Suite(**SUITE))
+    with tempfile.TemporaryDirectory() as cache:
+        cache_dir = Path(cache)
+        with LocalExecutor(2) as ex:  # render the instances once
+            runner.render(runner.missing_worlds(runner.plan(resolved), cache_dir), resolved, ex, cache_dir)
+        one = episodes_per_second(resolved, LocalExecutor(1), cache_dir)
+        import numba
+
+        numba.set_num_threads(1)
+        one_single = episodes_per_second(resolved, LocalExecutor(1), cache_dir)
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        two = episodes_per_second(resolved, LocalExecutor(2), cache_dir)
+        from harness.dask_executor import DaskExecutor
+
+        dask = episodes_per_second(resolved, DaskExecutor(None, 2), cache_dir)
+    units = len(runner.plan(resolved)) - WARM
+    print(f"episodes/s ({units} episodes, T=12, |A|=120, 2D):")
+    print(f"  local 1 worker, kernels on 1 thread:  {one_single:6.2f}")
+    print(f"  local 1 worker, kernels on 2 threads: {one:6.2f}  (the default with one worker)")
+    print(f"  local 2 workers, 1 kernel thread each: {two:6.2f}  ({two / one_single:.2f}x the 1-thread worker, "
+          f"{two / one:.2f}x the 2-thread one)")
+    print(f"  dask 2 workers, 1 kernel thread each:  {dask:6.2f}  ({dask / one_single:.2f}x, {dask / one:.2f}x)")
+    for world in ("office_desk", "forest"):
+        pybullet = renders_per_second("pybullet", world)
+        open3d = renders_per_second("open3d", world)
+        print(f"node renders/s at 160x120 ({world}, scene loaded): PyBullet {pybullet:.0f}, "
+              f"Open3D {open3d:.0f} ({open3d / pybullet:.1f}x)")
+
+
+if __name__ == "__main__":
+    np.seterr(all="ignore")
+    main()
