@@ -79,7 +79,8 @@ def test_defaults_are_filled(tiny_suite):
     resolved = load_suite(tiny_suite)
     desk = resolved.datasets[1]
     assert desk.problem.budget == 3.0
-    assert desk.sensor == {"kind": "depth_camera", "width": 40, "height": 30, "fov": 60.0, "near": 0.05, "far": 4.0}
+    assert desk.sensor == {"kind": "depth_camera", "width": 40, "height": 30, "fov": 60.0, "near": 0.05, "far": 4.0,
+                           "backend": "pybullet"}
     assert desk.voxel_size == 0.025
     assert resolved.datasets[0].problem.T == 4
 
