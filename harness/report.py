@@ -35,15 +35,28 @@ def atomic_write(path: Path, data: bytes | str) -> None:
 
 def summary_table(rows: list[dict], datasets: list[str], policies: list[str], confidence: float = 0.95,
                   method: str = "t", seed: int = 0) -> list[dict]:
-    """One record per (dataset, policy) over the test-split rows."""
+    """One record per (dataset, policy) over the test-split rows. The bootstrap is
+    stratified by dataset and paired across policies: within a dataset, every policy's
+    scores (ordered by test world) are resampled with the same world indices, drawn
+    from a generator seeded by the root seed and the dataset name."""
+    from .seeding import derive_seed
+    from .stats import bootstrap_indices
+
     out = []
-    for d_index, dataset in enumerate(datasets):
-        for p_index, policy in enumerate(policies):
-            scores = [r["final_reward"] for r in rows
-                      if r["dataset"] == dataset and r["policy"] == policy and r["split"] == "test"]
-            if not scores:
-                continue
-            record = summarize(np.array(scores), confidence, method, seed=seed + 1000 * d_index + p_index)
+    for dataset in datasets:
+        by_policy = {}
+        for policy in policies:
+            mine = sorted((r["world_index"], r["final_reward"]) for r in rows
+                          if r["dataset"] == dataset and r["policy"] == policy and r["split"] == "test")
+            if mine:
+                by_policy[policy] = np.array([score for _, score in mine])
+        if not by_policy:
+            continue
+        n_worlds = max(len(v) for v in by_policy.values())
+        dataset_seed = derive_seed(seed, "bootstrap", dataset)
+        indices = bootstrap_indices(n_worlds, seed=dataset_seed) if method == "bootstrap" else None
+        for policy, scores in by_policy.items():
+            record = summarize(scores, confidence, method, seed=derive_seed(dataset_seed, policy), indices=indices)
             out.append({"dataset": dataset, "policy": policy, **record})
     return out
 

@@ -18,22 +18,30 @@ def t_interval(scores: np.ndarray, confidence: float = 0.95) -> tuple[float, flo
     return mean - half, mean + half
 
 
+def bootstrap_indices(n: int, n_boot: int = 2000, seed: int = 0) -> np.ndarray:
+    """(n_boot, n) resampling indices from a seeded `numpy.random.Generator`."""
+    return np.random.default_rng(seed).integers(0, n, size=(n_boot, n))
+
+
 def bootstrap_interval(scores: np.ndarray, confidence: float = 0.95, n_boot: int = 2000,
-                       seed: int = 0) -> tuple[float, float]:
-    """Percentile bootstrap CI of the mean, from a seeded `numpy.random.Generator`."""
+                       seed: int = 0, indices: np.ndarray | None = None) -> tuple[float, float]:
+    """Percentile bootstrap CI of the mean. `indices` (n_boot, n) lets several score
+    vectors over the same worlds share one resampling (a paired, stratified bootstrap)."""
     scores = np.asarray(scores, float)
     if len(scores) < 2:
         return float(scores.mean()), float(scores.mean())
-    rng = np.random.default_rng(seed)
-    means = scores[rng.integers(0, len(scores), size=(n_boot, len(scores)))].mean(axis=1)
+    if indices is None or indices.shape[1] != len(scores):
+        indices = bootstrap_indices(len(scores), n_boot, seed)
+    means = scores[indices].mean(axis=1)
     alpha = (1 - confidence) / 2
     return float(np.quantile(means, alpha)), float(np.quantile(means, 1 - alpha))
 
 
-def summarize(scores: np.ndarray, confidence: float = 0.95, method: str = "t", seed: int = 0) -> dict:
+def summarize(scores: np.ndarray, confidence: float = 0.95, method: str = "t", seed: int = 0,
+              indices: np.ndarray | None = None) -> dict:
     scores = np.asarray(scores, float)
     lo, hi = (t_interval(scores, confidence) if method == "t"
-              else bootstrap_interval(scores, confidence, seed=seed))
+              else bootstrap_interval(scores, confidence, seed=seed, indices=indices))
     return {"n": len(scores), "mean": float(scores.mean()), "median": float(np.median(scores)),
             "ci_lo": lo, "ci_hi": hi}
 

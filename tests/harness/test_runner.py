@@ -84,3 +84,17 @@ def test_cli_run_and_report(tiny_suite, tmp_path):
     again = run_cli("report", tmp_path / "r" / "tiny")
     assert again.returncode == 0, again.stderr
     assert (tmp_path / "r" / "tiny" / "table.csv").read_bytes() == table
+
+
+def test_cli_report_bootstrap_from_the_store_alone(tiny_suite, tmp_path):
+    done = run_cli("run", tiny_suite, "--results", tmp_path / "r", "--workers", "1", "--quiet")
+    assert done.returncode == 0, done.stderr
+    t_table = (tmp_path / "r" / "tiny" / "table.csv").read_text()
+    boot = run_cli("report", tmp_path / "r" / "tiny", "--ci", "bootstrap")
+    assert boot.returncode == 0, boot.stderr
+    boot_table = (tmp_path / "r" / "tiny" / "table.csv").read_text()
+    assert boot_table != t_table
+    assert run_cli("report", tmp_path / "r" / "tiny", "--ci", "bootstrap").returncode == 0
+    assert (tmp_path / "r" / "tiny" / "table.csv").read_text() == boot_table  # seeded
+    means = lambda text: [line.split(",")[3] for line in text.splitlines()[1:]]
+    assert means(boot_table) == means(t_table)

@@ -35,3 +35,21 @@ def test_curve_band_shapes():
     curves = np.cumsum(np.random.default_rng(0).uniform(0, 0.1, size=(5, 11)), axis=1)
     mean, lo, hi = curve_band(curves)
     assert mean.shape == (11,) and np.all(lo <= mean) and np.all(mean <= hi)
+
+
+def test_report_bootstrap_is_paired_and_seeded():
+    from harness.report import summary_table
+
+    rng = np.random.default_rng(0)
+    rows = [{"dataset": d, "policy": p, "split": "test", "world_index": w,
+             "final_reward": float(rng.uniform()) + (0.1 if p == "b" else 0.0)}
+            for d in ("x", "y") for p in ("a", "b") for w in range(8)]
+    first = summary_table(rows, ["x", "y"], ["a", "b"], method="bootstrap", seed=5)
+    again = summary_table(list(reversed(rows)), ["x", "y"], ["a", "b"], method="bootstrap", seed=5)
+    assert first == again  # order of the rows does not matter, the seed does
+    other = summary_table(rows, ["x", "y"], ["a", "b"], method="bootstrap", seed=6)
+    assert first != other
+    for record in first:
+        assert record["ci_lo"] <= record["mean"] <= record["ci_hi"]
+    t_records = summary_table(rows, ["x", "y"], ["a", "b"], method="t", seed=5)
+    assert [r["mean"] for r in t_records] == [r["mean"] for r in first]
