@@ -16,20 +16,50 @@ LEARNER_VERSION = 1
 
 
 @dataclass(frozen=True)
+class WorldRef:
+    """A cached instance by reference, for roll-ins run on other workers."""
+
+    dataset: object
+    seed: int
+    key: str
+    cache_dir: str
+
+    def load(self):
+        from .tasks import cached_instance
+
+        return cached_instance(self.dataset, self.seed, self.key, Path(self.cache_dir))
+
+
+@dataclass(frozen=True)
 class TrainSplit:
     """The instances of a dataset's train split. Built only by the runner, which passes the
     keys of the dataset's test worlds: any overlap is refused, so no training code can be
-    handed a test world."""
+    handed a test world. `refs` (same order) let roll-ins load the worlds on other workers;
+    `map` runs a task function over argument tuples there, returning results in order."""
 
     instances: tuple
     test_keys: frozenset = field(repr=False)
+    refs: tuple | None = field(default=None, repr=False)
+    map: object = field(default=None, repr=False, compare=False)
 
     def __post_init__(self):
         leaked = [i.key for i in self.instances if i.key in self.test_keys]
+        if self.refs is not None:
+            leaked += [r.key for r in self.refs if r.key in self.test_keys]
         if leaked:
             raise FairnessError(f"test instances {leaked} were about to reach training code")
         if not self.instances:
             raise FairnessError("a learner needs at least one train world (set the dataset's 'train')")
+
+    def handle(self, index: int):
+        """What a roll-in task gets for world `index`: a reference when tasks run elsewhere."""
+        return self.refs[index] if (self.refs is not None and self.map is not None) else self.instances[index]
+
+    def run(self, fn, arg_tuples: list) -> list:
+        """`fn(*args)` for each tuple, in order, on the executor when there is one."""
+        if self.map is None:
+            return [fn(*args) for args in arg_tuples]
+        return self.map(fn, arg_tuples)
 
     def __len__(self) -> int:
         return len(self.instances)

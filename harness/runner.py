@@ -189,11 +189,15 @@ def _needs_model(resolved: ResolvedSuite, unit: Unit) -> bool:
     return is_learner(registry.resolve("policy", resolved.policies[unit.policy_index].id))
 
 
-def train(todo: list[Unit], resolved: ResolvedSuite, out_dir: Path, cache_dir: Path, say=print):
+def train(todo: list[Unit], resolved: ResolvedSuite, out_dir: Path, cache_dir: Path, say=print, executor=None):
     """Train every learner the units need (once per dataset and configuration; stored
-    models are reused). Returns ({(dataset, policy): model path}, failures)."""
+    models are reused), its roll-ins on the executor's workers when there are several.
+    Returns ({(dataset, policy): model path}, failures)."""
     from . import registry
-    from .learning import TrainSplit, save_model
+    from .learning import TrainSplit, WorldRef, save_model
+
+    distribute = executor is not None and getattr(executor, "workers", 1) > 1
+    run_map = (lambda fn, args: list(executor.run(fn, args))) if distribute else None
     from .tasks import cached_instance
 
     needed = {(u.dataset_index, u.policy_index) for u in todo}
@@ -210,7 +214,9 @@ def train(todo: list[Unit], resolved: ResolvedSuite, out_dir: Path, cache_dir: P
         name = f"train {spec.label} on {dataset.name}"
         try:
             split = TrainSplit(tuple(cached_instance(dataset, w.seed, w.key, cache_dir) for w in training.train_worlds),
-                               frozenset(test_keys))
+                               frozenset(test_keys),
+                               refs=tuple(WorldRef(dataset, w.seed, w.key, str(cache_dir)) for w in training.train_worlds),
+                               map=run_map)
             learner = registry.resolve("policy", spec.id)(**{**spec.params, "random_state": training.seed})
             say(f"{name}: {len(split)} train worlds")
             learner.fit(split, dataset.problem, belief_spec=resolved.suite.belief,
@@ -324,7 +330,7 @@ def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = No
                         outcome.rendered = len(missing) - len(broken)
                         outcome.failures += list(broken.values())
                     say = (lambda message: console.print(message)) if console is not None else (lambda message: None)
-                    models, train_failures = train(todo, resolved, out_dir, cache_dir, say)
+                    models, train_failures = train(todo, resolved, out_dir, cache_dir, say, executor)
                     outcome.failures += train_failures
                     tick = bar.task("episodes", len(todo))
                     failed = execute(todo, resolved, executor, store, cache_dir, tick, frozenset(broken), models)

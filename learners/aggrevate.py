@@ -7,9 +7,9 @@ import time
 
 import numpy as np
 
-from harness.problem import Problem
+from harness.seeding import derive_seed, generator
 
-from .base import ImitationLearner, split_train
+from .base import ImitationLearner, Rollin, split_indices
 from .policy import LearnedPolicy
 
 
@@ -20,37 +20,42 @@ class AggLearner(ImitationLearner):
         """Probability of rolling in with the oracle in iteration `iteration` (1-based)."""
         return (1.0 - self.params.alpha) ** (iteration - 1)
 
-    def _fit(self, train, problem_spec, oracle, rng):
-        fit_worlds, val_worlds = split_train(train, self.params.validation_fraction)
-        horizon = problem_spec.T
+    def draw_rollins(self, iteration: int, n_worlds: int, fit_worlds: list[int], horizon: int,
+                     have_learner: bool) -> list[Rollin]:
+        """The roll-ins of one iteration: world, step t ~ U(1..T) and oracle-or-learner with
+        probability beta_i, each from a seed derived from (iteration, roll-in)."""
+        beta = self.beta(iteration)
+        out = []
+        for j in range(self.params.rollins):
+            seed = derive_seed(self._seed, "rollin", iteration, j)
+            rng = generator(seed)
+            use_oracle = (not have_learner) or bool(rng.random() < beta)
+            out.append(Rollin(j, fit_worlds[int(rng.integers(len(fit_worlds)))], int(rng.integers(horizon)),
+                              use_oracle, seed))
+        return out
+
+    def _fit(self, train, problem_spec, oracle):
+        fit_worlds, val_worlds = split_indices(len(train), self.params.validation_fraction)
         features, labels = [], []
         learned = None
         self.history_, self.policies_ = [], []
         for iteration in range(1, self.params.iterations + 1):
-            beta = self.beta(iteration)
-            choices = []
-            for _ in range(self.params.rollins):
-                use_oracle = learned is None or bool(rng.random() < beta)
-                choices.append(use_oracle)
-                instance = fit_worlds[int(rng.integers(len(fit_worlds)))]
-                t = int(rng.integers(horizon))  # t ~ U(1..T), here 0-based
-                problem = Problem(problem_spec, instance.distances)
-                episode = self.rollin(instance, problem, t, oracle if use_oracle else learned, rng)
-                if episode is None:
-                    continue
-                x, y = self.label(episode, oracle, rng)
-                features.append(x)
-                labels.append(y)
+            rollins = self.draw_rollins(iteration, len(train), fit_worlds, problem_spec.T, learned is not None)
+            x, y = self.collect(train, problem_spec, rollins, [learned] * len(rollins), oracle)
+            features += x
+            labels += y
             if not features:
                 raise RuntimeError("no training state was reached (every roll-in ended before its step)")
             started = time.perf_counter()
-            regressor = self._fit_regressor(features, labels, int(rng.integers(2**31)))
+            regressor = self._fit_regressor(features, labels, derive_seed(self._seed, "regressor", iteration))
             fit_seconds = time.perf_counter() - started
             learned = LearnedPolicy([regressor], stationary=True)
-            score = self.validate(learned, val_worlds, problem_spec)
-            rows = int(sum(len(y) for y in labels))
-            self.history_.append({"iteration": iteration, "beta": beta, "oracle_rollins": choices,
-                                  "rows": rows, "validation": score, "fit_seconds": fit_seconds})
+            score = self.validate(learned, [train[i] for i in val_worlds], problem_spec)
+            rows = int(sum(len(v) for v in labels))
+            beta = self.beta(iteration)
+            self.history_.append({"iteration": iteration, "beta": beta,
+                                  "oracle_rollins": [r.use_oracle for r in rollins], "rows": rows,
+                                  "validation": score, "fit_seconds": fit_seconds})
             self.policies_.append(learned)
             self._progress(f"iteration {iteration}/{self.params.iterations}: {rows} rows, "
                            f"validation {score:.3f}, beta {beta:.2f}")

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -32,13 +33,50 @@ class LearnerParams(BaseModel):
     random_state: int | None = Field(None, ge=0)
 
 
-def split_train(train, fraction: float):
-    """(fit part, validation part). With one world, both are that world."""
-    n = len(train)
+def split_indices(n: int, fraction: float) -> tuple[list[int], list[int]]:
+    """(fit part, validation part) as indices into the train split; with one world (or no
+    validation fraction) both parts are every world."""
     if n == 1 or fraction == 0.0:
-        return list(train), list(train)
+        return list(range(n)), list(range(n))
     n_val = min(n - 1, max(1, int(round(fraction * n))))
-    return list(train)[: n - n_val], list(train)[n - n_val:]
+    return list(range(n - n_val)), list(range(n - n_val, n))
+
+
+@dataclass(frozen=True)
+class Rollin:
+    """One roll-in of a training iteration, drawn up front from its own seed, so the data
+    do not depend on where or in which order roll-ins run."""
+
+    index: int
+    world: int          # index into the train split
+    steps: int          # roll in this many steps, then label
+    use_oracle: bool
+    seed: int
+
+
+def rollin_task(world, problem_spec, rollin: Rollin, policy, oracle, target: str, q_actions: int,
+                belief_spec):
+    """Roll in and label one state (a distributable unit): (index, features, labels), or
+    (index, None, None) when the episode ended before the step."""
+    from harness.belief import belief_factory
+
+    instance = world.load() if hasattr(world, "load") else world
+    rng = generator(rollin.seed)
+    problem = Problem(problem_spec, instance.distances)
+    episode = Episode(instance, problem, True, belief_factory(belief_spec))
+    if rollin.steps:
+        policy.reset(rng, episode.graph, problem)
+    for _ in range(rollin.steps):
+        if episode.done:
+            return rollin.index, None, None
+        episode.step(episode.act(policy))
+    if episode.done:
+        return rollin.index, None, None
+    candidates, features = feature_matrix(episode.observation())
+    if target == "qval" and len(candidates) > q_actions:
+        subset = np.sort(rng.choice(len(candidates), q_actions, replace=False))
+        candidates, features = candidates[subset], features[subset]
+    return rollin.index, features, oracle.q_values(episode.world_view(), candidates)
 
 
 class ImitationLearner:
@@ -70,27 +108,19 @@ class ImitationLearner:
         except TypeError:
             return cls(**kwargs)
 
-    def rollin(self, instance, problem: Problem, steps: int, policy, rng) -> Episode | None:
-        """Run `policy` for `steps` steps from the start; None if the episode ended first."""
-        episode = Episode(instance, problem, True, self._belief_factory)
-        if steps:
-            policy.reset(rng, episode.graph, problem)
-        for _ in range(steps):
-            if episode.done:
-                return None
-            episode.step(episode.act(policy))
-        return None if episode.done else episode
-
-    def label(self, episode: Episode, oracle, rng):
-        """Features and oracle labels at the episode's state: every feasible action for the
-        one-step reward, a random subset of `q_actions` for the reward-to-go."""
-        candidates, features = feature_matrix(episode.observation())
-        if self.target == "qval" and len(candidates) > self.params.q_actions:
-            subset = np.sort(rng.choice(len(candidates), self.params.q_actions, replace=False))
-            candidates, features = candidates[subset], features[subset]
-        return features, oracle.q_values(episode.world_view(), candidates)
+    def collect(self, train, problem_spec, rollins: list[Rollin], policies, oracle):
+        """Run the roll-ins (on the executor when the split has one) and return the
+        features and labels of those that reached their step, in roll-in order.
+        `policies[i]` is roll-in i's policy (ignored where it uses the oracle)."""
+        args = [(train.handle(r.world), problem_spec, r, oracle if r.use_oracle else policies[i], oracle,
+                 self.target, self.params.q_actions, self._belief_spec) for i, r in enumerate(rollins)]
+        results = sorted(train.run(rollin_task, args), key=lambda item: item[0])
+        features = [x for _, x, _ in results if x is not None]
+        labels = [y for _, _, y in results if y is not None]
+        return features, labels
 
     def validate(self, policy, worlds, problem_spec) -> float:
+        """Mean final reward of `policy` on the validation `worlds` (instances)."""
         scores = []
         for index, instance in enumerate(worlds):
             problem = Problem(problem_spec, instance.distances)
@@ -105,15 +135,16 @@ class ImitationLearner:
         from harness.belief import belief_factory
 
         self._seed = self.params.random_state if self.params.random_state is not None else 0
+        self._belief_spec = belief_spec
         self._belief_factory = belief_factory(belief_spec)
         self._progress = progress or (lambda message: None)
         oracle = oracle or self.default_oracle()
         started = time.perf_counter()
-        self._fit(train, problem, oracle, generator(derive_seed(self._seed, "fit")))
+        self._fit(train, problem, oracle)
         self.fit_seconds_ = time.perf_counter() - started
         return self
 
-    def _fit(self, train, problem, oracle, rng):
+    def _fit(self, train, problem, oracle):
         raise NotImplementedError
 
     def _fit_regressor(self, features: list, labels: list, seed: int):

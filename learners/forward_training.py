@@ -6,33 +6,29 @@ from __future__ import annotations
 
 import time
 
-from harness.problem import Problem
+from harness.seeding import derive_seed, generator
 
-from .base import ImitationLearner, split_train
+from .base import ImitationLearner, Rollin, split_indices
 from .policy import LearnedPolicy
 
 
 class ForwardTraining(ImitationLearner):
     stationary = False
 
-    def _fit(self, train, problem_spec, oracle, rng):
-        fit_worlds, val_worlds = split_train(train, self.params.validation_fraction)
+    def _fit(self, train, problem_spec, oracle):
+        fit_worlds, val_worlds = split_indices(len(train), self.params.validation_fraction)
         self.regressors_, self.history_ = [], []
         for t in range(problem_spec.T):
             rollin_policy = LearnedPolicy(self.regressors_, stationary=False) if t else None
-            features, labels = [], []
-            for _ in range(self.params.rollins):
-                instance = fit_worlds[int(rng.integers(len(fit_worlds)))]
-                problem = Problem(problem_spec, instance.distances)
-                episode = self.rollin(instance, problem, t, rollin_policy, rng)
-                if episode is None:
-                    continue
-                x, y = self.label(episode, oracle, rng)
-                features.append(x)
-                labels.append(y)
+            rollins = []
+            for j in range(self.params.rollins):
+                seed = derive_seed(self._seed, "rollin", t, j)
+                world = fit_worlds[int(generator(seed).integers(len(fit_worlds)))]
+                rollins.append(Rollin(j, world, t, False, seed))
+            features, labels = self.collect(train, problem_spec, rollins, [rollin_policy] * len(rollins), oracle)
             started = time.perf_counter()
             if features:
-                regressor = self._fit_regressor(features, labels, int(rng.integers(2**31)))
+                regressor = self._fit_regressor(features, labels, derive_seed(self._seed, "regressor", t))
             elif self.regressors_:  # no roll-in reached step t: keep the previous step's regressor
                 regressor = self.regressors_[-1]
             else:
@@ -42,7 +38,7 @@ class ForwardTraining(ImitationLearner):
             self.history_.append({"step": t + 1, "rows": rows, "fit_seconds": time.perf_counter() - started})
             self._progress(f"step {t + 1}/{problem_spec.T}: {rows} rows")
         self.policy_ = LearnedPolicy(self.regressors_, stationary=False)
-        score = self.validate(self.policy_, val_worlds, problem_spec)
+        score = self.validate(self.policy_, [train[i] for i in val_worlds], problem_spec)
         self.history_.append({"validation": score})
         self.best_iteration_ = problem_spec.T
         self._progress(f"validation {score:.3f}")

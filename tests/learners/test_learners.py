@@ -138,3 +138,29 @@ def test_runner_gives_training_only_train_worlds(write_suite, tmp_path, monkeypa
     db.close()
     runner.run(resolved, tmp_path / "r", workers=1)  # episodes re-run, model reused
     assert not (tmp_path / "keys.jsonl").exists()
+
+
+@pytest.mark.slow
+def test_training_is_identical_on_a_process_pool(worlds, tmp_path):
+    """Roll-ins as distributable units: the same data and model in-process and on 2 workers."""
+    from harness.config import DatasetSpec, PoseGraphSpec, resolve_dataset
+    from harness.executors import LocalExecutor
+    from harness.instance import build_instance
+    from harness.learning import WorldRef
+
+    ds = resolve_dataset(DatasetSpec(name="x", world="parallel_lines", dimension=2, test=1,
+                                     pose_graph=PoseGraphSpec(kind="uniform", n=25, look="random",
+                                                              lo=(-4.5, -4.5, 0.5), hi=(4.5, 4.5, 0.5)),
+                                     sensor={"kind": "planar_laser", "n_rays": 61}), None)
+    instances = tuple(build_instance(ds, seed, tmp_path) for seed in range(4))
+    refs = tuple(WorldRef(ds, seed, inst.key, str(tmp_path)) for seed, inst in zip(range(4), instances))
+    params = dict(iterations=3, rollins=6, regressor_params=SMALL_RF, random_state=9)
+    serial = RewardAgg(**params).fit(TrainSplit(instances, frozenset()), ProblemSpec(T=4))
+    with LocalExecutor(2) as executor:
+        pooled_split = TrainSplit(instances, frozenset(), refs=refs,
+                                  map=lambda fn, args: list(executor.run(fn, args)))
+        pooled = RewardAgg(**params).fit(pooled_split, ProblemSpec(T=4))
+    assert [h["rows"] for h in pooled.history_] == [h["rows"] for h in serial.history_]
+    assert [h["validation"] for h in pooled.history_] == [h["validation"] for h in serial.history_]
+    x = np.random.default_rng(0).uniform(size=(20, 15))
+    np.testing.assert_array_equal(pooled.policy_.regressors[0].predict(x), serial.policy_.regressors[0].predict(x))
