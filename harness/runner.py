@@ -211,14 +211,14 @@ def train(todo: list[Unit], resolved: ResolvedSuite, out_dir: Path, cache_dir: P
             models[(d_index, p_index)] = str(path)
             continue
         dataset, spec = resolved.datasets[d_index], resolved.policies[p_index]
-        name = f"train {spec.label} on {dataset.name}"
+        name = f"{spec.label}@{dataset.name}"
         try:
             split = TrainSplit(tuple(cached_instance(dataset, w.seed, w.key, cache_dir) for w in training.train_worlds),
                                frozenset(test_keys),
                                refs=tuple(WorldRef(dataset, w.seed, w.key, str(cache_dir)) for w in training.train_worlds),
                                map=run_map)
             learner = registry.resolve("policy", spec.id)(**{**spec.params, "random_state": training.seed})
-            say(f"{name}: {len(split)} train worlds")
+            say(f"training {name} on {len(split)} train worlds")
             learner.fit(split, dataset.problem, belief_spec=resolved.suite.belief,
                         progress=lambda message: say(f"  {name}: {message}"))
             save_model(learner, path)

@@ -57,8 +57,8 @@ class AggLearner(ImitationLearner):
                                   "oracle_rollins": [r.use_oracle for r in rollins], "rows": rows,
                                   "validation": score, "fit_seconds": fit_seconds})
             self.policies_.append(learned)
-            self._progress(f"iteration {iteration}/{self.params.iterations}: {rows} rows, "
-                           f"validation {score:.3f}, beta {beta:.2f}")
+            self._progress(f"it {iteration}/{self.params.iterations}: {rows} rows, val {score:.3f}, "
+                           f"beta {beta:.2f}")
         scores = [h["validation"] for h in self.history_]
         self.best_iteration_ = int(np.argmax(scores)) + 1  # ties: the earliest
         self.policy_ = self.policies_[self.best_iteration_ - 1]
