@@ -7,8 +7,15 @@ on each axis; linear index `(i * ny + j) * nz + k`."""
 
 from __future__ import annotations
 
-import numpy as np
-from numba import njit, prange
+import os
+
+# numba picks TBB when a TBB library is installed, and warns and falls back when that one
+# is too old (open3d's dependencies bring one). The kernels are called from one thread per
+# process, for which the built-in work queue is enough.
+os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")
+
+import numpy as np  # noqa: E402
+from numba import njit, prange  # noqa: E402
 
 INF = np.inf
 N_METRICS = 6
@@ -226,39 +233,33 @@ def ig_rays(table, origins, rotations, directions, max_range, lo, size, shape, o
                 break
             # step to the next voxel: the axis whose boundary comes first (ties: x, y, z)
             if tmy < tmx:
-                if tmz < tmy:
-                    if tmz >= t1:
-                        break
-                    iz += sz
-                    if iz < 0 or iz >= nz:
-                        break
-                    c += sz
-                    tmz += tdz
-                else:
-                    if tmy >= t1:
-                        break
-                    iy += sy
-                    if iy < 0 or iy >= ny:
-                        break
-                    c += stride_y
-                    tmy += tdy
+                axis = 2 if tmz < tmy else 1
             else:
-                if tmz < tmx:
-                    if tmz >= t1:
-                        break
-                    iz += sz
-                    if iz < 0 or iz >= nz:
-                        break
-                    c += sz
-                    tmz += tdz
-                else:
-                    if tmx >= t1:
-                        break
-                    ix += sx
-                    if ix < 0 or ix >= nx:
-                        break
-                    c += stride_x
-                    tmx += tdx
+                axis = 2 if tmz < tmx else 0
+            if axis == 0:
+                if tmx >= t1:
+                    break
+                ix += sx
+                if ix < 0 or ix >= nx:
+                    break
+                c += stride_x
+                tmx += tdx
+            elif axis == 1:
+                if tmy >= t1:
+                    break
+                iy += sy
+                if iy < 0 or iy >= ny:
+                    break
+                c += stride_y
+                tmy += tdy
+            else:
+                if tmz >= t1:
+                    break
+                iz += sz
+                if iz < 0 or iz >= nz:
+                    break
+                c += sz
+                tmz += tdz
         out[r, 0] = entropy_sum
         out[r, 1] = occlusion
         out[r, 2] = unobserved

@@ -114,16 +114,11 @@ def plan(resolved: ResolvedSuite) -> list[Unit]:
             training = models.get((world.dataset_index, p_index))
             unit_id = stable_hash({"instance": world.key, "problem": dataset.problem.model_dump(mode="json"),
                                    "policy": policy_hash, "seed": episode_seed, "version": EPISODE_VERSION,
-                                   "belief": resolved_belief(resolved),
+                                   "belief": resolved.suite.belief.model_dump(mode="json"),
                                    "model": training.key if training else None}, length=20)
             units.append(Unit(unit_id, world.dataset_index, world.dataset, world.split, world.index, world.seed,
                               world.key, p_index, policy.label, episode_seed))
     return units
-
-
-def resolved_belief(resolved: ResolvedSuite):
-    belief = getattr(resolved.suite, "belief", None)
-    return belief.model_dump(mode="json") if belief is not None else None
 
 
 def skip_done(units: list[Unit], store: Store) -> list[Unit]:
@@ -166,7 +161,7 @@ def execute(units: list[Unit], resolved: ResolvedSuite, executor, store: Store, 
     `models` maps (dataset index, policy index) to a trained model's path."""
     failures = []
     models = models or {}
-    belief = getattr(resolved.suite, "belief", None)
+    belief = resolved.suite.belief
     runnable = [u for u in units if u.instance_key not in broken_worlds
                 and ((u.dataset_index, u.policy_index) in models or not _needs_model(resolved, u))]
     args = [(u, resolved.datasets[u.dataset_index], resolved.policies[u.policy_index], str(cache_dir), belief,

@@ -81,6 +81,31 @@ def _world_rays(directions, positions, rotations):
     return origins.reshape(-1, 3), world.reshape(-1, 3)
 
 
+class Sensor:
+    """A fixed bundle of rays (`directions`, (R, 3) unit, sensor frame) rendered on a scene
+    prepared for the sensor's backend."""
+
+    params: BaseModel
+    directions: np.ndarray
+
+    @property
+    def n_rays(self) -> int:
+        return len(self.directions)
+
+    def render(self, scene, positions, rotations):
+        """Ranges (n, R) float32 (max range: no return) and the index of the body hit
+        (n, R) int32 (-1: none) for n poses of the `Scene`."""
+        prepared = prepare_scene(scene, self.params.backend)
+        try:
+            return self.render_prepared(prepared, positions, rotations)
+        finally:
+            prepared.close()
+
+    def render_prepared(self, prepared, positions, rotations):
+        """`render` on a scene already loaded by `prepare_scene` for this backend."""
+        raise NotImplementedError
+
+
 class DepthCameraParams(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
     width: int = Field(160, ge=4, le=1280)
@@ -91,7 +116,7 @@ class DepthCameraParams(BaseModel):
     backend: Backend = Field("pybullet", description="pybullet (TinyRenderer) or open3d (ray casting)")
 
 
-class DepthCamera:
+class DepthCamera(Sensor):
     """Pinhole depth camera rendered with PyBullet's TinyRenderer. Depth comes back as an
     OpenGL z-buffer; it is linearised to metric depth along the camera axis and turned
     into range along each pixel's ray."""
@@ -116,10 +141,6 @@ class DepthCamera:
         self.directions = axis_dirs / self._axis_norm[:, None]
         self._projection = None
 
-    @property
-    def n_rays(self) -> int:
-        return len(self.directions)
-
     def view_matrix(self, position, rotation) -> list[float]:
         """Column-major world-to-camera matrix for PyBullet."""
         world_to_camera = np.eye(4)
@@ -127,17 +148,7 @@ class DepthCamera:
         world_to_camera[:3, 3] = -rotation.T @ position
         return world_to_camera.reshape(-1, order="F").tolist()
 
-    def render(self, scene, positions, rotations):
-        """Ranges (n, R) float32 (max range: no return) and the index of the body hit
-        (n, R) int32 (-1: none) for n poses of the `Scene`."""
-        prepared = prepare_scene(scene, self.params.backend)
-        try:
-            return self.render_prepared(prepared, positions, rotations)
-        finally:
-            prepared.close()
-
     def render_prepared(self, prepared, positions, rotations):
-        """`render` on a scene already loaded by `prepare_scene` for this backend."""
         if self.params.backend == "open3d":
             return self._render_open3d(prepared, positions, rotations)
         return self._render_pybullet(prepared, positions, rotations)
@@ -188,7 +199,7 @@ class PlanarLaserParams(BaseModel):
     backend: Backend = Field("pybullet", description="pybullet (rayTestBatch) or open3d (ray casting)")
 
 
-class PlanarLaser:
+class PlanarLaser(Sensor):
     """A 2D laser scanner in the sensor's x/-z plane (horizontal for an upright pose),
     rendered with `rayTestBatch` in chunks of at most 16,383 rays."""
 
@@ -204,18 +215,6 @@ class PlanarLaser:
         half = np.radians(p.fov) / 2
         angles = np.linspace(-half, half, p.n_rays, endpoint=not full_circle)
         self.directions = np.stack([np.sin(angles), np.zeros_like(angles), -np.cos(angles)], -1)
-
-    @property
-    def n_rays(self) -> int:
-        return len(self.directions)
-
-    def render(self, scene, positions, rotations):
-        """Ranges (n, R) float32 and hit body index (n, R) int32 (-1: none)."""
-        prepared = prepare_scene(scene, self.params.backend)
-        try:
-            return self.render_prepared(prepared, positions, rotations)
-        finally:
-            prepared.close()
 
     def render_prepared(self, prepared, positions, rotations):
         starts, directions = _world_rays(self.directions, positions, rotations)
