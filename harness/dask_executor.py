@@ -49,7 +49,7 @@ class DaskExecutor:
             raise HarnessError("executor.kind: 'dask' needs the dask extra: pip install -e '.[dask]'") from None
         if self.address:
             try:
-                self.client = Client(self.address, timeout=10)
+                self.client = Client(self.address, timeout=5)
             except (OSError, TimeoutError) as exc:
                 raise HarnessError(f"executor.address: cannot reach the Dask scheduler at {self.address!r} "
                                    f"({exc})") from None

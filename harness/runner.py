@@ -291,47 +291,59 @@ def write_snapshots(resolved: ResolvedSuite, units: list[Unit], rows: list[dict]
         plt.close(fig)
 
 
+def worlds_to_render(todo: list[Unit], resolved: ResolvedSuite, out_dir: Path, cache_dir: Path) -> list[World]:
+    """Test worlds the units need, plus the train worlds of learners still to train, that
+    are not in the cache yet."""
+    missing = missing_worlds(todo, cache_dir)
+    needed = {(u.dataset_index, u.policy_index) for u in todo}
+    for key, training in trainings(resolved).items():
+        if key in needed and not (out_dir / "models" / f"{training.key}.joblib").exists():
+            missing += [w for w in training.train_worlds
+                        if w not in missing and not (cache_dir / w.key / "meta.json").exists()]
+    return missing
+
+
+def run_units(todo: list[Unit], resolved: ResolvedSuite, executor, store: Store, out_dir: Path, cache_dir: Path,
+              outcome: RunOutcome, console=None) -> None:
+    """Render what is missing, train what is untrained, run the episodes (each stored)."""
+    from .progress import progress_bar
+
+    say = console.print if console is not None else (lambda message: None)
+    stored_before = store.count()
+    with progress_bar(console) as bar:
+        missing = worlds_to_render(todo, resolved, out_dir, cache_dir)
+        broken = {}
+        if missing:
+            broken = render(missing, resolved, executor, cache_dir, bar.task("rendering worlds", len(missing)))
+            outcome.rendered = len(missing) - len(broken)
+            outcome.failures += list(broken.values())
+        models, train_failures = train(todo, resolved, out_dir, cache_dir, say, executor)
+        outcome.failures += train_failures
+        outcome.failures += execute(todo, resolved, executor, store, cache_dir, bar.task("episodes", len(todo)),
+                                    frozenset(broken), models)
+    outcome.stored = store.count() - stored_before
+
+
 def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = None, workers: int | None = None,
         console=None) -> RunOutcome:
-    """Plan, skip what is stored, render what is missing, execute, report."""
+    """Plan, skip what is stored, render / train / execute the rest, report."""
     from .executors import make_executor
-    from .progress import progress_bar
 
     results_root = Path(results_root)
     out_dir = results_root / resolved.suite.name
     cache_dir = Path(cache_dir) if cache_dir else results_root / ".cache" / "instances"
     check_writable(results_root)
     check_writable(cache_dir)
-    store = Store(out_dir, resolved.suite.name)
-    stored_before = store.count()
-    outcome = RunOutcome()
-    try:
-        units = plan(resolved)
-        todo = skip_done(units, store)
-        outcome.planned, outcome.skipped = len(units), len(units) - len(todo)
-        if todo:
-            missing = missing_worlds(todo, cache_dir)
-            needed = {(u.dataset_index, u.policy_index) for u in todo}
-            for key, training in trainings(resolved).items():
-                if key in needed and not (out_dir / "models" / f"{training.key}.joblib").exists():
-                    missing += [w for w in training.train_worlds if w not in missing
-                                and not (cache_dir / w.key / "meta.json").exists()]
-            with make_executor(resolved.suite.executor, workers, resolved.suite.plugins) as executor:
-                with progress_bar(console) as bar:
-                    broken = {}
-                    if missing:
-                        tick = bar.task("rendering worlds", len(missing))
-                        broken = render(missing, resolved, executor, cache_dir, tick)
-                        outcome.rendered = len(missing) - len(broken)
-                        outcome.failures += list(broken.values())
-                    say = (lambda message: console.print(message)) if console is not None else (lambda message: None)
-                    models, train_failures = train(todo, resolved, out_dir, cache_dir, say, executor)
-                    outcome.failures += train_failures
-                    tick = bar.task("episodes", len(todo))
-                    failed = execute(todo, resolved, executor, store, cache_dir, tick, frozenset(broken), models)
-                    outcome.failures += failed
-                    outcome.stored = store.count() - stored_before
-        outcome.records = report(resolved, units, store, out_dir, cache_dir)
-    finally:
-        store.close()
+    # the executor first: an unreachable cluster is refused before anything is written
+    with make_executor(resolved.suite.executor, workers, resolved.suite.plugins) as executor:
+        store = Store(out_dir, resolved.suite.name)
+        try:
+            units = plan(resolved)
+            todo = skip_done(units, store)
+            outcome = RunOutcome(planned=len(units), skipped=len(units) - len(todo))
+            if todo:
+                run_units(todo, resolved, executor, store, out_dir, cache_dir, outcome, console)
+            outcome.records = report(resolved, units, store, out_dir, cache_dir)
+        finally:
+            store.close()
     return outcome

@@ -64,3 +64,28 @@ def test_worker_death_is_retried(write_suite, tmp_path, monkeypatch):
     assert (tmp_path / "died").exists()
     assert not outcome.failures
     assert len(episode_rows(tmp_path / "r" / "tiny")) == 10
+
+
+@pytest.mark.slow
+def test_connects_to_an_existing_scheduler(write_suite, tmp_path):
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        suite = DASK_SUITE + f"executor: {{kind: dask, address: '{cluster.scheduler_address}'}}\n"
+        resolved = load_suite(write_suite(suite))
+        outcome = runner.run(resolved, tmp_path / "r", cache_dir=tmp_path / "c")
+        assert not outcome.failures and outcome.stored == 15
+        runner.run(load_suite(write_suite(DASK_SUITE, "local.yaml")), tmp_path / "local", cache_dir=tmp_path / "c2",
+                   workers=1)
+        assert episode_rows(tmp_path / "r" / "tiny") == episode_rows(tmp_path / "local" / "tiny")
+
+
+def test_unreachable_scheduler_is_a_clear_error(write_suite, tmp_path, capsys):
+    from harness.cli import main
+
+    suite = write_suite(DASK_SUITE + "executor: {kind: dask, address: 'tcp://127.0.0.1:9'}\n")
+    code = main(["run", str(suite), "--results", str(tmp_path / "r"), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and "cannot reach the Dask scheduler at 'tcp://127.0.0.1:9'" in err
+    assert len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "r").exists()
