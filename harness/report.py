@@ -35,7 +35,8 @@ def atomic_write(path: Path, data: bytes | str) -> None:
 
 def summary_table(rows: list[dict], datasets: list[str], policies: list[str], confidence: float = 0.95,
                   method: str = "t", seed: int = 0) -> list[dict]:
-    """One record per (dataset, policy) over the test-split rows. The bootstrap is
+    """One record per (dataset, policy) over the test-split rows; intervals are clipped to
+    [0, 1], the range of the cumulative reward. The bootstrap is
     stratified by dataset and paired across policies: within a dataset, every policy's
     scores (ordered by test world) are resampled with the same world indices, drawn
     from a generator seeded by the root seed and the dataset name."""
@@ -57,6 +58,8 @@ def summary_table(rows: list[dict], datasets: list[str], policies: list[str], co
         indices = bootstrap_indices(n_worlds, seed=dataset_seed) if method == "bootstrap" else None
         for policy, scores in by_policy.items():
             record = summarize(scores, confidence, method, seed=derive_seed(dataset_seed, policy), indices=indices)
+            # the cumulative reward lies in [0, 1]: so does its interval
+            record["ci_lo"], record["ci_hi"] = max(record["ci_lo"], 0.0), min(record["ci_hi"], 1.0)
             out.append({"dataset": dataset, "policy": policy, **record})
     return out
 
