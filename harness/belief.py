@@ -46,12 +46,10 @@ class OccupancyBelief:
         size = grid.size
         self.log_odds = np.full(size, logit(self.spec.prior))
         self.prob = np.full(size, self.spec.prior)
-        self.entropy = entropy(self.prob)
         self.known = np.zeros(size, bool)
         self.ig_table = np.empty((size, 2), np.float32)  # (signed P_o, H) for the IG kernel
         self._refresh_table(slice(None))
         self._scan_mark = np.zeros(size, np.int8)
-        self._touched = np.empty(size, np.int64)
         self._lo = np.asarray(grid.lo, float)
         self._shape = np.asarray(grid.shape, np.int64)
         self.ig_directions = ig_directions
@@ -68,26 +66,25 @@ class OccupancyBelief:
 
     def integrate_points(self, origin, ends: np.ndarray, hit: np.ndarray) -> int:
         """Integrate rays from `origin` to world points `ends` (R, 3); `hit` marks returns."""
-        touched = integrate_scan(self.log_odds, self.known, self._scan_mark, self._touched,
-                                 np.asarray(origin, float), np.ascontiguousarray(ends, dtype=float),
-                                 np.ascontiguousarray(hit), self._lo, self.grid.voxel_size, self._shape,
-                                 self.l_hit, self.l_miss, self.l_min, self.l_max)
-        cells = self._touched[:touched]
-        self.prob[cells] = 1.0 / (1.0 + np.exp(-self.log_odds[cells]))
-        self.entropy[cells] = entropy(self.prob[cells])
-        self._refresh_table(cells)
-        return touched
+        return integrate_scan(self.log_odds, self.prob, self.ig_table, self.known, self._scan_mark,
+                              np.asarray(origin, float), np.ascontiguousarray(ends, dtype=float),
+                              np.ascontiguousarray(hit, dtype=np.bool_), self._lo, self.grid.voxel_size,
+                              self._shape, self.l_hit, self.l_miss, self.l_min, self.l_max)
+
+    @property
+    def entropy(self) -> np.ndarray:
+        """H(P_o) per voxel (nats)."""
+        return self.ig_table[:, 1].astype(float)
 
     def _refresh_table(self, cells) -> None:
         self.ig_table[cells, 0] = np.where(self.known[cells], self.prob[cells], -self.prob[cells])
-        self.ig_table[cells, 1] = self.entropy[cells]
+        self.ig_table[cells, 1] = entropy(self.prob[cells])
 
     def set_probabilities(self, prob: np.ndarray, known: np.ndarray) -> None:
         """Overwrite the belief (for tests and hand-built grids)."""
         self.prob[:] = prob
         self.known[:] = known
         self.log_odds[:] = np.log(self.prob / (1.0 - self.prob))
-        self.entropy[:] = entropy(self.prob)
         self._refresh_table(slice(None))
 
     @property

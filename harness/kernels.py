@@ -92,32 +92,31 @@ def traverse(o, d, length, lo, size, shape, out):
     return n
 
 
-@njit(cache=True, nogil=True)
-def integrate_scan(log_odds, known, scan_mark, touched_buf, origin, ends, hit, lo, size, shape,
+@njit(cache=True, parallel=True, nogil=True)
+def integrate_scan(log_odds, prob, table, known, scan_mark, origin, ends, hit, lo, size, shape,
                    l_hit, l_miss, l_min, l_max):
-    """Update the log-odds grid from one scan, OctoMap style: the voxel of each hit end
-    point is occupied, the voxels a ray crosses before its end voxel are free; each voxel
-    is updated at most once per scan and occupied wins over free. `ends` (R, 3) world end
-    points, `hit` (R,) bool. Returns the number of voxels updated."""
-    ny, nz = shape[1], shape[2]
-    n_touched = 0
-    # occupied end voxels first (they take precedence)
-    for r in range(ends.shape[0]):
+    """Update the belief from one scan, OctoMap style: the voxel of each hit end point is
+    occupied, the voxels a ray crosses before its end voxel are free; each voxel is
+    updated at most once per scan and occupied wins over free. `ends` (R, 3) world end
+    points, `hit` (R,) bool. Updates log-odds, probability, the IG table (P, H) and the
+    known flags; `scan_mark` (all zero) is scratch. Returns the number of voxels updated.
+
+    Rays are traversed in parallel: they only ever raise a voxel's mark from 0 (untouched)
+    to 1 (free), after the occupied marks (2) are set, so the result does not depend on
+    the order in which threads run."""
+    nx, ny, nz = shape[0], shape[1], shape[2]
+    for r in range(ends.shape[0]):  # occupied end voxels first (they take precedence)
         if not hit[r]:
             continue
         i = int(np.floor((ends[r, 0] - lo[0]) / size))
         j = int(np.floor((ends[r, 1] - lo[1]) / size))
         k = int(np.floor((ends[r, 2] - lo[2]) / size))
-        if i < 0 or j < 0 or k < 0 or i >= shape[0] or j >= ny or k >= nz:
-            continue
-        c = (i * ny + j) * nz + k
-        if scan_mark[c] == 0:
-            touched_buf[n_touched] = c
-            n_touched += 1
-        scan_mark[c] = 2
-    cells = np.empty((shape[0] + ny + nz + 3, 3), np.int64)
-    d = np.empty(3)
-    for r in range(ends.shape[0]):
+        if 0 <= i < nx and 0 <= j < ny and 0 <= k < nz:
+            scan_mark[(i * ny + j) * nz + k] = 2
+    max_cells = nx + ny + nz + 3
+    for r in prange(ends.shape[0]):
+        cells = np.empty((max_cells, 3), np.int64)
+        d = np.empty(3)
         length = 0.0
         for a in range(3):
             d[a] = ends[r, a] - origin[a]
@@ -137,16 +136,23 @@ def integrate_scan(log_odds, known, scan_mark, touched_buf, origin, ends, hit, l
                 break  # the end voxel: occupied, not free
             c = (i * ny + j) * nz + k
             if scan_mark[c] == 0:
-                touched_buf[n_touched] = c
-                n_touched += 1
                 scan_mark[c] = 1
-    for q in range(n_touched):
-        c = touched_buf[q]
-        value = log_odds[c] + (l_hit if scan_mark[c] == 2 else l_miss)
-        log_odds[c] = min(max(value, l_min), l_max)
+    touched = 0
+    for c in prange(scan_mark.shape[0]):
+        mark = scan_mark[c]
+        if mark == 0:
+            continue
+        value = log_odds[c] + (l_hit if mark == 2 else l_miss)
+        value = min(max(value, l_min), l_max)
+        log_odds[c] = value
+        p = 1.0 / (1.0 + np.exp(-value))
+        prob[c] = p
+        table[c, 0] = p
+        table[c, 1] = -p * np.log(p) - (1.0 - p) * np.log(1.0 - p)
         known[c] = True
         scan_mark[c] = 0
-    return n_touched
+        touched += 1
+    return touched
 
 
 @njit(cache=True, parallel=True, nogil=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
