@@ -12,6 +12,7 @@ from .policy import Observation
 MOTION = ("travel_used", "dx_cam", "dy_cam", "dz_cam", "rot_x", "rot_y", "rot_z", "step_fraction",
           "budget_left_fraction")
 FEATURES = METRICS + MOTION
+RELATIVE = tuple(f"{m}_relative" for m in METRICS)
 
 
 def motion_features(obs: Observation, candidates: np.ndarray) -> np.ndarray:
@@ -37,11 +38,20 @@ def ig_features(obs: Observation, candidates: np.ndarray) -> np.ndarray:
     return obs.belief.ig(graph.positions[candidates], graph.rotations[candidates])
 
 
-def feature_matrix(obs: Observation, candidates: np.ndarray | None = None):
-    """(candidates (k,), features (k, 15)) for the feasible candidates (or those given)."""
+def feature_matrix(obs: Observation, candidates: np.ndarray | None = None, relative: bool = False):
+    """(candidates (k,), features (k, 15)) for the feasible candidates (or those given).
+    With `relative`, six more columns: each metric divided by its largest value over all
+    feasible candidates of the state (what the heuristics compare), so 21 in all."""
     if candidates is None:
         candidates = np.flatnonzero(obs.feasible)
     candidates = np.asarray(candidates, dtype=np.int64)
+    width = len(FEATURES) + (len(RELATIVE) if relative else 0)
     if len(candidates) == 0:
-        return candidates, np.zeros((0, len(FEATURES)))
-    return candidates, np.hstack([ig_features(obs, candidates), motion_features(obs, candidates)])
+        return candidates, np.zeros((0, width))
+    ig = ig_features(obs, candidates)
+    columns = [ig, motion_features(obs, candidates)]
+    if relative:
+        feasible = np.flatnonzero(obs.feasible)
+        scale = ig.max(axis=0) if np.array_equal(feasible, candidates) else ig_features(obs, feasible).max(axis=0)
+        columns.append(np.divide(ig, scale, out=np.zeros_like(ig), where=scale > 0))
+    return candidates, np.hstack(columns)

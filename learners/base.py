@@ -28,6 +28,7 @@ class LearnerParams(BaseModel):
     alpha: float = Field(0.5, ge=0.0, le=1.0, description="mixture schedule beta_i = (1 - alpha)^(i - 1)")
     q_actions: int = Field(8, ge=1, le=100_000, description="k: actions labelled per state by reward-to-go")
     validation_fraction: float = Field(0.25, ge=0.0, lt=1.0)
+    relative_features: bool = Field(False, description="also each metric relative to the state's best candidate")
     regressor: str = Field(DEFAULT_REGRESSOR, description="'module:Class' of a scikit-learn regressor")
     regressor_params: dict = Field(default_factory=lambda: dict(DEFAULT_REGRESSOR_PARAMS))
     random_state: int | None = Field(None, ge=0)
@@ -55,7 +56,7 @@ class Rollin:
 
 
 def rollin_task(world, problem_spec, rollin: Rollin, policy, oracle, target: str, q_actions: int,
-                belief_spec):
+                belief_spec, relative_features: bool = False):
     """Roll in and label one state (a distributable unit): (index, features, labels), or
     (index, None, None) when the episode ended before the step."""
     from harness.belief import belief_factory
@@ -72,11 +73,13 @@ def rollin_task(world, problem_spec, rollin: Rollin, policy, oracle, target: str
         episode.step(episode.act(policy))
     if episode.done:
         return rollin.index, None, None
-    candidates, features = feature_matrix(episode.observation())
+    observation = episode.observation()
+    candidates = np.flatnonzero(observation.feasible)
     if target == "qval" and len(candidates) > q_actions:
-        subset = np.sort(rng.choice(len(candidates), q_actions, replace=False))
-        candidates, features = candidates[subset], features[subset]
+        candidates = candidates[np.sort(rng.choice(len(candidates), q_actions, replace=False))]
+    candidates, features = feature_matrix(observation, candidates, relative_features)
     return rollin.index, features, oracle.q_values(episode.world_view(), candidates)
+
 
 
 class ImitationLearner:
@@ -113,7 +116,8 @@ class ImitationLearner:
         features and labels of those that reached their step, in roll-in order.
         `policies[i]` is roll-in i's policy (ignored where it uses the oracle)."""
         args = [(train.handle(r.world), problem_spec, r, oracle if r.use_oracle else policies[i], oracle,
-                 self.target, self.params.q_actions, self._belief_spec) for i, r in enumerate(rollins)]
+                 self.target, self.params.q_actions, self._belief_spec, self.params.relative_features)
+                for i, r in enumerate(rollins)]
         results = sorted(train.run(rollin_task, args), key=lambda item: item[0])
         features = [x for _, x, _ in results if x is not None]
         labels = [y for _, _, y in results if y is not None]

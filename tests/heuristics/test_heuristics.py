@@ -98,3 +98,23 @@ def test_lawnmower_sweeps_in_bands():
 def test_lawnmower_is_deterministic(instance):
     problem = Problem(ProblemSpec(T=8), instance.distances)
     assert run_episode(Lawnmower(), instance, problem, 0).nodes == run_episode(Lawnmower(), instance, problem, 99).nodes
+
+
+def test_relative_features_scale_each_metric_by_the_best_candidate(instance):
+    from harness.features import RELATIVE
+
+    policy = Recorder()
+    run_episode(policy, instance, Problem(ProblemSpec(T=2), instance.distances), 0, belief_factory(None))
+    obs = policy.last_obs
+    candidates, plain = feature_matrix(obs)
+    _, relative = feature_matrix(obs, relative=True)
+    assert relative.shape == (len(candidates), len(FEATURES) + len(RELATIVE))
+    np.testing.assert_array_equal(relative[:, : len(FEATURES)], plain)
+    ig = plain[:, : len(METRICS)]
+    for column in range(len(METRICS)):
+        if ig[:, column].max() > 0:
+            np.testing.assert_allclose(relative[:, len(FEATURES) + column], ig[:, column] / ig[:, column].max())
+    # a subset of candidates is still scaled by the best feasible candidate
+    subset = candidates[::3]
+    _, partial = feature_matrix(obs, subset, relative=True)
+    np.testing.assert_allclose(partial, relative[::3])
