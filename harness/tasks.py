@@ -35,14 +35,14 @@ def prepare_worker(plugins: list[str], threads: int | None = None) -> None:
     global _KERNEL_THREADS
     registry.import_plugins(plugins)
     _KERNEL_THREADS = threads
-    _apply_thread_budget()
+    apply_thread_budget()
     try:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
     except ValueError:  # not the main thread (a Dask worker thread): nothing to do
         pass
 
 
-def _apply_thread_budget() -> None:
+def apply_thread_budget() -> None:
     """numba's thread count is per calling thread: set it where the task runs (a Dask
     worker runs tasks in a thread of its own)."""
     if _KERNEL_THREADS is not None:
@@ -66,7 +66,7 @@ def cached_instance(dataset: ResolvedDataset, seed: int, key: str, cache_dir: Pa
 def render_task(unit_id: str, dataset: ResolvedDataset, seed: int, cache_dir: str):
     """Render one world's instance into the cache. Returns its key or a `TaskFailure`."""
     try:
-        _apply_thread_budget()
+        apply_thread_budget()
         return build_instance(dataset, seed, Path(cache_dir)).key
     except Exception as exc:
         return TaskFailure(unit_id, f"{type(exc).__name__}: {exc}", traceback.format_exc())
@@ -79,7 +79,7 @@ def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, be
     from .problem import Problem
 
     try:
-        _apply_thread_budget()
+        apply_thread_budget()
         instance = cached_instance(dataset, unit.world_seed, unit.instance_key, Path(cache_dir))
         policy = make_policy(policy_spec, model_path)
         problem = Problem(dataset.problem, instance.distances)

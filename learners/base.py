@@ -60,7 +60,9 @@ def rollin_task(world, problem_spec, rollin: Rollin, policy, oracle, target: str
     """Roll in and label one state (a distributable unit): (index, features, labels), or
     (index, None, None) when the episode ended before the step."""
     from harness.belief import belief_factory
+    from harness.tasks import apply_thread_budget
 
+    apply_thread_budget()
     instance = world.load() if hasattr(world, "load") else world
     rng = generator(rollin.seed)
     problem = Problem(problem_spec, instance.distances)
