@@ -8,7 +8,7 @@ datasets:
     world: parallel_lines
     dimension: 2
     pose_graph: {kind: uniform, n: 100, look: random, lo: [-4.5, -4.5, 0.5], hi: [4.5, 4.5, 0.5]}
-    train: 16
+    train: 32
     test: 16
 policies:
   - id: random
@@ -19,7 +19,7 @@ policies:
   - id: rear_side_voxel
   - id: rear_side_entropy
   - id: reward_agg
-    params: {iterations: 6, rollins: 30}
+    params: {iterations: 8, rollins: 60}
   - id: qval_agg
-    params: {iterations: 6, rollins: 30, q_actions: 10}
+    params: {iterations: 6, rollins: 60, q_actions: 10}
   - id: oracle_greedy
