@@ -101,7 +101,7 @@ def cmd_list(args) -> int:
 
     console = Console()
     for kind in registry.KINDS:
-        table = Table(title=f"{kind}s", show_header=True)
+        table = Table(title={"policy": "policies"}.get(kind, f"{kind}s"), show_header=True)
         table.add_column("id")
         table.add_column("description")
         for entry in registry.entries(kind):
