@@ -77,11 +77,21 @@ def table_csv(records) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _cells(records, datasets, policies):
+def _rows_of_cells(records, datasets, policies, bold, missing):
+    """(dataset, [cell text per policy]) per dataset: the CI `[lo, hi]`, the best median
+    wrapped by `bold`, `missing` where a policy has no result."""
     lookup = {(r["dataset"], r["policy"]): r for r in records}
     for dataset in datasets:
         best = _best(records, dataset)
-        yield dataset, [(lookup.get((dataset, p)), p == best) for p in policies]
+        texts = []
+        for policy in policies:
+            record = lookup.get((dataset, policy))
+            if record is None:
+                texts.append(missing)
+                continue
+            text = f"[{record['ci_lo']:.3f}, {record['ci_hi']:.3f}]"
+            texts.append(bold(text) if policy == best else text)
+        yield dataset, texts
 
 
 def table_md(records, datasets, policies, confidence) -> str:
@@ -89,14 +99,7 @@ def table_md(records, datasets, policies, confidence) -> str:
     rule = "|---|" + "---|" * len(policies)
     lines = [f"Final cumulative reward on the test worlds, {confidence:.0%} CI `[lo, hi]`; "
              "best median in bold.", "", head, rule]
-    for dataset, cells in _cells(records, datasets, policies):
-        texts = []
-        for record, best in cells:
-            if record is None:
-                texts.append("-")
-                continue
-            text = f"[{record['ci_lo']:.3f}, {record['ci_hi']:.3f}]"
-            texts.append(f"**{text}**" if best else text)
+    for dataset, texts in _rows_of_cells(records, datasets, policies, lambda t: f"**{t}**", "-"):
         lines.append(f"| {dataset} | " + " | ".join(texts) + " |")
     return "\n".join(lines) + "\n"
 
@@ -108,14 +111,7 @@ def _tex_escape(text: str) -> str:
 def table_tex(records, datasets, policies, confidence) -> str:
     lines = [r"\begin{tabular}{l" + "c" * len(policies) + "}", r"\toprule",
              "Dataset & " + " & ".join(_tex_escape(p) for p in policies) + r" \\", r"\midrule"]
-    for dataset, cells in _cells(records, datasets, policies):
-        texts = []
-        for record, best in cells:
-            if record is None:
-                texts.append("--")
-                continue
-            text = f"[{record['ci_lo']:.3f}, {record['ci_hi']:.3f}]"
-            texts.append(r"\textbf{" + text + "}" if best else text)
+    for dataset, texts in _rows_of_cells(records, datasets, policies, lambda t: r"\textbf{" + t + "}", "--"):
         lines.append(_tex_escape(dataset) + " & " + " & ".join(texts) + r" \\")
     lines += [r"\bottomrule", r"\end{tabular}",
               f"% cells: {confidence:.0%} CI of the final cumulative reward on the test worlds; "
