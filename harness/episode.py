@@ -96,12 +96,6 @@ class Episode:
         """The true world: for clairvoyant policies and for training labels only."""
         return WorldView(self.instance.covered, self.covered, self.visible, self.state, self.problem)
 
-    def gains(self, actions: np.ndarray) -> np.ndarray:
-        """Normalised one-step reward of each action (clairvoyant: labels only)."""
-        from .voxels import marginal_gains
-
-        return marginal_gains(self.instance.covered[np.asarray(actions, dtype=np.int64)], self.covered) / self.norm
-
     def step(self, action: int) -> float:
         feasible = self.problem.feasible(self.state)
         action = int(action)

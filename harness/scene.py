@@ -11,9 +11,6 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-ROLES = ("target", "clutter", "support")
-SHAPES = ("box", "cylinder", "sphere")
-
 
 @dataclass(frozen=True)
 class Body:
