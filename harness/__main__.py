@@ -1,3 +1,14 @@
+import os
+import sys
+
 from .cli import main
 
-raise SystemExit(main())
+code = main()
+if code == 130:
+    # Interrupted: the store is closed and every finished episode committed. Leave now,
+    # without the interpreter's exit hooks, which would try to join the process pool's
+    # manager thread after its workers were terminated and print a traceback.
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+raise SystemExit(code)

@@ -5,9 +5,14 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
 from .tasks import prepare_worker
+
+
+def _noop() -> None:
+    return None
 
 
 def default_workers() -> int:
@@ -25,11 +30,23 @@ class LocalExecutor:
             threads = max(1, default_workers() // self.workers)
             self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
                                              initializer=prepare_worker, initargs=(self.plugins, threads))
+            self._start_workers()
         else:
             from . import registry
 
             registry.import_plugins(self.plugins)
         return self
+
+    def _start_workers(self) -> None:
+        """Start every worker now, with Ctrl-C ignored: a child that inherits an ignored
+        SIGINT keeps ignoring it from its first instruction, so a Ctrl-C that reaches the
+        whole process group while workers are still importing cannot print their
+        tracebacks. The main process handles Ctrl-C and stops them."""
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            wait([self._pool.submit(_noop) for _ in range(self.workers)])
+        finally:
+            signal.signal(signal.SIGINT, previous)
 
     def __exit__(self, exc_type, exc, tb):
         if self._pool is not None:
