@@ -283,8 +283,6 @@ def resolve_suite(suite: Suite) -> ResolvedSuite:
 
 
 def _check_grid_size(ds: ResolvedDataset, where: str) -> None:
-    from .world import WorldGenerator  # noqa: F401
-
     world = registry.resolve("world", ds.world)
     extent = getattr(world, "extent", None)
     if extent is None:

@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import platform
 import subprocess
-import sys
 from dataclasses import asdict, dataclass, field
 from importlib import metadata
 from pathlib import Path

@@ -15,7 +15,6 @@ from harness.problem import Problem
 from harness.registry import load_entry_point
 from harness.seeding import derive_seed, generator
 
-from .policy import LearnedPolicy
 
 DEFAULT_REGRESSOR = "sklearn.ensemble:RandomForestRegressor"
 DEFAULT_REGRESSOR_PARAMS = {"n_estimators": 40, "min_samples_leaf": 5, "max_features": 0.33}

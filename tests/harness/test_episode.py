@@ -3,22 +3,19 @@
 import numpy as np
 import pytest
 
-from harness.config import DatasetSpec, PoseGraphSpec, ProblemSpec, resolve_dataset
+from harness.config import ProblemSpec
 from harness.episode import PolicyError, run_episode
-from harness.instance import render_instance
 from harness.policy import Policy
 from harness.problem import Problem
 from harness.voxels import popcount
 from heuristics.random_policy import RandomPolicy
 from oracles.greedy import GreedyOracle
+from tests.conftest import instance_2d
 
 
 @pytest.fixture(scope="module")
 def instance():
-    ds = resolve_dataset(DatasetSpec(name="x", world="blocks", dimension=2, test=1,
-                                     pose_graph=PoseGraphSpec(kind="uniform", n=25, look="random",
-                                                              lo=(-4, -4, 0.5), hi=(4, 4, 0.5))), None)
-    return render_instance(ds, 2)
+    return instance_2d("blocks", 25, 2, half=4.0)
 
 
 @pytest.mark.parametrize("policy", [RandomPolicy, GreedyOracle])

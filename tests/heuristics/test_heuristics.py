@@ -5,22 +5,19 @@ import pytest
 
 from harness import registry
 from harness.belief import belief_factory
-from harness.config import DatasetSpec, PoseGraphSpec, ProblemSpec, resolve_dataset
+from harness.config import ProblemSpec
 from harness.episode import run_episode
 from harness.features import FEATURES, feature_matrix
-from harness.instance import render_instance
 from harness.kernels import METRICS
 from harness.problem import Problem
 from heuristics.information_gain import DEFAULT_CONSTRAINED_LAMBDA, InformationGainPolicy
 from heuristics.lawnmower import Lawnmower, sweep_order
+from tests.conftest import instance_2d
 
 
 @pytest.fixture(scope="module")
 def instance():
-    ds = resolve_dataset(DatasetSpec(name="x", world="parallel_lines", dimension=2, test=1,
-                                     pose_graph=PoseGraphSpec(kind="uniform", n=30, look="random",
-                                                              lo=(-4.5, -4.5, 0.5), hi=(4.5, 4.5, 0.5))), None)
-    return render_instance(ds, 4)
+    return instance_2d("parallel_lines", 30, 4)
 
 
 class Recorder(InformationGainPolicy):

@@ -5,24 +5,20 @@ training code."""
 import numpy as np
 import pytest
 
-from harness.config import DatasetSpec, PoseGraphSpec, ProblemSpec, resolve_dataset
+from harness.config import ProblemSpec
 from harness.errors import FairnessError
-from harness.instance import render_instance
 from harness.learning import TrainSplit
 from learners.aggrevate import QvalAgg, RewardAgg
 from learners.forward_training import QvalFT, RewardFT
 from learners.policy import LearnedPolicy
+from tests.conftest import dataset_2d, instance_2d
 
 SMALL_RF = {"n_estimators": 5, "min_samples_leaf": 3}
 
 
 @pytest.fixture(scope="module")
 def worlds():
-    ds = resolve_dataset(DatasetSpec(name="x", world="parallel_lines", dimension=2, test=1,
-                                     pose_graph=PoseGraphSpec(kind="uniform", n=25, look="random",
-                                                              lo=(-4.5, -4.5, 0.5), hi=(4.5, 4.5, 0.5)),
-                                     sensor={"kind": "planar_laser", "n_rays": 61}), None)
-    return [render_instance(ds, seed) for seed in range(4)]
+    return [instance_2d("parallel_lines", 25, seed, n_rays=61) for seed in range(4)]
 
 
 def split(worlds):
@@ -143,15 +139,11 @@ def test_runner_gives_training_only_train_worlds(write_suite, tmp_path, monkeypa
 @pytest.mark.slow
 def test_training_is_identical_on_a_process_pool(worlds, tmp_path):
     """Roll-ins as distributable units: the same data and model in-process and on 2 workers."""
-    from harness.config import DatasetSpec, PoseGraphSpec, resolve_dataset
     from harness.executors import LocalExecutor
     from harness.instance import build_instance
     from harness.learning import WorldRef
 
-    ds = resolve_dataset(DatasetSpec(name="x", world="parallel_lines", dimension=2, test=1,
-                                     pose_graph=PoseGraphSpec(kind="uniform", n=25, look="random",
-                                                              lo=(-4.5, -4.5, 0.5), hi=(4.5, 4.5, 0.5)),
-                                     sensor={"kind": "planar_laser", "n_rays": 61}), None)
+    ds = dataset_2d("parallel_lines", 25, n_rays=61)
     instances = tuple(build_instance(ds, seed, tmp_path) for seed in range(4))
     refs = tuple(WorldRef(ds, seed, inst.key, str(tmp_path)) for seed, inst in zip(range(4), instances))
     params = dict(iterations=3, rollins=6, regressor_params=SMALL_RF, random_state=9)

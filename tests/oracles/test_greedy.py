@@ -6,20 +6,16 @@ import itertools
 import numpy as np
 import pytest
 
-from harness.config import DatasetSpec, PoseGraphSpec, ProblemSpec, resolve_dataset
+from harness.config import ProblemSpec
 from harness.episode import run_episode
-from harness.instance import render_instance
 from harness.problem import Problem
 from harness.voxels import unpack_bits
 from oracles.greedy import GreedyOracle
+from tests.conftest import instance_2d
 
 
 def _tiny(seed, world="parallel_lines", n=9):
-    ds = resolve_dataset(DatasetSpec(name="x", world=world, dimension=2, test=1,
-                                     pose_graph=PoseGraphSpec(kind="uniform", n=n, look="random",
-                                                              lo=(-4.5, -4.5, 0.5), hi=(4.5, 4.5, 0.5)),
-                                     sensor={"kind": "planar_laser", "n_rays": 91}), None)
-    return render_instance(ds, seed)
+    return instance_2d(world, n, seed, n_rays=91)
 
 
 def _sets(instance):
