@@ -21,13 +21,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import numba  # noqa: E402
 
 from harness.belief import OccupancyBelief, subsample_directions  # noqa: E402
-from harness.config import DatasetSpec, resolve_dataset  # noqa: E402
-from harness.instance import render_instance  # noqa: E402
-from harness.kernels import ig_rays  # noqa: E402
-from harness.kernels_reference import occlusion_aware_numpy  # noqa: E402
-from harness.posegraph import look_at  # noqa: E402
-from harness.sensors import DepthCamera  # noqa: E402
-from harness.voxels import Grid  # noqa: E402
+from harness.config import DatasetSpec  # noqa: E402
+from harness.suite import resolve_dataset  # noqa: E402
+from harness.sensing.instance import render_instance  # noqa: E402
+from harness.belief.kernels import ig_rays  # noqa: E402
+from harness.belief.kernels_reference import occlusion_aware_numpy  # noqa: E402
+from harness.sensing.posegraph import look_at  # noqa: E402
+from harness.sensing.sensors import DepthCamera  # noqa: E402
+from harness.sensing.voxels import Grid  # noqa: E402
 
 
 def best_of(fn, repeats=7):

@@ -20,12 +20,13 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from harness import runner  # noqa: E402
-from harness.config import DatasetSpec, resolve_dataset, resolve_suite, Suite  # noqa: E402
-from harness.executors import LocalExecutor  # noqa: E402
-from harness.instance import make_pose_graph, make_scene, make_sensor  # noqa: E402
-from harness.sensors import prepare_scene  # noqa: E402
-from harness.store import Store  # noqa: E402
+from harness.running import planning, runner  # noqa: E402
+from harness.config import DatasetSpec, Suite  # noqa: E402
+from harness.suite import resolve_dataset, resolve_suite  # noqa: E402
+from harness.running.executors import LocalExecutor  # noqa: E402
+from harness.sensing.instance import make_pose_graph, make_scene, make_sensor  # noqa: E402
+from harness.sensing.sensors import prepare_scene  # noqa: E402
+from harness.running.store import Store  # noqa: E402
 
 WARM = 8
 SUITE = {
@@ -41,7 +42,7 @@ SUITE = {
 
 
 def episodes_per_second(resolved, executor, cache_dir: Path) -> float:
-    units = runner.plan(resolved)
+    units = planning.plan(resolved)
     with tempfile.TemporaryDirectory() as tmp:
         store = Store(Path(tmp), resolved.suite.name)
         with executor as ex:
@@ -79,7 +80,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as cache:
         cache_dir = Path(cache)
         with LocalExecutor(2) as ex:  # render the instances once
-            runner.render(runner.missing_worlds(runner.plan(resolved), cache_dir), resolved, ex, cache_dir)
+            runner.render(planning.missing_worlds(planning.plan(resolved), cache_dir), resolved, ex, cache_dir)
         one = episodes_per_second(resolved, LocalExecutor(1), cache_dir)
         import numba
 
@@ -87,10 +88,10 @@ def main() -> None:
         one_single = episodes_per_second(resolved, LocalExecutor(1), cache_dir)
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
         two = episodes_per_second(resolved, LocalExecutor(2), cache_dir)
-        from harness.dask_executor import DaskExecutor
+        from harness.running.dask_executor import DaskExecutor
 
         dask = episodes_per_second(resolved, DaskExecutor(None, 2), cache_dir)
-    units = len(runner.plan(resolved)) - WARM
+    units = len(planning.plan(resolved)) - WARM
     print(f"episodes/s ({units} episodes, T=12, |A|=120, 2D):")
     print(f"  local 1 worker, kernels on 1 thread:  {one_single:6.2f}")
     print(f"  local 1 worker, kernels on 2 threads: {one:6.2f}  (the default with one worker)")

@@ -1,0 +1,24 @@
+"""infogather-bench: a benchmark harness for adaptive information gathering.
+
+The public plug-in API (stable; README examples and plug-ins import from these):
+
+    harness.registry   register(kind, id, "module:attr", description)
+    harness.world      WorldGenerator
+    harness.scene      Scene, Body
+    harness.policy     Policy, Observation, GraphView, Measurement, GroundTruth
+    harness.learner    Learner (the learner contract), TrainSplit
+    harness.checks     check_world
+
+Everything else is internal and may move. Internals are grouped by the stage of the
+pipeline that data flows through; each stage imports only the core and earlier stages:
+
+    core (this folder)  errors, seeding, registry, config, suite, files, scene, world,
+                        policy, problem, episode, learner
+    sensing/            a world -> per-node measurements and covered sets (instances)
+    belief/             what a non-clairvoyant policy knows: occupancy, IG kernels, features
+    running/            plan units, train learners, execute on an executor, store episodes
+    reporting/          the store's rows -> tables, statistics, figures, manifest
+    pipeline, checks, cli   the entry points that tie the stages together
+
+`tests/harness/test_layout.py` enforces the direction and the absence of import cycles.
+"""

@@ -73,8 +73,8 @@ def print_summary(records, console, title="final cumulative reward on test world
 def cmd_run(args) -> int:
     from rich.console import Console
 
-    from .config import load_suite
-    from .runner import run
+    from .pipeline import run
+    from .suite import load_suite
 
     if args.workers is not None and args.workers < 1:
         raise HarnessError(f"--workers: must be at least 1 (got {args.workers})")
@@ -111,9 +111,11 @@ def cmd_list(args) -> int:
 
 
 def cmd_preview(args) -> int:
-    from .config import ConfigError, DatasetSpec, resolve_dataset
-    from .instance import build_instance
-    from .report import save_figure
+    from .config import DatasetSpec
+    from .errors import ConfigError
+    from .reporting.figures import save_figure
+    from .sensing.instance import build_instance
+    from .suite import resolve_dataset
 
     try:
         params = json.loads(args.params)
@@ -123,7 +125,7 @@ def cmd_preview(args) -> int:
         raise ConfigError("--params", "must be a JSON object", params)
     dataset = resolve_dataset(DatasetSpec(name="preview", world=args.world, params=params,
                                           dimension=args.dimension, test=1), None, where="preview")
-    from .preview import preview_figure
+    from .reporting.preview import preview_figure
 
     instance = build_instance(dataset, args.seed)
     fig = preview_figure(instance, f"{args.world} (seed {args.seed}, {args.dimension}D): "
@@ -139,8 +141,9 @@ def cmd_report(args) -> int:
 
     from .config import ResolvedSuite
     from .errors import StoreError
-    from .runner import plan, report
-    from .store import STORE_NAME, Store
+    from .pipeline import default_cache, report
+    from .running.planning import plan
+    from .running.store import STORE_NAME, Store
 
     folder = Path(args.folder)
     if not (folder / STORE_NAME).exists():
@@ -154,7 +157,7 @@ def cmd_report(args) -> int:
         if args.ci is not None:
             suite = resolved.suite.model_copy(update={"report": resolved.suite.report.model_copy(update={"ci": args.ci})})
             resolved = resolved.model_copy(update={"suite": suite})
-        records = report(resolved, plan(resolved), store, folder)
+        records = report(resolved, plan(resolved), store, folder, default_cache(folder.parent))
     finally:
         store.close()
     print_summary(records, Console())

@@ -9,11 +9,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import FairnessError
-from .instance import HIT_NONE, Instance
-from .policy import GraphView, Measurement, Observation, Policy, WorldView
+from .sensing.instance import HIT_NONE, Instance
+from .policy import GraphView, Measurement, Observation, Policy, GroundTruth
 from .problem import Problem, State
 from .seeding import generator
-from .voxels import popcount
+from .sensing.voxels import popcount
 
 
 class PolicyError(RuntimeError):
@@ -92,9 +92,9 @@ class Episode:
                            max_range=self.instance.max_range, measurements=tuple(self.measurements),
                            belief=self.belief)
 
-    def world_view(self) -> WorldView:
+    def ground_truth(self) -> GroundTruth:
         """The true world: for clairvoyant policies and for training labels only."""
-        return WorldView(self.instance.covered, self.covered, self.visible, self.state, self.problem)
+        return GroundTruth(self.instance.covered, self.covered, self.visible, self.state, self.problem)
 
     def step(self, action: int) -> float:
         feasible = self.problem.feasible(self.state)
@@ -116,7 +116,7 @@ class Episode:
     def act(self, policy: Policy) -> int:
         """Ask `policy` for an action: the world goes only to clairvoyant policies."""
         obs = self.observation()
-        return policy.act(obs, self.world_view()) if policy.clairvoyant else policy.act(obs)
+        return policy.act(obs, self.ground_truth()) if policy.clairvoyant else policy.act(obs)
 
 
 def run_episode(policy: Policy, instance: Instance, problem: Problem, seed: int,

@@ -3,7 +3,7 @@
 A non-clairvoyant policy's `act` receives only an `Observation`: the pose graph geometry,
 the state and the measurements received so far (and, with `needs_belief`, the occupancy
 belief). It holds copies, never a reference to the `Instance` or the scene. Only a policy
-with `clairvoyant = True` also receives a `WorldView` of the true coverage."""
+with `clairvoyant = True` also receives a `GroundTruth` of the true coverage."""
 
 from __future__ import annotations
 
@@ -60,7 +60,7 @@ class Observation:
 
 
 @dataclass(frozen=True)
-class WorldView:
+class GroundTruth:
     """The true world, for clairvoyant policies only: covered bitsets (n, words) per node,
     the bitset covered so far, and the normaliser F(V, phi)."""
 
@@ -86,5 +86,5 @@ class Policy:
     def reset(self, rng: np.random.Generator, graph: GraphView, problem: Problem) -> None:
         self.rng = rng
 
-    def act(self, obs: Observation, world: WorldView | None = None) -> int:
+    def act(self, obs: Observation, world: GroundTruth | None = None) -> int:
         raise NotImplementedError

@@ -1,6 +1,7 @@
 """A world `phi`: rigid bodies with poses inside an axis-aligned workspace, available as
 trimesh meshes (for voxelization and previews) and as a PyBullet DIRECT client (for
-rendering). Both views are built from the same triangle meshes, so they agree exactly."""
+rendering, `harness.sensing.bullet.BulletScene`). Both are built from the same triangle
+meshes, so they agree exactly."""
 
 from __future__ import annotations
 
@@ -130,48 +131,3 @@ class Scene:
 
     def meshes(self) -> list:
         return [b.mesh() for b in self.bodies]
-
-    def bullet(self) -> "BulletScene":
-        return BulletScene(self)
-
-
-class BulletScene:
-    """The scene loaded into its own PyBullet DIRECT client. `body_ids[k]` is the PyBullet
-    unique id of `scene.bodies[k]`; `target_ids` those of the targets."""
-
-    def __init__(self, scene: Scene):
-        from .bullet import new_client, pybullet
-
-        p = pybullet()
-        self.scene = scene
-        self.client = new_client()
-        self.body_ids: list[int] = []
-        for body in scene.bodies:
-            mesh = body.mesh()
-            vertices = np.asarray(mesh.vertices, dtype=float).tolist()
-            indices = np.asarray(mesh.faces, dtype=int).reshape(-1).tolist()
-            visual = self.client.createVisualShape(
-                p.GEOM_MESH, vertices=vertices, indices=indices, rgbaColor=list(body.color)
-            )
-            collision = self.client.createCollisionShape(p.GEOM_MESH, vertices=vertices, indices=indices)
-            self.body_ids.append(self.client.createMultiBody(0, collision, visual))
-        self._index_of_uid = np.full(max(self.body_ids, default=-1) + 2, -1, np.int64)
-        self._index_of_uid[self.body_ids] = np.arange(len(self.body_ids))
-
-    def body_index(self, uids: np.ndarray) -> np.ndarray:
-        """Index into `scene.bodies` of each PyBullet unique id (-1 for none)."""
-        uids = np.asarray(uids, np.int64)
-        valid = (uids >= 0) & (uids < len(self._index_of_uid))
-        return np.where(valid, self._index_of_uid[np.where(valid, uids, 0)], -1)
-
-    def close(self) -> None:
-        try:
-            self.client.disconnect()
-        except Exception:
-            pass
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()

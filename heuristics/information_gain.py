@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from harness.kernels import METRICS
+from harness.belief.kernels import METRICS
 from harness.policy import Observation, Policy
 
 DEFAULT_CONSTRAINED_LAMBDA = 0.5

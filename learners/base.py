@@ -9,8 +9,10 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from harness.belief import belief_factory
+from harness.belief.features import feature_matrix
 from harness.episode import Episode, run_episode
-from harness.features import feature_matrix
+from harness.learner import Learner
 from harness.problem import Problem
 from harness.registry import load_entry_point
 from harness.seeding import derive_seed, generator
@@ -58,10 +60,6 @@ def rollin_task(world, problem_spec, rollin: Rollin, policy, oracle, target: str
                 belief_spec, relative_features: bool = False):
     """Roll in and label one state (a distributable unit): (index, features, labels), or
     (index, None, None) when the episode ended before the step."""
-    from harness.belief import belief_factory
-    from harness.tasks import apply_thread_budget
-
-    apply_thread_budget()
     instance = world.load() if hasattr(world, "load") else world
     rng = generator(rollin.seed)
     problem = Problem(problem_spec, instance.distances)
@@ -79,20 +77,16 @@ def rollin_task(world, problem_spec, rollin: Rollin, policy, oracle, target: str
     if target == "qval" and len(candidates) > q_actions:
         candidates = candidates[np.sort(rng.choice(len(candidates), q_actions, replace=False))]
     candidates, features = feature_matrix(observation, candidates, relative_features)
-    return rollin.index, features, oracle.q_values(episode.world_view(), candidates)
+    return rollin.index, features, oracle.q_values(episode.ground_truth(), candidates)
 
 
 
-class ImitationLearner:
+class ImitationLearner(Learner):
     """Base class; subclasses set `target` ("reward" or "qval") and implement `_fit`."""
 
-    is_learner = True
     Params = LearnerParams
     target = "reward"
     stationary = True
-
-    def __init__(self, **params):
-        self.params = self.Params(**params)
 
     # -- pieces ---------------------------------------------------------------------
     def default_oracle(self):
@@ -137,8 +131,6 @@ class ImitationLearner:
     # -- estimator contract -----------------------------------------------------------
     def fit(self, train, problem, oracle=None, belief_spec=None, progress=None):
         """Train on the `TrainSplit` `train` for the problem spec `problem`; returns self."""
-        from harness.belief import belief_factory
-
         self._seed = self.params.random_state if self.params.random_state is not None else 0
         self._belief_spec = belief_spec
         self._belief_factory = belief_factory(belief_spec)

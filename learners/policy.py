@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from harness.features import feature_matrix
+from harness.belief.features import feature_matrix
 from harness.policy import Observation, Policy
 
 

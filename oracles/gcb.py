@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from harness.policy import Observation, Policy, WorldView
-from harness.voxels import marginal_gains, popcount
+from harness.policy import Observation, Policy, GroundTruth
+from harness.sensing.voxels import marginal_gains, popcount
 
 _EPS = 1e-9
 
@@ -112,7 +112,7 @@ def gcb_plan(node_bits: np.ndarray, covered: np.ndarray, distances: np.ndarray, 
     return Plan(value, route, cost if budget is not None else path_cost(distances, current, route))
 
 
-def q_values(world: WorldView, current: int, visited, travel: float, steps_left: int,
+def q_values(world: GroundTruth, current: int, visited, travel: float, steps_left: int,
              actions: np.ndarray) -> np.ndarray:
     """Q(s, a) = R(s, a) + V(s + a) for each action (normalised by F(V, phi)): one-step
     gain plus the GCB value replanned from `a` with the budget and steps that remain."""
@@ -139,7 +139,7 @@ class GCBOracle(Policy):
 
     clairvoyant = True
 
-    def act(self, obs: Observation, world: WorldView | None = None) -> int:
+    def act(self, obs: Observation, world: GroundTruth | None = None) -> int:
         state = world.state
         budget = None if world.problem.budget is None else world.problem.budget - state.travel
         plan = gcb_plan(world.node_bits, world.covered, world.problem.distances, state.current,
@@ -150,7 +150,7 @@ class GCBOracle(Policy):
         return int(plan.route[0])
 
     @staticmethod
-    def q_values(world: WorldView, actions: np.ndarray) -> np.ndarray:
+    def q_values(world: GroundTruth, actions: np.ndarray) -> np.ndarray:
         """Reward plus GCB reward-to-go after each action (normalised)."""
         state = world.state
         return q_values(world, state.current, state.visited, state.travel, world.problem.horizon - state.t, actions)

@@ -5,20 +5,20 @@ from __future__ import annotations
 
 import numpy as np
 
-from harness.policy import Observation, Policy, WorldView
-from harness.voxels import marginal_gains
+from harness.policy import Observation, Policy, GroundTruth
+from harness.sensing.voxels import marginal_gains
 
 
 class GreedyOracle(Policy):
     clairvoyant = True
 
-    def act(self, obs: Observation, world: WorldView | None = None) -> int:
+    def act(self, obs: Observation, world: GroundTruth | None = None) -> int:
         gains = marginal_gains(world.node_bits, world.covered).astype(np.float64)
         gains[~obs.feasible] = -1.0
         return int(np.argmax(gains))
 
     @staticmethod
-    def q_values(world: WorldView, actions: np.ndarray) -> np.ndarray:
+    def q_values(world: GroundTruth, actions: np.ndarray) -> np.ndarray:
         """The clairvoyant one-step reward of each action, normalised by F(V, phi)."""
         gains = marginal_gains(world.node_bits[np.asarray(actions, dtype=np.int64)], world.covered)
         return gains / max(world.visible_count, 1)

@@ -49,7 +49,8 @@ def tiny_suite(write_suite):
 
 def dataset_2d(world: str, n: int, half: float = 4.5, n_rays: int | None = None):
     """A resolved 2D dataset: `n` uniform nodes with random headings in [-half, half]^2."""
-    from harness.config import DatasetSpec, PoseGraphSpec, resolve_dataset
+    from harness.config import DatasetSpec, PoseGraphSpec
+    from harness.suite import resolve_dataset
 
     sensor = {"kind": "planar_laser", "n_rays": n_rays} if n_rays else None
     return resolve_dataset(DatasetSpec(name="x", world=world, dimension=2, test=1, sensor=sensor,
@@ -60,7 +61,7 @@ def dataset_2d(world: str, n: int, half: float = 4.5, n_rays: int | None = None)
 
 def instance_2d(world: str, n: int, seed: int, half: float = 4.5, n_rays: int | None = None):
     """A rendered tiny 2D instance (see `dataset_2d`)."""
-    from harness.instance import render_instance
+    from harness.sensing.instance import render_instance
 
     return render_instance(dataset_2d(world, n, half, n_rays), seed)
 

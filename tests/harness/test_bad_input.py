@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from harness.cli import main
-from harness.store import Store
+from harness.running.store import Store
 
 BAD = Path(__file__).parent / "bad_suites"
 CASES = sorted(p.name for p in BAD.glob("*.yaml"))

@@ -7,7 +7,7 @@ from harness.config import ProblemSpec
 from harness.episode import PolicyError, run_episode
 from harness.policy import Policy
 from harness.problem import Problem
-from harness.voxels import popcount
+from harness.sensing.voxels import popcount
 from heuristics.random_policy import RandomPolicy
 from oracles.greedy import GreedyOracle
 from tests.conftest import instance_2d

@@ -6,10 +6,12 @@ import gc
 import numpy as np
 import pytest
 
-from harness.config import DatasetSpec, ProblemSpec, resolve_dataset
+from harness.config import DatasetSpec, ProblemSpec
+
+from harness.suite import resolve_dataset
 from harness.episode import run_episode
-from harness.instance import Instance, render_instance
-from harness.policy import Policy, WorldView
+from harness.sensing.instance import Instance, render_instance
+from harness.policy import Policy, GroundTruth
 from harness.problem import Problem
 
 
@@ -50,7 +52,7 @@ def test_observation_has_no_path_to_the_world(instance):
     for obs, extra in spy.calls:
         assert extra == ()  # no world argument
         for obj in reachable(obs):
-            assert not isinstance(obj, (Instance, WorldView))
+            assert not isinstance(obj, (Instance, GroundTruth))
             if isinstance(obj, np.ndarray):
                 assert not any(obj is a or np.shares_memory(obj, a) for a in forbidden_arrays)
                 assert obj.dtype != np.uint64  # no coverage bitsets of any kind
@@ -70,7 +72,7 @@ def test_clairvoyant_policy_gets_the_world(instance):
 
     spy = Clairvoyant()
     run_episode(spy, instance, Problem(ProblemSpec(T=2), instance.distances), 0)
-    assert all(isinstance(extra[0], WorldView) for _, extra in spy.calls)
+    assert all(isinstance(extra[0], GroundTruth) for _, extra in spy.calls)
 
 
 def test_belief_observation_has_no_path_to_the_world(instance):
@@ -85,7 +87,7 @@ def test_belief_observation_has_no_path_to_the_world(instance):
     for obs, extra in spy.calls:
         assert isinstance(obs.belief, OccupancyBelief) and extra == ()
         for obj in reachable(obs):
-            assert not isinstance(obj, (Instance, WorldView))
+            assert not isinstance(obj, (Instance, GroundTruth))
             if isinstance(obj, np.ndarray):
                 assert not any(np.shares_memory(obj, a) for a in forbidden)
                 assert obj.dtype != np.uint64

@@ -7,8 +7,8 @@ from harness import registry
 from harness.belief import belief_factory
 from harness.config import ProblemSpec
 from harness.episode import run_episode
-from harness.features import FEATURES, feature_matrix
-from harness.kernels import METRICS
+from harness.belief.features import FEATURES, feature_matrix
+from harness.belief.kernels import METRICS
 from harness.problem import Problem
 from heuristics.information_gain import DEFAULT_CONSTRAINED_LAMBDA, InformationGainPolicy
 from heuristics.lawnmower import Lawnmower, sweep_order
@@ -98,7 +98,7 @@ def test_lawnmower_is_deterministic(instance):
 
 
 def test_relative_features_scale_each_metric_by_the_best_candidate(instance):
-    from harness.features import RELATIVE
+    from harness.belief.features import RELATIVE
 
     policy = Recorder()
     run_episode(policy, instance, Problem(ProblemSpec(T=2), instance.distances), 0, belief_factory(None))

@@ -7,7 +7,7 @@ import pytest
 
 from harness.config import ProblemSpec
 from harness.errors import FairnessError
-from harness.learning import TrainSplit
+from harness.learner import TrainSplit
 from learners.aggrevate import QvalAgg, RewardAgg
 from learners.forward_training import QvalFT, RewardFT
 from learners.policy import LearnedPolicy
@@ -91,8 +91,9 @@ def test_runner_gives_training_only_train_worlds(write_suite, tmp_path, monkeypa
     monkeypatch.setenv("SPY_OUT", str(tmp_path / "keys.jsonl"))
     import json
 
-    from harness import runner
-    from harness.config import load_suite
+    from harness import pipeline
+    from harness.running import planning
+    from harness.suite import load_suite
 
     suite = write_suite("""
         name: spy
@@ -112,15 +113,15 @@ def test_runner_gives_training_only_train_worlds(write_suite, tmp_path, monkeypa
         plugins: [spy_learner]
     """)
     resolved = load_suite(suite)
-    outcome = runner.run(resolved, tmp_path / "r", workers=1)
+    outcome = pipeline.run(resolved, tmp_path / "r", workers=1)
     assert not outcome.failures and outcome.stored == 2
     seen = [json.loads(line) for line in (tmp_path / "keys.jsonl").read_text().splitlines()]
-    train_keys = {w.key for w in runner.worlds(resolved, "train")}
-    test_keys = {w.key for w in runner.worlds(resolved, "test")}
+    train_keys = {w.key for w in planning.worlds(resolved, "train")}
+    test_keys = {w.key for w in planning.worlds(resolved, "test")}
     assert len(seen) == 1 and set(seen[0]) == train_keys and not set(seen[0]) & test_keys
     # the model is stored and reused: a second run trains nothing
     (tmp_path / "keys.jsonl").unlink()
-    runner.run(resolved, tmp_path / "r2", cache_dir=tmp_path / "r" / ".cache" / "instances", workers=1)
+    pipeline.run(resolved, tmp_path / "r2", cache_dir=tmp_path / "r" / ".cache" / "instances", workers=1)
     assert (tmp_path / "keys.jsonl").exists()  # new results folder: trains again
     (tmp_path / "keys.jsonl").unlink()
     store_dir = tmp_path / "r" / "spy"
@@ -132,24 +133,24 @@ def test_runner_gives_training_only_train_worlds(write_suite, tmp_path, monkeypa
     db.execute("DELETE FROM episodes")
     db.commit()
     db.close()
-    runner.run(resolved, tmp_path / "r", workers=1)  # episodes re-run, model reused
+    pipeline.run(resolved, tmp_path / "r", workers=1)  # episodes re-run, model reused
     assert not (tmp_path / "keys.jsonl").exists()
 
 
 @pytest.mark.slow
 def test_training_is_identical_on_a_process_pool(worlds, tmp_path):
     """Roll-ins as distributable units: the same data and model in-process and on 2 workers."""
-    from harness.executors import LocalExecutor
-    from harness.instance import build_instance
-    from harness.learning import WorldRef
+    from harness.running.executors import LocalExecutor
+    from harness.sensing.instance import build_instance
+    from harness.running.training import InstanceHandle
 
     ds = dataset_2d("parallel_lines", 25, n_rays=61)
     instances = tuple(build_instance(ds, seed, tmp_path) for seed in range(4))
-    refs = tuple(WorldRef(ds, seed, inst.key, str(tmp_path)) for seed, inst in zip(range(4), instances))
+    handles = tuple(InstanceHandle(ds, seed, inst.key, str(tmp_path)) for seed, inst in zip(range(4), instances))
     params = dict(iterations=3, rollins=6, regressor_params=SMALL_RF, random_state=9)
     serial = RewardAgg(**params).fit(TrainSplit(instances, frozenset()), ProblemSpec(T=4))
     with LocalExecutor(2) as executor:
-        pooled_split = TrainSplit(instances, frozenset(), refs=refs,
+        pooled_split = TrainSplit(instances, frozenset(), handles=handles,
                                   map=lambda fn, args: list(executor.run(fn, args)))
         pooled = RewardAgg(**params).fit(pooled_split, ProblemSpec(T=4))
     assert [h["rows"] for h in pooled.history_] == [h["rows"] for h in serial.history_]

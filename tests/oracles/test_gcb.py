@@ -5,9 +5,9 @@ import pytest
 
 from harness.config import ProblemSpec
 from harness.episode import run_episode
-from harness.policy import WorldView
+from harness.policy import GroundTruth
 from harness.problem import Problem, State
-from harness.voxels import pack_bits
+from harness.sensing.voxels import pack_bits
 from oracles.exact import exact_best
 from oracles.gcb import GCBOracle, gcb_plan, path_cost, q_values, two_opt
 from oracles.greedy import GreedyOracle
@@ -96,7 +96,7 @@ def test_q_values_are_reward_plus_reward_to_go():
     bits, distances = random_coverage(rng, n=7)
     problem = Problem(ProblemSpec(kind="known_con", T=3, budget=12.0), distances)
     state = State(visited=[0])
-    world = WorldView(bits, bits[0].copy(), 60, state, problem)
+    world = GroundTruth(bits, bits[0].copy(), 60, state, problem)
     actions = np.arange(1, 7)
     q = q_values(world, 0, [0], 0.0, 3, actions)
     one_step = GreedyOracle.q_values(world, actions)

@@ -9,7 +9,7 @@ import pytest
 from harness.config import ProblemSpec
 from harness.episode import run_episode
 from harness.problem import Problem
-from harness.voxels import unpack_bits
+from harness.sensing.voxels import unpack_bits
 from oracles.greedy import GreedyOracle
 from tests.conftest import instance_2d
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from harness import registry
-from harness.world import COVERAGE_FLOOR, check_world
+from harness.checks import COVERAGE_FLOOR, check_world
 from tests.conftest import ROOT
 
 WORLDS = [w for w in registry.ids("world") if not w.startswith("_")]
@@ -25,8 +25,9 @@ def test_check_world(world, dimension):
 
 _CHILD = """
 import hashlib, json, sys
-from harness.config import DatasetSpec, resolve_dataset
-from harness.instance import render_instance
+from harness.config import DatasetSpec
+from harness.suite import resolve_dataset
+from harness.sensing.instance import render_instance
 ds = resolve_dataset(DatasetSpec(name="x", world=sys.argv[1], test=1, dimension=int(sys.argv[2])), None)
 inst = render_instance(ds, 11)
 print(json.dumps({"scene": inst.scene_fingerprint, "covered": hashlib.sha256(inst.covered.tobytes()).hexdigest(),
@@ -38,8 +39,10 @@ print(json.dumps({"scene": inst.scene_fingerprint, "covered": hashlib.sha256(ins
 def test_same_seed_same_instance_across_processes(world):
     import hashlib
 
-    from harness.config import DatasetSpec, resolve_dataset
-    from harness.instance import render_instance
+    from harness.config import DatasetSpec
+
+    from harness.suite import resolve_dataset
+    from harness.sensing.instance import render_instance
 
     ds = resolve_dataset(DatasetSpec(name="x", world=world, test=1, dimension=2), None)
     here = render_instance(ds, 11)
@@ -52,8 +55,9 @@ def test_same_seed_same_instance_across_processes(world):
 
 
 def test_worlds_vary_with_seed():
-    from harness.config import DatasetSpec, resolve_dataset
-    from harness.instance import make_scene
+    from harness.config import DatasetSpec
+    from harness.suite import resolve_dataset
+    from harness.sensing.instance import make_scene
 
     ds = resolve_dataset(DatasetSpec(name="x", world="blocks", test=1), None)
     prints = {make_scene(ds, seed).fingerprint() for seed in range(6)}
@@ -61,8 +65,9 @@ def test_worlds_vary_with_seed():
 
 
 def test_parallel_lines_are_parallel_and_inside_the_map():
-    from harness.config import DatasetSpec, resolve_dataset
-    from harness.instance import make_scene
+    from harness.config import DatasetSpec
+    from harness.suite import resolve_dataset
+    from harness.sensing.instance import make_scene
 
     ds = resolve_dataset(DatasetSpec(name="x", world="parallel_lines", test=1), None)
     for seed in range(10):

@@ -1,0 +1,124 @@
+"""The occupancy belief `psi_t`: a dense log-odds grid over the workspace, updated from
+each measurement by exact voxel traversal; and the information-gain metrics of candidate
+views on it. This is all a non-clairvoyant policy knows of the world."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..config import BeliefSpec
+from .kernels import METRICS, ig_rays, integrate_scan, reduce_views
+from ..sensing.voxels import Grid
+
+
+def logit(p: float) -> float:
+    return float(np.log(p / (1.0 - p)))
+
+
+def entropy(p: np.ndarray) -> np.ndarray:
+    """Binary entropy in nats, 0 at p in {0, 1}."""
+    p = np.asarray(p, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        h = -p * np.log(p) - (1.0 - p) * np.log1p(-p)
+    return np.where((p > 0.0) & (p < 1.0), h, 0.0)
+
+
+def subsample_directions(directions: np.ndarray, image_shape: tuple, ig_rays: tuple[int, int]) -> np.ndarray:
+    """An evenly spread subset of the sensor's rays: a `ig_rays` = (cols, rows) grid of an
+    image sensor's pixels, or `cols * rows` rays (at most all) of a 1-D scanner."""
+    if len(image_shape) == 2:
+        height, width = image_shape
+        cols = np.unique(np.round(np.linspace(0, width - 1, min(ig_rays[0], width))).astype(int))
+        rows = np.unique(np.round(np.linspace(0, height - 1, min(ig_rays[1], height))).astype(int))
+        return directions[(rows[:, None] * width + cols[None, :]).ravel()]
+    count = min(len(directions), ig_rays[0] * ig_rays[1])
+    return directions[np.unique(np.round(np.linspace(0, len(directions) - 1, count)).astype(int))]
+
+
+class OccupancyBelief:
+    """Log-odds occupancy over `grid` (flat arrays, linear voxel index). A voxel never
+    touched by a ray is *unknown* (`known` False) and keeps the prior."""
+
+    def __init__(self, grid: Grid, spec: BeliefSpec | None = None, ig_directions: np.ndarray | None = None,
+                 ig_max_range: float = 5.0):
+        self.grid = grid
+        self.spec = spec or BeliefSpec()
+        size = grid.size
+        self.log_odds = np.full(size, logit(self.spec.prior))
+        self.prob = np.full(size, self.spec.prior)
+        self.known = np.zeros(size, bool)
+        self.ig_table = np.empty((size, 2), np.float32)  # (signed P_o, H) for the IG kernel
+        self._refresh_table(slice(None))
+        self._scan_mark = np.zeros(size, np.int8)
+        self._lo = np.asarray(grid.lo, float)
+        self._shape = np.asarray(grid.shape, np.int64)
+        self.ig_directions = ig_directions
+        self.ig_max_range = float(self.spec.ig_max_range or ig_max_range)
+        self.l_hit, self.l_miss = logit(self.spec.p_hit), logit(self.spec.p_miss)
+        self.l_min, self.l_max = logit(self.spec.clamp[0]), logit(self.spec.clamp[1])
+
+    def update(self, position, rotation, directions, ranges, hit) -> int:
+        """Integrate one scan: rays `directions` (R, 3) in the sensor frame of the pose
+        (`position`, `rotation`), `ranges` (R,) metres, `hit` (R,) bool. Returns voxels updated."""
+        ends = np.asarray(position, float) + (np.asarray(directions, float) @ np.asarray(rotation).T) \
+            * np.asarray(ranges, float)[:, None]
+        return self.integrate_points(position, ends, np.asarray(hit, bool))
+
+    def integrate_points(self, origin, ends: np.ndarray, hit: np.ndarray) -> int:
+        """Integrate rays from `origin` to world points `ends` (R, 3); `hit` marks returns."""
+        return integrate_scan(self.log_odds, self.prob, self.ig_table, self.known, self._scan_mark,
+                              np.asarray(origin, float), np.ascontiguousarray(ends, dtype=float),
+                              np.ascontiguousarray(hit, dtype=np.bool_), self._lo, self.grid.voxel_size,
+                              self._shape, self.l_hit, self.l_miss, self.l_min, self.l_max)
+
+    @property
+    def entropy(self) -> np.ndarray:
+        """H(P_o) per voxel (nats)."""
+        return self.ig_table[:, 1].astype(float)
+
+    def _refresh_table(self, cells) -> None:
+        self.ig_table[cells, 0] = np.where(self.known[cells], self.prob[cells], -self.prob[cells])
+        self.ig_table[cells, 1] = entropy(self.prob[cells])
+
+    def set_probabilities(self, prob: np.ndarray, known: np.ndarray) -> None:
+        """Overwrite the belief (for tests and hand-built grids)."""
+        self.prob[:] = prob
+        self.known[:] = known
+        self.log_odds[:] = np.log(self.prob / (1.0 - self.prob))
+        self._refresh_table(slice(None))
+
+    @property
+    def occupied(self) -> np.ndarray:
+        return self.known & (self.prob > 0.5 + self.spec.occupied_margin)
+
+    @property
+    def free(self) -> np.ndarray:
+        return self.known & (self.prob < 0.5)
+
+    def ig(self, positions: np.ndarray, rotations: np.ndarray, directions: np.ndarray | None = None,
+           max_range: float | None = None) -> np.ndarray:
+        """Information-gain metrics (V, 6), columns `kernels.METRICS`, for candidate views
+        at `positions` (V, 3) with `rotations` (V, 3, 3)."""
+        directions = self.ig_directions if directions is None else directions
+        max_range = self.ig_max_range if max_range is None else max_range
+        positions = np.ascontiguousarray(positions, dtype=float)
+        rotations = np.ascontiguousarray(rotations, dtype=float)
+        directions = np.ascontiguousarray(directions, dtype=float)
+        per_ray = np.empty((len(positions) * len(directions), 7))
+        ig_rays(self.ig_table, positions, rotations, directions, float(max_range), self._lo,
+                self.grid.voxel_size, self._shape, 0.5 + self.spec.occupied_margin,
+                self.spec.visibility_stop, per_ray)
+        return reduce_views(per_ray, len(positions))
+
+
+def belief_factory(spec: BeliefSpec | None):
+    """A function making a fresh belief for an instance's grid and sensor geometry. It keeps
+    only the grid and ray geometry (known to the robot a priori), never the instance."""
+    spec = spec or BeliefSpec()
+
+    def make(instance) -> OccupancyBelief:
+        directions = subsample_directions(np.array(instance.directions), tuple(instance.image_shape), spec.ig_rays)
+        return OccupancyBelief(instance.grid, spec, directions, instance.max_range)
+
+    return make
+

@@ -1,0 +1,60 @@
+"""Atomic writes: the one mechanism every file and folder the harness writes goes
+through. Content is written under a temporary name in the destination's folder, flushed,
+and renamed into place, so a reader (or a resumed run) sees the old entry or the new one,
+never half of one."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+
+def _shared_mode(path: Path, directory: bool) -> None:
+    """mkstemp/mkdtemp make 0600/0700 entries; results are meant to be shared."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(path, (0o777 if directory else 0o666) & ~umask)
+
+
+@contextlib.contextmanager
+def atomic_path(path: Path, directory: bool = False):
+    """Yield a temporary path beside `path`; when the block succeeds, rename it onto
+    `path` (a file replaces the old one; a folder is put in place only if none exists,
+    since a concurrent writer's identical folder may have won). On failure nothing is
+    left behind. Yields the temporary `Path`; write into it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if directory:
+        tmp = Path(tempfile.mkdtemp(prefix=f".tmp-{path.name}-", dir=path.parent))
+    else:
+        fd, name = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+        os.close(fd)
+        tmp = Path(name)
+    try:
+        yield tmp
+        _shared_mode(tmp, directory)
+        if directory:
+            try:
+                os.rename(tmp, path)
+            except OSError:  # another process won the race: theirs is identical
+                shutil.rmtree(tmp, ignore_errors=True)
+        else:
+            os.replace(tmp, path)
+    except BaseException:
+        if directory:
+            shutil.rmtree(tmp, ignore_errors=True)
+        elif tmp.exists():
+            tmp.unlink()
+        raise
+
+
+def atomic_write(path: Path, data: bytes | str) -> None:
+    """Write `data` (text is UTF-8 encoded) to `path` atomically, fsynced."""
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as f:
+            f.write(data.encode() if isinstance(data, str) else data)
+            f.flush()
+            os.fsync(f.fileno())

@@ -1,0 +1,77 @@
+"""The learner plug-in contract (public API), in scikit-learn's estimator style, and the
+train split a learner may see (and nothing else).
+
+A learner is a policy id whose class has `is_learner = True`. The harness builds it with
+its validated parameters plus `random_state`, calls `fit(train, problem, belief_spec=...,
+progress=...)` once per dataset and configuration, stores `policy_` (a `Policy` that sees
+only observations) with `history_` and `best_iteration_`, and evaluates `policy_` on the
+test split. `train` is a `TrainSplit`: it refuses test worlds in code."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .errors import FairnessError
+
+
+@dataclass(frozen=True)
+class TrainSplit:
+    """The instances of a dataset's train split. Built only by the runner, which passes the
+    keys of the dataset's test worlds: any overlap is refused, so no training code can be
+    handed a test world. `handles` (same order) let roll-ins load the worlds on other
+    workers; `map` runs a task function over argument tuples there, returning results in
+    order."""
+
+    instances: tuple
+    test_keys: frozenset = field(repr=False)
+    handles: tuple | None = field(default=None, repr=False)
+    map: object = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self):
+        leaked = [i.key for i in self.instances if i.key in self.test_keys]
+        if self.handles is not None:
+            leaked += [h.key for h in self.handles if h.key in self.test_keys]
+        if leaked:
+            raise FairnessError(f"test instances {leaked} were about to reach training code")
+        if not self.instances:
+            raise FairnessError("a learner needs at least one train world (set the dataset's 'train')")
+
+    def handle(self, index: int):
+        """What a roll-in task gets for world `index`: a handle when tasks run elsewhere."""
+        return self.handles[index] if (self.handles is not None and self.map is not None) else self.instances[index]
+
+    def run(self, fn, arg_tuples: list) -> list:
+        """`fn(*args)` for each tuple, in order, on the executor when there is one."""
+        if self.map is None:
+            return [fn(*args) for args in arg_tuples]
+        return self.map(fn, arg_tuples)
+
+    def __len__(self) -> int:
+        return len(self.instances)
+
+    def __iter__(self):
+        return iter(self.instances)
+
+    def __getitem__(self, index):
+        return self.instances[index]
+
+
+class Learner:
+    """Base class of learners. `__init__` only validates and stores parameters (`Params`, a
+    pydantic model); `fit` returns `self` and sets the fitted attributes, which end in `_`:
+    `policy_` (the trained policy), `history_` (a list of JSON-serialisable dicts, one per
+    iteration) and `best_iteration_` (1-based, or None)."""
+
+    is_learner = True
+    Params = None
+
+    def __init__(self, **params):
+        self.params = self.Params(**params) if self.Params is not None else None
+
+    def fit(self, train: TrainSplit, problem, oracle=None, belief_spec=None, progress=None) -> "Learner":
+        """Train on `train` for the problem spec `problem`; `progress(message)` reports."""
+        raise NotImplementedError
+
+
+def is_learner(policy_cls) -> bool:
+    return bool(getattr(policy_cls, "is_learner", False))

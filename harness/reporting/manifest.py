@@ -1,0 +1,48 @@
+"""`manifest.json`: what produced a report — package versions, the resolved configuration,
+every seed and unit, the git revision."""
+
+from __future__ import annotations
+
+import platform
+import subprocess
+from dataclasses import asdict
+from importlib import metadata
+from pathlib import Path
+
+from ..config import ResolvedSuite
+from ..running.planning import EPISODE_VERSION
+from ..sensing.instance import CACHE_VERSION
+
+PACKAGES = ("numpy", "scipy", "pybullet", "trimesh", "numba", "scikit-learn", "pandas", "matplotlib",
+            "pydantic", "PyYAML", "open3d", "infogather-bench")
+
+
+def package_versions() -> dict:
+    versions = {}
+    for name in PACKAGES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = None
+    return versions
+
+
+def git_revision() -> str | None:
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
+                             cwd=Path(__file__).resolve().parent)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None
+
+
+def manifest(resolved: ResolvedSuite, units: list) -> dict:
+    return {
+        "suite": resolved.suite.name,
+        "root_seed": resolved.suite.seed,
+        "config": resolved.to_json(),
+        "versions": {"python": platform.python_version(), "cache_format": CACHE_VERSION,
+                     "episode_format": EPISODE_VERSION, **package_versions()},
+        "git_revision": git_revision(),
+        "units": [asdict(u) for u in units],
+    }

@@ -1,0 +1,115 @@
+"""Pictures of a world: its bodies (targets coloured, clutter grey), the pose graph
+(nodes, view directions, start node) and optionally what a set of nodes has covered."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _faces(mesh):
+    return np.asarray(mesh.vertices)[np.asarray(mesh.faces)]
+
+
+def draw_scene_3d(ax, scene, graph=None, arrow=0.15, alpha=0.9):
+    """Bodies and pose graph on a 3D axes; returns the axes."""
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    for body in scene.bodies:
+        faces = _faces(body.mesh())
+        colour = body.color if body.role != "support" else (0.6, 0.5, 0.4, 0.35)
+        ax.add_collection3d(Poly3DCollection(faces, facecolor=colour, edgecolor=(0, 0, 0, 0.08),
+                                             linewidths=0.2, alpha=alpha if body.role != "support" else 0.35))
+    if graph is not None:
+        _draw_nodes_3d(ax, graph, arrow)
+    lo, hi = np.asarray(scene.workspace_lo), np.asarray(scene.workspace_hi)
+    if graph is not None:
+        lo = np.minimum(lo, graph.positions.min(0))
+        hi = np.maximum(hi, graph.positions.max(0))
+    centre, half = (lo + hi) / 2, (hi - lo).max() / 2
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_zlim(max(0.0, centre[2] - half), centre[2] + half)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    return ax
+
+
+def _draw_nodes_3d(ax, graph, arrow):
+    forward = -graph.rotations[:, :, 2]
+    ax.scatter(*graph.positions.T, s=8, c="k", depthshade=False)
+    ends = graph.positions + forward * arrow
+    for a, b in zip(graph.positions, ends):
+        ax.plot(*np.stack([a, b]).T, c="k", lw=0.6)
+    ax.scatter(*graph.positions[graph.start], s=60, c="red", marker="*", depthshade=False, label="start")
+
+
+def draw_scene_top(ax, scene, graph=None, arrow=0.3):
+    """Top view: body footprints and pose graph; returns the axes."""
+    from matplotlib.patches import Polygon
+
+    for body in sorted(scene.bodies, key=lambda b: b.role != "support"):
+        mesh = body.mesh()
+        points = np.asarray(mesh.vertices)[:, :2]
+        from scipy.spatial import ConvexHull
+
+        hull = points[ConvexHull(points).vertices]
+        colour = body.color if body.role != "support" else (0.6, 0.5, 0.4, 0.25)
+        ax.add_patch(Polygon(hull, closed=True, facecolor=colour, edgecolor="k", lw=0.3))
+    if graph is not None:
+        forward = -graph.rotations[:, :, 2]
+        ax.quiver(graph.positions[:, 0], graph.positions[:, 1], forward[:, 0], forward[:, 1],
+                  angles="xy", scale_units="xy", scale=1 / arrow, width=0.003, color="k")
+        ax.scatter(graph.positions[:, 0], graph.positions[:, 1], s=6, c="k")
+        ax.scatter(*graph.positions[graph.start, :2], s=80, c="red", marker="*", zorder=5)
+    ax.set_xlim(scene.workspace_lo[0], scene.workspace_hi[0])
+    ax.set_ylim(scene.workspace_lo[1], scene.workspace_hi[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    return ax
+
+
+def preview_figure(instance, title: str = ""):
+    """A figure of one instance: perspective (3D) or top view (2D), plus the surface
+    voxels every node can see (green) and those no node sees (red)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..sensing.voxels import unpack_bits
+
+    scene = instance.scene()
+    graph = instance.pose_graph()
+    seen = unpack_bits(np.bitwise_or.reduce(instance.covered, axis=0), instance.n_surface)[0]
+    centres = instance.grid.centres(instance.surface)
+    if instance.dimension == 3:
+        fig = plt.figure(figsize=(11, 5))
+        ax = fig.add_subplot(1, 2, 1, projection="3d")
+        draw_scene_3d(ax, scene, graph, arrow=0.12 * max(np.ptp(graph.positions, 0).max(), 1.0) / 2)
+        ax.set_title("scene and pose graph")
+        ax2 = fig.add_subplot(1, 2, 2, projection="3d")
+        ax2.scatter(*centres[seen].T, s=2, c="tab:green", label=f"seen by some node ({seen.sum()})")
+        ax2.scatter(*centres[~seen].T, s=2, c="tab:red", label=f"seen by none ({(~seen).sum()})")
+        lo, hi = centres.min(0), centres.max(0)
+        c, h = (lo + hi) / 2, max((hi - lo).max() / 2, 0.1)
+        ax2.set_xlim(c[0] - h, c[0] + h)
+        ax2.set_ylim(c[1] - h, c[1] + h)
+        ax2.set_zlim(c[2] - h, c[2] + h)
+        ax2.set_box_aspect((1, 1, 1))
+        ax2.legend(loc="upper left", fontsize=8)
+        ax2.set_title("target surface voxels")
+    else:
+        fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 5))
+        draw_scene_top(ax, scene, graph)
+        ax.set_title("scene (2D) and pose graph")
+        draw_scene_top(ax2, scene, None)
+        ax2.scatter(centres[seen, 0], centres[seen, 1], s=3, c="tab:green", label="seen by some node")
+        ax2.scatter(centres[~seen, 0], centres[~seen, 1], s=3, c="tab:red", label="seen by none")
+        ax2.legend(loc="upper right", fontsize=8)
+        ax2.set_title("target surface voxels")
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,134 @@
+"""Snapshots: for one test world of a dataset, what each policy has covered — and what
+its belief holds — after chosen steps (the paper's Fig. 3e/f). Replayed from the stored
+node sequences on the cached instance; nothing is re-planned."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..belief import OccupancyBelief
+from ..config import BeliefSpec
+from ..sensing.instance import HIT_NONE, Instance, build_instance
+from ..sensing.voxels import popcount, unpack_bits
+
+
+def snapshot_steps(requested: list[int] | None, horizon: int) -> list[int]:
+    if requested is None:
+        return sorted({1, max(1, (horizon + 1) // 2), horizon})
+    return sorted({min(max(0, s), horizon) for s in requested})
+
+
+def replay(instance: Instance, nodes: list[int], steps: list[int], belief_spec: BeliefSpec | None):
+    """For each step s: (covered mask over surface voxels, coverage share, belief) after
+    visiting nodes[: s + 1]."""
+    out = []
+    belief = OccupancyBelief(instance.grid, belief_spec)
+    integrated = 0
+    for step in steps:
+        upto = min(step, len(nodes) - 1) + 1
+        while integrated < upto:
+            node = nodes[integrated]
+            belief.update(instance.positions[node], instance.rotations[node], instance.directions,
+                          instance.ranges[node], instance.hit_kind[node] != HIT_NONE)
+            integrated += 1
+        bits = np.bitwise_or.reduce(instance.covered[nodes[:upto]], axis=0)
+        share = int(popcount(bits)) / max(instance.visible_count, 1)
+        out.append((unpack_bits(bits, instance.n_surface)[0], share,
+                    (belief.prob.copy(), belief.known.copy())))
+    return out
+
+
+def _panel_2d(ax, instance, covered, belief, path):
+    prob, known = belief
+    grid = instance.grid
+    image = np.where(known, prob, 0.5).reshape(grid.shape)[:, :, 0].T
+    extent = (grid.lo[0], grid.lo[0] + grid.shape[0] * grid.voxel_size,
+              grid.lo[1], grid.lo[1] + grid.shape[1] * grid.voxel_size)
+    unknown = (~known).reshape(grid.shape)[:, :, 0].T
+    ax.imshow(1 - image, origin="lower", extent=extent, cmap="gray", vmin=0, vmax=1, interpolation="nearest")
+    ax.imshow(np.where(unknown, 1.0, np.nan), origin="lower", extent=extent, cmap="Blues", vmin=0, vmax=3,
+              alpha=0.5, interpolation="nearest")
+    centres = grid.centres(instance.surface)
+    ax.scatter(centres[~covered, 0], centres[~covered, 1], s=2, c="tab:red", lw=0)
+    ax.scatter(centres[covered, 0], centres[covered, 1], s=2, c="tab:green", lw=0)
+    points = instance.positions[path]
+    ax.plot(points[:, 0], points[:, 1], "-o", c="tab:orange", ms=2.5, lw=0.8)
+    ax.plot(*points[0, :2], "*", c="red", ms=8)
+    ax.set_xlim(extent[0], extent[1])
+    ax.set_ylim(extent[2], extent[3])
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def _panel_3d(ax, instance, covered, belief, path):
+    prob, known = belief
+    centres = instance.grid.centres(instance.surface)
+    ax.scatter(*centres[~covered].T, s=3, c="tab:red", alpha=0.5, depthshade=False, lw=0)
+    ax.scatter(*centres[covered].T, s=3, c="tab:green", depthshade=False, lw=0)
+    occupied = np.flatnonzero(known & (prob > 0.5))
+    if len(occupied):
+        ax.scatter(*instance.grid.centres(occupied).T, s=0.3, c="k", alpha=0.06, depthshade=False)
+    points = instance.positions[path]
+    ax.plot(*points.T, "-o", c="tab:orange", ms=2.5, lw=0.8)
+    ax.plot(*points[0][:, None], "*", c="red", ms=8)
+    # the same box in every panel: all target voxels and all nodes
+    lo = np.minimum(centres.min(0), instance.positions.min(0))
+    hi = np.maximum(centres.max(0), instance.positions.max(0))
+    mid, half = (lo + hi) / 2, (hi - lo).max() / 2
+    for setter, m in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), mid):
+        setter(m - half, m + half)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_xticklabels([])
+    ax.set_yticklabels([])
+    ax.set_zticklabels([])
+
+
+def snapshot_figure(instance: Instance, runs: dict[str, list[int]], steps: list[int],
+                    belief_spec: BeliefSpec | None, title: str = ""):
+    """Rows: policies; columns: steps. `runs` maps policy label -> node sequence."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows, cols = len(runs), len(steps)
+    three_d = instance.dimension == 3
+    fig = plt.figure(figsize=(2.6 * cols, 2.6 * rows + 0.6))
+    for r, (label, nodes) in enumerate(runs.items()):
+        for c, (step, (covered, share, belief)) in enumerate(zip(steps, replay(instance, nodes, steps, belief_spec))):
+            ax = fig.add_subplot(rows, cols, r * cols + c + 1, projection="3d" if three_d else None)
+            path = nodes[: min(step, len(nodes) - 1) + 1]
+            (_panel_3d if three_d else _panel_2d)(ax, instance, covered, belief, path)
+            ax.set_title(f"{label}  t={step}  F={share:.2f}", fontsize=8)
+    legend = ("green: covered target voxels, " + ("red: not yet; black: occupied in the belief"
+                                                  if three_d else "red: not yet; belief: black occupied, "
+                                                                  "white free, blue unknown")
+              + "; orange: path, star: start")
+    fig.suptitle(f"{title}\n{legend}", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def write_snapshots(resolved, units: list, rows: list[dict], out_dir: Path, cache_dir: Path) -> None:
+    """`snapshots_<dataset>.png`: every policy on the dataset's first test world."""
+    if resolved.suite.report.snapshots == []:
+        return
+    import matplotlib.pyplot as plt
+
+    from .figures import save_figure
+
+    by_unit = {r["unit_id"]: r for r in rows}
+    for d_index, dataset in enumerate(resolved.datasets):
+        first = [u for u in units if u.dataset_index == d_index and u.world_index == 0 and u.unit_id in by_unit]
+        if not first:
+            continue
+        runs = {u.policy: by_unit[u.unit_id]["nodes"] for u in sorted(first, key=lambda u: u.policy_index)}
+        instance = build_instance(dataset, first[0].world_seed, cache_dir)
+        steps = snapshot_steps(resolved.suite.report.snapshots, dataset.problem.T)
+        fig = snapshot_figure(instance, runs, steps, resolved.suite.belief,
+                              f"{dataset.name}: test world 0 (seed {first[0].world_seed})")
+        save_figure(fig, Path(out_dir) / f"snapshots_{dataset.name}.png")
+        plt.close(fig)

@@ -1,0 +1,85 @@
+"""The Dask executor: `executor: {kind: dask, address: "tcp://host:8786"}` connects to a
+running `distributed` scheduler; without an address a `LocalCluster` (processes, one
+thread each, no fixed dashboard port) is started and shut down with the run. Workers need
+nothing but the installed package (and the suite's plug-in modules importable)."""
+
+from __future__ import annotations
+
+import logging
+
+from ..errors import HarnessError
+from .workers import default_workers, prepare_worker
+
+try:
+    from distributed.diagnostics.plugin import WorkerPlugin
+except ImportError:  # the dask extra is not installed: DaskExecutor says so when used
+    WorkerPlugin = object
+
+
+class _ImportPlugins(WorkerPlugin):
+    """Worker plug-in: every worker (also one restarted after a crash) imports the suite's
+    plug-in modules and sets its compiled-kernel thread count."""
+
+    name = "infogather-plugins"
+
+    def __init__(self, plugins, threads):
+        self.plugins = list(plugins)
+        self.threads = threads
+
+    def setup(self, worker):
+        prepare_worker(self.plugins, self.threads)
+
+
+class DaskExecutor:
+    def __init__(self, address: str | None = None, workers: int | None = None, plugins=None,
+                 retries: int = 2):
+        self.address = address
+        self.workers = workers or default_workers()
+        self.plugins = list(plugins or [])
+        self.retries = retries
+        self.cluster = None
+        self.client = None
+
+    def __enter__(self):
+        try:
+            from dask.distributed import Client, LocalCluster
+        except ImportError:
+            raise HarnessError("executor.kind: 'dask' needs the dask extra: pip install -e '.[dask]'") from None
+        if self.address:
+            try:
+                self.client = Client(self.address, timeout=5)
+            except (OSError, TimeoutError) as exc:
+                raise HarnessError(f"executor.address: cannot reach the Dask scheduler at {self.address!r} "
+                                   f"({exc})") from None
+            threads = 1
+        else:
+            import dask
+
+            # the workers' statistical profiler samples task threads every 10 ms: it costs
+            # a third of the throughput of our short CPU-bound tasks, and we do not read it
+            with dask.config.set({"distributed.worker.profile.enabled": False}):
+                self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
+                                            dashboard_address=None, silence_logs=logging.ERROR)
+            self.client = Client(self.cluster)
+            threads = max(1, default_workers() // self.workers)
+        self.client.register_plugin(_ImportPlugins(self.plugins, threads))
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if self.client is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+        self.client = self.cluster = None
+
+    def run(self, fn, arg_tuples):
+        """Yield `fn(*args)` per tuple as they finish; a task whose worker dies is retried."""
+        from dask.distributed import as_completed
+
+        futures = [self.client.submit(fn, *args, pure=False, retries=self.retries) for args in arg_tuples]
+        try:
+            for future in as_completed(futures):
+                yield future.result()
+        finally:
+            for future in futures:
+                future.cancel()

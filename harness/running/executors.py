@@ -1,0 +1,80 @@
+"""Executors run task functions over argument tuples and yield results as they finish.
+`local` is a process pool (spawned workers); with one worker it runs in-process."""
+
+from __future__ import annotations
+
+import multiprocessing
+import signal
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+from .workers import default_workers, prepare_worker
+
+
+def _noop() -> None:
+    return None
+
+
+class LocalExecutor:
+    def __init__(self, workers: int | None = None, plugins: list[str] | None = None):
+        self.workers = workers or default_workers()
+        self.plugins = list(plugins or [])
+        self._pool = None
+
+    def __enter__(self):
+        if self.workers > 1:
+            threads = max(1, default_workers() // self.workers)
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
+                                             initializer=prepare_worker, initargs=(self.plugins, threads))
+            self._start_workers()
+        else:
+            from .. import registry
+
+            registry.import_plugins(self.plugins)
+        return self
+
+    def _start_workers(self) -> None:
+        """Start every worker now, with Ctrl-C ignored: a child that inherits an ignored
+        SIGINT keeps ignoring it from its first instruction, so a Ctrl-C that reaches the
+        whole process group while workers are still importing cannot print their
+        tracebacks. The main process handles Ctrl-C and stops them."""
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            wait([self._pool.submit(_noop) for _ in range(self.workers)])
+        finally:
+            signal.signal(signal.SIGINT, previous)
+
+    def __exit__(self, exc_type, exc, tb):
+        if self._pool is not None:
+            if exc_type is not None:  # interrupted or failed: stop the workers now
+                for process in list((self._pool._processes or {}).values()):
+                    process.terminate()
+            self._pool.shutdown(wait=exc_type is None, cancel_futures=True)
+            self._pool = None
+
+    def run(self, fn, arg_tuples):
+        """Yield `fn(*args)` for each tuple, in completion order (in-process: in order)."""
+        if self._pool is None:
+            for args in arg_tuples:
+                yield fn(*args)
+            return
+        pending = set()
+        queue = iter(arg_tuples)
+        limit = self.workers * 4  # bounded look-ahead keeps memory flat for big suites
+        while True:
+            for args in queue:
+                pending.add(self._pool.submit(fn, *args))
+                if len(pending) >= limit:
+                    break
+            if not pending:
+                return
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for future in finished:
+                yield future.result()
+
+
+def make_executor(spec, workers_override: int | None = None, plugins=None):
+    if spec.kind == "local":
+        return LocalExecutor(workers_override or spec.workers, plugins)
+    from .dask_executor import DaskExecutor  # optional extra
+
+    return DaskExecutor(spec.address, workers_override or spec.workers, plugins)

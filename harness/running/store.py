@@ -1,0 +1,127 @@
+"""The episode store: one SQLite database per suite (`results/<suite>/episodes.sqlite`).
+Each finished episode is one transaction, so a killed run loses only in-flight episodes
+and never leaves a half-written row."""
+
+from __future__ import annotations
+
+import json
+import os
+import sqlite3
+from pathlib import Path
+
+from ..errors import StoreError
+
+FORMAT_VERSION = 1
+STORE_NAME = "episodes.sqlite"
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS episodes (
+    unit_id TEXT PRIMARY KEY,
+    dataset TEXT NOT NULL,
+    split TEXT NOT NULL,
+    world_index INTEGER NOT NULL,
+    world_seed INTEGER NOT NULL,
+    instance_key TEXT NOT NULL,
+    policy TEXT NOT NULL,
+    policy_spec TEXT NOT NULL,
+    problem TEXT NOT NULL,
+    episode_seed INTEGER NOT NULL,
+    nodes TEXT NOT NULL,
+    rewards TEXT NOT NULL,
+    cumulative TEXT NOT NULL,
+    final_reward REAL NOT NULL,
+    travel REAL NOT NULL,
+    steps INTEGER NOT NULL,
+    wall_time REAL NOT NULL
+);
+"""
+
+COLUMNS = ("unit_id", "dataset", "split", "world_index", "world_seed", "instance_key", "policy",
+           "policy_spec", "problem", "episode_seed", "nodes", "rewards", "cumulative", "final_reward",
+           "travel", "steps", "wall_time")
+JSON_COLUMNS = ("policy_spec", "problem", "nodes", "rewards", "cumulative")
+
+
+def check_writable(folder: Path) -> None:
+    """Fail early (before anything is written) if `folder` cannot be created or written."""
+    probe = folder
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        raise StoreError(f"{probe}: is not a directory (results would go to {folder})")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise StoreError(f"{probe}: results directory is not writable")
+
+
+class Store:
+    """Episodes of one suite. Opening checks that the database belongs to `suite_name`
+    and has this format version."""
+
+    def __init__(self, folder: Path, suite_name: str, create: bool = True):
+        self.folder = Path(folder)
+        self.path = self.folder / STORE_NAME
+        if not self.path.exists() and not create:
+            raise StoreError(f"{self.path}: no results store here")
+        if create:
+            check_writable(self.folder)
+            self.folder.mkdir(parents=True, exist_ok=True)
+        try:
+            self.db = sqlite3.connect(self.path, timeout=30)
+            tables = {row[0] for row in self.db.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+            meta = dict(self.db.execute("SELECT key, value FROM meta")) if "meta" in tables else {}
+        except sqlite3.DatabaseError as exc:
+            raise StoreError(f"{self.path}: not a usable results store ({exc})") from None
+        if tables and not meta:
+            raise StoreError(f"{self.path}: not a results store of this tool (tables {sorted(tables)})")
+        if meta:  # check before touching anything: a foreign store is left as it was
+            if meta.get("format") != str(FORMAT_VERSION):
+                raise StoreError(f"{self.path}: store format {meta.get('format')!r}, this version reads "
+                                 f"{FORMAT_VERSION}; move it away or use another results directory")
+            if suite_name is not None and meta.get("suite") != suite_name:
+                raise StoreError(f"{self.path}: store belongs to suite {meta.get('suite')!r}, "
+                                 f"not {suite_name!r}")
+        self.db.execute("PRAGMA journal_mode=WAL")
+        self.db.execute("PRAGMA synchronous=FULL")
+        if not meta:
+            with self.db:
+                self.db.executescript(_SCHEMA)
+                self.db.executemany("INSERT INTO meta VALUES (?, ?)",
+                                    [("format", str(FORMAT_VERSION)), ("suite", suite_name)])
+            meta = {"format": str(FORMAT_VERSION), "suite": suite_name}
+        self.suite_name = meta.get("suite", suite_name)
+
+    def count(self) -> int:
+        return int(self.db.execute("SELECT COUNT(*) FROM episodes").fetchone()[0])
+
+    def done_ids(self) -> set[str]:
+        return {row[0] for row in self.db.execute("SELECT unit_id FROM episodes")}
+
+    def put(self, row: dict) -> None:
+        values = [json.dumps(row[c]) if c in JSON_COLUMNS else row[c] for c in COLUMNS]
+        with self.db:  # one transaction per episode
+            self.db.execute(f"INSERT OR REPLACE INTO episodes VALUES ({', '.join('?' * len(COLUMNS))})", values)
+
+    def rows(self, unit_ids=None) -> list[dict]:
+        cursor = self.db.execute(f"SELECT {', '.join(COLUMNS)} FROM episodes ORDER BY unit_id")
+        out = []
+        wanted = set(unit_ids) if unit_ids is not None else None
+        for values in cursor:
+            row = dict(zip(COLUMNS, values))
+            if wanted is not None and row["unit_id"] not in wanted:
+                continue
+            for c in JSON_COLUMNS:
+                row[c] = json.loads(row[c])
+            out.append(row)
+        return out
+
+    def set_meta(self, key: str, value: str) -> None:
+        with self.db:
+            self.db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (key, value))
+
+    def get_meta(self, key: str) -> str | None:
+        row = self.db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
+        return row[0] if row else None
+
+    def close(self) -> None:
+        self.db.close()

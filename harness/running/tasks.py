@@ -1,0 +1,100 @@
+"""The distributable units of work, as plain top-level functions of picklable arguments
+(so any executor can ship them to a worker that has nothing but the installed package)."""
+
+from __future__ import annotations
+
+import traceback
+from collections import OrderedDict
+from dataclasses import dataclass
+from pathlib import Path
+
+from .. import registry
+from ..config import ResolvedDataset
+from ..sensing.instance import Instance, build_instance, load_instance
+from .workers import apply_thread_budget
+
+_INSTANCES: "OrderedDict[str, Instance]" = OrderedDict()
+_LRU_SIZE = 6
+
+
+@dataclass(frozen=True)
+class TaskFailure:
+    """A unit whose plug-in code raised: reported with the unit's id, the run goes on."""
+
+    unit_id: str
+    error: str
+    detail: str
+
+
+def cached_instance(dataset: ResolvedDataset, seed: int, key: str, cache_dir: Path) -> Instance:
+    """The instance from this worker's small LRU, else from the disk cache, else rendered."""
+    if key in _INSTANCES:
+        _INSTANCES.move_to_end(key)
+        return _INSTANCES[key]
+    instance = load_instance(key, cache_dir) or build_instance(dataset, seed, cache_dir)
+    _INSTANCES[key] = instance
+    while len(_INSTANCES) > _LRU_SIZE:
+        _INSTANCES.popitem(last=False)
+    return instance
+
+
+def budgeted(fn, *args):
+    """`fn(*args)` with this worker's kernel thread budget applied in the calling thread:
+    how plug-in task functions (a learner's roll-ins) are shipped to workers."""
+    apply_thread_budget()
+    return fn(*args)
+
+
+def render_task(unit_id: str, dataset: ResolvedDataset, seed: int, cache_dir: str):
+    """Render one world's instance into the cache. Returns its key or a `TaskFailure`."""
+    try:
+        apply_thread_budget()
+        return build_instance(dataset, seed, Path(cache_dir)).key
+    except Exception as exc:
+        return TaskFailure(unit_id, f"{type(exc).__name__}: {exc}", traceback.format_exc())
+
+
+def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, belief_spec=None,
+                 model_path: str | None = None):
+    """Run one episode. Returns a store row (dict) or a `TaskFailure`."""
+    from ..episode import run_episode
+    from ..problem import Problem
+
+    try:
+        apply_thread_budget()
+        instance = cached_instance(dataset, unit.world_seed, unit.instance_key, Path(cache_dir))
+        policy = make_policy(policy_spec, model_path)
+        problem = Problem(dataset.problem, instance.distances)
+        factory = None
+        if policy.needs_belief:
+            from ..belief import belief_factory
+
+            factory = belief_factory(belief_spec)
+        result = run_episode(policy, instance, problem, unit.episode_seed, factory)
+    except Exception as exc:
+        return TaskFailure(unit.unit_id, f"{type(exc).__name__}: {exc}", traceback.format_exc())
+    return {
+        "unit_id": unit.unit_id, "dataset": unit.dataset, "split": unit.split,
+        "world_index": unit.world_index, "world_seed": unit.world_seed, "instance_key": unit.instance_key,
+        "policy": unit.policy, "policy_spec": policy_spec.model_dump(mode="json"),
+        "problem": dataset.problem.model_dump(mode="json"), "episode_seed": unit.episode_seed,
+        "nodes": result.nodes, "rewards": result.rewards, "cumulative": result.cumulative,
+        "final_reward": result.final_reward, "travel": result.travel, "steps": result.steps,
+        "wall_time": result.wall_time,
+    }
+
+
+_MODELS: dict[str, object] = {}
+
+
+def make_policy(policy_spec, model_path: str | None = None):
+    """A fresh policy from its spec, or the trained policy stored at `model_path`."""
+    if model_path is not None:
+        import copy
+
+        import joblib
+
+        if model_path not in _MODELS:
+            _MODELS[model_path] = joblib.load(model_path)
+        return copy.copy(_MODELS[model_path])
+    return registry.resolve("policy", policy_spec.id)(**policy_spec.params)

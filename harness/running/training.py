@@ -1,0 +1,100 @@
+"""Training learners: each once per (dataset, configuration), on that dataset's train
+split only, its roll-ins on the executor's workers; the fitted policy is stored under a
+hash of everything that produced it and reused on every rerun."""
+
+from __future__ import annotations
+
+import json
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+
+import joblib
+
+from .. import registry
+from ..config import stable_hash
+from ..errors import FairnessError
+from ..files import atomic_path, atomic_write
+from ..learner import TrainSplit
+from .tasks import TaskFailure, budgeted, cached_instance
+
+LEARNER_VERSION = 1
+
+
+@dataclass(frozen=True)
+class InstanceHandle:
+    """A cached instance by reference, for roll-ins run on other workers."""
+
+    dataset: object
+    seed: int
+    key: str
+    cache_dir: str
+
+    def load(self):
+        return cached_instance(self.dataset, self.seed, self.key, Path(self.cache_dir))
+
+
+def model_key(dataset, train_keys: list[str], policy_spec, belief_spec, seed: int) -> str:
+    return stable_hash({"dataset": dataset.instance_spec(), "problem": dataset.problem.model_dump(mode="json"),
+                        "train": sorted(train_keys), "policy": policy_spec.model_dump(mode="json"),
+                        "belief": belief_spec.model_dump(mode="json") if belief_spec else None,
+                        "seed": seed, "version": LEARNER_VERSION})
+
+
+def model_path(out_dir: Path, key: str) -> Path:
+    return Path(out_dir) / "models" / f"{key}.joblib"
+
+
+def save_model(learner, path: Path) -> None:
+    """Store the fitted policy and its training history, atomically."""
+    with atomic_path(path) as tmp:
+        joblib.dump(learner.policy_, tmp)
+    atomic_write(path.with_suffix(".json"), json.dumps({"history": learner.history_,
+                                                        "best_iteration": learner.best_iteration_},
+                                                       indent=1, default=float) + "\n")
+
+
+def _executor_map(executor):
+    """A `TrainSplit.map` running task functions on the executor's workers (in order),
+    or None to run them in-process."""
+    if executor is None or getattr(executor, "workers", 1) <= 1:
+        return None
+
+    def run_map(fn, arg_tuples):
+        return list(executor.run(budgeted, [(fn, *args) for args in arg_tuples]))
+
+    return run_map
+
+
+def train(todo, resolved, trainings: dict, test_keys: set, out_dir: Path, cache_dir: Path, say=print,
+          executor=None):
+    """Train every learner the units `todo` need (stored models are reused). Returns
+    ({(dataset, policy): model path}, failures)."""
+    needed = {(u.dataset_index, u.policy_index) for u in todo}
+    models, failures = {}, []
+    for (d_index, p_index), training in sorted(trainings.items()):
+        if (d_index, p_index) not in needed:
+            continue
+        path = model_path(out_dir, training.key)
+        if path.exists():
+            models[(d_index, p_index)] = str(path)
+            continue
+        dataset, spec = resolved.datasets[d_index], resolved.policies[p_index]
+        name = f"{spec.label}@{dataset.name}"
+        try:
+            split = TrainSplit(tuple(cached_instance(dataset, w.seed, w.key, cache_dir) for w in training.train_worlds),
+                               frozenset(test_keys),
+                               handles=tuple(InstanceHandle(dataset, w.seed, w.key, str(cache_dir))
+                                             for w in training.train_worlds),
+                               map=_executor_map(executor))
+            learner = registry.resolve("policy", spec.id)(**{**spec.params, "random_state": training.seed})
+            say(f"training {name} on {len(split)} train worlds")
+            learner.fit(split, dataset.problem, belief_spec=resolved.suite.belief,
+                        progress=lambda message: say(f"  {name}: {message}"))
+            save_model(learner, path)
+            models[(d_index, p_index)] = str(path)
+        except FairnessError:
+            raise
+        except Exception as exc:
+            failures.append(TaskFailure(name, f"{type(exc).__name__}: {exc}", traceback.format_exc()))
+    return models, failures

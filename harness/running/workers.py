@@ -1,0 +1,39 @@
+"""What every worker process does: import the suite's plug-ins, give the compiled kernels
+their share of the cores, leave Ctrl-C to the main process."""
+
+from __future__ import annotations
+
+import os
+
+from .. import registry
+
+_KERNEL_THREADS: int | None = None  # set by prepare_worker; applied in the thread running a task
+
+
+def default_workers() -> int:
+    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
+
+
+def prepare_worker(plugins: list[str], threads: int | None = None) -> None:
+    """Worker initialiser: import the suite's plug-in modules so their ids resolve; give
+    the compiled kernels `threads` threads (so workers x threads fits the cores); leave
+    Ctrl-C to the main process."""
+    import signal
+
+    global _KERNEL_THREADS
+    registry.import_plugins(plugins)
+    _KERNEL_THREADS = threads
+    apply_thread_budget()
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread (a Dask worker thread): nothing to do
+        pass
+
+
+def apply_thread_budget() -> None:
+    """numba's thread count is per calling thread: set it where the task runs (a Dask
+    worker runs tasks in a thread of its own)."""
+    if _KERNEL_THREADS is not None:
+        import numba
+
+        numba.set_num_threads(max(1, min(_KERNEL_THREADS, numba.config.NUMBA_NUM_THREADS)))

@@ -1,0 +1,208 @@
+"""An `Instance`: one world rendered from every node of its pose graph, once. Per node
+it holds the ray ranges and hit kinds (what a belief update needs) and the bitset of
+covered target surface voxels `C_v` (what rewards need). Instances are cached on disk
+under a hash of everything that determines them."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import posegraph as pg
+from .. import registry
+from ..config import ResolvedDataset, stable_hash
+from ..files import atomic_path
+from ..seeding import derive_seed, generator
+from .voxels import Grid, hit_points_inset, pack_bits, popcount, surface_voxels
+
+CACHE_VERSION = 2
+POSE_CLEARANCE = 0.1  # metres: uniform poses keep this far from every body
+HIT_NONE, HIT_CLUTTER, HIT_TARGET = -1, 0, 1
+_ARRAYS = ("positions", "rotations", "directions", "ranges", "hit_kind", "surface", "covered")
+
+
+@dataclass
+class Instance:
+    key: str
+    world: str
+    seed: int
+    dimension: int
+    scene_json: dict
+    scene_fingerprint: str
+    positions: np.ndarray    # (n, 3) metres
+    rotations: np.ndarray    # (n, 3, 3) camera-to-world
+    start: int
+    directions: np.ndarray   # (R, 3) unit ray directions in the sensor frame
+    max_range: float
+    image_shape: tuple
+    ranges: np.ndarray       # (n, R) float32 metres; max_range where nothing was hit
+    hit_kind: np.ndarray     # (n, R) int8: -1 nothing, 0 clutter, 1 target
+    grid: Grid
+    surface: np.ndarray      # (S,) sorted linear indices of target surface voxels
+    covered: np.ndarray      # (n, words) uint64 bitsets over `surface`
+    target_hit_in_surface: float  # share of target hits that fall into a surface voxel
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.positions)
+
+    @property
+    def n_surface(self) -> int:
+        return len(self.surface)
+
+    @property
+    def visible_count(self) -> int:
+        """|U_v C_v|: the surface voxels any node sees, the reward normaliser F(V, phi)."""
+        union = np.bitwise_or.reduce(self.covered, axis=0)
+        return int(popcount(union))
+
+    @property
+    def distances(self) -> np.ndarray:
+        return pg.PoseGraph(self.positions, self.rotations, self.start).distances
+
+    def pose_graph(self) -> pg.PoseGraph:
+        return pg.PoseGraph(self.positions, self.rotations, self.start)
+
+    def hit_points(self, node: int) -> np.ndarray:
+        """World points (R, 3) at the end of each of `node`'s rays (max range if no hit)."""
+        world_dirs = self.directions @ self.rotations[node].T
+        return self.positions[node] + world_dirs * self.ranges[node][:, None]
+
+    def scene(self):
+        from ..scene import Body, Scene
+
+        data = self.scene_json
+        bodies = tuple(Body(**{k: tuple(v) if isinstance(v, list) else v for k, v in b.items()})
+                       for b in data["bodies"])
+        return Scene(bodies, tuple(data["workspace_lo"]), tuple(data["workspace_hi"]),
+                     data["dimension"], data["plane_height"])
+
+
+def instance_key(dataset: ResolvedDataset, seed: int) -> str:
+    return stable_hash({"spec": dataset.instance_spec(), "seed": int(seed), "version": CACHE_VERSION})
+
+
+def make_scene(dataset: ResolvedDataset, seed: int):
+    world = registry.resolve("world", dataset.world)
+    params = world.Params(**dataset.params)
+    return world.generate(generator(derive_seed(seed, "scene")), params, dataset.dimension)
+
+
+def make_pose_graph(spec, scene, seed: int) -> pg.PoseGraph:
+    rng = generator(derive_seed(seed, "pose_graph"))
+    planar = scene.dimension == 2
+    focus = np.asarray(scene.meta.get("focus", scene.centre), float)
+    lo = np.asarray(spec.lo if spec.lo is not None else scene.workspace_lo, float)
+    hi = np.asarray(spec.hi if spec.hi is not None else scene.workspace_hi, float)
+    if planar:
+        lo[2] = hi[2] = scene.plane_height
+        focus[2] = scene.plane_height
+    if spec.kind == "dome":
+        radius = spec.radius or 0.6 * float(np.linalg.norm(np.subtract(scene.workspace_hi, scene.workspace_lo)))
+        graph = pg.dome(focus, radius, spec.n, spec.elevation)
+    elif spec.kind == "uniform":
+        graph = pg.uniform(rng, spec.n, lo, hi, spec.look, focus, planar,
+                           blocked=lambda points: scene.inside_any(points, margin=POSE_CLEARANCE))
+    else:
+        graph = pg.grid(rng, spec.counts, lo, hi, spec.look, focus, planar)
+    return pg.PoseGraph(graph.positions, graph.rotations, spec.start)
+
+
+def make_sensor(sensor_spec: dict):
+    params = dict(sensor_spec)
+    kind = params.pop("kind")
+    return registry.resolve("sensor", kind)(**params)
+
+
+def render_instance(dataset: ResolvedDataset, seed: int, graph: pg.PoseGraph | None = None) -> Instance:
+    """Generate the world for `seed`, render every node (of `graph`, else of the dataset's
+    pose graph), compute the covered sets."""
+    scene = make_scene(dataset, seed)
+    graph = graph if graph is not None else make_pose_graph(dataset.pose_graph, scene, seed)
+    sensor = make_sensor(dataset.sensor)
+    grid = Grid.for_scene(scene, dataset.voxel_size)
+    surface = surface_voxels([b.mesh() for b in scene.targets], grid)
+    ranges, hit_body = sensor.render(scene, graph.positions, graph.rotations)
+    is_target = np.array([b.is_target for b in scene.bodies] + [False])  # index -1: no body
+    hit_kind = np.where(hit_body < 0, HIT_NONE, np.where(is_target[hit_body], HIT_TARGET, HIT_CLUTTER))
+    hit_kind = hit_kind.astype(np.int8)
+    covered_mask = np.zeros((graph.n, len(surface)), bool)
+    hits_total = hits_in_surface = 0
+    for node in range(graph.n):
+        rays = hit_kind[node] == HIT_TARGET
+        points = hit_points_inset(graph.positions[node], sensor.directions[rays] @ graph.rotations[node].T,
+                                  ranges[node][rays].astype(np.float64))
+        linear = grid.index(points)
+        if len(surface):
+            slot = np.clip(np.searchsorted(surface, linear), 0, len(surface) - 1)
+            valid = surface[slot] == linear  # -1 (outside the grid) never matches
+            covered_mask[node, slot[valid]] = True
+        else:
+            valid = np.zeros(len(linear), bool)
+        hits_total += int(rays.sum())
+        hits_in_surface += int(valid.sum())
+    return Instance(
+        key=instance_key(dataset, seed), world=dataset.world, seed=int(seed), dimension=dataset.dimension,
+        scene_json=scene.to_json(), scene_fingerprint=scene.fingerprint(),
+        positions=graph.positions, rotations=graph.rotations, start=graph.start,
+        directions=sensor.directions, max_range=float(sensor.max_range), image_shape=tuple(sensor.shape),
+        ranges=ranges, hit_kind=hit_kind, grid=grid, surface=surface, covered=pack_bits(covered_mask),
+        target_hit_in_surface=hits_in_surface / hits_total if hits_total else 1.0,
+    )
+
+
+def save_instance(instance: Instance, cache_dir: Path) -> Path:
+    """Write atomically: a temporary folder renamed into place."""
+    final = Path(cache_dir) / instance.key
+    if final.exists():
+        return final
+    with atomic_path(final, directory=True) as tmp:
+        for name in _ARRAYS:
+            np.save(tmp / f"{name}.npy", getattr(instance, name))
+        meta = {"key": instance.key, "world": instance.world, "seed": instance.seed,
+                "dimension": instance.dimension, "scene": instance.scene_json,
+                "scene_fingerprint": instance.scene_fingerprint, "start": instance.start,
+                "max_range": instance.max_range, "image_shape": list(instance.image_shape),
+                "grid": {"lo": list(instance.grid.lo), "voxel_size": instance.grid.voxel_size,
+                         "shape": list(instance.grid.shape)},
+                "target_hit_in_surface": instance.target_hit_in_surface, "version": CACHE_VERSION}
+        (tmp / "meta.json").write_text(json.dumps(meta, sort_keys=True))
+    return final
+
+
+def load_instance(key: str, cache_dir: Path) -> Instance | None:
+    folder = Path(cache_dir) / key
+    meta_path = folder / "meta.json"
+    if not meta_path.exists():
+        return None
+    try:
+        meta = json.loads(meta_path.read_text())
+        if meta.get("version") != CACHE_VERSION:
+            return None
+        arrays = {name: np.load(folder / f"{name}.npy", mmap_mode="r" if name == "ranges" else None)
+                  for name in _ARRAYS}
+    except (OSError, ValueError):
+        return None  # a damaged entry is rebuilt
+    grid = meta["grid"]
+    return Instance(
+        key=key, world=meta["world"], seed=meta["seed"], dimension=meta["dimension"],
+        scene_json=meta["scene"], scene_fingerprint=meta["scene_fingerprint"], start=meta["start"],
+        max_range=meta["max_range"], image_shape=tuple(meta["image_shape"]),
+        grid=Grid(tuple(grid["lo"]), grid["voxel_size"], tuple(grid["shape"])),
+        target_hit_in_surface=meta["target_hit_in_surface"], **arrays,
+    )
+
+
+def build_instance(dataset: ResolvedDataset, seed: int, cache_dir: Path | None = None) -> Instance:
+    """The instance for (dataset, seed), from the cache if present (rendered otherwise)."""
+    if cache_dir is not None:
+        cached = load_instance(instance_key(dataset, seed), cache_dir)
+        if cached is not None:
+            return cached
+    instance = render_instance(dataset, seed)
+    if cache_dir is not None:
+        save_instance(instance, cache_dir)
+    return instance

@@ -1,0 +1,159 @@
+"""Reading a suite file: parse the YAML, validate it against the schema
+(`harness.config`), then the semantic checks that need the registry (ids, plug-in
+parameters, sizes) and the defaults each world generator declares. Every failure is a
+one-line `ConfigError` naming the place in the file."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+from pydantic import BaseModel, ValidationError
+
+from . import registry
+from .config import (MAX_GRID_VOXELS, DatasetSpec, PolicySpec, PoseGraphSpec, ProblemSpec, ResolvedDataset,
+                     ResolvedSuite, SensorSpec, Suite)
+from .errors import ConfigError, HarnessError
+
+
+def _location(loc: tuple) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out or "<top level>"
+
+
+def format_validation_error(exc: ValidationError, prefix: str = "") -> str:
+    errors = exc.errors(include_url=False)
+    first = errors[0]
+    where = prefix + _location(tuple(p for p in first["loc"] if not str(p).startswith("function-after")))
+    message = first["msg"].removeprefix("Value error, ")
+    text = f"{where}: {message}"
+    if first["type"] not in ("missing", "extra_forbidden") and "input" in first and not isinstance(first["input"], dict):
+        text += f" (got {first['input']!r})"
+    if first["type"] == "extra_forbidden":
+        text = f"{where}: unknown key"
+    if len(errors) > 1:
+        text += f" (and {len(errors) - 1} more problem{'s' if len(errors) > 2 else ''})"
+    return text
+
+
+def _validate_params(model: type[BaseModel], params: dict, where: str) -> dict:
+    try:
+        return model(**params).model_dump(mode="json")
+    except ValidationError as exc:
+        raise ConfigError(format_validation_error(exc, where + ".")) from None
+    except TypeError as exc:
+        raise ConfigError(where, str(exc)) from None
+
+
+def _sensor_params(spec: SensorSpec | None, dimension: int, where: str) -> dict:
+    kind = spec.kind if spec is not None else ("depth_camera" if dimension == 3 else "planar_laser")
+    registry.check_known("sensor", kind, f"{where}.kind")
+    sensor_cls = registry.resolve("sensor", kind, f"{where}.kind")
+    if getattr(sensor_cls, "dimension", dimension) != dimension:
+        raise ConfigError(f"{where}.kind", f"sensor {kind!r} is for {sensor_cls.dimension}D worlds, "
+                                            f"the dataset is {dimension}D", None)
+    params = _validate_params(sensor_cls.Params, spec.params if spec else {}, where)
+    return {"kind": kind, **params}
+
+
+def resolve_dataset(ds: DatasetSpec, suite: Suite | None, where: str = "datasets[0]") -> ResolvedDataset:
+    """Fill a dataset's defaults from the world generator and the suite."""
+    from .world import WorldGenerator
+
+    registry.check_known("world", ds.world, f"{where}.world")
+    world = registry.resolve("world", ds.world, f"{where}.world")
+    if not isinstance(world, WorldGenerator):
+        raise ConfigError(f"{where}.world", "entry point is not a WorldGenerator", ds.world)
+    params = _validate_params(world.Params, ds.params, f"{where}.params")
+    if ds.pose_graph is not None:
+        pose_graph = ds.pose_graph
+    else:
+        pose_graph = PoseGraphSpec(**world.pose_graph[ds.dimension])
+    sensor = _sensor_params(ds.sensor or (suite.sensor if suite else None), ds.dimension,
+                            f"{where}.sensor" if ds.sensor else "sensor")
+    problem = ds.problem or (suite.problem if suite else ProblemSpec(T=5))
+    voxel_size = ds.voxel_size or world.voxel_size[ds.dimension]
+    return ResolvedDataset(name=ds.name, world=ds.world, params=params, dimension=ds.dimension,
+                           pose_graph=pose_graph, voxel_size=voxel_size, sensor=sensor, problem=problem,
+                           train=ds.train, test=ds.test)
+
+
+
+
+def resolve_suite(suite: Suite) -> ResolvedSuite:
+    """Semantic checks that need the registry; fills defaults."""
+    registry.import_plugins(suite.plugins)
+    names = [d.name for d in suite.datasets]
+    for i, name in enumerate(names):
+        if names.index(name) != i:
+            raise ConfigError(f"datasets[{i}].name", "duplicate dataset name", name)
+    datasets = [resolve_dataset(ds, suite, f"datasets[{i}]") for i, ds in enumerate(suite.datasets)]
+    for i, ds in enumerate(datasets):
+        _check_grid_size(ds, f"datasets[{i}]")
+    policies = []
+    labels = []
+    for i, spec in enumerate(suite.policies):
+        where = f"policies[{i}]"
+        registry.check_known("policy", spec.id, f"{where}.id")
+        policy_cls = registry.resolve("policy", spec.id, f"{where}.id")
+        params_model = getattr(policy_cls, "Params", None)
+        params = _validate_params(params_model, spec.params, f"{where}.params") if params_model else spec.params
+        if spec.label in labels:
+            raise ConfigError(f"{where}", "duplicate policy name (give it a distinct 'name')", spec.label)
+        labels.append(spec.label)
+        policies.append(PolicySpec(id=spec.id, name=spec.name, params=params))
+    return ResolvedSuite(suite=suite, datasets=datasets, policies=policies)
+
+
+def _check_grid_size(ds: ResolvedDataset, where: str) -> None:
+    world = registry.resolve("world", ds.world)
+    extent = getattr(world, "extent", None)
+    if extent is None:
+        return
+    size = extent(ds.params, ds.dimension)
+    voxels = 1
+    for axis, length in enumerate(size):
+        if ds.dimension == 2 and axis == 2:
+            continue
+        voxels *= max(1, int(length / ds.voxel_size))
+    if voxels > MAX_GRID_VOXELS:
+        raise ConfigError(f"{where}.voxel_size", f"the grid would have {voxels:,} voxels "
+                                                 f"(at most {MAX_GRID_VOXELS:,})", ds.voxel_size)
+
+
+def load_suite(path: str | Path) -> ResolvedSuite:
+    """Read, validate and resolve a suite file; raises `HarnessError` with one line."""
+    path = Path(path)
+    if not path.exists():
+        raise ConfigError(str(path), "no such suite file")
+    if path.is_dir():
+        raise ConfigError(str(path), "is a directory, not a suite file")
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(str(path), f"cannot read: {exc}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise ConfigError(str(path), f"not valid YAML{at}: {getattr(exc, 'problem', exc)}") from None
+    if data is None:
+        raise ConfigError(str(path), "the suite file is empty")
+    if not isinstance(data, dict):
+        raise ConfigError(str(path), f"expected a mapping of suite keys at the top level, "
+                                     f"got {type(data).__name__}")
+    try:
+        suite = Suite(**{str(k): v for k, v in data.items()})
+    except ValidationError as exc:
+        raise ConfigError(str(path), format_validation_error(exc)) from None
+    try:
+        return resolve_suite(suite)
+    except HarnessError as exc:
+        exc.args = (f"{path}: {exc}",)
+        raise

@@ -1,0 +1,101 @@
+"""The run pipeline: resume, no re-rendering, byte-identical tables, identical episodes
+across worker counts, failures reported per unit."""
+
+import sqlite3
+
+import pytest
+
+from harness import pipeline
+from harness.running import planning
+from harness.suite import load_suite
+from harness.running.store import Store
+from tests.conftest import TINY_SUITE, run_cli
+
+
+def _episode_rows(folder):
+    db = sqlite3.connect(folder / "episodes.sqlite")
+    rows = db.execute("SELECT unit_id, nodes, rewards, cumulative, final_reward, travel, steps, episode_seed "
+                      "FROM episodes ORDER BY unit_id").fetchall()
+    db.close()
+    return rows
+
+
+def test_rerun_is_identical_and_does_nothing(tiny_suite, tmp_path):
+    resolved = load_suite(tiny_suite)
+    first = pipeline.run(resolved, tmp_path / "r", workers=1)
+    units = planning.plan(resolved)
+    assert first.planned == len(units) == (3 + 2) * 2
+    assert first.stored == first.planned and first.rendered == 5 and not first.failures
+    table = (tmp_path / "r" / "tiny" / "table.csv").read_bytes()
+    second = pipeline.run(resolved, tmp_path / "r", workers=1)
+    assert second.skipped == second.planned and second.stored == 0 and second.rendered == 0
+    assert (tmp_path / "r" / "tiny" / "table.csv").read_bytes() == table
+    for name in ("table.md", "table.tex", "curves_lines.png", "curves_desk.png", "manifest.json"):
+        assert (tmp_path / "r" / "tiny" / name).stat().st_size > 0
+
+
+def test_worker_counts_give_identical_results(tiny_suite, tmp_path):
+    resolved = load_suite(tiny_suite)
+    pipeline.run(resolved, tmp_path / "one", workers=1)
+    pipeline.run(resolved, tmp_path / "two", cache_dir=tmp_path / "cache2", workers=2)
+    assert _episode_rows(tmp_path / "one" / "tiny") == _episode_rows(tmp_path / "two" / "tiny")
+    assert (tmp_path / "one" / "tiny" / "table.csv").read_bytes() == (tmp_path / "two" / "tiny" / "table.csv").read_bytes()
+
+
+def test_seeds_do_not_depend_on_order(write_suite):
+    base = load_suite(write_suite(TINY_SUITE))
+    swapped_text = TINY_SUITE.replace("  - id: random\n  - id: oracle_greedy\n", "  - id: oracle_greedy\n  - id: random\n")
+    swapped = load_suite(write_suite(swapped_text, "swapped.yaml"))
+    by_id = lambda units: {u.unit_id: (u.world_seed, u.episode_seed) for u in units}
+    assert by_id(planning.plan(base)) == by_id(planning.plan(swapped))
+
+
+def test_failing_policy_is_reported_and_others_complete(write_suite, tmp_path, monkeypatch):
+    (tmp_path / "bad_policy.py").write_text(
+        "from harness import registry\n"
+        "from harness.policy import Policy\n"
+        "class Boom(Policy):\n"
+        "    def act(self, obs, world=None):\n"
+        "        raise ValueError('boom at step %d' % obs.t)\n"
+        "registry.register('policy', 'boom', 'bad_policy:Boom', 'raises')\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    suite = TINY_SUITE.replace("  - id: oracle_greedy\n", "  - id: oracle_greedy\n  - id: boom\n")
+    path = write_suite(suite + "plugins: [bad_policy]\n", "with_boom.yaml")
+    done = run_cli("run", path, "--results", tmp_path / "r", "--workers", "1", "--quiet", cwd=tmp_path)
+    assert done.returncode == 1
+    assert "5 unit(s) failed" in done.stderr and "ValueError: boom at step 0" in done.stderr
+    rows = _episode_rows(tmp_path / "r" / "tiny")
+    assert len(rows) == 10  # random and oracle_greedy on all 5 worlds
+
+
+def test_store_of_another_suite_is_refused(tmp_path):
+    Store(tmp_path / "s", "first").close()
+    from harness.errors import StoreError
+
+    with pytest.raises(StoreError, match="belongs to suite 'first'"):
+        Store(tmp_path / "s", "second")
+
+
+def test_cli_run_and_report(tiny_suite, tmp_path):
+    done = run_cli("run", tiny_suite, "--results", tmp_path / "r", "--workers", "1", "--quiet")
+    assert done.returncode == 0, done.stderr
+    assert "oracle_greedy" in done.stdout
+    table = (tmp_path / "r" / "tiny" / "table.csv").read_bytes()
+    (tmp_path / "r" / "tiny" / "table.csv").unlink()
+    again = run_cli("report", tmp_path / "r" / "tiny")
+    assert again.returncode == 0, again.stderr
+    assert (tmp_path / "r" / "tiny" / "table.csv").read_bytes() == table
+
+
+def test_cli_report_bootstrap_from_the_store_alone(tiny_suite, tmp_path):
+    done = run_cli("run", tiny_suite, "--results", tmp_path / "r", "--workers", "1", "--quiet")
+    assert done.returncode == 0, done.stderr
+    t_table = (tmp_path / "r" / "tiny" / "table.csv").read_text()
+    boot = run_cli("report", tmp_path / "r" / "tiny", "--ci", "bootstrap")
+    assert boot.returncode == 0, boot.stderr
+    boot_table = (tmp_path / "r" / "tiny" / "table.csv").read_text()
+    assert boot_table != t_table
+    assert run_cli("report", tmp_path / "r" / "tiny", "--ci", "bootstrap").returncode == 0
+    assert (tmp_path / "r" / "tiny" / "table.csv").read_text() == boot_table  # seeded
+    means = lambda text: [line.split(",")[3] for line in text.splitlines()[1:]]
+    assert means(boot_table) == means(t_table)
