@@ -33,7 +33,7 @@ class InformationGainPolicy(Policy):
         self.column_ = METRICS.index(self.metric)
 
     def scores(self, obs: Observation, candidates: np.ndarray) -> np.ndarray:
-        values = obs.belief.ig(obs.graph.positions[candidates], obs.graph.rotations[candidates])[:, self.column_]
+        values = obs.belief.ig_nodes(candidates)[:, self.column_]
         total = values.sum()
         score = values / total if total > 0 else np.zeros_like(values)
         if self.penalty_:

@@ -34,8 +34,7 @@ def ig_features(obs: Observation, candidates: np.ndarray) -> np.ndarray:
     """(k, 6) information-gain metrics of the candidates on the observation's belief."""
     if obs.belief is None:
         raise ValueError("the observation carries no belief (the policy must set needs_belief = True)")
-    graph = obs.graph
-    return obs.belief.ig(graph.positions[candidates], graph.rotations[candidates])
+    return obs.belief.ig_nodes(candidates)
 
 
 def feature_matrix(obs: Observation, candidates: np.ndarray | None = None, relative: bool = False):

@@ -1,6 +1,6 @@
 """Pure-numpy reference of the `occlusion_aware` metric (vectorised over rays, stepping
 all rays through the grid in lockstep). It exists to check and to benchmark the compiled
-kernel in `harness.belief.kernels`; nothing else uses it."""
+kernels in `harness.belief.ig_kernels`; nothing else uses it."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 
 def occlusion_aware_numpy(prob, known, origins, dirs, view_of_ray, max_range, lo, size, shape,
                           occupied_above=0.5):
-    """Per-view sum over rays of `P_v(x) H(x)`, as `kernels.ig_rays` column 1."""
+    """Per-view sum over rays of `P_v(x) H(x)`, as `ig_kernels.ig_cells` column 1."""
     lo = np.asarray(lo, float)
     shape = np.asarray(shape)
     hi = lo + shape * size

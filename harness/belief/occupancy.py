@@ -7,7 +7,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..config import BeliefSpec
-from .kernels import METRICS, ig_rays, integrate_scan, reduce_views
+from .ig_kernels import N_SUMS, ig_rays, mark_dirty, reduce_views
+from .kernels import METRICS, integrate_scan
+from .node_rays import NodeRays, shared_node_rays
 from ..sensing.voxels import Grid
 
 
@@ -37,10 +39,13 @@ def subsample_directions(directions: np.ndarray, image_shape: tuple, ig_rays: tu
 
 class OccupancyBelief:
     """Log-odds occupancy over `grid` (flat arrays, linear voxel index). A voxel never
-    touched by a ray is *unknown* (`known` False) and keeps the prior."""
+    touched by a ray is *unknown* (`known` False) and keeps the prior. `version` counts
+    the scans; `stamps[c]` is the version that last changed voxel c. With `node_rays` (the
+    candidate views of a pose graph), `ig_nodes` re-walks only the rays that cross a voxel
+    changed since they were last evaluated."""
 
     def __init__(self, grid: Grid, spec: BeliefSpec | None = None, ig_directions: np.ndarray | None = None,
-                 ig_max_range: float = 5.0):
+                 ig_max_range: float = 5.0, node_rays: NodeRays | None = None):
         self.grid = grid
         self.spec = spec or BeliefSpec()
         size = grid.size
@@ -56,6 +61,12 @@ class OccupancyBelief:
         self.ig_max_range = float(self.spec.ig_max_range or ig_max_range)
         self.l_hit, self.l_miss = logit(self.spec.p_hit), logit(self.spec.p_miss)
         self.l_min, self.l_max = logit(self.spec.clamp[0]), logit(self.spec.clamp[1])
+        self.version = 0
+        self.stamps = np.zeros(size, np.int32)
+        self.node_rays = node_rays
+        self._sums = self._dirty = None  # per node ray: the last sums, whether a voxel changed since
+        self._checked = 0  # the version up to which changes are flagged in `_dirty`
+        self._ig_calls = 0
 
     def update(self, position, rotation, directions, ranges, hit) -> int:
         """Integrate one scan: rays `directions` (R, 3) in the sensor frame of the pose
@@ -66,8 +77,9 @@ class OccupancyBelief:
 
     def integrate_points(self, origin, ends: np.ndarray, hit: np.ndarray) -> int:
         """Integrate rays from `origin` to world points `ends` (R, 3); `hit` marks returns."""
-        return integrate_scan(self.log_odds, self.prob, self.ig_table, self.known, self._scan_mark,
-                              np.asarray(origin, float), np.ascontiguousarray(ends, dtype=float),
+        self.version += 1
+        return integrate_scan(self.log_odds, self.prob, self.ig_table, self.known, self._scan_mark, self.stamps,
+                              self.version, np.asarray(origin, float), np.ascontiguousarray(ends, dtype=float),
                               np.ascontiguousarray(hit, dtype=np.bool_), self._lo, self.grid.voxel_size,
                               self._shape, self.l_hit, self.l_miss, self.l_min, self.l_max)
 
@@ -86,6 +98,8 @@ class OccupancyBelief:
         self.known[:] = known
         self.log_odds[:] = np.log(self.prob / (1.0 - self.prob))
         self._refresh_table(slice(None))
+        self.version += 1
+        self.stamps[:] = self.version
 
     @property
     def occupied(self) -> np.ndarray:
@@ -98,17 +112,41 @@ class OccupancyBelief:
     def ig(self, positions: np.ndarray, rotations: np.ndarray, directions: np.ndarray | None = None,
            max_range: float | None = None) -> np.ndarray:
         """Information-gain metrics (V, 6), columns `kernels.METRICS`, for candidate views
-        at `positions` (V, 3) with `rotations` (V, 3, 3)."""
+        at `positions` (V, 3) with `rotations` (V, 3, 3), evaluated afresh."""
         directions = self.ig_directions if directions is None else directions
         max_range = self.ig_max_range if max_range is None else max_range
-        positions = np.ascontiguousarray(positions, dtype=float)
-        rotations = np.ascontiguousarray(rotations, dtype=float)
-        directions = np.ascontiguousarray(directions, dtype=float)
-        per_ray = np.empty((len(positions) * len(directions), 7))
-        ig_rays(self.ig_table, positions, rotations, directions, float(max_range), self._lo,
-                self.grid.voxel_size, self._shape, 0.5 + self.spec.occupied_margin,
-                self.spec.visibility_stop, per_ray)
-        return reduce_views(per_ray, len(positions))
+        views = NodeRays(positions, rotations, directions, max_range, self.grid)
+        return self._evaluate(views, np.arange(views.n_nodes), np.empty((views.n_rays, N_SUMS)),
+                              np.ones(views.n_rays, np.bool_))
+
+    def ig_nodes(self, nodes: np.ndarray) -> np.ndarray:
+        """`ig` of pose-graph nodes (V, 6). Rays that cross no voxel changed since their
+        last evaluation on this belief keep their sums, which equal a fresh evaluation."""
+        if self.node_rays is None:
+            raise ValueError("this belief has no pose-graph rays (make it with belief_factory)")
+        rays = self.node_rays
+        if self._sums is None:
+            self._sums = np.empty((rays.n_rays, N_SUMS))
+            self._dirty = np.ones(rays.n_rays, np.bool_)
+        self._ig_calls += 1
+        if self.version > self._checked:
+            # a belief asked once (a labelled roll-in state) does not pay for the index
+            if rays.indexed or self._ig_calls > 1:
+                offsets, ray_ids = rays.index()
+                changed = np.flatnonzero(self.stamps > self._checked)
+                if offsets[changed + 1].sum() - offsets[changed].sum() > len(ray_ids) // 4:
+                    self._dirty[:] = True  # most rays would be flagged: flagging costs more
+                else:
+                    mark_dirty(changed, offsets, ray_ids, self._dirty)
+            else:
+                self._dirty[:] = True
+            self._checked = self.version
+        return self._evaluate(rays, np.asarray(nodes, np.int64), self._sums, self._dirty)
+
+    def _evaluate(self, views: NodeRays, nodes: np.ndarray, sums: np.ndarray, dirty: np.ndarray):
+        ig_rays(self.ig_table, *views.geometry(), 0.5 + self.spec.occupied_margin, self.spec.visibility_stop,
+                views.ray_ids(nodes), dirty, sums)
+        return reduce_views(sums, nodes, views.n_dirs)
 
 
 def belief_factory(spec: BeliefSpec | None):
@@ -118,7 +156,10 @@ def belief_factory(spec: BeliefSpec | None):
 
     def make(instance) -> OccupancyBelief:
         directions = subsample_directions(np.array(instance.directions), tuple(instance.image_shape), spec.ig_rays)
-        return OccupancyBelief(instance.grid, spec, directions, instance.max_range)
+        max_range = float(spec.ig_max_range or instance.max_range)
+        rays = shared_node_rays((instance.key, spec.ig_rays, max_range), instance.positions, instance.rotations,
+                                directions, max_range, instance.grid)
+        return OccupancyBelief(instance.grid, spec, directions, instance.max_range, rays)
 
     return make
 

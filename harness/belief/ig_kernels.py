@@ -1,0 +1,140 @@
+"""Compiled information-gain kernels (numba, `cache=True`) with plain array arguments.
+
+`ig_rays` walks candidate rays voxel by voxel (exact Amanatides-Woo, ties step x, then y,
+then z) through the belief's (P_o, H) table and sums the six metrics of DESIGN §3, until
+the first occupied voxel (included), max range, the grid's edge, or visibility below the
+stop. It evaluates only the rays flagged dirty. `index_rays` builds, for a fixed set of
+poses (a pose graph's nodes), the inverted index voxel -> rays crossing it, and
+`mark_dirty` uses it to flag exactly the rays that cross a voxel whose value changed: a
+ray not flagged keeps sums identical to a fresh evaluation.
+
+Ray r = v * R + k is direction k of view v. Columns of a ray's sums: the six `METRICS`,
+then the number of voxels read."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from .kernels import N_METRICS, segment_next, segment_start
+
+N_SUMS = N_METRICS + 1
+_FAST = False  # strict IEEE: every kernel walks a ray through exactly the same voxels
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FAST)
+def _ray_start(v, k, origins, rotations, directions, max_range, lo, size, shape):
+    """`segment_start` of ray k of view v: its direction rotated into the world frame."""
+    ex, ey, ez = directions[k, 0], directions[k, 1], directions[k, 2]
+    dx = rotations[v, 0, 0] * ex + rotations[v, 0, 1] * ey + rotations[v, 0, 2] * ez
+    dy = rotations[v, 1, 0] * ex + rotations[v, 1, 1] * ey + rotations[v, 1, 2] * ez
+    dz = rotations[v, 2, 0] * ex + rotations[v, 2, 1] * ey + rotations[v, 2, 2] * ez
+    return segment_start(origins[v, 0], origins[v, 1], origins[v, 2], dx, dy, dz, max_range, lo, size, shape)
+
+
+@njit(cache=True, parallel=True, nogil=True, error_model="numpy", fastmath=_FAST)
+def ig_rays(table, origins, rotations, directions, max_range, lo, size, shape, occupied_above,
+            visibility_stop, rays, dirty, sums):
+    """Sums (`N_SUMS` columns) into `sums[r]` of each ray r of `rays` with `dirty[r]`, which
+    is then cleared. `table` (n_voxels, 2) float32 holds per voxel (P_o, H(P_o)), P_o
+    negated for unknown voxels. Returns how many rays were evaluated."""
+    n_dirs = directions.shape[0]
+    evaluated = 0
+    for q in prange(rays.shape[0]):
+        r = rays[q]
+        if not dirty[r]:
+            continue
+        dirty[r] = False
+        evaluated += 1
+        v = r // n_dirs
+        inside, i, j, k, si, sj, sk, ti, tj, tk, di, dj, dk, t_end = _ray_start(
+            v, r - v * n_dirs, origins, rotations, directions, max_range, lo, size, shape)
+        visibility = 1.0
+        entropy_sum = occlusion = unobserved = unobserved_entropy = rear_voxel = rear_entropy = 0.0
+        run = 0.0            # P_v H summed over the current contiguous unknown run
+        previous_unknown = False
+        count = 0
+        ny, nz = shape[1], shape[2]
+        while inside:
+            c = (i * ny + j) * nz + k
+            p = table[c, 0]
+            h = table[c, 1]
+            unknown = p < 0.0
+            if unknown:
+                p = -p
+            count += 1
+            entropy_sum += h
+            vh = visibility * h
+            occlusion += vh
+            if unknown:
+                unobserved += 1.0
+                unobserved_entropy += vh
+                run += vh
+            if p > occupied_above:
+                if previous_unknown:
+                    rear_voxel += 1.0
+                    rear_entropy += run
+                break
+            if not unknown:
+                run = 0.0
+            previous_unknown = unknown
+            visibility *= 1.0 - p
+            if visibility < visibility_stop:
+                break
+            inside, i, j, k, ti, tj, tk = segment_next(i, j, k, si, sj, sk, ti, tj, tk, di, dj, dk, t_end,
+                                                       shape)
+        sums[r, 0] = entropy_sum
+        sums[r, 1] = occlusion
+        sums[r, 2] = unobserved
+        sums[r, 3] = unobserved_entropy
+        sums[r, 4] = rear_voxel
+        sums[r, 5] = rear_entropy
+        sums[r, 6] = count
+    return evaluated
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FAST)
+def index_rays(origins, rotations, directions, max_range, lo, size, shape, offsets, ray_ids):
+    """The inverted index of every ray of every view: with `ray_ids` empty, counts the
+    rays crossing each voxel into `offsets[c + 1]`; otherwise (offsets then holding the
+    cumulative starts) writes ray ids voxel by voxel into `ray_ids`."""
+    n_dirs = directions.shape[0]
+    fill = ray_ids.shape[0] > 0
+    cursor = offsets[:-1].copy() if fill else offsets[:0]
+    for r in range(origins.shape[0] * n_dirs):
+        v = r // n_dirs
+        inside, i, j, k, si, sj, sk, ti, tj, tk, di, dj, dk, t_end = _ray_start(
+            v, r - v * n_dirs, origins, rotations, directions, max_range, lo, size, shape)
+        while inside:
+            c = (i * shape[1] + j) * shape[2] + k
+            if fill:
+                ray_ids[cursor[c]] = r
+                cursor[c] += 1
+            else:
+                offsets[c + 1] += 1
+            inside, i, j, k, ti, tj, tk = segment_next(i, j, k, si, sj, sk, ti, tj, tk, di, dj, dk, t_end,
+                                                       shape)
+
+
+@njit(cache=True, nogil=True)
+def mark_dirty(changed, offsets, ray_ids, dirty):
+    """Flag every ray that crosses one of the `changed` voxels."""
+    for c in changed:
+        for i in range(offsets[c], offsets[c + 1]):
+            dirty[ray_ids[i]] = True
+
+
+@njit(cache=True, parallel=True, nogil=True)
+def reduce_views(sums, views, n_dirs):
+    """Per-view metrics (len(views), 6) from the per-ray sums of view v (rows v * n_dirs ..
+    v * n_dirs + n_dirs - 1); average entropy = entropy sum / voxels read."""
+    out = np.zeros((views.shape[0], N_METRICS))
+    for q in prange(views.shape[0]):
+        v = views[q]
+        count = 0.0
+        for r in range(v * n_dirs, (v + 1) * n_dirs):
+            for a in range(N_METRICS):
+                out[q, a] += sums[r, a]
+            count += sums[r, 6]
+        out[q, 0] = out[q, 0] / count if count > 0 else 0.0
+    return out

@@ -1,0 +1,85 @@
+"""The information-gain rays of a pose graph's nodes, and which voxels they cross. Both
+depend on the nodes' poses, the ray directions and the grid (all known to the robot
+before it moves), never on the world or the belief: the inverted index voxel -> rays is
+built once per pose graph and kept for every later step and episode
+(`shared_node_rays`), so a belief re-evaluates only the rays that cross a voxel whose
+value changed."""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+
+import numpy as np
+
+from .ig_kernels import index_rays
+
+_NO_IDS = np.zeros(0, np.int32)
+_SHARED: "OrderedDict[tuple, NodeRays]" = OrderedDict()
+_SHARED_SIZE = 6  # as many as a worker keeps instances
+
+
+class NodeRays:
+    """Ray r = node * R + k. `index()` gives (offsets (n_voxels + 1,) int64, ray_ids int32):
+    the rays crossing voxel c are `ray_ids[offsets[c]:offsets[c + 1]]`. Memory: 4 bytes per
+    ray-voxel crossing (`nbytes`), built on the first call."""
+
+    def __init__(self, positions, rotations, directions, max_range: float, grid):
+        self.positions = np.ascontiguousarray(positions, dtype=float)
+        self.rotations = np.ascontiguousarray(rotations, dtype=float)
+        self.directions = np.ascontiguousarray(directions, dtype=float)
+        self.max_range = float(max_range)
+        self.grid = grid
+        self.lo = np.asarray(grid.lo, float)
+        self.shape = np.asarray(grid.shape, np.int64)
+        self.n_dirs = len(self.directions)
+        self._index = None
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.positions)
+
+    @property
+    def n_rays(self) -> int:
+        return self.n_nodes * self.n_dirs
+
+    @property
+    def indexed(self) -> bool:
+        return self._index is not None
+
+    @property
+    def nbytes(self) -> int:
+        return 0 if self._index is None else self._index[0].nbytes + self._index[1].nbytes
+
+    def geometry(self) -> tuple:
+        """The kernels' leading arguments: origins, rotations, directions, max range, grid."""
+        return (self.positions, self.rotations, self.directions, self.max_range, self.lo, self.grid.voxel_size,
+                self.shape)
+
+    def ray_ids(self, nodes: np.ndarray) -> np.ndarray:
+        """The ray indices (len(nodes) * R,) of `nodes`, in node order."""
+        nodes = np.asarray(nodes, np.int64)
+        return (nodes[:, None] * self.n_dirs + np.arange(self.n_dirs)[None, :]).ravel()
+
+    def index(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._index is None:
+            offsets = np.zeros(self.grid.size + 1, np.int64)
+            index_rays(*self.geometry(), offsets, _NO_IDS)
+            np.cumsum(offsets, out=offsets)
+            ray_ids = np.empty(int(offsets[-1]), np.int32)
+            if len(ray_ids):
+                index_rays(*self.geometry(), offsets, ray_ids)
+            self._index = (offsets, ray_ids)
+        return self._index
+
+
+def shared_node_rays(key, positions, rotations, directions, max_range: float, grid) -> NodeRays:
+    """The `NodeRays` of a pose graph (identified by `key`: the instance key plus the ray
+    settings) from this process's small LRU, made if absent."""
+    if key in _SHARED:
+        _SHARED.move_to_end(key)
+        return _SHARED[key]
+    rays = NodeRays(positions, rotations, directions, max_range, grid)
+    _SHARED[key] = rays
+    while len(_SHARED) > _SHARED_SIZE:
+        _SHARED.popitem(last=False)
+    return rays

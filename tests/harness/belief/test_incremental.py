@@ -1,0 +1,60 @@
+"""Per-step information gain reuses the rays that cross no changed voxel: the values are
+exactly those of a fresh evaluation, step after step, for all nodes or a subset."""
+
+import numpy as np
+import pytest
+
+from harness.belief import belief_factory
+from harness.sensing.instance import HIT_NONE
+from tests.conftest import instance_2d
+
+
+@pytest.fixture(scope="module")
+def lines():
+    return instance_2d("parallel_lines", 40, seed=2, n_rays=91)
+
+
+def _scan(belief, instance, node):
+    return belief.update(instance.positions[node], instance.rotations[node], instance.directions,
+                         instance.ranges[node], instance.hit_kind[node] != HIT_NONE)
+
+
+def test_incremental_equals_fresh_at_every_step(lines):
+    belief = belief_factory(None)(lines)
+    rng = np.random.default_rng(0)
+    for step, node in enumerate(rng.permutation(lines.n_nodes)[:14]):
+        _scan(belief, lines, node)
+        nodes = np.arange(lines.n_nodes) if step % 3 else np.sort(rng.choice(lines.n_nodes, 7, replace=False))
+        incremental = belief.ig_nodes(nodes)
+        fresh = belief.ig(lines.positions[nodes], lines.rotations[nodes])
+        np.testing.assert_array_equal(incremental, fresh)
+    # the reuse is real: late in the episode most rays are not walked again
+    belief.ig_nodes(np.arange(lines.n_nodes))
+    _scan(belief, lines, 0)
+    _scan(belief, lines, 0)  # the same scan again: mostly clamped voxels, few changes
+    changed = np.flatnonzero(belief.stamps == belief.version)
+    offsets, ray_ids = belief.node_rays.index()
+    flagged = np.unique(np.concatenate([ray_ids[offsets[c]:offsets[c + 1]] for c in changed] or [[]]))
+    assert len(flagged) < belief.node_rays.n_rays  # not everything is re-walked
+
+
+def test_stamps_follow_the_values_that_change(lines):
+    belief = belief_factory(None)(lines)
+    for node in (3, 3, 3, 3, 3, 3, 3, 8):
+        table = belief.ig_table.copy()
+        _scan(belief, lines, node)
+        changed = np.any(table != belief.ig_table, axis=1)
+        np.testing.assert_array_equal(belief.stamps == belief.version, changed)
+    assert not (belief.stamps == 0).all()
+
+
+def test_a_belief_asked_once_builds_no_index(lines):
+    belief = belief_factory(None)(lines)
+    rays = belief.node_rays
+    rays._index = None  # as on a fresh pose graph
+    _scan(belief, lines, 1)
+    belief.ig_nodes(np.array([2, 5]))
+    assert not rays.indexed
+    _scan(belief, lines, 2)
+    belief.ig_nodes(np.array([2, 5]))
+    assert rays.indexed
