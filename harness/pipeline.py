@@ -19,9 +19,11 @@ def default_cache(results_root: Path) -> Path:
     return Path(results_root) / ".cache" / "instances"
 
 
-def report(resolved: ResolvedSuite, units: list, store: Store, out_dir: Path, cache_dir: Path) -> list[dict]:
-    """Write the report of the planned `units` from the store; returns the summary records."""
-    return write_report(out_dir, store.rows({u.unit_id for u in units}), resolved, units, cache_dir)
+def report(resolved: ResolvedSuite, units: list, store: Store, out_dir: Path, cache_dir: Path,
+           force: bool = True) -> list[dict]:
+    """Write the report of the planned `units` from the store (with `force` off, only if
+    what it is made from changed); returns the summary records."""
+    return write_report(out_dir, store.rows({u.unit_id for u in units}), resolved, units, cache_dir, force)
 
 
 def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = None, workers: int | None = None,
@@ -43,7 +45,7 @@ def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = No
                 run_units(todo, resolved, executor, store, out_dir, cache_dir, outcome, console)
             # `harness report` re-renders from the store alone: it keeps the configuration
             store.set_meta("resolved_suite", json.dumps(resolved.to_json(), sort_keys=True))
-            outcome.records = report(resolved, units, store, out_dir, cache_dir)
+            outcome.records = report(resolved, units, store, out_dir, cache_dir, force=False)
         finally:
             store.close()
     return outcome

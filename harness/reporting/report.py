@@ -1,13 +1,15 @@
 """The report of a suite, from its stored episodes: `table.md/.csv/.tex`,
 `curves_<dataset>.png`, `snapshots_<dataset>.png` and `manifest.json` in the suite's
-results folder. Every file is written atomically."""
+results folder. Every file is written atomically. The manifest carries a content hash of
+everything the report is made from (rows, configuration, versions, revision): a report
+whose hash is unchanged and whose files are all there is not written again."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-from ..config import ResolvedSuite
+from ..config import ResolvedSuite, stable_hash
 from ..files import atomic_write
 from .figures import plot_curves, save_figure
 from .manifest import manifest
@@ -15,20 +17,43 @@ from .snapshots import write_snapshots
 from .tables import summary_table, table_csv, table_md, table_tex
 
 
+def report_files(resolved: ResolvedSuite) -> list[str]:
+    """The files a report of `resolved` consists of (snapshots where enabled)."""
+    names = ["table.csv", "table.md", "table.tex", "manifest.json"]
+    for dataset in resolved.datasets:
+        names.append(f"curves_{dataset.name}.png")
+        if resolved.suite.report.snapshots != []:
+            names.append(f"snapshots_{dataset.name}.png")
+    return names
+
+
+def _written_hash(out_dir: Path) -> str | None:
+    try:
+        return json.loads((Path(out_dir) / "manifest.json").read_text()).get("report_hash")
+    except (OSError, ValueError, AttributeError):
+        return None
+
+
 def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, units: list,
-                 cache_dir: Path) -> list[dict]:
+                 cache_dir: Path, force: bool = True) -> list[dict]:
     """Write every report file into `out_dir` from the store's `rows` of the planned
-    `units`; returns the summary records."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    `units` (unless `force` is off and the report on disk was made from the same
+    content); returns the summary records."""
     out_dir = Path(out_dir)
     spec = resolved.suite.report
     datasets = [d.name for d in resolved.datasets]
     policies = [p.label for p in resolved.policies]
     records = summary_table(rows, datasets, policies, spec.confidence, spec.ci, resolved.suite.seed)
+    contents = manifest(resolved, units)
+    contents["report_hash"] = stable_hash({"manifest": contents, "rows": rows}, length=32)
+    if not force and _written_hash(out_dir) == contents["report_hash"] and \
+            all((out_dir / name).exists() for name in report_files(resolved)):
+        return records
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     atomic_write(out_dir / "table.csv", table_csv(records))
     atomic_write(out_dir / "table.md", table_md(records, datasets, policies, spec.confidence))
     atomic_write(out_dir / "table.tex", table_tex(records, datasets, policies, spec.confidence))
@@ -37,7 +62,7 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, units
         plot_curves(rows, dataset, policies, spec.confidence, ax=ax)
         save_figure(fig, out_dir / f"curves_{dataset}.png")
         plt.close(fig)
-    atomic_write(out_dir / "manifest.json",
-                 json.dumps(manifest(resolved, units), indent=2, sort_keys=True, default=str) + "\n")
     write_snapshots(resolved, units, rows, out_dir, cache_dir)
+    # last: a report interrupted before this point is written again on the next run
+    atomic_write(out_dir / "manifest.json", json.dumps(contents, indent=2, sort_keys=True, default=str) + "\n")
     return records

@@ -99,3 +99,22 @@ def test_cli_report_bootstrap_from_the_store_alone(tiny_suite, tmp_path):
     assert (tmp_path / "r" / "tiny" / "table.csv").read_text() == boot_table  # seeded
     means = lambda text: [line.split(",")[3] for line in text.splitlines()[1:]]
     assert means(boot_table) == means(t_table)
+
+
+def test_a_rerun_with_nothing_new_leaves_the_report_alone(tiny_suite, tmp_path):
+    resolved = load_suite(tiny_suite)
+    pipeline.run(resolved, tmp_path / "r", workers=1)
+    folder = tmp_path / "r" / "tiny"
+    stamps = {p.name: p.stat().st_mtime_ns for p in folder.iterdir() if p.suffix in (".png", ".csv", ".json")}
+    assert "snapshots_desk.png" in stamps and "manifest.json" in stamps
+    pipeline.run(resolved, tmp_path / "r", workers=1)
+    assert {name: (folder / name).stat().st_mtime_ns for name in stamps} == stamps
+    (folder / "curves_lines.png").unlink()  # a missing file is written again
+    pipeline.run(resolved, tmp_path / "r", workers=1)
+    assert (folder / "curves_lines.png").exists()
+    db = sqlite3.connect(folder / "episodes.sqlite")  # a changed store is reported again
+    db.execute("DELETE FROM episodes WHERE unit_id = (SELECT MIN(unit_id) FROM episodes)")
+    db.commit()
+    db.close()
+    pipeline.run(resolved, tmp_path / "r", workers=1)
+    assert (folder / "table.csv").stat().st_mtime_ns != stamps["table.csv"]
