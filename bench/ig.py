@@ -24,7 +24,10 @@ from harness.belief import OccupancyBelief, subsample_directions  # noqa: E402
 from harness.config import DatasetSpec  # noqa: E402
 from harness.suite import resolve_dataset  # noqa: E402
 from harness.sensing.instance import render_instance  # noqa: E402
-from harness.belief.kernels import ig_rays  # noqa: E402
+from harness.belief import belief_factory  # noqa: E402
+from harness.belief.ig_kernels import N_SUMS, ig_rays  # noqa: E402
+from harness.belief.node_rays import NodeRays  # noqa: E402
+from harness.sensing.instance import HIT_NONE  # noqa: E402
 from harness.belief.kernels_reference import occlusion_aware_numpy  # noqa: E402
 from harness.sensing.posegraph import look_at  # noqa: E402
 from harness.sensing.sensors import DepthCamera  # noqa: E402
@@ -79,9 +82,10 @@ def main():
             directions = subsample_directions(camera.directions, camera.shape, (cols, rows))
             belief.ig(positions[:2], rotations[:2], directions, 4.0)  # compile / load cache
             seconds = best_of(lambda: belief.ig(positions, rotations, directions, 4.0))
-            per_ray = np.empty((len(positions) * len(directions), 7))
-            ig_rays(belief.ig_table, positions, rotations, directions, 4.0, np.array(belief.grid.lo),
-                    belief.grid.voxel_size, np.array(belief.grid.shape), 0.5, 0.0, per_ray)
+            rays = NodeRays(positions, rotations, directions, 4.0, belief.grid)
+            per_ray = np.empty((rays.n_rays, N_SUMS))
+            ig_rays(belief.ig_table, *rays.geometry(), 0.5, 0.0, np.arange(rays.n_rays),
+                    np.ones(rays.n_rays, np.bool_), per_ray)
             visits = per_ray[:, 6].sum()
             print(f"IG {n}^3, 300 views x {len(directions)} rays: {seconds * 1e3:7.1f} ms, "
                   f"{visits / 1e6:5.1f} M voxel visits, {visits / seconds / threads / 1e6:6.1f} M visits/s/core")
@@ -137,5 +141,43 @@ def main():
                                               instance.ranges[3], instance.hit_kind[3] >= 0))
     print(f"belief update with all 19200 rays (no-return rays free up to max range): {full * 1e3:.2f} ms")
 
+def episode_figures():
+    for name, n_rays in (("24x18", (24, 18)), ("32x24", (32, 24))):
+        dataset = resolve_dataset(DatasetSpec(name="bench", world="office_desk", test=1,
+                                              pose_graph={"kind": "dome", "n": 300, "radius": 1.3,
+                                                          "elevation": (15, 70)}), None)
+        instance = render_instance(dataset, 0)
+        import harness.belief.occupancy as occupancy
+
+        factory = occupancy.belief_factory(occupancy.BeliefSpec(ig_rays=n_rays))
+        occupancy_belief = factory(instance)
+        occupancy_belief.node_rays.index()
+        incremental, fresh = _episode_with(factory, instance)
+        print(f"IG inside an episode, office desk {instance.grid.shape} grid, 300 nodes x {name} rays, 30 steps: "
+              f"{incremental * 1e3:.1f} ms/step incremental, {fresh * 1e3:.1f} ms/step fresh "
+              f"(index {occupancy_belief.node_rays.nbytes / 1e6:.0f} MB)")
+
+
+def _episode_with(factory, instance, steps: int = 30, seed: int = 0):
+    order = np.random.default_rng(seed).permutation(instance.n_nodes)[: steps + 1]
+    nodes = np.arange(instance.n_nodes)
+    out = []
+    for incremental in (True, False):
+        belief = factory(instance)
+        total = 0.0
+        for node in order:
+            belief.update(instance.positions[node], instance.rotations[node], instance.directions,
+                          instance.ranges[node], instance.hit_kind[node] != HIT_NONE)
+            start = time.perf_counter()
+            if incremental:
+                belief.ig_nodes(nodes)
+            else:
+                belief.ig(instance.positions, instance.rotations)
+            total += time.perf_counter() - start
+        out.append(total / len(order))
+    return out
+
+
 if __name__ == "__main__":
     main()
+    episode_figures()
