@@ -25,6 +25,17 @@ def start(suite, results, cache):
                             start_new_session=True)
 
 
+def _stored(db_path) -> int:
+    try:
+        db = sqlite3.connect(db_path, timeout=0.1)
+        try:
+            return db.execute("SELECT COUNT(*) FROM episodes").fetchone()[0]
+        finally:
+            db.close()
+    except sqlite3.Error:  # not created yet
+        return 0
+
+
 def integrity(db_path):
     db = sqlite3.connect(db_path)
     try:
@@ -66,7 +77,12 @@ def test_kill_and_resume_gives_the_uninterrupted_table(write_suite, tmp_path):
 def test_ctrl_c_stops_cleanly_and_resumes(write_suite, tmp_path):
     suite = write_suite(FAULT_SUITE)
     run = start(suite, tmp_path / "r", tmp_path / "cache")
-    time.sleep(5.0)
+    db = tmp_path / "r" / "tiny" / "episodes.sqlite"
+    deadline = time.monotonic() + 120
+    while run.poll() is None and time.monotonic() < deadline:  # interrupt once episodes are being stored
+        if db.exists() and _stored(db) > 0:
+            break
+        time.sleep(0.02)
     os.killpg(run.pid, signal.SIGINT)
     out, err = run.communicate(timeout=60)
     text = err.decode()
@@ -75,7 +91,6 @@ def test_ctrl_c_stops_cleanly_and_resumes(write_suite, tmp_path):
     assert run.returncode == 130, text
     assert "Traceback" not in text
     assert "interrupted" in text
-    db = tmp_path / "r" / "tiny" / "episodes.sqlite"
     if db.exists():
         integrity(db)
     again = start(suite, tmp_path / "r", tmp_path / "cache")
