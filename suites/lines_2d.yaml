@@ -16,6 +16,7 @@ policies:
   - id: average_entropy
   - id: occlusion_aware
   - id: unobserved_voxel
+  - id: unobserved_entropy
   - id: rear_side_voxel
   - id: rear_side_entropy
   - id: reward_agg

@@ -12,12 +12,23 @@ from ..files import atomic_write
 from .stats import curve_band
 
 
-def plot_curves(rows, dataset, policies, confidence=0.95, ax=None):
-    """Cumulative reward vs step (mean and CI band per policy) on `ax`; returns the axes."""
+def final_scores(rows, dataset: str, policy: str) -> dict:
+    """{world index: final cumulative reward} of `policy` on the test worlds of `dataset`."""
+    return {r["world_index"]: r["final_reward"] for r in rows
+            if r["dataset"] == dataset and r["policy"] == policy and r["split"] == "test"}
+
+
+def _legend_outside(ax):
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, frameon=False, borderaxespad=0.0)
+
+
+def plot_curves(rows, dataset, policies, styles: dict, confidence=0.95, ax=None):
+    """Cumulative reward vs step (mean and CI band per policy) on `ax`, one style per
+    policy (`styles`: label -> Style); returns the axes."""
     import matplotlib.pyplot as plt
 
     if ax is None:
-        _, ax = plt.subplots(figsize=(6.4, 4.2))
+        _, ax = plt.subplots(figsize=(7.6, 4.2))
     for policy in policies:
         curves = [r["cumulative"] for r in rows
                   if r["dataset"] == dataset and r["policy"] == policy and r["split"] == "test"]
@@ -25,14 +36,80 @@ def plot_curves(rows, dataset, policies, confidence=0.95, ax=None):
             continue
         mean, lo, hi = curve_band(np.array(curves), confidence)
         steps = np.arange(len(mean))
-        line, = ax.plot(steps, mean, label=f"{policy} (n={len(curves)})", lw=1.8)
-        ax.fill_between(steps, lo, hi, color=line.get_color(), alpha=0.2, lw=0)
+        style = styles[policy]
+        label = f"{policy} (n={len(curves)})" + ("" if style.competes else " [clairvoyant]")
+        ax.plot(steps, mean, label=label, markevery=max(1, len(steps) // 10), **style.line())
+        ax.fill_between(steps, lo, hi, color=style.color, alpha=0.12 if style.competes else 0.06, lw=0)
     ax.set_xlabel("step t")
+    from matplotlib.ticker import MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_ylabel("cumulative reward (coverage / F(V))")
     ax.set_title(f"{dataset}: mean and {confidence:.0%} CI over test worlds")
     ax.set_ylim(0, 1.02)
     ax.grid(alpha=0.3)
-    ax.legend(loc="lower right", fontsize=8)
+    _legend_outside(ax)
+    return ax
+
+
+def reference_policy(rows, dataset: str, policies, styles: dict) -> str | None:
+    """The default reference of the difference plot: the heuristic of best mean final
+    reward (else the best competing policy)."""
+    def best(kinds):
+        means = {p: np.mean(list(s.values())) for p in policies if styles[p].kind in kinds
+                 for s in [final_scores(rows, dataset, p)] if s}
+        return max(means, key=means.get) if means else None
+
+    return best({"heuristic"}) or best({"floor", "learner"})
+
+
+def plot_differences(rows, dataset, policies, styles: dict, reference: str, confidence=0.95, ax=None):
+    """Forest plot: each policy's paired difference of final reward to `reference` (mean and
+    CI over the test worlds both ran, paired by world id), with a zero line."""
+    import matplotlib.pyplot as plt
+
+    from .stats import paired_difference
+
+    others = [p for p in policies if p != reference and final_scores(rows, dataset, p)]
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7.6, 0.45 * len(others) + 1.4))
+    base = final_scores(rows, dataset, reference)
+    for y, policy in enumerate(reversed(others)):
+        d = paired_difference(final_scores(rows, dataset, policy), base, confidence)
+        style = styles[policy]
+        ax.errorbar(d["mean"], y, xerr=[[d["mean"] - d["ci_lo"]], [d["ci_hi"] - d["mean"]]], color=style.color,
+                    marker=style.marker, linestyle="none", capsize=3, ms=6)
+    ax.axvline(0.0, color="k", lw=0.8)
+    ax.set_yticks(range(len(others)), [p + ("" if styles[p].competes else " [clairvoyant]") for p in reversed(others)],
+                  fontsize=8)
+    ax.set_xlabel(f"final reward minus {reference}'s (paired by test world, {confidence:.0%} CI)")
+    ax.set_title(f"{dataset}: difference to {reference}")
+    ax.grid(axis="x", alpha=0.3)
+    return ax
+
+
+def plot_scores(rows, dataset, policies, styles: dict, ax=None):
+    """Final reward per test world of each policy: a box per policy and the worlds as points."""
+    import matplotlib.pyplot as plt
+
+    present = [p for p in policies if final_scores(rows, dataset, p)]
+    if ax is None:
+        _, ax = plt.subplots(figsize=(max(5.0, 0.7 * len(present) + 1.5), 4.0))
+    data = [list(final_scores(rows, dataset, p).values()) for p in present]
+    boxes = ax.boxplot(data, positions=range(len(present)), widths=0.6, showfliers=False, patch_artist=True,
+                       medianprops={"color": "black"})
+    jitter = np.random.default_rng(0)  # fixed: the same picture on every rewrite
+    for x, (policy, values, box) in enumerate(zip(present, data, boxes["boxes"])):
+        style = styles[policy]
+        box.set_facecolor(style.color)
+        box.set_alpha(0.25)
+        ax.scatter(x + jitter.uniform(-0.18, 0.18, len(values)), values, s=12, color=style.color,
+                   marker=style.marker, zorder=3)
+    ax.set_xticks(range(len(present)), present, rotation=35, ha="right", fontsize=8)
+    ax.set_ylabel("final cumulative reward")
+    ax.set_ylim(0, 1.02)
+    ax.set_title(f"{dataset}: final reward over the test worlds")
+    ax.grid(axis="y", alpha=0.3)
     return ax
 
 

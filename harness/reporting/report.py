@@ -1,6 +1,7 @@
 """The report of a suite, from its stored episodes: `table.md/.csv/.tex`,
-`curves_<dataset>.png`, `snapshots_<dataset>.png` and `manifest.json` in the suite's
-results folder. Every file is written atomically. The manifest carries a content hash of
+`curves_<dataset>.png`, `differences_<dataset>.png`, `scores_<dataset>.png`,
+`snapshots_<dataset>.png`, `report.html` and `manifest.json` in the suite's results
+folder. Every policy has one style in all of them (`styles`). Every file is written atomically. The manifest carries a content hash of
 everything the report is made from (rows, configuration, versions, revision): a report
 whose hash is unchanged and whose files are all there is not written again."""
 
@@ -11,17 +12,19 @@ from pathlib import Path
 
 from ..config import ResolvedSuite, stable_hash
 from ..files import atomic_write
-from .figures import plot_curves, save_figure
+from .figures import plot_curves, plot_differences, plot_scores, reference_policy, save_figure
+from .html import render_html
 from .manifest import manifest
 from .snapshots import write_snapshots
+from .styles import policy_styles
 from .tables import summary_table, table_csv, table_md, table_tex
 
 
 def report_files(resolved: ResolvedSuite) -> list[str]:
     """The files a report of `resolved` consists of (snapshots where enabled)."""
-    names = ["table.csv", "table.md", "table.tex", "manifest.json"]
+    names = ["table.csv", "table.md", "table.tex", "report.html", "manifest.json"]
     for dataset in resolved.datasets:
-        names.append(f"curves_{dataset.name}.png")
+        names += [f"curves_{dataset.name}.png", f"differences_{dataset.name}.png", f"scores_{dataset.name}.png"]
         if resolved.suite.report.snapshots != []:
             names.append(f"snapshots_{dataset.name}.png")
     return names
@@ -57,12 +60,28 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, units
     atomic_write(out_dir / "table.csv", table_csv(records))
     atomic_write(out_dir / "table.md", table_md(records, datasets, policies, spec.confidence))
     atomic_write(out_dir / "table.tex", table_tex(records, datasets, policies, spec.confidence))
+    styles = policy_styles([(p.label, p.id) for p in resolved.policies])
+    figures = {}
     for dataset in datasets:
-        fig, ax = plt.subplots(figsize=(6.4, 4.2))
-        plot_curves(rows, dataset, policies, spec.confidence, ax=ax)
+        fig, ax = plt.subplots(figsize=(7.6, 4.2))
+        plot_curves(rows, dataset, policies, styles, spec.confidence, ax=ax)
         save_figure(fig, out_dir / f"curves_{dataset}.png")
         plt.close(fig)
-    write_snapshots(resolved, units, rows, out_dir, cache_dir)
+        figures[dataset] = [(f"curves_{dataset}.png", "cumulative reward per step, mean and CI band")]
+        reference = reference_policy(rows, dataset, policies, styles)
+        if reference is not None:
+            ax = plot_differences(rows, dataset, policies, styles, reference, spec.confidence)
+            save_figure(ax.figure, out_dir / f"differences_{dataset}.png")
+            plt.close(ax.figure)
+            figures[dataset].append((f"differences_{dataset}.png", f"paired difference to {reference}"))
+        ax = plot_scores(rows, dataset, policies, styles)
+        save_figure(ax.figure, out_dir / f"scores_{dataset}.png")
+        plt.close(ax.figure)
+        figures[dataset] += [(f"scores_{dataset}.png", "final reward per test world"),
+                             (f"snapshots_{dataset}.png", "what each policy covered on test world 0")]
+    write_snapshots(resolved, units, rows, out_dir, cache_dir, styles)
+    atomic_write(out_dir / "report.html",
+                 render_html(resolved, records, rows, styles, figures, contents["git_revision"], out_dir))
     # last: a report interrupted before this point is written again on the next run
     atomic_write(out_dir / "manifest.json", json.dumps(contents, indent=2, sort_keys=True, default=str) + "\n")
     return records

@@ -87,7 +87,7 @@ def _panel_3d(ax, instance, covered, belief, path):
 
 
 def snapshot_figure(instance: Instance, runs: dict[str, list[int]], steps: list[int],
-                    belief_spec: BeliefSpec | None, title: str = ""):
+                    belief_spec: BeliefSpec | None, title: str = "", styles: dict | None = None):
     """Rows: policies; columns: steps. `runs` maps policy label -> node sequence."""
     import matplotlib
 
@@ -102,7 +102,8 @@ def snapshot_figure(instance: Instance, runs: dict[str, list[int]], steps: list[
             ax = fig.add_subplot(rows, cols, r * cols + c + 1, projection="3d" if three_d else None)
             path = nodes[: min(step, len(nodes) - 1) + 1]
             (_panel_3d if three_d else _panel_2d)(ax, instance, covered, belief, path)
-            ax.set_title(f"{label}  t={step}  F={share:.2f}", fontsize=8)
+            ax.set_title(f"{label}  t={step}  F={share:.2f}", fontsize=8,
+                         color=styles[label].color if styles else "black")
     legend = ("green: covered target voxels, " + ("red: not yet; black: occupied in the belief"
                                                   if three_d else "red: not yet; belief: black occupied, "
                                                                   "white free, blue unknown")
@@ -112,7 +113,8 @@ def snapshot_figure(instance: Instance, runs: dict[str, list[int]], steps: list[
     return fig
 
 
-def write_snapshots(resolved, units: list, rows: list[dict], out_dir: Path, cache_dir: Path) -> None:
+def write_snapshots(resolved, units: list, rows: list[dict], out_dir: Path, cache_dir: Path,
+                    styles: dict | None = None) -> None:
     """`snapshots_<dataset>.png`: every policy on the dataset's first test world."""
     if resolved.suite.report.snapshots == []:
         return
@@ -129,6 +131,6 @@ def write_snapshots(resolved, units: list, rows: list[dict], out_dir: Path, cach
         instance = build_instance(dataset, first[0].world_seed, cache_dir)
         steps = snapshot_steps(resolved.suite.report.snapshots, dataset.problem.T)
         fig = snapshot_figure(instance, runs, steps, resolved.suite.belief,
-                              f"{dataset.name}: test world 0 (seed {first[0].world_seed})")
+                              f"{dataset.name}: test world 0 (seed {first[0].world_seed})", styles)
         save_figure(fig, Path(out_dir) / f"snapshots_{dataset.name}.png")
         plt.close(fig)

@@ -55,3 +55,14 @@ def curve_band(curves: np.ndarray, confidence: float = 0.95):
     sem = curves.std(axis=0, ddof=1) / np.sqrt(len(curves))
     half = float(sps.t.ppf(0.5 + confidence / 2, len(curves) - 1)) * sem
     return mean, mean - half, mean + half
+
+
+def paired_difference(scores: dict, reference: dict, confidence: float = 0.95) -> dict:
+    """Mean and Student-t CI of `scores[w] - reference[w]` over the worlds `w` both hold
+    (paired by world id, never by position)."""
+    worlds = sorted(set(scores) & set(reference))
+    differences = np.array([scores[w] - reference[w] for w in worlds], float)
+    if not len(differences):
+        return {"n": 0, "mean": float("nan"), "ci_lo": float("nan"), "ci_hi": float("nan")}
+    lo, hi = t_interval(differences, confidence)
+    return {"n": len(differences), "mean": float(differences.mean()), "ci_lo": lo, "ci_hi": hi}

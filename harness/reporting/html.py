@@ -1,0 +1,56 @@
+"""`report.html`: one page beside the tables — the suite's summary, a sortable table per
+dataset (best competing policy highlighted, oracles set apart), the figures, and each
+learner's training history. Styles are inline and images relative, so the page needs no
+network to view."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..config import ResolvedSuite
+
+
+def training_histories(resolved: ResolvedSuite, out_dir: Path) -> list[dict]:
+    """Each stored learner's validation score per iteration (from `models/<key>.json`)."""
+    from ..running.planning import trainings
+
+    out = []
+    for (d_index, p_index), training in sorted(trainings(resolved).items()):
+        path = Path(out_dir) / "models" / f"{training.key}.json"
+        try:
+            data = json.loads(path.read_text())
+        except (OSError, ValueError):
+            continue
+        iterations = [{"iteration": h.get("iteration", i + 1), "rows": h.get("rows", ""),
+                       "validation": float(h.get("validation", float("nan"))),
+                       "beta": f"{h['beta']:.2f}" if "beta" in h else "–"}
+                      for i, h in enumerate(data.get("history", []))]
+        out.append({"policy": resolved.policies[p_index].label, "dataset": resolved.datasets[d_index].name,
+                    "iterations": iterations, "best": data.get("best_iteration")})
+    return out
+
+
+def render_html(resolved: ResolvedSuite, records: list[dict], rows: list[dict], styles: dict, figures: dict,
+                git_revision: str | None, out_dir: Path) -> str:
+    """The page's text. `figures` maps a dataset name to [(file name, caption)]."""
+    import jinja2
+
+    environment = jinja2.Environment(loader=jinja2.PackageLoader("harness.reporting", "templates"),
+                                     autoescape=jinja2.select_autoescape(["html", "j2"]))
+    sections = []
+    for dataset in resolved.datasets:
+        mine = [dict(r, kind=styles[r["policy"]].kind, color=styles[r["policy"]].color)
+                for r in records if r["dataset"] == dataset.name]
+        competing = [r for r in mine if styles[r["policy"]].competes]
+        best = max(competing, key=lambda r: r["median"])["policy"] if competing else None
+        sections.append({"name": dataset.name, "competing": competing, "best": best,
+                         "reference": [r for r in mine if not styles[r["policy"]].competes],
+                         "images": [{"file": f, "caption": c} for f, c in figures.get(dataset.name, [])
+                                    if (Path(out_dir) / f).exists()]})
+    spec = resolved.suite.report
+    return environment.get_template("report.html.j2").render(
+        suite=resolved.suite, datasets=resolved.datasets, sections=sections,
+        histories=training_histories(resolved, out_dir), git_revision=git_revision,
+        n_episodes=len(rows), episode_seconds=sum(r["wall_time"] for r in rows),
+        confidence_text=f"{spec.confidence:.0%}", ci_method="Student t" if spec.ci == "t" else "bootstrap")
