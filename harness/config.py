@@ -8,20 +8,33 @@ import hashlib
 import json
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, StrictInt, field_validator, model_validator
 
 MAX_GRID_VOXELS = 20_000_000
 MAX_NODES = 5_000
 
 
+# names become file and folder names: no leading dot (".", "..", ".cache"), no separators
+NAME_PATTERN = r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$"
+RESERVED_NAMES = {"con", "prn", "aux", "nul", *(f"com{i}" for i in range(1, 10)), *(f"lpt{i}" for i in range(1, 10))}
+
+
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    """Frozen, unknown keys refused, numbers finite (no inf or NaN)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+def _not_reserved(name: str | None) -> str | None:
+    if name is not None and name.split(".")[0].lower() in RESERVED_NAMES:
+        raise ValueError(f"{name!r} is a reserved file name")
+    return name
 
 
 class ProblemSpec(Strict):
     kind: Literal["hidden_unc", "hidden_con", "known_unc", "known_con"] = "hidden_unc"
-    T: int = Field(ge=1, le=10_000, description="horizon: number of steps after the start node")
-    budget: float | None = Field(None, gt=0, description="travel budget in metres (*_con kinds)")
+    T: StrictInt = Field(ge=1, le=10_000, description="horizon: number of steps after the start node")
+    budget: float | None = Field(None, gt=0, le=1e6, description="travel budget in metres (*_con kinds)")
 
     @model_validator(mode="after")
     def _budget_matches_kind(self):
@@ -49,14 +62,14 @@ class SensorSpec(BaseModel):
 
 class PoseGraphSpec(Strict):
     kind: Literal["dome", "uniform", "grid"]
-    n: int | None = Field(None, ge=1, le=MAX_NODES)
-    counts: tuple[int, int, int] | None = None
-    radius: float | None = Field(None, gt=0)
+    n: StrictInt | None = Field(None, ge=1, le=MAX_NODES)
+    counts: tuple[StrictInt, StrictInt, StrictInt] | None = None
+    radius: float | None = Field(None, gt=0, le=1e4)
     elevation: tuple[float, float] = (15.0, 60.0)
     lo: tuple[float, float, float] | None = None
     hi: tuple[float, float, float] | None = None
     look: Literal["centre", "random"] = "centre"
-    start: int = Field(0, ge=0)
+    start: StrictInt = Field(0, ge=0)
 
     @model_validator(mode="after")
     def _complete(self):
@@ -67,6 +80,11 @@ class PoseGraphSpec(Strict):
                 raise ValueError(f"grid counts must be >= 1 with at most {MAX_NODES} nodes in all")
         elif self.n is None:
             raise ValueError(f"a {self.kind!r} pose graph needs 'n' (number of nodes)")
+        if not -90.0 <= self.elevation[0] <= self.elevation[1] <= 90.0:
+            raise ValueError(f"elevation must be [low, high] degrees with -90 <= low <= high <= 90 "
+                             f"(got {list(self.elevation)})")
+        if self.lo is not None and self.hi is not None and any(a > b for a, b in zip(self.lo, self.hi)):
+            raise ValueError(f"lo must not exceed hi on any axis (got lo {list(self.lo)}, hi {list(self.hi)})")
         if self.start >= self.node_count:
             raise ValueError(f"start node {self.start} is not below the node count {self.node_count}")
         return self
@@ -79,22 +97,26 @@ class PoseGraphSpec(Strict):
 
 
 class DatasetSpec(Strict):
-    name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$", max_length=64)
+    name: str = Field(pattern=NAME_PATTERN, max_length=64)
     world: str
     params: dict[str, Any] = Field(default_factory=dict)
     dimension: Literal[2, 3] = 3
     pose_graph: PoseGraphSpec | None = None
-    voxel_size: float | None = Field(None, gt=0)
+    voxel_size: float | None = Field(None, gt=0, le=10.0)
     sensor: SensorSpec | None = None
     problem: ProblemSpec | None = None
-    train: int = Field(0, ge=0, le=100_000)
-    test: int = Field(ge=1, le=100_000)
+    train: StrictInt = Field(0, ge=0, le=100_000)
+    test: StrictInt = Field(ge=1, le=100_000)
+
+    _name = field_validator("name")(_not_reserved)
 
 
 class PolicySpec(Strict):
     id: str
-    name: str | None = Field(None, pattern=r"^[A-Za-z0-9_.-]+$", max_length=64)
+    name: str | None = Field(None, pattern=NAME_PATTERN, max_length=64)
     params: dict[str, Any] = Field(default_factory=dict)
+
+    _name = field_validator("name")(_not_reserved)
 
     @property
     def label(self) -> str:
@@ -103,14 +125,14 @@ class PolicySpec(Strict):
 
 class ExecutorSpec(Strict):
     kind: Literal["local", "dask"] = "local"
-    workers: int | None = Field(None, ge=1, le=1024)
+    workers: StrictInt | None = Field(None, ge=1, le=1024)
     address: str | None = None
 
 
 class ReportSpec(Strict):
     ci: Literal["t", "bootstrap"] = "t"
     confidence: float = Field(0.95, gt=0.5, lt=1.0)
-    snapshots: list[int] | None = Field(None, description="steps to show; default 1, T/2, T; [] for none")
+    snapshots: list[StrictInt] | None = Field(None, description="steps to show; default 1, T/2, T; [] for none")
 
 
 class BeliefSpec(Strict):
@@ -121,8 +143,8 @@ class BeliefSpec(Strict):
     p_miss: float = Field(0.4, gt=0.0, lt=0.5)
     clamp: tuple[float, float] = (0.12, 0.97)
     occupied_margin: float = Field(0.0, ge=0.0, lt=0.5, description="occupied: P_o > 0.5 + margin")
-    ig_rays: tuple[int, int] = (24, 18)
-    ig_max_range: float | None = Field(None, gt=0.0, description="default: the sensor's max range")
+    ig_rays: tuple[StrictInt, StrictInt] = (24, 18)
+    ig_max_range: float | None = Field(None, gt=0.0, le=1e4, description="default: the sensor's max range")
     visibility_stop: float = Field(0.0, ge=0.0, lt=1.0, description="stop a ray once visibility drops below")
 
     @model_validator(mode="after")
@@ -136,8 +158,8 @@ class BeliefSpec(Strict):
 
 
 class Suite(Strict):
-    name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$", max_length=64)
-    seed: int = Field(0, ge=0, le=2**63 - 1)
+    name: str = Field(pattern=NAME_PATTERN, max_length=64)
+    seed: StrictInt = Field(0, ge=0, le=2**63 - 1)
     problem: ProblemSpec
     sensor: SensorSpec | None = None
     datasets: list[DatasetSpec] = Field(min_length=1)
@@ -145,7 +167,9 @@ class Suite(Strict):
     executor: ExecutorSpec = ExecutorSpec()
     report: ReportSpec = ReportSpec()
     belief: BeliefSpec = BeliefSpec()
-    plugins: list[str] = Field(default_factory=list)
+    plugins: list[str] = Field(default_factory=list, max_length=100)
+
+    _name = field_validator("name")(_not_reserved)
 
 
 class ResolvedDataset(Strict):

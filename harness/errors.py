@@ -12,6 +12,15 @@ class HarnessError(Exception):
     exit_code = 2
 
 
+MAX_ECHO = 200  # characters of a user's value an error message repeats
+
+
+def shorten(value: object, limit: int = MAX_ECHO) -> str:
+    """`repr(value)`, cut to `limit` characters (a hostile 50 MB name is not echoed whole)."""
+    text = repr(value) if not isinstance(value, str) else repr(value[: limit + 1])
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 class ConfigError(HarnessError):
     """A suite file (or parameter) is wrong: `where` names the place, `value` the value."""
 
@@ -20,7 +29,7 @@ class ConfigError(HarnessError):
         self.value = value
         text = where if message is None else f"{where}: {message}"
         if value is not None:
-            text += f" (got {value!r})"
+            text += f" (got {shorten(value)})"
         super().__init__(text)
 
 
@@ -30,9 +39,9 @@ class UnknownId(HarnessError):
     def __init__(self, kind: str, given: str, known: list[str], where: str | None = None):
         self.kind = kind
         self.given = given
-        self.suggestions = closest(given, known)
+        self.suggestions = closest(given[:MAX_ECHO], known)
         prefix = f"{where}: " if where else ""
-        text = f"{prefix}unknown {kind} id {given!r}"
+        text = f"{prefix}unknown {kind} id {shorten(given)}"
         if self.suggestions:
             text += "; did you mean " + " or ".join(repr(s) for s in self.suggestions) + "?"
         else:

@@ -13,7 +13,10 @@ from pydantic import BaseModel, ValidationError
 from . import registry
 from .config import (MAX_GRID_VOXELS, DatasetSpec, PolicySpec, PoseGraphSpec, ProblemSpec, ResolvedDataset,
                      ResolvedSuite, SensorSpec, Suite)
-from .errors import ConfigError, HarnessError
+from .config import stable_hash
+from .errors import MAX_ECHO, ConfigError, HarnessError, shorten
+from .learner import Learner, is_learner
+from .policy import Policy
 
 
 def _location(loc: tuple) -> str:
@@ -22,18 +25,20 @@ def _location(loc: tuple) -> str:
         if isinstance(part, int):
             out += f"[{part}]"
         else:
-            out += ("." if out else "") + str(part)
+            name = str(part)
+            out += ("." if out else "") + (name if len(name) <= 60 else name[:57] + "...")
     return out or "<top level>"
 
 
 def format_validation_error(exc: ValidationError, prefix: str = "") -> str:
     errors = exc.errors(include_url=False)
     first = errors[0]
-    where = prefix + _location(tuple(p for p in first["loc"] if not str(p).startswith("function-after")))
-    message = first["msg"].removeprefix("Value error, ")
+    loc = tuple(p for p in first["loc"] if not str(p).startswith("function-after"))
+    where = prefix + _location(loc) if loc else (prefix.rstrip(".") or "<top level>")
+    message = first["msg"].removeprefix("Value error, ")[:MAX_ECHO]
     text = f"{where}: {message}"
     if first["type"] not in ("missing", "extra_forbidden") and "input" in first and not isinstance(first["input"], dict):
-        text += f" (got {first['input']!r})"
+        text += f" (got {shorten(first['input'])})"
     if first["type"] == "extra_forbidden":
         text = f"{where}: unknown key"
     if len(errors) > 1:
@@ -54,6 +59,8 @@ def _sensor_params(spec: SensorSpec | None, dimension: int, where: str) -> dict:
     kind = spec.kind if spec is not None else ("depth_camera" if dimension == 3 else "planar_laser")
     registry.check_known("sensor", kind, f"{where}.kind")
     sensor_cls = registry.resolve("sensor", kind, f"{where}.kind")
+    if not (isinstance(sensor_cls, type) and hasattr(sensor_cls, "render_prepared") and hasattr(sensor_cls, "Params")):
+        raise ConfigError(f"{where}.kind", "is not a sensor class", kind)
     if getattr(sensor_cls, "dimension", dimension) != dimension:
         raise ConfigError(f"{where}.kind", f"sensor {kind!r} is for {sensor_cls.dimension}D worlds, "
                                             f"the dataset is {dimension}D", None)
@@ -96,16 +103,30 @@ def resolve_suite(suite: Suite) -> ResolvedSuite:
     for i, ds in enumerate(datasets):
         _check_grid_size(ds, f"datasets[{i}]")
     policies = []
-    labels = []
+    labels, specs = [], {}
     for i, spec in enumerate(suite.policies):
         where = f"policies[{i}]"
         registry.check_known("policy", spec.id, f"{where}.id")
         policy_cls = registry.resolve("policy", spec.id, f"{where}.id")
+        if not (isinstance(policy_cls, type) and issubclass(policy_cls, (Policy, Learner))):
+            raise ConfigError(f"{where}.id", "is not a Policy or Learner class", spec.id)
         params_model = getattr(policy_cls, "Params", None)
-        params = _validate_params(params_model, spec.params, f"{where}.params") if params_model else spec.params
+        if params_model is None and spec.params:
+            raise ConfigError(f"{where}.params", f"policy {spec.id!r} takes no parameters", sorted(spec.params))
+        params = _validate_params(params_model, spec.params, f"{where}.params") if params_model else {}
         if spec.label in labels:
             raise ConfigError(f"{where}", "duplicate policy name (give it a distinct 'name')", spec.label)
+        same = stable_hash({"id": spec.id, "params": params})
+        if same in specs:
+            raise ConfigError(f"{where}", f"same id and parameters as policies[{specs[same]}] under another name "
+                                          "(the two columns would be one run)", spec.label)
+        if is_learner(policy_cls):
+            for d_index, dataset in enumerate(datasets):
+                if dataset.train < 1:
+                    raise ConfigError(f"datasets[{d_index}].train", f"the learner {spec.label!r} needs at least one "
+                                                                     "train world", dataset.train)
         labels.append(spec.label)
+        specs[same] = i
         policies.append(PolicySpec(id=spec.id, name=spec.name, params=params))
     return ResolvedSuite(suite=suite, datasets=datasets, policies=policies)
 
@@ -126,6 +147,44 @@ def _check_grid_size(ds: ResolvedDataset, where: str) -> None:
                                                  f"(at most {MAX_GRID_VOXELS:,})", ds.voxel_size)
 
 
+MAX_SUITE_BYTES = 1_000_000
+
+
+class _SuiteLoader(yaml.SafeLoader):
+    """Safe YAML without anchors and aliases (an alias bomb expands exponentially once
+    validated) and without duplicate keys (the last one would win silently)."""
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            raise yaml.MarkedYAMLError(problem="anchors and aliases (*name) are not supported in suite files",
+                                       problem_mark=event.start_mark)
+        node = super().compose_node(parent, index)
+        if getattr(node, "anchor", None) is not None:
+            raise yaml.MarkedYAMLError(problem="anchors (&name) are not supported in suite files",
+                                       problem_mark=node.start_mark)
+        return node
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if isinstance(key, (str, int, float, bool)) and key in seen:
+                raise yaml.MarkedYAMLError(problem=f"duplicate key {shorten(key)}", problem_mark=key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+def parse_yaml(text: str, where: str):
+    """The YAML document in `text`; a one-line `ConfigError` naming the line otherwise."""
+    try:
+        return yaml.load(text, Loader=_SuiteLoader)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise ConfigError(where, f"not valid YAML{at}: {getattr(exc, 'problem', exc)}") from None
+
+
 def load_suite(path: str | Path) -> ResolvedSuite:
     """Read, validate and resolve a suite file; raises `HarnessError` with one line."""
     path = Path(path)
@@ -134,15 +193,12 @@ def load_suite(path: str | Path) -> ResolvedSuite:
     if path.is_dir():
         raise ConfigError(str(path), "is a directory, not a suite file")
     try:
+        if path.stat().st_size > MAX_SUITE_BYTES:
+            raise ConfigError(str(path), f"the suite file is larger than {MAX_SUITE_BYTES // 1000} kB")
         text = path.read_text()
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError(str(path), f"cannot read: {exc}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise ConfigError(str(path), f"not valid YAML{at}: {getattr(exc, 'problem', exc)}") from None
+    data = parse_yaml(text, str(path))
     if data is None:
         raise ConfigError(str(path), "the suite file is empty")
     if not isinstance(data, dict):

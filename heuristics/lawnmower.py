@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from harness.params import NoParams
 from harness.policy import Observation, Policy
 
 
@@ -23,6 +24,8 @@ def sweep_order(positions: np.ndarray, start: int) -> np.ndarray:
 
 
 class Lawnmower(Policy):
+    Params = NoParams
+
     def reset(self, rng, graph, problem) -> None:
         super().reset(rng, graph, problem)
         self.order_ = sweep_order(graph.positions, graph.start)

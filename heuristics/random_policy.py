@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from harness.params import NoParams
 from harness.policy import Observation, Policy
 
 
 class RandomPolicy(Policy):
+    Params = NoParams
+
     def act(self, obs: Observation, world=None) -> int:
         candidates = np.flatnonzero(obs.feasible)
         return int(candidates[self.rng.integers(len(candidates))])

@@ -7,7 +7,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
 from harness.belief import belief_factory
 from harness.belief.features import feature_matrix
@@ -33,6 +33,30 @@ class LearnerParams(BaseModel):
     regressor: str = Field(DEFAULT_REGRESSOR, description="'module:Class' of a scikit-learn regressor")
     regressor_params: dict = Field(default_factory=lambda: dict(DEFAULT_REGRESSOR_PARAMS))
     random_state: int | None = Field(None, ge=0)
+
+    @field_validator("regressor")
+    @classmethod
+    def _regressor_class(cls, value: str) -> str:
+        """The regressor and its parameters are checked here, before any world is rendered."""
+        try:
+            regressor = load_entry_point(value)
+        except Exception as exc:  # PluginError: one line
+            raise ValueError(str(exc)) from None
+        if not (isinstance(regressor, type) and hasattr(regressor, "fit") and hasattr(regressor, "predict")):
+            raise ValueError(f"{value!r} is not a class with fit and predict")
+        return value
+
+    @field_validator("regressor_params")
+    @classmethod
+    def _regressor_takes(cls, value: dict, info: ValidationInfo) -> dict:
+        if "regressor" not in info.data:
+            return value
+        regressor = load_entry_point(info.data["regressor"])
+        try:
+            regressor(**value)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{regressor.__name__} does not take these parameters: {str(exc)[:200]}") from None
+        return value
 
 
 def split_indices(n: int, fraction: float) -> tuple[list[int], list[int]]:

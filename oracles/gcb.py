@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from harness.params import NoParams
 from harness.policy import Observation, Policy, GroundTruth
 from harness.sensing.voxels import marginal_gains, popcount
 
@@ -137,6 +138,7 @@ def q_values(world: GroundTruth, current: int, visited, travel: float, steps_lef
 class GCBOracle(Policy):
     """Replanning GCB: each step, plan from the current node and take the plan's first node."""
 
+    Params = NoParams
     clairvoyant = True
 
     def act(self, obs: Observation, world: GroundTruth | None = None) -> int:

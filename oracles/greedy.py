@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from harness.params import NoParams
 from harness.policy import Observation, Policy, GroundTruth
 from harness.sensing.voxels import marginal_gains
 
 
 class GreedyOracle(Policy):
+    Params = NoParams
     clairvoyant = True
 
     def act(self, obs: Observation, world: GroundTruth | None = None) -> int:

@@ -4,22 +4,28 @@
 from __future__ import annotations
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field, model_validator
 
+from harness.params import Params as StrictParams
+from harness.params import Range, check_min_max
 from harness.scene import Body, Scene
 from harness.world import WorldGenerator
 
 from ._common import colour, footprint_radius, place_without_overlap
 
 
-class Params(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class Params(StrictParams):
     size: float = Field(10.0, gt=1.0, le=200.0, description="side of the square map, metres")
     min_blocks: int = Field(6, ge=1, le=200)
     max_blocks: int = Field(12, ge=1, le=200)
-    block_size: tuple[float, float] = (0.3, 1.2)
-    height: tuple[float, float] = (0.5, 1.5)
+    block_size: Range = (0.3, 1.2)
+    height: Range = (0.5, 1.5)
     inner: float = Field(0.6, ge=0.0, lt=1.0, description="blocks lie beyond this share of the half-size")
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        check_min_max(self.min_blocks, self.max_blocks, "min_blocks", "max_blocks")
+        return self
 
 
 def generate(rng: np.random.Generator, params: Params, dimension: int) -> Scene:

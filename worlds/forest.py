@@ -4,8 +4,10 @@ radius and height (the targets), with optional spherical crowns."""
 from __future__ import annotations
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
+from harness.params import Params as StrictParams
+from harness.params import Range
 from harness.scene import Body, Scene
 from harness.world import WorldGenerator
 
@@ -15,12 +17,11 @@ TRUNK_COLOUR = (0.45, 0.30, 0.15, 1)
 CROWN_COLOUR = (0.20, 0.55, 0.25, 1)
 
 
-class Params(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class Params(StrictParams):
     size: float = Field(8.0, gt=1.0, le=200.0, description="side of the square map, metres")
     density: float = Field(0.12, gt=0.0, le=2.0, description="trees per square metre")
-    radius: tuple[float, float] = (0.08, 0.25)
-    height: tuple[float, float] = (1.5, 3.0)
+    radius: Range = (0.08, 0.25)
+    height: Range = (1.5, 3.0)
     crowns: bool = True
     clearing: float = Field(1.2, ge=0.0, description="tree-free radius around the centre, metres")
 

@@ -4,21 +4,27 @@ targets (the paper's 3D office desk)."""
 from __future__ import annotations
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field, model_validator
 
+from harness.params import Params as StrictParams
+from harness.params import check_min_max
 from harness.scene import Body, Scene
 from harness.world import WorldGenerator
 
 from ._common import CLUTTER_COLOUR, SUPPORT_COLOUR, colour, footprint_radius, place_without_overlap
 
 
-class Params(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class Params(StrictParams):
     min_objects: int = Field(3, ge=1, le=40)
     max_objects: int = Field(10, ge=1, le=40)
     desk_width: float = Field(1.2, gt=0.3, le=4.0, description="metres along x")
     desk_depth: float = Field(0.7, gt=0.3, le=3.0, description="metres along y")
     desk_height: float = Field(0.74, gt=0.2, le=1.5)
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        check_min_max(self.min_objects, self.max_objects, "min_objects", "max_objects")
+        return self
 
 
 def _random_object(rng):

@@ -5,19 +5,20 @@ concentrated in one place."""
 from __future__ import annotations
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
+from harness.params import Params as StrictParams
+from harness.params import Range
 from harness.scene import Body, Scene
 from harness.world import WorldGenerator
 
 from ._common import TARGET_COLOURS
 
 
-class Params(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class Params(StrictParams):
     size: float = Field(10.0, gt=1.0, le=200.0, description="side of the square map, metres")
-    length: tuple[float, float] = (3.0, 7.0)
-    spacing: tuple[float, float] = (0.8, 2.5)
+    length: Range = (3.0, 7.0)
+    spacing: Range = (0.8, 2.5)
     thickness: float = Field(0.1, gt=0.0, le=2.0)
     height: float = Field(1.0, gt=0.0, le=20.0)
 

@@ -8,8 +8,9 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, Field, model_validator
 
+from ..params import Params
 from .bullet import BulletScene, pybullet
 
 MAX_RAYS_PER_BATCH = 16_383  # rayTestBatch limit (DESIGN §9)
@@ -106,14 +107,19 @@ class Sensor:
         raise NotImplementedError
 
 
-class DepthCameraParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class DepthCameraParams(Params):
     width: int = Field(160, ge=4, le=1280)
     height: int = Field(120, ge=4, le=960)
     fov: float = Field(60.0, gt=1.0, lt=170.0, description="vertical field of view, degrees")
     near: float = Field(0.05, gt=0.0)
     far: float = Field(4.0, gt=0.0, le=1000.0)
     backend: Backend = Field("pybullet", description="pybullet (TinyRenderer) or open3d (ray casting)")
+
+    @model_validator(mode="after")
+    def _clipping(self):
+        if self.near >= self.far:
+            raise ValueError(f"near ({self.near}) must be less than far ({self.far})")
+        return self
 
 
 class DepthCamera(Sensor):
@@ -191,8 +197,7 @@ class DepthCamera(Sensor):
         return (ranges / self._axis_norm).reshape(self.shape)
 
 
-class PlanarLaserParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class PlanarLaserParams(Params):
     n_rays: int = Field(181, ge=2, le=100_000)
     fov: float = Field(180.0, gt=0.0, le=360.0, description="degrees")
     max_range: float = Field(6.0, gt=0.0, le=1000.0)

@@ -109,3 +109,34 @@ def test_bad_cli_values(tiny_suite, tmp_path, capsys):
     assert main(["preview", "forest", "--params", '{"density": -1}']) == 2
     assert "preview.params.density" in capsys.readouterr().err
     assert not (tmp_path / "r").exists()
+
+
+def test_a_module_attr_id_that_is_not_a_policy_never_runs(tmp_path, capsys):
+    marker = tmp_path / "owned"
+    suite = tmp_path / "s.yaml"
+    suite.write_text(f"""name: bad
+seed: 1
+problem: {{kind: hidden_unc, T: 3}}
+datasets: [{{name: lines, world: parallel_lines, dimension: 2, test: 1}}]
+policies: [{{id: "os:system", params: {{command: "touch {marker}"}}}}]
+""")
+    code = main(["run", str(suite), "--results", str(tmp_path / "r"), "--quiet"])
+    assert code == 2 and "is not a Policy or Learner class" in capsys.readouterr().err
+    assert not marker.exists() and not (tmp_path / "r").exists()
+
+
+@pytest.mark.parametrize("where", ["name", "policy id", "world param"])
+def test_errors_cap_what_they_echo(where, tmp_path, capsys):
+    long = "x" * 600_000
+    text = {"name": f"name: {long}\n", "policy id": "name: ok\n", "world param": "name: ok\n"}[where]
+    policy = long if where == "policy id" else "random"
+    params = f"{{{long}: 1}}" if where == "world param" else "{}"
+    suite = tmp_path / "s.yaml"
+    suite.write_text(text + f"""seed: 1
+problem: {{kind: hidden_unc, T: 3}}
+datasets: [{{name: lines, world: parallel_lines, dimension: 2, params: {params}, test: 1}}]
+policies: [{{id: {policy}}}]
+""")
+    code = main(["run", str(suite), "--results", str(tmp_path / "r"), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.splitlines()) == 1 and len(err) < 1000, err[:300]

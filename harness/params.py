@@ -1,0 +1,32 @@
+"""`Params`: the base class of every plug-in's parameter schema (public API). Frozen,
+unknown keys refused (a typo is an error, not a silent default), numbers finite."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from pydantic import AfterValidator, BaseModel, ConfigDict, PositiveFloat
+
+
+class Params(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class NoParams(Params):
+    """The schema of a plug-in that takes no parameters."""
+
+
+def _ordered(value: tuple) -> tuple:
+    if value[0] > value[1]:
+        raise ValueError(f"must be [low, high] with low <= high (got {list(value)})")
+    return value
+
+
+# a range of positive values [low, high] to draw from
+Range = Annotated[tuple[PositiveFloat, PositiveFloat], AfterValidator(_ordered)]
+
+
+def check_min_max(low: int, high: int, low_name: str, high_name: str) -> None:
+    """For a model validator: `low_name` must not exceed `high_name`."""
+    if low > high:
+        raise ValueError(f"{low_name} ({low}) must not exceed {high_name} ({high})")

@@ -1,0 +1,11 @@
+# expect: are not supported in suite files
+name: bad
+seed: 1
+problem: {kind: hidden_unc, T: 3}
+datasets:
+  - {name: lines, world: parallel_lines, dimension: 2, pose_graph: {kind: uniform, n: 10}, train: 1, test: 2}
+policies:
+  - id: random
+report:
+  snapshots: &a [1, 2, 3]
+x: [*a, *a, *a]

@@ -1,0 +1,7 @@
+# expect: policies[0].params.regressor: cannot import module 'no_such_pkg'
+name: bad
+seed: 1
+problem: {kind: hidden_unc, T: 3}
+datasets:
+  - {name: lines, world: parallel_lines, dimension: 2, pose_graph: {kind: uniform, n: 10}, train: 1, test: 2}
+policies: [{id: reward_agg, params: {regressor: "no_such_pkg:Forest"}}]

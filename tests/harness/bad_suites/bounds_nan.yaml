@@ -1,0 +1,7 @@
+# expect: datasets[0].pose_graph.lo[0]: Input should be a finite number
+name: bad
+seed: 1
+problem: {kind: hidden_unc, T: 3}
+datasets:
+  - {name: lines, world: parallel_lines, dimension: 2, pose_graph: {kind: uniform, n: 5, lo: [.nan, 0, 0.5], hi: [1, 2, 0.5]}, test: 1}
+policies: [{id: random}]

@@ -1,0 +1,9 @@
+# expect: policies[1]: same id and parameters as policies[0]
+name: bad
+seed: 1
+problem: {kind: hidden_unc, T: 3}
+datasets:
+  - {name: lines, world: parallel_lines, dimension: 2, pose_graph: {kind: uniform, n: 10}, train: 1, test: 2}
+policies:
+  - {id: random, name: r1}
+  - {id: random, name: r2}
