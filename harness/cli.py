@@ -56,6 +56,15 @@ def _console(quiet: bool):
 def print_summary(records, console, title="final cumulative reward on test worlds") -> None:
     from rich.table import Table
 
+    from .reporting.tables import incomplete
+
+    missing = incomplete(records)
+    if missing:
+        cells = ", ".join(f"{r['dataset']}/{r['policy']} ({r['n']}/{r['planned']})" for r in missing[:8])
+        more = f" and {len(missing) - 8} more" if len(missing) > 8 else ""
+        print(f"warning: the store holds fewer episodes than the suite plans; incomplete: {cells}{more}",
+              file=sys.stderr)
+
     table = Table(title=title)
     for column in ("dataset", "policy", "n", "mean", "median", "95% CI"):
         table.add_column(column, justify="left" if column in ("dataset", "policy") else "right")
@@ -123,6 +132,14 @@ def cmd_preview(args) -> int:
         raise ConfigError("--params", f"not valid JSON: {exc}") from None
     if not isinstance(params, dict):
         raise ConfigError("--params", "must be a JSON object", params)
+    if args.seed < 0:
+        raise ConfigError("--seed", "must be a non-negative integer", args.seed)
+    output = Path(args.output or f"preview_{args.world}_{args.seed}.png")
+    if output.is_dir():
+        raise ConfigError("-o", "is a directory; give a PNG file path", str(output))
+    parent = next((q for q in [output.parent, *output.parent.parents] if q.exists()), Path("."))
+    if not parent.is_dir():
+        raise ConfigError("-o", f"{parent} is not a directory", str(output))
     dataset = resolve_dataset(DatasetSpec(name="preview", world=args.world, params=params,
                                           dimension=args.dimension, test=1), None, where="preview")
     from .reporting.preview import preview_figure
@@ -130,7 +147,6 @@ def cmd_preview(args) -> int:
     instance = build_instance(dataset, args.seed)
     fig = preview_figure(instance, f"{args.world} (seed {args.seed}, {args.dimension}D): "
                                    f"{instance.n_nodes} nodes, {instance.n_surface} target surface voxels")
-    output = Path(args.output or f"preview_{args.world}_{args.seed}.png")
     save_figure(fig, output)
     print(output)
     return 0
@@ -139,6 +155,7 @@ def cmd_preview(args) -> int:
 def cmd_report(args) -> int:
     from rich.console import Console
 
+    from . import registry
     from .config import ResolvedSuite
     from .errors import StoreError
     from .pipeline import default_cache, report
@@ -153,7 +170,12 @@ def cmd_report(args) -> int:
         text = store.get_meta("resolved_suite")
         if text is None:
             raise StoreError(f"{folder}: the store holds no suite configuration yet (run the suite first)")
-        resolved = ResolvedSuite.model_validate(json.loads(text))
+        try:
+            resolved = ResolvedSuite.model_validate(json.loads(text))
+        except ValueError as exc:  # pydantic's ValidationError included: another version wrote it
+            raise StoreError(f"{folder}: the stored suite configuration is not readable by this version "
+                             f"({type(exc).__name__}); run the suite again to re-create the report") from None
+        registry.import_plugins(resolved.suite.plugins)
         if args.ci is not None:
             suite = resolved.suite.model_copy(update={"report": resolved.suite.report.model_copy(update={"ci": args.ci})})
             resolved = resolved.model_copy(update={"suite": suite})

@@ -20,11 +20,12 @@ def _shared_mode(path: Path, directory: bool) -> None:
 
 
 @contextlib.contextmanager
-def atomic_path(path: Path, directory: bool = False):
+def atomic_path(path: Path, directory: bool = False, replace: bool = False):
     """Yield a temporary path beside `path`; when the block succeeds, rename it onto
-    `path` (a file replaces the old one; a folder is put in place only if none exists,
-    since a concurrent writer's identical folder may have won). On failure nothing is
-    left behind. Yields the temporary `Path`; write into it."""
+    `path`. A file replaces the old one. A folder is put in place if none exists, or with
+    `replace` swapped for the one there (which is then removed); without `replace` an
+    existing folder wins (a concurrent writer's identical one). On failure nothing is left
+    behind. Yields the temporary `Path`; write into it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     if directory:
@@ -37,10 +38,7 @@ def atomic_path(path: Path, directory: bool = False):
         yield tmp
         _shared_mode(tmp, directory)
         if directory:
-            try:
-                os.rename(tmp, path)
-            except OSError:  # another process won the race: theirs is identical
-                shutil.rmtree(tmp, ignore_errors=True)
+            _place_folder(tmp, path, replace)
         else:
             os.replace(tmp, path)
     except BaseException:
@@ -49,6 +47,20 @@ def atomic_path(path: Path, directory: bool = False):
         elif tmp.exists():
             tmp.unlink()
         raise
+
+
+def _place_folder(tmp: Path, path: Path, replace: bool) -> None:
+    if replace and path.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".old-{path.name}-", dir=path.parent))
+        try:
+            os.rename(path, old / path.name)
+        except OSError:  # another process moved it first
+            pass
+        shutil.rmtree(old, ignore_errors=True)
+    try:
+        os.rename(tmp, path)
+    except OSError:  # another process put one in place meanwhile: theirs is identical
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def atomic_write(path: Path, data: bytes | str) -> None:

@@ -51,6 +51,14 @@ def table_csv(records) -> str:
     return "\n".join(lines) + "\n"
 
 
+INCOMPLETE_NOTE = " `(n/N)`: only n of the N planned test worlds are stored (run the suite again)."
+
+
+def incomplete(records) -> list[dict]:
+    """The records of cells with fewer episodes stored than planned."""
+    return [r for r in records if r["n"] < r.get("planned", r["n"])]
+
+
 def _rows_of_cells(records, datasets, policies, bold, missing):
     """(dataset, [cell text per policy]) per dataset: the CI `[lo, hi]`, the best median
     wrapped by `bold`, `missing` where a policy has no result."""
@@ -64,6 +72,8 @@ def _rows_of_cells(records, datasets, policies, bold, missing):
                 texts.append(missing)
                 continue
             text = f"[{record['ci_lo']:.3f}, {record['ci_hi']:.3f}]"
+            if record["n"] < record.get("planned", record["n"]):
+                text += f" ({record['n']}/{record['planned']})"  # an incomplete cell says so
             texts.append(bold(text) if policy == best else text)
         yield dataset, texts
 
@@ -72,7 +82,7 @@ def table_md(records, datasets, policies, confidence) -> str:
     head = "| dataset | " + " | ".join(policies) + " |"
     rule = "|---|" + "---|" * len(policies)
     lines = [f"Final cumulative reward on the test worlds, {confidence:.0%} CI `[lo, hi]`; "
-             "best median in bold.", "", head, rule]
+             "best median in bold." + (INCOMPLETE_NOTE if incomplete(records) else ""), "", head, rule]
     for dataset, texts in _rows_of_cells(records, datasets, policies, lambda t: f"**{t}**", "-"):
         lines.append(f"| {dataset} | " + " | ".join(texts) + " |")
     return "\n".join(lines) + "\n"

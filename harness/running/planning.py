@@ -13,7 +13,7 @@ from ..learner import is_learner
 from ..seeding import derive_seed
 from ..sensing.instance import instance_key
 from .store import Store
-from .training import model_key
+from .training import model_key, model_path, stored_model_ok
 
 EPISODE_VERSION = 1
 SPLITS = ("train", "test")
@@ -133,7 +133,7 @@ def worlds_to_render(todo: list[Unit], resolved: ResolvedSuite, out_dir: Path, c
     missing = missing_worlds(todo, cache_dir)
     needed = {(u.dataset_index, u.policy_index) for u in todo}
     for key, training in trainings(resolved).items():
-        if key in needed and not (Path(out_dir) / "models" / f"{training.key}.joblib").exists():
+        if key in needed and not stored_model_ok(model_path(out_dir, training.key), quiet=True):
             missing += [w for w in training.train_worlds if w not in missing and not _cached(cache_dir, w.key)]
     return missing
 

@@ -4,6 +4,7 @@ and never leaves a half-written row."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import sqlite3
@@ -68,59 +69,84 @@ class Store:
             self.folder.mkdir(parents=True, exist_ok=True)
         try:
             self.db = sqlite3.connect(self.path, timeout=30)
+            # one writer at a time from here: two runs starting at once cannot both create
+            # the store, and neither sees it half made
+            self.db.execute("BEGIN IMMEDIATE")
             tables = {row[0] for row in self.db.execute("SELECT name FROM sqlite_master WHERE type='table'")}
             meta = dict(self.db.execute("SELECT key, value FROM meta")) if "meta" in tables else {}
+            problem = self._foreign(tables, meta, suite_name)
+            if problem is None and not meta:
+                for statement in _SCHEMA.split(";"):
+                    if statement.strip():
+                        self.db.execute(statement)
+                self.db.executemany("INSERT OR IGNORE INTO meta VALUES (?, ?)",
+                                    [("format", str(FORMAT_VERSION)), ("suite", suite_name)])
+                meta = {"format": str(FORMAT_VERSION), "suite": suite_name}
+            if problem is None:
+                self.db.commit()
+            else:
+                self.db.rollback()
+                self.db.close()
+                raise StoreError(problem)
+            self.db.execute("PRAGMA journal_mode=WAL")
+            self.db.execute("PRAGMA synchronous=FULL")
         except sqlite3.DatabaseError as exc:
             raise StoreError(f"{self.path}: not a usable results store ({exc})") from None
-        if tables and not meta:
-            raise StoreError(f"{self.path}: not a results store of this tool (tables {sorted(tables)})")
-        if meta:  # check before touching anything: a foreign store is left as it was
-            if meta.get("format") != str(FORMAT_VERSION):
-                raise StoreError(f"{self.path}: store format {meta.get('format')!r}, this version reads "
-                                 f"{FORMAT_VERSION}; move it away or use another results directory")
-            if suite_name is not None and meta.get("suite") != suite_name:
-                raise StoreError(f"{self.path}: store belongs to suite {meta.get('suite')!r}, "
-                                 f"not {suite_name!r}")
-        self.db.execute("PRAGMA journal_mode=WAL")
-        self.db.execute("PRAGMA synchronous=FULL")
-        if not meta:
-            with self.db:
-                self.db.executescript(_SCHEMA)
-                self.db.executemany("INSERT INTO meta VALUES (?, ?)",
-                                    [("format", str(FORMAT_VERSION)), ("suite", suite_name)])
-            meta = {"format": str(FORMAT_VERSION), "suite": suite_name}
         self.suite_name = meta.get("suite", suite_name)
 
+    def _foreign(self, tables: set, meta: dict, suite_name: str | None) -> str | None:
+        """Why this database cannot be used (checked before anything is written), or None."""
+        if tables and not meta:
+            return f"{self.path}: not a results store of this tool (tables {sorted(tables)})"
+        if meta and meta.get("format") != str(FORMAT_VERSION):
+            return (f"{self.path}: store format {meta.get('format')!r}, this version reads {FORMAT_VERSION}; "
+                    "move it away or use another results directory")
+        if meta and suite_name is not None and meta.get("suite") != suite_name:
+            return f"{self.path}: store belongs to suite {meta.get('suite')!r}, not {suite_name!r}"
+        return None
+
+    @contextlib.contextmanager
+    def _guard(self, doing: str):
+        """A damaged or full store is a one-line error naming it; what is stored stays usable."""
+        try:
+            yield
+        except (sqlite3.DatabaseError, ValueError) as exc:  # ValueError: a row whose JSON is damaged
+            hint = "; free space and run again to resume" if "full" in str(exc) else ""
+            raise StoreError(f"{self.path}: cannot {doing} ({exc}){hint}") from None
+
     def count(self) -> int:
-        return int(self.db.execute("SELECT COUNT(*) FROM episodes").fetchone()[0])
+        with self._guard("read the episodes"):
+            return int(self.db.execute("SELECT COUNT(*) FROM episodes").fetchone()[0])
 
     def done_ids(self) -> set[str]:
-        return {row[0] for row in self.db.execute("SELECT unit_id FROM episodes")}
+        with self._guard("read the episodes"):
+            return {row[0] for row in self.db.execute("SELECT unit_id FROM episodes")}
 
     def put(self, row: dict) -> None:
         values = [json.dumps(row[c]) if c in JSON_COLUMNS else row[c] for c in COLUMNS]
-        with self.db:  # one transaction per episode
+        with self._guard("store an episode"), self.db:  # one transaction per episode
             self.db.execute(f"INSERT OR REPLACE INTO episodes VALUES ({', '.join('?' * len(COLUMNS))})", values)
 
     def rows(self, unit_ids=None) -> list[dict]:
-        cursor = self.db.execute(f"SELECT {', '.join(COLUMNS)} FROM episodes ORDER BY unit_id")
         out = []
         wanted = set(unit_ids) if unit_ids is not None else None
-        for values in cursor:
-            row = dict(zip(COLUMNS, values))
-            if wanted is not None and row["unit_id"] not in wanted:
-                continue
-            for c in JSON_COLUMNS:
-                row[c] = json.loads(row[c])
-            out.append(row)
+        with self._guard("read the episodes"):
+            for values in self.db.execute(f"SELECT {', '.join(COLUMNS)} FROM episodes ORDER BY unit_id"):
+                row = dict(zip(COLUMNS, values))
+                if wanted is not None and row["unit_id"] not in wanted:
+                    continue
+                for c in JSON_COLUMNS:
+                    row[c] = json.loads(row[c])
+                out.append(row)
         return out
 
     def set_meta(self, key: str, value: str) -> None:
-        with self.db:
+        with self._guard("write the store's metadata"), self.db:
             self.db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (key, value))
 
     def get_meta(self, key: str) -> str | None:
-        row = self.db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
+        with self._guard("read the store's metadata"):
+            row = self.db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
         return row[0] if row else None
 
     def close(self) -> None:

@@ -10,7 +10,8 @@ from pathlib import Path
 
 from .. import registry
 from ..config import ResolvedDataset
-from ..sensing.instance import Instance, build_instance, load_instance
+from ..errors import HarnessError
+from ..sensing.instance import Instance, build_instance
 from .workers import apply_thread_budget
 
 _INSTANCES: "OrderedDict[str, Instance]" = OrderedDict()
@@ -31,7 +32,7 @@ def cached_instance(dataset: ResolvedDataset, seed: int, key: str, cache_dir: Pa
     if key in _INSTANCES:
         _INSTANCES.move_to_end(key)
         return _INSTANCES[key]
-    instance = load_instance(key, cache_dir) or build_instance(dataset, seed, cache_dir)
+    instance = build_instance(dataset, seed, cache_dir)  # from the disk cache, else rendered
     _INSTANCES[key] = instance
     while len(_INSTANCES) > _LRU_SIZE:
         _INSTANCES.popitem(last=False)
@@ -50,6 +51,8 @@ def render_task(unit_id: str, dataset: ResolvedDataset, seed: int, cache_dir: st
     try:
         apply_thread_budget()
         return build_instance(dataset, seed, Path(cache_dir)).key
+    except HarnessError:
+        raise  # a full disk or an unusable cache: the run stops with one line
     except Exception as exc:
         return TaskFailure(unit_id, f"{type(exc).__name__}: {exc}", traceback.format_exc())
 

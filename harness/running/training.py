@@ -5,7 +5,9 @@ hash of everything that produced it and reused on every rerun."""
 from __future__ import annotations
 
 import json
+import sys
 import traceback
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -45,13 +47,36 @@ def model_path(out_dir: Path, key: str) -> Path:
     return Path(out_dir) / "models" / f"{key}.joblib"
 
 
+def _file_checksum(path: Path) -> str:
+    return f"{zlib.crc32(Path(path).read_bytes()):08x}"
+
+
 def save_model(learner, path: Path) -> None:
-    """Store the fitted policy and its training history, atomically."""
+    """Store the fitted policy and its training history (with the model file's checksum),
+    atomically: the history last, so a model without one is never taken as complete."""
     with atomic_path(path) as tmp:
         joblib.dump(learner.policy_, tmp)
     atomic_write(path.with_suffix(".json"), json.dumps({"history": learner.history_,
-                                                        "best_iteration": learner.best_iteration_},
+                                                        "best_iteration": learner.best_iteration_,
+                                                        "checksum": _file_checksum(path)},
                                                        indent=1, default=float) + "\n")
+
+
+def stored_model_ok(path: Path, quiet: bool = False) -> bool:
+    """Whether a stored model is complete and undamaged; a damaged one is reported in one
+    line (it is trained again)."""
+    if not path.exists():
+        return False
+    try:
+        expected = json.loads(path.with_suffix(".json").read_text())["checksum"]
+        if expected == _file_checksum(path):
+            return True
+        problem = "checksum mismatch"
+    except Exception as exc:
+        problem = f"{type(exc).__name__}: {str(exc)[:120]}"
+    if not quiet:
+        print(f"notice: {path}: damaged stored model ({problem}); training it again", file=sys.stderr)
+    return False
 
 
 def _executor_map(executor):
@@ -76,7 +101,7 @@ def train(todo, resolved, trainings: dict, test_keys: set, out_dir: Path, cache_
         if (d_index, p_index) not in needed:
             continue
         path = model_path(out_dir, training.key)
-        if path.exists():
+        if stored_model_ok(path):
             models[(d_index, p_index)] = str(path)
             continue
         dataset, spec = resolved.datasets[d_index], resolved.policies[p_index]

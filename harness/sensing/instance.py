@@ -6,6 +6,8 @@ under a hash of everything that determines them."""
 from __future__ import annotations
 
 import json
+import sys
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -14,6 +16,7 @@ import numpy as np
 from . import posegraph as pg
 from .. import registry
 from ..config import ResolvedDataset, stable_hash
+from ..errors import StoreError, shorten
 from ..files import atomic_path
 from ..seeding import derive_seed, generator
 from .voxels import Grid, hit_points_inset, pack_bits, popcount, surface_voxels
@@ -154,12 +157,26 @@ def render_instance(dataset: ResolvedDataset, seed: int, graph: pg.PoseGraph | N
     )
 
 
+def _checksum(array: np.ndarray) -> str:
+    return f"{zlib.crc32(np.ascontiguousarray(array)):08x}"
+
+
 def save_instance(instance: Instance, cache_dir: Path) -> Path:
-    """Write atomically: a temporary folder renamed into place."""
+    """Write atomically: a temporary folder renamed into place. A damaged entry already
+    there is replaced (swapped out, then removed)."""
     final = Path(cache_dir) / instance.key
-    if final.exists():
+    if final.exists() and load_instance(instance.key, cache_dir, quiet=True) is not None:
         return final
-    with atomic_path(final, directory=True) as tmp:
+    try:
+        _write_entry(instance, final)
+    except OSError as exc:
+        raise StoreError(f"{Path(cache_dir)}: cannot write the instance cache "
+                         f"({exc.strerror or type(exc).__name__}: {str(exc)[:120]})") from None
+    return final
+
+
+def _write_entry(instance: Instance, final: Path) -> None:
+    with atomic_path(final, directory=True, replace=True) as tmp:
         for name in _ARRAYS:
             np.save(tmp / f"{name}.npy", getattr(instance, name))
         meta = {"key": instance.key, "world": instance.world, "seed": instance.seed,
@@ -168,32 +185,42 @@ def save_instance(instance: Instance, cache_dir: Path) -> Path:
                 "max_range": instance.max_range, "image_shape": list(instance.image_shape),
                 "grid": {"lo": list(instance.grid.lo), "voxel_size": instance.grid.voxel_size,
                          "shape": list(instance.grid.shape)},
-                "target_hit_in_surface": instance.target_hit_in_surface, "version": CACHE_VERSION}
+                "target_hit_in_surface": instance.target_hit_in_surface, "version": CACHE_VERSION,
+                "checksums": {name: _checksum(getattr(instance, name)) for name in _ARRAYS}}
         (tmp / "meta.json").write_text(json.dumps(meta, sort_keys=True))
-    return final
 
 
-def load_instance(key: str, cache_dir: Path) -> Instance | None:
+def load_instance(key: str, cache_dir: Path, quiet: bool = False) -> Instance | None:
+    """The cached instance, or None when absent; a damaged or foreign entry (checksums,
+    version, unreadable files) is reported in one line and None returned, to be rebuilt."""
     folder = Path(cache_dir) / key
     meta_path = folder / "meta.json"
     if not meta_path.exists():
         return None
     try:
         meta = json.loads(meta_path.read_text())
-        if meta.get("version") != CACHE_VERSION:
-            return None
+        if not isinstance(meta, dict) or meta.get("version") != CACHE_VERSION or meta.get("key") != key:
+            raise ValueError(f"not a cache entry of this version (version {shorten(meta.get('version'))})"
+                             if isinstance(meta, dict) else "meta.json holds no entry")
         arrays = {name: np.load(folder / f"{name}.npy", mmap_mode="r" if name == "ranges" else None)
                   for name in _ARRAYS}
-    except (OSError, ValueError):
-        return None  # a damaged entry is rebuilt
-    grid = meta["grid"]
-    return Instance(
-        key=key, world=meta["world"], seed=meta["seed"], dimension=meta["dimension"],
-        scene_json=meta["scene"], scene_fingerprint=meta["scene_fingerprint"], start=meta["start"],
-        max_range=meta["max_range"], image_shape=tuple(meta["image_shape"]),
-        grid=Grid(tuple(grid["lo"]), grid["voxel_size"], tuple(grid["shape"])),
-        target_hit_in_surface=meta["target_hit_in_surface"], **arrays,
-    )
+        sums = meta.get("checksums") or {}
+        bad = [name for name in _ARRAYS if sums.get(name) != _checksum(arrays[name])]
+        if bad:
+            raise ValueError(f"checksum mismatch in {', '.join(bad)}")
+        grid = meta["grid"]
+        return Instance(
+            key=key, world=meta["world"], seed=meta["seed"], dimension=meta["dimension"],
+            scene_json=meta["scene"], scene_fingerprint=meta["scene_fingerprint"], start=meta["start"],
+            max_range=meta["max_range"], image_shape=tuple(meta["image_shape"]),
+            grid=Grid(tuple(grid["lo"]), grid["voxel_size"], tuple(grid["shape"])),
+            target_hit_in_surface=meta["target_hit_in_surface"], **arrays,
+        )
+    except Exception as exc:  # any damage: rebuild, never a wrong number
+        if not quiet:
+            print(f"notice: {folder}: damaged cache entry ({type(exc).__name__}: {str(exc)[:160]}); rebuilding it",
+                  file=sys.stderr)
+        return None
 
 
 def build_instance(dataset: ResolvedDataset, seed: int, cache_dir: Path | None = None) -> Instance:

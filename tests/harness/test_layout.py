@@ -13,8 +13,8 @@ PACKAGES = ("harness", "worlds", "heuristics", "oracles", "learners")
 PLUGIN_PACKAGES = PACKAGES[1:]
 MAX_LINES = 300
 
-CORE = {"errors", "seeding", "registry", "config", "suite", "files", "scene", "world", "policy", "problem",
-        "learner"}
+CORE = {"errors", "seeding", "registry", "config", "suite", "files", "params", "scene", "world", "policy",
+        "problem", "learner"}
 ENTRY = {"pipeline", "cli", "__main__", "checks"}
 # which stages a stage may import (besides itself); the order of the pipeline
 ALLOWED = {
@@ -168,6 +168,7 @@ def test_no_module_over_300_lines(module):
 def test_public_plugin_api_is_importable():
     from harness.checks import check_world  # noqa: F401
     from harness.learner import Learner, TrainSplit  # noqa: F401
+    from harness.params import NoParams, Params, Range  # noqa: F401
     from harness.policy import GraphView, GroundTruth, Measurement, Observation, Policy  # noqa: F401
     from harness.registry import register  # noqa: F401
     from harness.scene import Body, Scene  # noqa: F401
