@@ -168,6 +168,9 @@ class Suite(Strict):
     report: ReportSpec = ReportSpec()
     belief: BeliefSpec = BeliefSpec()
     plugins: list[str] = Field(default_factory=list, max_length=100)
+    isolation: Literal["none", "process"] = Field(
+        "process", description="process: every non-clairvoyant policy runs in a process of its own that receives "
+                            "only the observation")
 
     _name = field_validator("name")(_not_reserved)
 

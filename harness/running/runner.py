@@ -51,7 +51,7 @@ def execute(units: list[Unit], resolved: ResolvedSuite, executor, store: Store, 
     runnable = [u for u in units if u.instance_key not in broken_worlds
                 and ((u.dataset_index, u.policy_index) in models or not needs_model(resolved, u))]
     args = [(u, resolved.datasets[u.dataset_index], resolved.policies[u.policy_index], str(cache_dir), belief,
-             models.get((u.dataset_index, u.policy_index)))
+             models.get((u.dataset_index, u.policy_index)), resolved.suite.isolation, tuple(resolved.suite.plugins))
             for u in sorted(runnable, key=lambda u: (u.instance_key, u.policy_index))]
     for result in executor.run(episode_task, args):
         if isinstance(result, TaskFailure):

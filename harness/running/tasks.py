@@ -8,10 +8,13 @@ from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from .. import registry
 from ..config import ResolvedDataset
 from ..errors import HarnessError
 from ..sensing.instance import Instance, build_instance
+from .policies import make_policy
 from .workers import apply_thread_budget
 
 _INSTANCES: "OrderedDict[str, Instance]" = OrderedDict()
@@ -58,15 +61,25 @@ def render_task(unit_id: str, dataset: ResolvedDataset, seed: int, cache_dir: st
 
 
 def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, belief_spec=None,
-                 model_path: str | None = None):
-    """Run one episode. Returns a store row (dict) or a `TaskFailure`."""
+                 model_path: str | None = None, isolation: str = "none", plugins: tuple = ()):
+    """Run one episode. Returns a store row (dict) or a `TaskFailure`. With `isolation`
+    "process", a non-clairvoyant policy is built and run in this worker's policy server."""
     from ..episode import run_episode
     from ..problem import Problem
 
     try:
         apply_thread_budget()
         instance = cached_instance(dataset, unit.world_seed, unit.instance_key, Path(cache_dir))
-        policy = make_policy(policy_spec, model_path)
+        clairvoyant = bool(getattr(registry.resolve("policy", policy_spec.id), "clairvoyant", False))
+        if isolation == "process" and not clairvoyant:
+            from .isolation import IsolatedPolicy, SensorGeometry
+
+            geometry = SensorGeometry(instance.key, instance.grid, np.array(instance.directions),
+                                      tuple(instance.image_shape), float(instance.max_range),
+                                      np.array(instance.positions), np.array(instance.rotations))
+            policy = IsolatedPolicy(policy_spec, model_path, geometry, belief_spec, list(plugins))
+        else:
+            policy = make_policy(policy_spec, model_path)
         problem = Problem(dataset.problem, instance.distances)
         factory = None
         if policy.needs_belief:
@@ -85,19 +98,3 @@ def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, be
         "final_reward": result.final_reward, "travel": result.travel, "steps": result.steps,
         "wall_time": result.wall_time,
     }
-
-
-_MODELS: dict[str, object] = {}
-
-
-def make_policy(policy_spec, model_path: str | None = None):
-    """A fresh policy from its spec, or the trained policy stored at `model_path`."""
-    if model_path is not None:
-        import copy
-
-        import joblib
-
-        if model_path not in _MODELS:
-            _MODELS[model_path] = joblib.load(model_path)
-        return copy.copy(_MODELS[model_path])
-    return registry.resolve("policy", policy_spec.id)(**policy_spec.params)

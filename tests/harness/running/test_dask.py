@@ -59,7 +59,9 @@ def test_worker_death_is_retried(write_suite, tmp_path, monkeypatch):
     monkeypatch.setenv("DEATH_DIR", str(tmp_path))
     monkeypatch.setenv("PYTHONPATH", str(tmp_path) + ":" + __import__("os").environ.get("PYTHONPATH", ""))
     suite = TINY_SUITE.replace("  - id: oracle_greedy\n", "  - id: dies_once\n")
-    resolved = load_suite(write_suite(suite + "plugins: [dying_policy]\nexecutor: {kind: dask, workers: 2}\n"))
+    # in-process, so that the policy takes its worker down with it (isolated, only its server dies)
+    resolved = load_suite(write_suite(suite + "plugins: [dying_policy]\nexecutor: {kind: dask, workers: 2}\n"
+                                              "isolation: none\n"))
     outcome = pipeline.run(resolved, tmp_path / "r", cache_dir=tmp_path / "cache")
     assert (tmp_path / "died").exists()
     assert not outcome.failures

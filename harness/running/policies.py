@@ -1,0 +1,20 @@
+"""Making a policy for an episode: from its spec, or the trained policy a learner stored."""
+
+from __future__ import annotations
+
+from .. import registry
+
+_MODELS: dict[str, object] = {}
+
+
+def make_policy(policy_spec, model_path: str | None = None):
+    """A fresh policy from its spec, or the trained policy stored at `model_path`."""
+    if model_path is not None:
+        import copy
+
+        import joblib
+
+        if model_path not in _MODELS:
+            _MODELS[model_path] = joblib.load(model_path)
+        return copy.copy(_MODELS[model_path])
+    return registry.resolve("policy", policy_spec.id)(**policy_spec.params)
