@@ -140,3 +140,18 @@ policies: [{{id: {policy}}}]
     code = main(["run", str(suite), "--results", str(tmp_path / "r"), "--quiet"])
     err = capsys.readouterr().err
     assert code == 2 and len(err.splitlines()) == 1 and len(err) < 1000, err[:300]
+
+
+@pytest.mark.parametrize("args, expect", [
+    (["--seed", "-1"], "--seed: must be a non-negative integer"),
+    (["-o", "{file}/x.png"], "is not a directory"),
+    (["-o", "{dir}"], "is a directory; give a PNG file path"),
+])
+def test_preview_bad_arguments(args, expect, tmp_path, capsys):
+    (tmp_path / "file").write_text("x")
+    (tmp_path / "folder").mkdir()
+    args = [a.format(file=tmp_path / "file", dir=tmp_path / "folder") for a in args]
+    code = main(["preview", "office_desk", *args])
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.strip().splitlines()) == 1 and expect in err, err
+    assert (tmp_path / "file").read_text() == "x" and not any((tmp_path / "folder").iterdir())
