@@ -75,7 +75,7 @@ def test_kill_and_resume_gives_the_uninterrupted_table(write_suite, tmp_path):
 
 @pytest.mark.slow
 def test_ctrl_c_stops_cleanly_and_resumes(write_suite, tmp_path):
-    suite = write_suite(FAULT_SUITE)
+    suite = write_suite(FAULT_SUITE.replace("    test: 6\n", "    test: 24\n"))  # long enough to interrupt
     run = start(suite, tmp_path / "r", tmp_path / "cache")
     db = tmp_path / "r" / "tiny" / "episodes.sqlite"
     deadline = time.monotonic() + 120

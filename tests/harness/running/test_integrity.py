@@ -181,3 +181,16 @@ def test_a_full_disk_is_one_line_and_the_store_resumes(reference, small_disk, tm
     code, out = _run(suite, small_disk / "r", capsys, small_disk / "cache")
     assert code == 0, out.err
     assert (small_disk / "r" / "tiny" / "table.csv").read_bytes() == table
+
+
+def test_a_store_on_a_full_disk_is_one_line_and_resumes(reference, small_disk, tmp_path, capsys):
+    suite, table, cache = reference
+    filler = small_disk / "filler"
+    filler.write_bytes(b"\0" * (shutil.disk_usage(small_disk).free - 24 * 1024))  # the store fills up
+    code, out = _run(suite, small_disk / "r", capsys, cache)
+    assert code == 2 and len(out.err.strip().splitlines()) == 1, out.err
+    assert "episodes.sqlite" in out.err and "full" in out.err and "Traceback" not in out.err
+    filler.unlink()
+    code, out = _run(suite, small_disk / "r", capsys, cache)
+    assert code == 0, out.err
+    assert (small_disk / "r" / "tiny" / "table.csv").read_bytes() == table
