@@ -73,7 +73,21 @@ def hit_points_inset(origin: np.ndarray, directions: np.ndarray, ranges: np.ndar
 
 
 def surface_voxels(target_meshes, grid: Grid) -> np.ndarray:
-    """Sorted unique linear indices of the voxels that contain target surface points."""
+    """Sorted unique linear indices of the voxels that contain target surface points (the
+    points of `surface_points`, voxelized by the compiled `surface.surface_mask`)."""
+    from .surface import surface_mask
+
+    mask = np.zeros(grid.size, np.bool_)
+    lo, shape = np.asarray(grid.lo, float), np.asarray(grid.shape, np.int64)
+    for mesh in target_meshes:
+        if not surface_mask(np.asarray(mesh.vertices, np.float64), np.asarray(mesh.faces, np.int64),
+                            grid.voxel_size / 3, SURFACE_INSET, lo, grid.voxel_size, shape, mask):
+            raise ValueError("a target mesh needs more than 30 levels of subdivision at this voxel size")
+    return np.flatnonzero(mask)
+
+
+def surface_voxels_reference(target_meshes, grid: Grid) -> np.ndarray:
+    """`surface_voxels` with trimesh's subdivision and numpy (slow): the definition it is tested against."""
     if not target_meshes:
         return np.zeros(0, np.int64)
     points = np.concatenate([surface_points(m, grid.voxel_size / 3) for m in target_meshes])

@@ -1,6 +1,7 @@
 """Coverage on a hand-built scene: one box, known poses, known covered surface voxels."""
 
 import numpy as np
+import pytest
 
 from harness.config import PoseGraphSpec, ResolvedDataset, ProblemSpec
 from harness.sensing.instance import render_instance
@@ -60,3 +61,19 @@ def test_each_pose_covers_exactly_the_face_it_sees():
         np.testing.assert_array_equal(covered[node], face, err_msg=f"node {node}")
     assert instance.visible_count == int((expected[0] | expected[1] | expected[2] | expected[3]).sum())
     assert instance.target_hit_in_surface == 1.0
+
+
+@pytest.mark.parametrize("world, dimension", [("office_desk", 3), ("forest", 3), ("forest", 2), ("blocks", 3),
+                                              ("parallel_lines", 2)])
+def test_compiled_surface_voxels_equal_the_trimesh_reference(world, dimension):
+    from harness.config import DatasetSpec
+    from harness.sensing.instance import make_scene
+    from harness.sensing.voxels import surface_voxels_reference
+    from harness.suite import resolve_dataset
+
+    dataset = resolve_dataset(DatasetSpec(name="x", world=world, dimension=dimension, test=1), None)
+    for seed in (0, 1):
+        scene = make_scene(dataset, seed)
+        grid = Grid.for_scene(scene, dataset.voxel_size)
+        meshes = [b.mesh() for b in scene.targets]
+        np.testing.assert_array_equal(surface_voxels(meshes, grid), surface_voxels_reference(meshes, grid))
