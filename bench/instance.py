@@ -28,6 +28,7 @@ def renders_per_second(world: str, seeds=range(3)) -> tuple[float, float]:
     dataset = resolve_dataset(DatasetSpec(name="bench", world=world, test=1,
                                           sensor={"kind": "depth_camera", "width": 160, "height": 120}), None)
     sensor = make_sensor(dataset.sensor)
+    render_instance(dataset, 99)  # warm up: compiled kernels loaded, as a worker has them after its first world
     render_time = nodes = 0
     build_time = 0.0
     for seed in seeds:
