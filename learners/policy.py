@@ -10,6 +10,26 @@ from harness.belief.features import feature_matrix
 from harness.policy import Observation, Policy
 
 
+FORESTS = ("RandomForestRegressor", "ExtraTreesRegressor")
+
+
+def predict(regressor, features: np.ndarray) -> np.ndarray:
+    """`regressor.predict(features)`. For a single-output scikit-learn forest predicting in
+    one thread, the same sum of its trees' predictions in the same order, then the same
+    division (so the same numbers), without joblib's per-call dispatch (about 5 ms for 40
+    trees, paid at every step)."""
+    if type(regressor).__name__ in FORESTS and getattr(regressor, "n_outputs_", 0) == 1 \
+            and regressor.n_jobs in (None, 1) and len(features):
+        x = np.ascontiguousarray(features, dtype=np.float32)
+        if np.isfinite(x).all() and x.shape[1] == regressor.n_features_in_:
+            total = np.zeros(len(x))
+            for tree in regressor.estimators_:
+                total += tree.predict(x, check_input=False)
+            total /= len(regressor.estimators_)
+            return total
+    return regressor.predict(features)
+
+
 class LearnedPolicy(Policy):
     needs_belief = True
 
@@ -24,5 +44,5 @@ class LearnedPolicy(Policy):
 
     def act(self, obs: Observation, world=None) -> int:
         candidates, features = feature_matrix(obs, relative=self.relative_features)
-        predicted = self.regressor_for(obs.t).predict(features)
+        predicted = predict(self.regressor_for(obs.t), features)
         return int(candidates[int(np.argmax(predicted))])

@@ -157,3 +157,16 @@ def test_training_is_identical_on_a_process_pool(worlds, tmp_path):
     assert [h["validation"] for h in pooled.history_] == [h["validation"] for h in serial.history_]
     x = np.random.default_rng(0).uniform(size=(20, 15))
     np.testing.assert_array_equal(pooled.policy_.regressors[0].predict(x), serial.policy_.regressors[0].predict(x))
+
+
+@pytest.mark.parametrize("forest", ["RandomForestRegressor", "ExtraTreesRegressor"])
+def test_the_fast_forest_prediction_equals_predict(forest):
+    import sklearn.ensemble
+
+    from learners.policy import predict
+
+    rng = np.random.default_rng(3)
+    x, y = rng.normal(size=(300, 15)), rng.normal(size=300)
+    model = getattr(sklearn.ensemble, forest)(n_estimators=12, min_samples_leaf=3, random_state=0).fit(x, y)
+    query = rng.normal(size=(57, 15)) * 3
+    np.testing.assert_array_equal(predict(model, query), model.predict(query))
