@@ -133,6 +133,8 @@ class ReportSpec(Strict):
     ci: Literal["t", "bootstrap"] = "t"
     confidence: float = Field(0.95, gt=0.5, lt=1.0)
     snapshots: list[StrictInt] | None = Field(None, description="steps to show; default 1, T/2, T; [] for none")
+    compare: list[tuple[str, str]] = Field(default_factory=list, max_length=200,
+                                           description="pairs of policy names to compare on paired differences")
 
 
 class BeliefSpec(Strict):

@@ -14,7 +14,7 @@ from . import registry
 from .config import (MAX_GRID_VOXELS, DatasetSpec, PolicySpec, PoseGraphSpec, ProblemSpec, ResolvedDataset,
                      ResolvedSuite, SensorSpec, Suite)
 from .config import stable_hash
-from .errors import MAX_ECHO, ConfigError, HarnessError, shorten
+from .errors import MAX_ECHO, ConfigError, HarnessError, UnknownId, shorten
 from .learner import Learner, is_learner
 from .policy import Policy
 
@@ -128,6 +128,10 @@ def resolve_suite(suite: Suite) -> ResolvedSuite:
         labels.append(spec.label)
         specs[same] = i
         policies.append(PolicySpec(id=spec.id, name=spec.name, params=params))
+    for i, pair in enumerate(suite.report.compare):
+        for name in pair:
+            if name not in labels:
+                raise UnknownId("policy name", name, labels, f"report.compare[{i}]")
     return ResolvedSuite(suite=suite, datasets=datasets, policies=policies)
 
 

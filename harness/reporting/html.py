@@ -32,7 +32,7 @@ def training_histories(resolved: ResolvedSuite, out_dir: Path) -> list[dict]:
 
 
 def render_html(resolved: ResolvedSuite, records: list[dict], rows: list[dict], styles: dict, figures: dict,
-                git_revision: str | None, out_dir: Path) -> str:
+                git_revision: str | None, out_dir: Path, compared: list[dict] = ()) -> str:
     """The page's text. `figures` maps a dataset name to [(file name, caption)]."""
     import jinja2
 
@@ -45,6 +45,7 @@ def render_html(resolved: ResolvedSuite, records: list[dict], rows: list[dict], 
         competing = [r for r in mine if styles[r["policy"]].competes]
         best = max(competing, key=lambda r: r["median"])["policy"] if competing else None
         sections.append({"name": dataset.name, "competing": competing, "best": best,
+                         "compared": [c for c in compared if c["dataset"] == dataset.name],
                          "reference": [r for r in mine if not styles[r["policy"]].competes],
                          "images": [{"file": f, "caption": c} for f, c in figures.get(dataset.name, [])
                                     if (Path(out_dir) / f).exists()]})

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from ..config import ResolvedSuite, stable_hash
 from ..files import atomic_write
+from .compare import compare_csv, compare_md, compare_tex, comparisons, headroom
 from .figures import plot_curves, plot_differences, plot_scores, reference_policy, save_figure
 from .html import render_html
 from .manifest import manifest
@@ -22,7 +23,8 @@ from .tables import summary_table, table_csv, table_md, table_tex
 
 def report_files(resolved: ResolvedSuite) -> list[str]:
     """The files a report of `resolved` consists of (snapshots where enabled)."""
-    names = ["table.csv", "table.md", "table.tex", "report.html", "manifest.json"]
+    names = ["table.csv", "table.md", "table.tex", "compare.csv", "compare.md", "compare.tex", "report.html",
+             "manifest.json"]
     for dataset in resolved.datasets:
         names += [f"curves_{dataset.name}.png", f"differences_{dataset.name}.png", f"scores_{dataset.name}.png"]
         if resolved.suite.report.snapshots != []:
@@ -59,10 +61,18 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, units
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    atomic_write(out_dir / "table.csv", table_csv(records))
-    atomic_write(out_dir / "table.md", table_md(records, datasets, policies, spec.confidence))
-    atomic_write(out_dir / "table.tex", table_tex(records, datasets, policies, spec.confidence))
     styles = policy_styles([(p.label, p.id) for p in resolved.policies])
+    reference = {p for p in policies if not styles[p].competes}
+    ordered = [p for p in policies if p not in reference] + [p for p in policies if p in reference]
+    compared = comparisons(rows, datasets, styles, [tuple(pair) for pair in spec.compare], spec.confidence, spec.ci,
+                           resolved.suite.seed)
+    room = headroom(compared) if reference and "random" in policies else None
+    atomic_write(out_dir / "table.csv", table_csv(records))
+    atomic_write(out_dir / "table.md", table_md(records, datasets, ordered, spec.confidence, reference, room))
+    atomic_write(out_dir / "table.tex", table_tex(records, datasets, ordered, spec.confidence, reference, room))
+    atomic_write(out_dir / "compare.csv", compare_csv(compared))
+    atomic_write(out_dir / "compare.md", compare_md(compared, spec.confidence))
+    atomic_write(out_dir / "compare.tex", compare_tex(compared, spec.confidence))
     figures = {}
     for dataset in datasets:
         fig, ax = plt.subplots(figsize=(7.6, 4.2))
@@ -83,7 +93,7 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, units
                              (f"snapshots_{dataset}.png", "what each policy covered on test world 0")]
     write_snapshots(resolved, units, rows, out_dir, cache_dir, styles)
     atomic_write(out_dir / "report.html",
-                 render_html(resolved, records, rows, styles, figures, contents["git_revision"], out_dir))
+                 render_html(resolved, records, rows, styles, figures, contents["git_revision"], out_dir, compared))
     # last: a report interrupted before this point is written again on the next run
     atomic_write(out_dir / "manifest.json", json.dumps(contents, indent=2, sort_keys=True, default=str) + "\n")
     return records

@@ -38,8 +38,9 @@ def summary_table(rows: list[dict], datasets: list[str], policies: list[str], co
     return out
 
 
-def _best(records, dataset):
-    candidates = [r for r in records if r["dataset"] == dataset]
+def _best(records, dataset, reference=()):
+    """The policy of best median on `dataset` among those not in `reference` (the oracles)."""
+    candidates = [r for r in records if r["dataset"] == dataset and r["policy"] not in reference]
     return max(candidates, key=lambda r: r["median"])["policy"] if candidates else None
 
 
@@ -59,12 +60,13 @@ def incomplete(records) -> list[dict]:
     return [r for r in records if r["n"] < r.get("planned", r["n"])]
 
 
-def _rows_of_cells(records, datasets, policies, bold, missing):
+def _rows_of_cells(records, datasets, policies, bold, missing, reference=(), headroom=None):
     """(dataset, [cell text per policy]) per dataset: the CI `[lo, hi]`, the best median
-    wrapped by `bold`, `missing` where a policy has no result."""
+    among the policies not in `reference` wrapped by `bold`, `missing` where a policy has no
+    result; with `headroom` ({dataset: record}), one more cell: its CI."""
     lookup = {(r["dataset"], r["policy"]): r for r in records}
     for dataset in datasets:
-        best = _best(records, dataset)
+        best = _best(records, dataset, reference)
         texts = []
         for policy in policies:
             record = lookup.get((dataset, policy))
@@ -75,15 +77,27 @@ def _rows_of_cells(records, datasets, policies, bold, missing):
             if record["n"] < record.get("planned", record["n"]):
                 text += f" ({record['n']}/{record['planned']})"  # an incomplete cell says so
             texts.append(bold(text) if policy == best else text)
+        if headroom is not None:
+            room = headroom.get(dataset)
+            texts.append(missing if room is None else f"[{room['ci_lo']:.3f}, {room['ci_hi']:.3f}]")
         yield dataset, texts
 
 
-def table_md(records, datasets, policies, confidence) -> str:
-    head = "| dataset | " + " | ".join(policies) + " |"
-    rule = "|---|" + "---|" * len(policies)
-    lines = [f"Final cumulative reward on the test worlds, {confidence:.0%} CI `[lo, hi]`; "
-             "best median in bold." + (INCOMPLETE_NOTE if incomplete(records) else ""), "", head, rule]
-    for dataset, texts in _rows_of_cells(records, datasets, policies, lambda t: f"**{t}**", "-"):
+def _header(policies, reference, headroom):
+    names = [p + (" (clairvoyant)" if p in reference else "") for p in policies]
+    return names + (["headroom"] if headroom is not None else [])
+
+
+def table_md(records, datasets, policies, confidence, reference=(), headroom=None) -> str:
+    names = _header(policies, reference, headroom)
+    head = "| dataset | " + " | ".join(names) + " |"
+    rule = "|---|" + "---|" * len(names)
+    note = "best median in bold" + (" among the policies that do not see the world" if reference else "")
+    if headroom is not None:
+        note += "; headroom: oracle minus random, paired by test world"
+    lines = [f"Final cumulative reward on the test worlds, {confidence:.0%} CI `[lo, hi]`; {note}."
+             + (INCOMPLETE_NOTE if incomplete(records) else ""), "", head, rule]
+    for dataset, texts in _rows_of_cells(records, datasets, policies, lambda t: f"**{t}**", "-", reference, headroom):
         lines.append(f"| {dataset} | " + " | ".join(texts) + " |")
     return "\n".join(lines) + "\n"
 
@@ -92,12 +106,22 @@ def _tex_escape(text: str) -> str:
     return text.replace("\\", r"\textbackslash{}").replace("_", r"\_").replace("&", r"\&").replace("%", r"\%")
 
 
-def table_tex(records, datasets, policies, confidence) -> str:
-    lines = [r"\begin{tabular}{l" + "c" * len(policies) + "}", r"\toprule",
-             "Dataset & " + " & ".join(_tex_escape(p) for p in policies) + r" \\", r"\midrule"]
-    for dataset, texts in _rows_of_cells(records, datasets, policies, lambda t: r"\textbf{" + t + "}", "--"):
+def table_tex(records, datasets, policies, confidence, reference=(), headroom=None) -> str:
+    competing = [p for p in policies if p not in reference]
+    oracles = [p for p in policies if p in reference]
+    extra = ["headroom"] if headroom is not None else []
+    spec = "l" + "c" * len(competing) + ("|" + "c" * len(oracles) if oracles else "") + ("|c" if extra else "")
+    lines = [r"\begin{tabular}{" + spec + "}", r"\toprule"]
+    if oracles:
+        lines.append(r" & \multicolumn{%d}{c}{without the world} & \multicolumn{%d}{c}{clairvoyant reference}"
+                     % (len(competing), len(oracles)) + (" & " if extra else "") + r" \\")
+    lines += ["Dataset & " + " & ".join(_tex_escape(p) for p in competing + oracles + extra) + r" \\", r"\midrule"]
+    ordered = competing + oracles
+    for dataset, texts in _rows_of_cells(records, datasets, ordered, lambda t: r"\textbf{" + t + "}", "--", reference,
+                                         headroom):
         lines.append(_tex_escape(dataset) + " & " + " & ".join(texts) + r" \\")
     lines += [r"\bottomrule", r"\end{tabular}",
               f"% cells: {confidence:.0%} CI of the final cumulative reward on the test worlds; "
-              "bold: best median"]
+              "bold: best median" + (" without the world" if reference else "")
+              + ("; headroom: oracle minus random, paired by test world" if extra else "")]
     return "\n".join(lines) + "\n"

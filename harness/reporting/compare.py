@@ -1,0 +1,116 @@
+"""Paired comparisons. Every policy runs on the same test worlds, so two policies are
+compared by their per-world differences of final reward, paired by world id (never by
+position): a Student-t interval on the differences, or a bootstrap that resamples world
+ids. Per dataset: the best learner against the best heuristic, the headroom (the best
+oracle against `random`), and every pair the suite names under `report.compare`.
+Written as `compare.md`, `compare.csv` and `compare.tex`."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import HarnessError
+from ..seeding import derive_seed
+from .stats import bootstrap_indices, t_interval
+
+
+class ComparisonError(HarnessError):
+    """Two policies named for a comparison did not run on the same test worlds."""
+
+
+def paired(scores: dict, other: dict, confidence: float = 0.95, method: str = "t", seed: int = 0) -> dict:
+    """Mean and CI of `scores[w] - other[w]` over world ids `w`; both must hold the same ids."""
+    if set(scores) != set(other):
+        raise ValueError(f"different test worlds ({len(scores)} and {len(other)}, "
+                         f"{len(set(scores) ^ set(other))} not shared)")
+    worlds = sorted(scores)
+    differences = np.array([scores[w] - other[w] for w in worlds], float)
+    if method == "bootstrap" and len(differences) > 1:
+        means = differences[bootstrap_indices(len(differences), seed=seed)].mean(axis=1)
+        alpha = (1 - confidence) / 2
+        lo, hi = float(np.quantile(means, alpha)), float(np.quantile(means, 1 - alpha))
+    else:
+        lo, hi = t_interval(differences, confidence)
+    verdict = "better" if lo > 0 else ("worse" if hi < 0 else "inconclusive")
+    return {"n": len(worlds), "mean": float(differences.mean()), "ci_lo": lo, "ci_hi": hi, "verdict": verdict}
+
+
+def _best(scores: dict, members: list[str]):
+    means = {p: np.mean(list(scores[p].values())) for p in members if scores.get(p)}
+    return max(means, key=means.get) if means else None
+
+
+def comparisons(rows, datasets: list[str], styles: dict, named=(), confidence=0.95, method="t", seed=0) -> list[dict]:
+    """One record per (dataset, pair): what, a, b, n, mean, ci_lo, ci_hi, verdict (a vs b).
+    A named pair whose test worlds differ raises `ComparisonError`; an automatic one is
+    recorded as incomplete."""
+    out = []
+    for dataset in datasets:
+        scores = {}
+        for r in rows:
+            if r["dataset"] == dataset and r["split"] == "test":
+                scores.setdefault(r["policy"], {})[r["world_index"]] = r["final_reward"]
+        of_kind = lambda kind: [p for p in styles if styles[p].kind == kind]  # noqa: E731
+        pairs = []
+        learner, heuristic = _best(scores, of_kind("learner")), _best(scores, of_kind("heuristic"))
+        if learner and heuristic:
+            pairs.append(("best learner vs best heuristic", learner, heuristic, False))
+        oracle = _best(scores, of_kind("oracle"))
+        if oracle and scores.get("random"):
+            pairs.append(("headroom", oracle, "random", False))
+        pairs += [("named", a, b, True) for a, b in named]
+        for what, a, b, strict in pairs:
+            record = {"dataset": dataset, "what": what, "a": a, "b": b}
+            try:
+                if not scores.get(a) or not scores.get(b):
+                    raise ValueError("no stored episodes for " + (a if not scores.get(a) else b))
+                record.update(paired(scores[a], scores[b], confidence, method,
+                                     derive_seed(seed, "compare", dataset, a, b)))
+            except ValueError as exc:
+                if strict:
+                    raise ComparisonError(f"report.compare: cannot pair {a!r} with {b!r} on {dataset!r}: {exc}") \
+                        from None
+                record.update({"n": 0, "mean": float("nan"), "ci_lo": float("nan"), "ci_hi": float("nan"),
+                               "verdict": f"incomplete ({exc})"})
+            out.append(record)
+    return out
+
+
+def headroom(records: list[dict]) -> dict:
+    """{dataset: the headroom record} of `comparisons`' output."""
+    return {r["dataset"]: r for r in records if r["what"] == "headroom" and r["n"]}
+
+
+def compare_csv(records) -> str:
+    lines = ["dataset,comparison,a,b,n,mean_difference,ci_lo,ci_hi,verdict"]
+    for r in records:
+        lines.append(f"{r['dataset']},{r['what']},{r['a']},{r['b']},{r['n']},{r['mean']:.6f},{r['ci_lo']:.6f},"
+                     f"{r['ci_hi']:.6f},{r['verdict']}")
+    return "\n".join(lines) + "\n"
+
+
+def compare_md(records, confidence) -> str:
+    lines = [f"Paired differences of final reward (a minus b) over the test worlds both ran, paired by world id; "
+             f"{confidence:.0%} CI. better / worse: the interval excludes 0.", "",
+             "| dataset | comparison | a | b | n | a - b | CI | verdict |", "|---|---|---|---|---|---|---|---|"]
+    for r in records:
+        cell = f"[{r['ci_lo']:+.3f}, {r['ci_hi']:+.3f}]" if r["n"] else "-"
+        mean = f"{r['mean']:+.3f}" if r["n"] else "-"
+        lines.append(f"| {r['dataset']} | {r['what']} | {r['a']} | {r['b']} | {r['n']} | {mean} | {cell} | "
+                     f"{r['verdict']} |")
+    return "\n".join(lines) + "\n"
+
+
+def compare_tex(records, confidence) -> str:
+    from .tables import _tex_escape
+
+    lines = [r"\begin{tabular}{lllllrcl}", r"\toprule",
+             r"Dataset & Comparison & a & b & n & $a-b$ & CI & Verdict \\", r"\midrule"]
+    for r in records:
+        cell = f"[{r['ci_lo']:+.3f}, {r['ci_hi']:+.3f}]" if r["n"] else "--"
+        mean = f"{r['mean']:+.3f}" if r["n"] else "--"
+        lines.append(" & ".join(_tex_escape(str(x)) for x in (r["dataset"], r["what"], r["a"], r["b"], r["n"]))
+                     + f" & {mean} & {cell} & {_tex_escape(r['verdict'])}" + r" \\")
+    lines += [r"\bottomrule", r"\end{tabular}",
+              f"% paired by test world id; {confidence:.0%} CI of the mean difference"]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,77 @@
+"""Paired comparisons pair by world id: shuffled rows give the same numbers, a positional
+pairing would not, and a named pair whose test worlds differ is a one-line error."""
+
+import sqlite3
+
+import numpy as np
+import pytest
+
+from harness.cli import main
+from harness.reporting.compare import ComparisonError, comparisons, paired
+from harness.reporting.styles import policy_styles
+from tests.conftest import TINY_SUITE
+
+STYLES = policy_styles([("random", "random"), ("rear_side_voxel", "rear_side_voxel"), ("reward_agg", "reward_agg"),
+                        ("oracle_greedy", "oracle_greedy")])
+
+
+def _rows(seed=0):
+    rng = np.random.default_rng(seed)
+    rows = []
+    for policy, level in (("random", 0.5), ("rear_side_voxel", 0.7), ("reward_agg", 0.75), ("oracle_greedy", 0.9)):
+        for world in range(12):
+            rows.append({"dataset": "d", "split": "test", "policy": policy, "world_index": world,
+                         "final_reward": float(np.clip(level + 0.1 * np.sin(world) + rng.normal(0, 0.02), 0, 1))})
+    return rows
+
+
+def test_shuffled_rows_give_the_same_comparisons():
+    rows = _rows()
+    shuffled = [rows[i] for i in np.random.default_rng(1).permutation(len(rows))]
+    assert comparisons(rows, ["d"], STYLES) == comparisons(shuffled, ["d"], STYLES)
+    whats = [(c["what"], c["a"], c["b"]) for c in comparisons(rows, ["d"], STYLES)]
+    assert whats == [("best learner vs best heuristic", "reward_agg", "rear_side_voxel"),
+                     ("headroom", "oracle_greedy", "random")]
+
+
+def test_pairing_is_by_world_id_not_by_position():
+    a = {w: 0.1 * w for w in range(8)}
+    b = {w: 0.1 * w - 0.05 for w in reversed(range(8))}  # same worlds, listed the other way round
+    result = paired(a, b)
+    assert result["mean"] == pytest.approx(0.05) and result["ci_hi"] - result["ci_lo"] < 1e-9
+    by_position = paired(dict(enumerate(a.values())), dict(enumerate(b.values())))
+    assert by_position["ci_hi"] - by_position["ci_lo"] > 0.3  # what pairing by position would have said
+    assert paired(a, b, method="bootstrap", seed=3)["mean"] == pytest.approx(0.05)
+
+
+def test_a_named_pair_on_different_worlds_is_refused():
+    rows = [r for r in _rows() if not (r["policy"] == "random" and r["world_index"] == 3)]
+    with pytest.raises(ComparisonError, match="cannot pair 'reward_agg' with 'random'"):
+        comparisons(rows, ["d"], STYLES, named=[("reward_agg", "random")])
+    automatic = comparisons(rows, ["d"], STYLES)
+    assert automatic[1]["what"] == "headroom" and automatic[1]["verdict"].startswith("incomplete")
+
+
+def test_report_of_mismatched_worlds_exits_2_with_one_line(tmp_path, capsys):
+    suite = tmp_path / "s.yaml"
+    suite.write_text(TINY_SUITE + "report: {compare: [[random, oracle_greedy]]}\n")
+    assert main(["run", str(suite), "--results", str(tmp_path / "r"), "--workers", "1", "--quiet"]) == 0
+    assert "random" in (tmp_path / "r" / "tiny" / "compare.md").read_text()
+    db = sqlite3.connect(tmp_path / "r" / "tiny" / "episodes.sqlite")
+    db.execute("DELETE FROM episodes WHERE rowid IN (SELECT rowid FROM episodes WHERE policy = 'random' "
+               "AND dataset = 'lines' LIMIT 1)")
+    db.commit()
+    db.close()
+    capsys.readouterr()
+    code = main(["report", str(tmp_path / "r" / "tiny")])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and "report.compare: cannot pair 'random'" in err, err
+
+
+def test_an_unknown_name_in_compare_is_refused(tmp_path, capsys):
+    suite = tmp_path / "s.yaml"
+    suite.write_text(TINY_SUITE + "report: {compare: [[random, oracle_gredy]]}\n")
+    code = main(["run", str(suite), "--results", str(tmp_path / "r"), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and "report.compare[0]: unknown policy name id 'oracle_gredy'" in err
+    assert "did you mean 'oracle_greedy'" in err
