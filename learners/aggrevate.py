@@ -54,8 +54,10 @@ class AggLearner(ImitationLearner):
             rows = int(sum(len(v) for v in labels))
             beta = self.beta(iteration)
             self.history_.append({"iteration": iteration, "beta": beta,
-                                  "oracle_rollins": [r.use_oracle for r in rollins], "rows": rows,
-                                  "validation": score, "fit_seconds": fit_seconds})
+                                  "oracle_rollins": [r.use_oracle for r in rollins],
+                                  "rollin_steps": [r.steps for r in rollins], "rows": rows,
+                                  "new_rows": int(sum(len(v) for v in y)), "validation": score,
+                                  "fit_seconds": fit_seconds})
             self.policies_.append(learned)
             self._progress(f"it {iteration}/{self.params.iterations}: {rows} rows, val {score:.3f}, "
                            f"beta {beta:.2f}")

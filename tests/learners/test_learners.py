@@ -170,3 +170,45 @@ def test_the_fast_forest_prediction_equals_predict(forest):
     model = getattr(sklearn.ensemble, forest)(n_estimators=12, min_samples_leaf=3, random_state=0).fit(x, y)
     query = rng.normal(size=(57, 15)) * 3
     np.testing.assert_array_equal(predict(model, query), model.predict(query))
+
+
+def test_agg_aggregates_every_iteration_and_refits_on_all_rows(worlds):
+    """DAgger's dataset grows: iteration i's regressor is fit on the rows of iterations 1..i."""
+    learner = RewardAgg(iterations=4, rollins=5, regressor_params=SMALL_RF, random_state=5)
+    learner.fit(split(worlds), ProblemSpec(T=4))
+    new = [h["new_rows"] for h in learner.history_]
+    assert all(n > 0 for n in new)
+    assert [h["rows"] for h in learner.history_] == list(np.cumsum(new))
+    for record, policy in zip(learner.history_, learner.policies_):
+        forest = policy.regressors[0]
+        # with bootstrap each tree is fit on as many (weighted) samples as there are rows
+        assert forest.estimators_[0].tree_.weighted_n_node_samples[0] == record["rows"]
+
+
+def test_rollins_reach_every_step_of_the_horizon(worlds):
+    """t ~ U over the horizon's decision steps, not always the start."""
+    horizon = 5
+    learner = RewardAgg(iterations=2, rollins=120, regressor_params=SMALL_RF, random_state=6)
+    learner.fit(split(worlds), ProblemSpec(T=horizon))
+    steps = np.concatenate([h["rollin_steps"] for h in learner.history_])
+    counts = np.bincount(steps, minlength=horizon)
+    assert len(counts) == horizon and counts.min() > 0.5 * len(steps) / horizon
+
+
+def test_the_last_step_has_no_reward_to_go():
+    """With one step left, GCB's Q is the one-step reward: planning one step too many would add more."""
+    from harness.policy import GroundTruth
+    from harness.problem import Problem, State
+    from oracles.gcb import q_values
+    from oracles.greedy import GreedyOracle
+    from tests.oracles.test_gcb import random_coverage
+
+    rng = np.random.default_rng(4)
+    for budget in (None, 25.0):
+        bits, distances = random_coverage(rng, n=8)
+        kind = "known_unc" if budget is None else "known_con"
+        problem = Problem(ProblemSpec(kind=kind, T=3, budget=budget), distances)
+        world = GroundTruth(bits, bits[0].copy(), 60, State(visited=[0]), problem)
+        actions = np.arange(1, 8)
+        np.testing.assert_array_equal(q_values(world, 0, [0], 0.0, 1, actions), GreedyOracle.q_values(world, actions))
+        assert np.any(q_values(world, 0, [0], 0.0, 2, actions) > GreedyOracle.q_values(world, actions))

@@ -53,3 +53,17 @@ def test_report_bootstrap_is_paired_and_seeded():
         assert record["ci_lo"] <= record["mean"] <= record["ci_hi"]
     t_records = summary_table(rows, ["x", "y"], ["a", "b"], method="t", seed=5)
     assert [r["mean"] for r in t_records] == [r["mean"] for r in first]
+
+
+def test_the_bootstrap_is_paired_across_policies():
+    """Within a dataset every policy is resampled with the same worlds: a policy that scores
+    a constant 0.1 more on every world gets an interval shifted by exactly 0.1."""
+    from harness.reporting.tables import summary_table
+
+    rng = np.random.default_rng(0)
+    scores = rng.uniform(0.2, 0.7, 15)
+    rows = [{"dataset": "d", "policy": p, "split": "test", "world_index": w, "final_reward": s + shift}
+            for p, shift in (("a", 0.0), ("b", 0.1)) for w, s in enumerate(scores)]
+    a, b = summary_table(rows, ["d"], ["a", "b"], method="bootstrap", seed=1)
+    assert b["ci_lo"] - a["ci_lo"] == pytest.approx(0.1, abs=1e-12)
+    assert b["ci_hi"] - a["ci_hi"] == pytest.approx(0.1, abs=1e-12)
