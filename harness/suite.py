@@ -13,6 +13,7 @@ from pydantic import BaseModel, ValidationError
 from . import registry
 from .config import (MAX_GRID_VOXELS, DatasetSpec, PolicySpec, PoseGraphSpec, ProblemSpec, ResolvedDataset,
                      ResolvedSuite, SensorSpec, Suite)
+from .candidates import TUNE_KEY, candidate_grid
 from .config import stable_hash
 from .errors import MAX_ECHO, ConfigError, HarnessError, UnknownId, shorten
 from .learner import Learner, is_learner
@@ -113,18 +114,25 @@ def resolve_suite(suite: Suite) -> ResolvedSuite:
         params_model = getattr(policy_cls, "Params", None)
         if params_model is None and spec.params:
             raise ConfigError(f"{where}.params", f"policy {spec.id!r} takes no parameters", sorted(spec.params))
-        params = _validate_params(params_model, spec.params, f"{where}.params") if params_model else {}
+        grid = candidate_grid(params_model, spec.params)
+        if grid is None:
+            params = _validate_params(params_model, spec.params, f"{where}.params") if params_model else {}
+        elif not grid or len(grid) > MAX_CANDIDATES:
+            raise ConfigError(f"{where}.params", f"a candidate grid needs 1 to {MAX_CANDIDATES} combinations "
+                                                 f"(got {len(grid)})")
+        else:
+            params = {TUNE_KEY: [_validate_params(params_model, c, f"{where}.params") for c in grid]}
         if spec.label in labels:
             raise ConfigError(f"{where}", "duplicate policy name (give it a distinct 'name')", spec.label)
         same = stable_hash({"id": spec.id, "params": params})
         if same in specs:
             raise ConfigError(f"{where}", f"same id and parameters as policies[{specs[same]}] under another name "
                                           "(the two columns would be one run)", spec.label)
-        if is_learner(policy_cls):
+        if is_learner(policy_cls) or grid is not None:
             for d_index, dataset in enumerate(datasets):
                 if dataset.train < 1:
-                    raise ConfigError(f"datasets[{d_index}].train", f"the learner {spec.label!r} needs at least one "
-                                                                     "train world", dataset.train)
+                    raise ConfigError(f"datasets[{d_index}].train", f"{spec.label!r} is trained or tuned: it needs "
+                                                                     "at least one train world", dataset.train)
         labels.append(spec.label)
         specs[same] = i
         policies.append(PolicySpec(id=spec.id, name=spec.name, params=params))
@@ -152,6 +160,7 @@ def _check_grid_size(ds: ResolvedDataset, where: str) -> None:
 
 
 MAX_SUITE_BYTES = 1_000_000
+MAX_CANDIDATES = 64
 
 
 class _SuiteLoader(yaml.SafeLoader):

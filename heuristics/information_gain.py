@@ -47,8 +47,10 @@ class InformationGainPolicy(Policy):
 
 
 def _metric_policy(name: str) -> type:
-    return type(f"{name.title().replace('_', '')}Policy", (InformationGainPolicy,),
-                {"metric": name, "__doc__": f"Information-gain heuristic on `{name}`."})
+    """The policy class of one metric, named as its module attribute (so it pickles)."""
+    class_name = name.title().replace("_", "")
+    return type(class_name, (InformationGainPolicy,), {"metric": name, "__module__": __name__,
+                                                       "__doc__": f"Information-gain heuristic on `{name}`."})
 
 
 AverageEntropy = _metric_policy("average_entropy")

@@ -96,6 +96,9 @@ def plot_scores(rows, dataset, policies, styles: dict, ax=None):
     if ax is None:
         _, ax = plt.subplots(figsize=(max(5.0, 0.7 * len(present) + 1.5), 4.0))
     data = [list(final_scores(rows, dataset, p).values()) for p in present]
+    if not data:
+        ax.set_title(f"{dataset}: no episodes stored yet")
+        return ax
     boxes = ax.boxplot(data, positions=range(len(present)), widths=0.6, showfliers=False, patch_artist=True,
                        medianprops={"color": "black"})
     jitter = np.random.default_rng(0)  # fixed: the same picture on every rewrite

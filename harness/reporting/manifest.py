@@ -3,6 +3,7 @@ every seed and unit, the git revision."""
 
 from __future__ import annotations
 
+import json
 import platform
 import subprocess
 from dataclasses import asdict
@@ -36,8 +37,27 @@ def git_revision() -> str | None:
     return out.stdout.strip() or None
 
 
-def manifest(resolved: ResolvedSuite, units: list) -> dict:
+def training_records(resolved: ResolvedSuite, out_dir: Path | None) -> dict:
+    """{"policy@dataset": {"model": key, "best_iteration": ..., "history": [...]}} of every
+    stored learner or tuned policy: every iteration's (or candidate's) validation score."""
+    from ..running.planning import trainings
+
+    out = {}
+    for (d_index, p_index), training in sorted(trainings(resolved).items()):
+        path = Path(out_dir or ".") / "models" / f"{training.key}.json"
+        try:
+            data = json.loads(path.read_text())
+        except (OSError, ValueError):
+            continue
+        name = f"{resolved.policies[p_index].label}@{resolved.datasets[d_index].name}"
+        out[name] = {"model": training.key, "best_iteration": data.get("best_iteration"),
+                     "history": data.get("history", [])}
+    return out
+
+
+def manifest(resolved: ResolvedSuite, units: list, out_dir: Path | None = None) -> dict:
     return {
+        "training": training_records(resolved, out_dir) if out_dir is not None else {},
         "suite": resolved.suite.name,
         "root_seed": resolved.suite.seed,
         "config": resolved.to_json(),

@@ -51,7 +51,7 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, units
     records = summary_table(rows, datasets, policies, spec.confidence, spec.ci, resolved.suite.seed)
     planned = {d.name: d.test for d in resolved.datasets}
     records = [dict(r, planned=planned[r["dataset"]]) for r in records]
-    contents = manifest(resolved, units)
+    contents = manifest(resolved, units, out_dir)
     contents["report_hash"] = stable_hash({"manifest": contents, "rows": rows}, length=32)
     if not force and _written_hash(out_dir) == contents["report_hash"] and \
             all((out_dir / name).exists() for name in report_files(resolved)):

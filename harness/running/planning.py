@@ -9,6 +9,7 @@ from pathlib import Path
 
 from .. import registry
 from ..config import ResolvedSuite, stable_hash
+from ..candidates import is_tuned
 from ..learner import is_learner
 from ..seeding import derive_seed
 from ..sensing.instance import instance_key
@@ -75,7 +76,7 @@ def trainings(resolved: ResolvedSuite) -> dict[tuple[int, int], Training]:
     out = {}
     train_worlds = worlds(resolved, "train")
     for p_index, policy in enumerate(resolved.policies):
-        if not is_learner(registry.resolve("policy", policy.id)):
+        if not (is_learner(registry.resolve("policy", policy.id)) or is_tuned(policy)):
             continue
         for d_index, dataset in enumerate(resolved.datasets):
             mine = tuple(w for w in train_worlds if w.dataset_index == d_index)
@@ -139,4 +140,5 @@ def worlds_to_render(todo: list[Unit], resolved: ResolvedSuite, out_dir: Path, c
 
 
 def needs_model(resolved: ResolvedSuite, unit: Unit) -> bool:
-    return is_learner(registry.resolve("policy", resolved.policies[unit.policy_index].id))
+    policy = resolved.policies[unit.policy_index]
+    return is_learner(registry.resolve("policy", policy.id)) or is_tuned(policy)

@@ -17,8 +17,10 @@ from .. import registry
 from ..config import stable_hash
 from ..errors import FairnessError
 from ..files import atomic_path, atomic_write
+from ..candidates import TUNE_KEY, is_tuned
 from ..learner import TrainSplit
 from .tasks import TaskFailure, budgeted, cached_instance
+from .tuning import Tuner
 
 LEARNER_VERSION = 1
 
@@ -112,7 +114,10 @@ def train(todo, resolved, trainings: dict, test_keys: set, out_dir: Path, cache_
                                handles=tuple(InstanceHandle(dataset, w.seed, w.key, str(cache_dir))
                                              for w in training.train_worlds),
                                map=_executor_map(executor))
-            learner = registry.resolve("policy", spec.id)(**{**spec.params, "random_state": training.seed})
+            if is_tuned(spec):
+                learner = Tuner(spec.id, spec.params[TUNE_KEY], random_state=training.seed)
+            else:
+                learner = registry.resolve("policy", spec.id)(**{**spec.params, "random_state": training.seed})
             say(f"training {name} on {len(split)} train worlds")
             learner.fit(split, dataset.problem, belief_spec=resolved.suite.belief,
                         progress=lambda message: say(f"  {name}: {message}"))

@@ -1,4 +1,4 @@
-# expect: datasets[0].train: the learner 'reward_agg' needs at least one train world
+# expect: datasets[0].train: 'reward_agg' is trained or tuned: it needs at least one train world
 name: bad
 seed: 1
 problem: {kind: hidden_unc, T: 3}

@@ -1,0 +1,70 @@
+"""Tuning that never sees the test split. A policy parameter given as a list of values is
+a candidate set (`rollins: [40, 80]`, `regressor_params: {n_estimators: [40, 100]}`,
+`lambda: [0.0, 0.5]`): the suite's policy becomes the grid of candidates, each trained (a
+learner) or run (any other policy) on the dataset's train split only and scored on its
+validation part (the last quarter of the train worlds); the best validation score wins
+(ties: the earliest candidate). Every candidate's score is kept in the model's history
+and the report's manifest; only the chosen one is evaluated on the test split."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import registry
+from ..learner import Learner, TrainSplit, is_learner
+from ..seeding import derive_seed
+
+VALIDATION_FRACTION = 0.25
+
+
+def validation_part(n: int) -> list[int]:
+    """The validation worlds of a train split of `n` (as the learners' default split)."""
+    if n == 1:
+        return [0]
+    n_val = min(n - 1, max(1, int(round(VALIDATION_FRACTION * n))))
+    return list(range(n - n_val, n))
+
+
+class Tuner(Learner):
+    """Picks the best of a policy's candidates on the train split (see the module text)."""
+
+    def __init__(self, policy_id: str, candidates: list[dict], random_state: int | None = None):
+        self.policy_id = policy_id
+        self.candidates = list(candidates)
+        self.random_state = random_state
+
+    def fit(self, train: TrainSplit, problem, oracle=None, belief_spec=None, progress=None) -> "Tuner":
+        say = progress or (lambda message: None)
+        cls = registry.resolve("policy", self.policy_id)
+        seed = self.random_state if self.random_state is not None else 0
+        validation = validation_part(len(train))
+        self.history_, policies = [], []
+        for index, candidate in enumerate(self.candidates):
+            if is_learner(cls):
+                learner = cls(**{**candidate, "random_state": seed})
+                learner.fit(train, problem, oracle=oracle, belief_spec=belief_spec, progress=progress)
+                policy = learner.policy_
+                score = float(max(h["validation"] for h in learner.history_))
+            else:
+                policy = cls(**candidate)
+                score = self._score(policy, [train[i] for i in validation], problem, belief_spec, seed, index)
+            self.history_.append({"iteration": index + 1, "candidate": candidate, "validation": score,
+                                  "validation_worlds": [train[i].key for i in validation]})
+            policies.append(policy)
+            say(f"candidate {index + 1}/{len(self.candidates)} {candidate}: validation {score:.4f}")
+        self.best_iteration_ = int(np.argmax([h["validation"] for h in self.history_])) + 1
+        self.policy_ = policies[self.best_iteration_ - 1]
+        return self
+
+    @staticmethod
+    def _score(policy, worlds, problem_spec, belief_spec, seed: int, index: int) -> float:
+        """Mean final reward of `policy` on the validation worlds (train split)."""
+        from ..belief import belief_factory
+        from ..episode import run_episode
+        from ..problem import Problem
+
+        factory = belief_factory(belief_spec) if policy.needs_belief else None
+        scores = [run_episode(policy, instance, Problem(problem_spec, instance.distances),
+                              derive_seed(seed, "tune", index, k), factory).final_reward
+                  for k, instance in enumerate(worlds)]
+        return float(np.mean(scores))
