@@ -8,10 +8,12 @@ import hashlib
 import json
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, StrictInt, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, StrictInt, field_validator, model_serializer, model_validator
 
 MAX_GRID_VOXELS = 20_000_000
 MAX_NODES = 5_000
+RPG_UNKNOWN = (0.2, 0.8)  # rpg_ig semantics: unknown while lo <= P_o <= hi
+RPG_OCCUPIED = 0.8
 
 
 # names become file and folder names: no leading dot (".", "..", ".cache"), no separators
@@ -148,6 +150,25 @@ class BeliefSpec(Strict):
     ig_rays: tuple[StrictInt, StrictInt] = (24, 18)
     ig_max_range: float | None = Field(None, gt=0.0, le=1e4, description="default: the sensor's max range")
     visibility_stop: float = Field(0.0, ge=0.0, lt=1.0, description="stop a ray once visibility drops below")
+    semantics: Literal["rpg_ig"] | None = Field(
+        None, description="rpg_ig: the metrics as Isler et al.'s implementation computes them (unknown while "
+                          "0.2 <= P_o <= 0.8, occupied above 0.8, ...); default: DESIGN §3")
+
+    @model_serializer(mode="wrap")
+    def _default_semantics_unsaid(self, handler):
+        """The default leaves no trace in dumps, so hashes of suites that do not set it stay."""
+        data = handler(self)
+        if isinstance(data, dict) and data.get("semantics") is None:
+            data.pop("semantics", None)
+        return data
+
+    @property
+    def rpg_ig(self) -> bool:
+        return self.semantics == "rpg_ig"
+
+    @property
+    def occupied_above(self) -> float:
+        return RPG_OCCUPIED if self.rpg_ig else 0.5 + self.occupied_margin
 
     @model_validator(mode="after")
     def _ordered(self):

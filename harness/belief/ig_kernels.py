@@ -34,10 +34,13 @@ def _ray_start(v, k, origins, rotations, directions, max_range, lo, size, shape)
 
 @njit(cache=True, parallel=True, nogil=True, error_model="numpy", fastmath=_FAST)
 def ig_rays(table, origins, rotations, directions, max_range, lo, size, shape, occupied_above,
-            visibility_stop, rays, dirty, sums):
+            visibility_stop, rpg_ig, rays, dirty, sums):
     """Sums (`N_SUMS` columns) into `sums[r]` of each ray r of `rays` with `dirty[r]`, which
     is then cleared. `table` (n_voxels, 2) float32 holds per voxel (P_o, H(P_o)), P_o
-    negated for unknown voxels. Returns how many rays were evaluated."""
+    negated for voxels never observed. With `rpg_ig`, the semantics of Isler et al.'s code:
+    a voxel is unknown while 0.2 <= P_o <= 0.8 (observed or not); average entropy counts
+    only the rays that end on an occupied voxel; the rear-side entropy adds the occupied end
+    voxel's own term. Returns how many rays were evaluated."""
     n_dirs = directions.shape[0]
     evaluated = 0
     for q in prange(rays.shape[0]):
@@ -53,6 +56,7 @@ def ig_rays(table, origins, rotations, directions, max_range, lo, size, shape, o
         entropy_sum = occlusion = unobserved = unobserved_entropy = rear_voxel = rear_entropy = 0.0
         run = 0.0            # P_v H summed over the current contiguous unknown run
         previous_unknown = False
+        ended_occupied = False
         count = 0
         ny, nz = shape[1], shape[2]
         while inside:
@@ -62,6 +66,8 @@ def ig_rays(table, origins, rotations, directions, max_range, lo, size, shape, o
             unknown = p < 0.0
             if unknown:
                 p = -p
+            if rpg_ig:
+                unknown = 0.2 <= p <= 0.8
             count += 1
             entropy_sum += h
             vh = visibility * h
@@ -74,6 +80,9 @@ def ig_rays(table, origins, rotations, directions, max_range, lo, size, shape, o
                 if previous_unknown:
                     rear_voxel += 1.0
                     rear_entropy += run
+                if rpg_ig:
+                    ended_occupied = True
+                    rear_entropy += vh
                 break
             if not unknown:
                 run = 0.0
@@ -83,6 +92,9 @@ def ig_rays(table, origins, rotations, directions, max_range, lo, size, shape, o
                 break
             inside, i, j, k, ti, tj, tk = segment_next(i, j, k, si, sj, sk, ti, tj, tk, di, dj, dk, t_end,
                                                        shape)
+        if rpg_ig and not ended_occupied:  # average entropy over the rays that end on an occupied voxel
+            entropy_sum = 0.0
+            count = 0
         sums[r, 0] = entropy_sum
         sums[r, 1] = occlusion
         sums[r, 2] = unobserved

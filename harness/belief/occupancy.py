@@ -103,7 +103,7 @@ class OccupancyBelief:
 
     @property
     def occupied(self) -> np.ndarray:
-        return self.known & (self.prob > 0.5 + self.spec.occupied_margin)
+        return self.known & (self.prob > self.spec.occupied_above)
 
     @property
     def free(self) -> np.ndarray:
@@ -144,8 +144,8 @@ class OccupancyBelief:
         return self._evaluate(rays, np.asarray(nodes, np.int64), self._sums, self._dirty)
 
     def _evaluate(self, views: NodeRays, nodes: np.ndarray, sums: np.ndarray, dirty: np.ndarray):
-        ig_rays(self.ig_table, *views.geometry(), 0.5 + self.spec.occupied_margin, self.spec.visibility_stop,
-                views.ray_ids(nodes), dirty, sums)
+        ig_rays(self.ig_table, *views.geometry(), self.spec.occupied_above, self.spec.visibility_stop,
+                self.spec.rpg_ig, views.ray_ids(nodes), dirty, sums)
         return reduce_views(sums, nodes, views.n_dirs)
 
 

@@ -237,3 +237,33 @@ def test_agrees_with_octomap():
         agree += theirs == (belief.prob[index] > 0.5)
     assert both > 0.95 * len(indices)
     assert agree / both >= 0.99
+
+
+def test_rpg_ig_semantics_by_hand():
+    """belief: {semantics: rpg_ig}: unknown while 0.2 <= P <= 0.8 (observed or not), occupied
+    above 0.8; average entropy over the rays that end on an occupied voxel; the rear-side
+    entropy adds the occupied end voxel's own term. The default semantics on the same grid
+    count only never-observed voxels as unknown and stop at P > 0.5."""
+    from harness.config import BeliefSpec
+
+    probabilities = [0.1, 0.3, 0.5, 0.6, 0.9, 0.5]
+    known = np.array([True, True, False, True, True, False])
+    belief = line_belief(probabilities, known)
+    belief.spec = BeliefSpec(semantics="rpg_ig")
+    m = metrics_of(belief)
+    p = np.array(probabilities[:5])
+    h = entropy(p)
+    visibility = np.concatenate([[1.0], np.cumprod(1 - p)[:-1]])
+    assert m["average_entropy"] == pytest.approx(h.sum() / 5)            # the ray ends on the 0.9 voxel
+    assert m["occlusion_aware"] == pytest.approx((visibility * h).sum())
+    assert m["unobserved_voxel"] == 3                                     # 0.3, 0.5, 0.6
+    assert m["unobserved_entropy"] == pytest.approx((visibility * h)[1:4].sum())
+    assert m["rear_side_voxel"] == 1
+    assert m["rear_side_entropy"] == pytest.approx((visibility * h)[1:5].sum())  # the run plus the end voxel
+    default = metrics_of(line_belief(probabilities, known))              # stops at 0.6 (> 0.5)
+    assert default["unobserved_voxel"] == 1 and default["rear_side_voxel"] == 1
+    assert default["rear_side_entropy"] == pytest.approx((visibility * h)[2])  # the unknown run only
+    # a ray that ends on no occupied voxel adds nothing to rpg_ig's average entropy
+    free = line_belief([0.1, 0.3, 0.2])
+    free.spec = BeliefSpec(semantics="rpg_ig")
+    assert metrics_of(free)["average_entropy"] == 0.0
