@@ -9,6 +9,7 @@ import itertools
 import typing
 
 TUNE_KEY = "tune"  # resolved params of a tuned policy: {"tune": [candidate params, ...]}
+MAX_CANDIDATES = 64
 
 
 def _takes_a_list(field) -> bool:
@@ -37,6 +38,11 @@ def candidate_grid(params_model, params: dict) -> list[dict] | None:
             axes += [(key, inner, value[inner]) for inner in sorted(value) if isinstance(value[inner], list)]
     if not axes:
         return None
+    size = 1
+    for _, _, values in axes:
+        size *= len(values)
+        if size > MAX_CANDIDATES:
+            return [None] * (MAX_CANDIDATES + 1)  # refused by the caller before anything is built
     grid = []
     for combination in itertools.product(*(values for _, _, values in axes)):
         candidate = {k: (dict(v) if isinstance(v, dict) else v) for k, v in params.items()}

@@ -13,7 +13,7 @@ from pydantic import BaseModel, ValidationError
 from . import registry
 from .config import (MAX_GRID_VOXELS, DatasetSpec, PolicySpec, PoseGraphSpec, ProblemSpec, ResolvedDataset,
                      ResolvedSuite, SensorSpec, Suite)
-from .candidates import TUNE_KEY, candidate_grid
+from .candidates import MAX_CANDIDATES, TUNE_KEY, candidate_grid
 from .config import stable_hash
 from .errors import MAX_ECHO, ConfigError, HarnessError, UnknownId, shorten
 from .learner import Learner, is_learner
@@ -118,8 +118,9 @@ def resolve_suite(suite: Suite) -> ResolvedSuite:
         if grid is None:
             params = _validate_params(params_model, spec.params, f"{where}.params") if params_model else {}
         elif not grid or len(grid) > MAX_CANDIDATES:
+            got = len(grid) if len(grid) <= MAX_CANDIDATES else f"more than {MAX_CANDIDATES}"
             raise ConfigError(f"{where}.params", f"a candidate grid needs 1 to {MAX_CANDIDATES} combinations "
-                                                 f"(got {len(grid)})")
+                                                 f"(got {got})")
         else:
             params = {TUNE_KEY: [_validate_params(params_model, c, f"{where}.params") for c in grid]}
         if spec.label in labels:
@@ -160,7 +161,6 @@ def _check_grid_size(ds: ResolvedDataset, where: str) -> None:
 
 
 MAX_SUITE_BYTES = 1_000_000
-MAX_CANDIDATES = 64
 
 
 class _SuiteLoader(yaml.SafeLoader):

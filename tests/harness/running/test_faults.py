@@ -17,8 +17,8 @@ FAULT_SUITE = TINY_SUITE.replace("    test: 3\n", "    test: 6\n").replace(
     "  - id: oracle_greedy\n", "  - id: oracle_greedy\n  - id: rear_side_voxel\n  - id: average_entropy\n")
 
 
-def start(suite, results, cache):
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
+def start(suite, results, cache, extra_path=None):
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(ROOT), extra_path and str(extra_path)])))
     return subprocess.Popen([sys.executable, "-m", "harness", "run", str(suite), "--results", str(results),
                              "--cache", str(cache), "--workers", "2", "--quiet"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, cwd=ROOT,
@@ -75,8 +75,18 @@ def test_kill_and_resume_gives_the_uninterrupted_table(write_suite, tmp_path):
 
 @pytest.mark.slow
 def test_ctrl_c_stops_cleanly_and_resumes(write_suite, tmp_path):
-    suite = write_suite(FAULT_SUITE.replace("    test: 6\n", "    test: 24\n"))  # long enough to interrupt
-    run = start(suite, tmp_path / "r", tmp_path / "cache")
+    # a policy that takes its time, so that the run is surely still going when Ctrl-C comes
+    (tmp_path / "slow_policy.py").write_text(
+        "import time\n"
+        "from harness import registry\n"
+        "from heuristics.random_policy import RandomPolicy\n"
+        "class Slow(RandomPolicy):\n"
+        "    def act(self, obs, world=None):\n"
+        "        time.sleep(0.05)\n"
+        "        return super().act(obs)\n"
+        "registry.register('policy', 'slow', 'slow_policy:Slow', 'a random policy that thinks slowly')\n")
+    suite = write_suite(FAULT_SUITE.replace("  - id: random\n", "  - id: slow\n") + "plugins: [slow_policy]\n")
+    run = start(suite, tmp_path / "r", tmp_path / "cache", extra_path=tmp_path)
     db = tmp_path / "r" / "tiny" / "episodes.sqlite"
     deadline = time.monotonic() + 120
     while run.poll() is None and time.monotonic() < deadline:  # interrupt once episodes are being stored
@@ -93,5 +103,5 @@ def test_ctrl_c_stops_cleanly_and_resumes(write_suite, tmp_path):
     assert "interrupted" in text
     if db.exists():
         integrity(db)
-    again = start(suite, tmp_path / "r", tmp_path / "cache")
+    again = start(suite, tmp_path / "r", tmp_path / "cache", extra_path=tmp_path)
     assert again.wait(timeout=300) == 0
