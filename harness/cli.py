@@ -22,8 +22,12 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--results", default="results", help="results root (default: results/)")
     run.add_argument("--cache", default=None, help="instance cache (default: <results>/.cache/instances)")
     run.add_argument("--quiet", action="store_true", help="no progress bars")
-    sub.add_parser("list", help="registered worlds, policies and sensors")
+    listing = sub.add_parser("list", help="registered worlds, policies and sensors")
+    listing.add_argument("--plugins", action="append", default=[], metavar="MODULE",
+                         help="import a plug-in module first (repeatable; looked for in the current folder)")
     preview = sub.add_parser("preview", help="picture of one world and its pose graph")
+    preview.add_argument("--plugins", action="append", default=[], metavar="MODULE",
+                         help="import a plug-in module first (repeatable; looked for in the current folder)")
     preview.add_argument("world")
     preview.add_argument("--seed", type=int, default=0)
     preview.add_argument("--dimension", type=int, choices=(2, 3), default=3)
@@ -108,6 +112,7 @@ def cmd_list(args) -> int:
 
     from . import registry
 
+    _import_cli_plugins(args.plugins)
     console = Console()
     for kind in registry.KINDS:
         table = Table(title={"policy": "policies"}.get(kind, f"{kind}s"), show_header=True)
@@ -117,6 +122,14 @@ def cmd_list(args) -> int:
             table.add_row(entry.id, entry.description)
         console.print(table)
     return 0
+
+
+def _import_cli_plugins(modules: list[str]) -> None:
+    if modules:
+        from . import registry
+
+        registry.add_plugin_dirs([str(Path.cwd())])
+        registry.import_plugins(modules, where="--plugins")
 
 
 def cmd_preview(args) -> int:
@@ -132,6 +145,7 @@ def cmd_preview(args) -> int:
         raise ConfigError("--params", f"not valid JSON: {exc}") from None
     if not isinstance(params, dict):
         raise ConfigError("--params", "must be a JSON object", params)
+    _import_cli_plugins(args.plugins)
     if args.seed < 0:
         raise ConfigError("--seed", "must be a non-negative integer", args.seed)
     output = Path(args.output or f"preview_{args.world}_{args.seed}.png")

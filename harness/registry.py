@@ -5,6 +5,8 @@ plug-in packages except through `resolve`."""
 from __future__ import annotations
 
 import importlib
+import os
+import sys
 from dataclasses import dataclass
 
 from .errors import PluginError, UnknownId
@@ -75,8 +77,28 @@ def resolve(kind: str, id: str, where: str | None = None):
     raise UnknownId(kind, id, ids(kind), where)
 
 
+PLUGIN_PATH_VAR = "INFOGATHER_PLUGIN_PATH"  # folders searched first for plug-ins, inherited by workers
+
+
+def add_plugin_dirs(folders) -> None:
+    """Search `folders` first for plug-in modules, in this process and (through the
+    environment) in every worker and policy process it starts."""
+    known = [f for f in os.environ.get(PLUGIN_PATH_VAR, "").split(os.pathsep) if f]
+    merged = list(dict.fromkeys([*map(str, folders), *known]))
+    os.environ[PLUGIN_PATH_VAR] = os.pathsep.join(merged)
+    _use_plugin_dirs()
+
+
+def _use_plugin_dirs() -> None:
+    for folder in reversed([f for f in os.environ.get(PLUGIN_PATH_VAR, "").split(os.pathsep) if f]):
+        if folder not in sys.path:
+            sys.path.insert(0, folder)
+
+
 def import_plugins(modules: list[str], where: str = "plugins") -> None:
-    """Import third-party plug-in modules; they call `register` on import."""
+    """Import third-party plug-in modules; they call `register` on import. The folders of
+    `add_plugin_dirs` (the suite file's folder) are searched first."""
+    _use_plugin_dirs()
     for index, name in enumerate(modules):
         try:
             importlib.import_module(name)

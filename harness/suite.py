@@ -93,8 +93,11 @@ def resolve_dataset(ds: DatasetSpec, suite: Suite | None, where: str = "datasets
 
 
 
-def resolve_suite(suite: Suite) -> ResolvedSuite:
-    """Semantic checks that need the registry; fills defaults."""
+def resolve_suite(suite: Suite, plugin_dirs=()) -> ResolvedSuite:
+    """Semantic checks that need the registry; fills defaults. `plugins:` modules are
+    looked for in `plugin_dirs` (the suite file's folder) first."""
+    if suite.plugins and plugin_dirs:
+        registry.add_plugin_dirs(plugin_dirs)
     registry.import_plugins(suite.plugins)
     names = [d.name for d in suite.datasets]
     for i, name in enumerate(names):
@@ -222,7 +225,7 @@ def load_suite(path: str | Path) -> ResolvedSuite:
     except ValidationError as exc:
         raise ConfigError(str(path), format_validation_error(exc)) from None
     try:
-        return resolve_suite(suite)
+        return resolve_suite(suite, [str(path.resolve().parent)])
     except HarnessError as exc:
         exc.args = (f"{path}: {exc}",)
         raise
