@@ -98,9 +98,13 @@ class Episode:
 
     def step(self, action: int) -> float:
         feasible = self.problem.feasible(self.state)
+        if isinstance(action, bool) or not isinstance(action, (int, np.integer)):
+            raise PolicyError(f"policy {self.policy_name} returned {action!r:.80} ({type(action).__name__}) at step "
+                              f"{self.state.t}, not a node index (int)")
         action = int(action)
         if not (0 <= action < len(feasible)) or not feasible[action]:
-            raise PolicyError(f"policy chose node {action}, which is not feasible at step {self.state.t}")
+            raise PolicyError(f"policy {self.policy_name} chose node {action}, which is not feasible at step "
+                              f"{self.state.t}")
         gain = int(popcount(self.instance.covered[action] & ~self.covered))
         self.covered |= self.instance.covered[action]
         self.state.travel += float(self.graph.distances[self.state.current, action])
@@ -113,8 +117,11 @@ class Episode:
             self._integrate(self.measurements[-1])
         return gain / self.norm
 
+    policy_name = "?"
+
     def act(self, policy: Policy) -> int:
         """Ask `policy` for an action: the world goes only to clairvoyant policies."""
+        self.policy_name = getattr(policy, "display_name", None) or type(policy).__name__
         obs = self.observation()
         return policy.act(obs, self.ground_truth()) if policy.clairvoyant else policy.act(obs)
 

@@ -77,6 +77,10 @@ def resolve_dataset(ds: DatasetSpec, suite: Suite | None, where: str = "datasets
     world = registry.resolve("world", ds.world, f"{where}.world")
     if not isinstance(world, WorldGenerator):
         raise ConfigError(f"{where}.world", "entry point is not a WorldGenerator", ds.world)
+    if ds.dimension not in world.dimensions and (ds.pose_graph is None or ds.voxel_size is None):
+        raise ConfigError(f"{where}.dimension", f"world {ds.world!r} declares no default pose graph and voxel size "
+                                                f"for {ds.dimension}D (it has {list(world.dimensions)}); give "
+                                                "pose_graph and voxel_size", ds.dimension)
     params = _validate_params(world.Params, ds.params, f"{where}.params")
     if ds.pose_graph is not None:
         pose_graph = ds.pose_graph

@@ -20,3 +20,27 @@ class WorldGenerator:
     voxel_size: dict[int, float] = field(default_factory=lambda: {3: 0.05, 2: 0.05})
     description: str = ""
     extent: Callable | None = None  # (params: dict, dimension) -> workspace size (x, y, z), metres
+
+    def __post_init__(self):
+        """Validated when the plug-in module builds it: a wrong declaration fails its import
+        with one line naming the field (scikit-learn's style)."""
+        def wrong(name, expected, got):
+            raise ValueError(f"The {name!r} field of WorldGenerator must be {expected}. Got {got!r:.120} instead.")
+
+        if not callable(self.generate):
+            wrong("generate", "a function generate(rng, params, dimension) -> Scene", self.generate)
+        if not (isinstance(self.Params, type) and issubclass(self.Params, BaseModel)):
+            wrong("Params", "a pydantic model class (e.g. a subclass of harness.params.Params)", self.Params)
+        for name, kind in (("pose_graph", dict), ("voxel_size", (int, float))):
+            value = getattr(self, name)
+            if not (isinstance(value, dict) and value and set(value) <= {2, 3}
+                    and all(isinstance(v, kind) and not isinstance(v, bool) for v in value.values())):
+                example = "{3: {'kind': 'dome', 'n': 40}, 2: {...}}" if name == "pose_graph" else "{3: 0.05, 2: 0.05}"
+                wrong(name, f"a dict keyed by dimension (2, 3), e.g. {example}", value)
+        if self.extent is not None and not callable(self.extent):
+            wrong("extent", "None or a function extent(params, dimension) -> (x, y, z)", self.extent)
+
+    @property
+    def dimensions(self) -> tuple[int, ...]:
+        """The dimensions this world declares defaults for."""
+        return tuple(sorted(set(self.pose_graph) & set(self.voxel_size)))

@@ -112,6 +112,7 @@ class IsolatedPolicy(Policy):
 
     def __init__(self, policy_spec, model_path, geometry: SensorGeometry, belief_spec, plugins):
         self.params = None
+        self.display_name = f"{policy_spec.id!r} (isolated)"
         self._start = (policy_spec, model_path, geometry, belief_spec)
         self._server = server(plugins)
         self._sent = 0
@@ -125,7 +126,7 @@ class IsolatedPolicy(Policy):
     def act(self, obs: Observation, world=None) -> int:
         fresh = [(m.node, m.ranges, m.hit) for m in obs.measurements[self._sent:]]
         self._sent = len(obs.measurements)
-        return int(self._server.call(("act", fresh, obs.t, obs.visited, obs.travel, obs.feasible)))
+        return self._server.call(("act", fresh, obs.t, obs.visited, obs.travel, obs.feasible))
 
 
 class _Session:
@@ -154,7 +155,11 @@ class _Session:
                           travel=travel, feasible=feasible, graph=self.graph, directions=self.geometry.directions,
                           max_range=self.geometry.max_range, measurements=tuple(self.measurements),
                           belief=self.belief)
-        return int(self.policy.act(obs))
+        action = self.policy.act(obs)
+        if isinstance(action, bool) or not isinstance(action, (int, np.integer)):
+            raise TypeError(f"policy {type(self.policy).__name__} returned {action!r:.80} ({type(action).__name__}) "
+                            f"at step {t}, not a node index (int)")
+        return int(action)
 
 
 def serve() -> None:

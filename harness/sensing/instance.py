@@ -16,7 +16,8 @@ import numpy as np
 from . import posegraph as pg
 from .. import registry
 from ..config import ResolvedDataset, stable_hash
-from ..errors import StoreError, shorten
+from ..errors import PluginError, StoreError, shorten
+from ..scene import Scene
 from ..files import atomic_path
 from ..seeding import derive_seed, generator
 from .voxels import Grid, hit_points_inset, pack_bits, popcount, surface_voxels
@@ -89,9 +90,16 @@ def instance_key(dataset: ResolvedDataset, seed: int) -> str:
 
 
 def make_scene(dataset: ResolvedDataset, seed: int):
+    """The world generator's scene for `seed`, checked: a Scene of the dataset's dimension."""
     world = registry.resolve("world", dataset.world)
     params = world.Params(**dataset.params)
-    return world.generate(generator(derive_seed(seed, "scene")), params, dataset.dimension)
+    scene = world.generate(generator(derive_seed(seed, "scene")), params, dataset.dimension)
+    if not isinstance(scene, Scene):
+        raise PluginError(f"world {dataset.world!r}: generate returned {type(scene).__name__}, not a harness.scene.Scene")
+    if scene.dimension != dataset.dimension:
+        raise PluginError(f"world {dataset.world!r}: generate(..., dimension={dataset.dimension}) returned a "
+                          f"{scene.dimension}D scene (use Scene.to_2d() for dimension 2)")
+    return scene
 
 
 def make_pose_graph(spec, scene, seed: int) -> pg.PoseGraph:

@@ -3,6 +3,8 @@ works in a suite, and passes the shipped world check."""
 
 import textwrap
 
+import pytest
+
 from tests.conftest import run_cli
 
 PLUGIN = '''
@@ -75,3 +77,84 @@ def test_plugin_world_passes_the_shipped_check(tmp_path, monkeypatch):
 
     figures = check_world("pillars_readme", dimension=2)
     assert figures["surface_voxels"] > 0 and figures["visible_share"] >= 0.5
+
+
+BROKEN = '''
+from pydantic import BaseModel
+
+from harness import registry
+from harness.scene import Body, Scene
+from harness.world import WorldGenerator
+
+
+class Loose(BaseModel):
+    pass
+
+
+def generate(rng, params, dimension):
+    # ignores its rng (not deterministic per seed) and always makes a 3D scene without targets
+    import random
+    x = random.random()
+    return Scene((Body("box", (0.2, 0.2, 0.2), (x, 0.0, 0.1)),), (-1.0, -1.0, 0.0), (1.0, 1.0, 1.0))
+
+
+WORLD = WorldGenerator(generate=generate, Params=Loose, pose_graph={3: {"kind": "dome", "n": 6, "radius": 2.0},
+                       2: {"kind": "uniform", "n": 6}}, voxel_size={3: 0.1, 2: 0.1})
+registry.register("world", "broken_world", "broken_world:WORLD", "breaks the contract")
+'''
+
+
+def test_check_world_lists_every_broken_rule(tmp_path, monkeypatch):
+    from harness.checks import ContractError, check_world
+
+    (tmp_path / "broken_world.py").write_text(textwrap.dedent(BROKEN))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    import broken_world  # noqa: F401
+
+    with pytest.raises(ContractError) as raised:
+        check_world("broken_world")
+    problems = raised.value.problems
+    assert any("Params does not refuse unknown keys" in p for p in problems)
+    assert any("same seed gave different scenes" in p for p in problems)
+    assert any("no target surface voxels" in p for p in problems)
+    with pytest.raises(ContractError, match="returned a 3D scene"):
+        check_world("broken_world", dimension=2)
+
+
+@pytest.mark.parametrize("field, value, expect", [
+    ("pose_graph", {"kind": "dome", "n": 4}, "The 'pose_graph' field of WorldGenerator must be a dict keyed by"),
+    ("voxel_size", 0.05, "The 'voxel_size' field of WorldGenerator must be a dict keyed by"),
+])
+def test_a_wrong_world_declaration_is_one_line(field, value, expect, tmp_path):
+    text = textwrap.dedent(PLUGIN)
+    start, end = text.index("WORLD = WorldGenerator("), text.index("voxel_size={3: 0.1, 2: 0.1})") + 28
+    declared = {"pose_graph": {3: {"kind": "dome", "n": 12, "radius": 3.0}}, "voxel_size": {3: 0.1}}
+    declared[field] = value
+    text = text[:start] + f"WORLD = WorldGenerator(generate=generate, Params=Params, **{declared!r})" + text[end:]
+    (tmp_path / "readme_plugin.py").write_text(text)
+    (tmp_path / "suite.yaml").write_text(SUITE)
+    done = run_cli("run", "suite.yaml", "--results", tmp_path / "r", "--quiet", cwd=tmp_path)
+    assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1, done.stderr
+    assert expect in done.stderr
+
+
+@pytest.mark.parametrize("isolation", ["process", "none"])
+def test_a_policy_that_returns_a_float_is_named(isolation, tmp_path):
+    plugin = textwrap.dedent(PLUGIN).replace("        return int(np.flatnonzero(obs.feasible)[0])",
+                                             "        return float(np.flatnonzero(obs.feasible)[0]) + 0.7")
+    (tmp_path / "readme_plugin.py").write_text(plugin)
+    (tmp_path / "suite.yaml").write_text(SUITE + f"isolation: {isolation}\n")
+    done = run_cli("run", "suite.yaml", "--results", tmp_path / "r", "--workers", "1", "--quiet", cwd=tmp_path)
+    assert done.returncode == 1
+    assert "FirstFeasible returned" in done.stderr and "(float)" in done.stderr and "not a node index" in done.stderr
+
+
+def test_a_dimension_the_world_does_not_declare_is_one_line(tmp_path):
+    text = textwrap.dedent(PLUGIN)
+    start, end = text.index("WORLD = WorldGenerator("), text.index("voxel_size={3: 0.1, 2: 0.1})") + 28
+    text = text[:start] + ("WORLD = WorldGenerator(generate=generate, Params=Params, "
+                           "pose_graph={3: {'kind': 'dome', 'n': 12, 'radius': 3.0}}, voxel_size={3: 0.1})") + text[end:]
+    (tmp_path / "readme_plugin.py").write_text(text)
+    (tmp_path / "suite.yaml").write_text(SUITE)  # a 2D dataset
+    done = run_cli("run", "suite.yaml", "--results", tmp_path / "r", "--quiet", cwd=tmp_path)
+    assert done.returncode == 2 and "declares no default pose graph and voxel size for 2D" in done.stderr
