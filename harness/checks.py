@@ -67,3 +67,58 @@ def check_world(world_id: str, seed: int = 0, dimension: int = 3, other_seed: in
     if problems:
         raise ContractError(f"world {world_id!r} ({dimension}D)", problems)
     return figures
+
+
+def policy_problems(policy_id: str, params: dict | None = None, seed: int = 0) -> list[str]:
+    """Every broken rule of the policy contract: a Policy (or Learner) class with a strict
+    Params; run on tiny 2D worlds (unconstrained and budgeted) it returns feasible integer
+    nodes without being handed the world (unless clairvoyant), the same ones for the same
+    episode seed. Learners are checked for their declaration only (training needs a suite)."""
+    from .config import PoseGraphSpec, ProblemSpec
+    from .episode import run_episode
+    from .learner import Learner, is_learner
+    from .policy import Policy
+    from .problem import Problem
+
+    try:
+        cls = registry.resolve("policy", policy_id)
+    except HarnessError as exc:
+        return [str(exc)]
+    if not (isinstance(cls, type) and issubclass(cls, (Policy, Learner))):
+        return [f"{policy_id!r} resolves to {cls!r:.80}, not a Policy or Learner class"]
+    problems = []
+    model = getattr(cls, "Params", None)
+    if model is not None and model.model_config.get("extra") != "forbid":
+        problems.append("Params does not refuse unknown keys (a typo would be ignored): subclass harness.params.Params")
+    if is_learner(cls):
+        if not callable(getattr(cls, "fit", None)):
+            problems.append("a learner needs fit(train, problem, oracle=None, belief_spec=None, progress=None)")
+        return problems
+    from .belief import belief_factory
+
+    dataset = resolve_dataset(DatasetSpec(name="check", world="parallel_lines", dimension=2, test=1,
+                                          pose_graph=PoseGraphSpec(kind="uniform", n=16, look="random",
+                                                                   lo=(-4.0, -4.0, 0.5), hi=(4.0, 4.0, 0.5))), None)
+    instance = build_instance(dataset, seed)
+    for spec in (ProblemSpec(kind="hidden_unc", T=4), ProblemSpec(kind="hidden_con", T=4, budget=8.0)):
+        try:
+            runs = []
+            for _ in range(2):
+                policy = cls(**(params or {}))
+                factory = belief_factory(None) if policy.needs_belief else None
+                runs.append(run_episode(policy, instance, Problem(spec, instance.distances), seed, factory).nodes)
+        except Exception as exc:
+            problems.append(f"{spec.kind}: an episode fails: {type(exc).__name__}: {str(exc)[:200]}")
+            continue
+        if runs[0] != runs[1]:
+            problems.append(f"{spec.kind}: the same episode seed gave different nodes {runs[0]} and {runs[1]} "
+                            "(use only the rng that reset gives)")
+    return problems
+
+
+def check_policy(policy_id: str, params: dict | None = None, seed: int = 0) -> None:
+    """Check the policy contract (see `policy_problems`); raises `ContractError` listing
+    every broken rule."""
+    problems = policy_problems(policy_id, params, seed)
+    if problems:
+        raise ContractError(f"policy {policy_id!r}", problems)

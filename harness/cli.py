@@ -33,6 +33,10 @@ def _parser() -> argparse.ArgumentParser:
     preview.add_argument("--dimension", type=int, choices=(2, 3), default=3)
     preview.add_argument("--params", default="{}", help="world parameters as JSON")
     preview.add_argument("-o", "--output", default=None, help="PNG path (default: preview_<world>_<seed>.png)")
+    check = sub.add_parser("check", help="run a world or policy plug-in through its contract")
+    check.add_argument("id", help="a registered world or policy id, or module:attr")
+    check.add_argument("--plugins", action="append", default=[], metavar="MODULE",
+                       help="import a plug-in module first (repeatable; looked for in the current folder)")
     report = sub.add_parser("report", help="re-render tables and plots from a results folder")
     report.add_argument("folder")
     report.add_argument("--ci", choices=("t", "bootstrap"), default=None)
@@ -42,7 +46,8 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return {"run": cmd_run, "list": cmd_list, "preview": cmd_preview, "report": cmd_report}[args.command](args)
+        return {"run": cmd_run, "list": cmd_list, "preview": cmd_preview, "report": cmd_report,
+                "check": cmd_check}[args.command](args)
     except HarnessError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return exc.exit_code
@@ -164,6 +169,34 @@ def cmd_preview(args) -> int:
     save_figure(fig, output)
     print(output)
     return 0
+
+
+def cmd_check(args) -> int:
+    """Every broken rule of the plug-in's contract, one per line; exit 1 if any."""
+    from . import registry
+    from .checks import policy_problems, world_problems
+
+    _import_cli_plugins(args.plugins)
+    kinds = [k for k in ("world", "policy") if args.id in registry.ids(k)] or ["world", "policy"]
+    if ":" in args.id:
+        from .world import WorldGenerator
+
+        kinds = ["world"] if isinstance(registry.resolve("world", args.id, "id"), WorldGenerator) else ["policy"]
+    elif not any(args.id in registry.ids(k) for k in ("world", "policy")):
+        raise registry.UnknownId("world or policy", args.id, registry.ids("world") + registry.ids("policy"), "id")
+    problems = []
+    for kind in kinds:
+        if kind == "world":
+            declared = getattr(registry.resolve("world", args.id, "id"), "dimensions", None) or (3,)
+            for dimension in declared:
+                found, _ = world_problems(args.id, dimension)
+                problems += [f"world {args.id} ({dimension}D): {p}" for p in found]
+        else:
+            problems += [f"policy {args.id}: {p}" for p in policy_problems(args.id)]
+    for problem in problems:
+        print(problem)
+    print(f"{args.id}: {'no' if not problems else len(problems)} broken rule{'s' if len(problems) != 1 else ''}")
+    return 1 if problems else 0
 
 
 def cmd_report(args) -> int:

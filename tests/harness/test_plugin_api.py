@@ -158,3 +158,53 @@ def test_a_dimension_the_world_does_not_declare_is_one_line(tmp_path):
     (tmp_path / "suite.yaml").write_text(SUITE)  # a 2D dataset
     done = run_cli("run", "suite.yaml", "--results", tmp_path / "r", "--quiet", cwd=tmp_path)
     assert done.returncode == 2 and "declares no default pose graph and voxel size for 2D" in done.stderr
+
+
+@pytest.mark.parametrize("policy_id", ["random", "lawnmower", "average_entropy", "rear_side_entropy",
+                                       "oracle_greedy", "oracle_gcb", "reward_agg"])
+def test_builtin_policies_pass_the_shipped_policy_check(policy_id):
+    from harness.checks import check_policy
+
+    check_policy(policy_id)
+
+
+def test_the_check_command_lists_broken_rules(tmp_path):
+    (tmp_path / "broken_world.py").write_text(textwrap.dedent(BROKEN))
+    done = run_cli("check", "broken_world", "--plugins", "broken_world", cwd=tmp_path)
+    assert done.returncode == 1
+    lines = done.stdout.strip().splitlines()
+    assert lines[-1].startswith("broken_world: ") and lines[-1].endswith("broken rules")
+    assert any("Params does not refuse unknown keys" in line for line in lines)
+    assert any("(2D)" in line and "returned a 3D scene" in line for line in lines)
+    good = run_cli("check", "random")
+    assert good.returncode == 0 and good.stdout.strip() == "random: no broken rules"
+    unknown = run_cli("check", "radnom")
+    assert unknown.returncode == 2 and "did you mean 'random'" in unknown.stderr
+
+
+def test_the_policy_check_finds_a_policy_that_ignores_its_rng(tmp_path, monkeypatch):
+    from harness.checks import policy_problems
+
+    (tmp_path / "moody.py").write_text(textwrap.dedent('''
+        import random
+
+        import numpy as np
+
+        from harness import registry
+        from harness.policy import Policy
+
+
+        class Moody(Policy):
+            def act(self, obs, world=None):
+                feasible = np.flatnonzero(obs.feasible)
+                return int(feasible[random.randrange(len(feasible))])
+
+
+        registry.register("policy", "moody", "moody:Moody", "uses the global random module")
+    '''))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    import moody  # noqa: F401
+
+    problems = policy_problems("moody")
+    assert any("the same episode seed gave different nodes" in p for p in problems)
+    assert any("Params" not in p for p in problems)
