@@ -1,0 +1,28 @@
+# The example plug-ins (pillars world, frontier policy, k-NN learner) in one small suite;
+# the plug-in modules sit next to this file, which is where `plugins:` are looked for
+# first. Run: .venv/bin/python -m harness run examples/suite.yaml
+# Settings are the examples' defaults; nothing was chosen from test results.
+name: examples
+seed: 5
+problem: {kind: hidden_unc, T: 6}
+datasets:
+  - name: pillars_2d
+    world: pillars
+    dimension: 2
+    train: 3
+    test: 4
+  - name: pillars_3d
+    world: pillars
+    pose_graph: {kind: dome, n: 20, radius: 4.0}
+    sensor: {kind: depth_camera, width: 80, height: 60}
+    train: 3
+    test: 3
+policies:
+  - id: random
+  - id: frontier
+  - id: rear_side_voxel
+  - id: knn_agg
+    params: {iterations: 2, rollins: 8}
+  - id: oracle_greedy
+plugins: [pillars, frontier, knn]
+report: {snapshots: []}

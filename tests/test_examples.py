@@ -1,0 +1,24 @@
+"""The plug-in examples of docs/plugins.md pass their contract checks and run together in
+examples/suite.yaml, from any folder."""
+
+import pytest
+
+from tests.conftest import ROOT, run_cli
+
+EXAMPLES = ROOT / "examples"
+
+
+@pytest.mark.parametrize("plugin, plugin_id", [("pillars", "pillars"), ("frontier", "frontier")])
+def test_examples_pass_the_check(plugin, plugin_id):
+    done = run_cli("check", plugin_id, "--plugins", plugin, cwd=EXAMPLES)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert done.stdout.strip() == f"{plugin_id}: no broken rules"
+
+
+@pytest.mark.slow
+def test_the_example_suite_runs_end_to_end(tmp_path):
+    done = run_cli("run", EXAMPLES / "suite.yaml", "--results", tmp_path, "--quiet", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    table = (tmp_path / "examples" / "table.csv").read_text()
+    for name in ("frontier", "knn_agg", "pillars_2d", "pillars_3d"):
+        assert name in table
