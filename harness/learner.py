@@ -73,5 +73,15 @@ class Learner:
         raise NotImplementedError
 
 
+def split_indices(n: int, fraction: float) -> tuple[list[int], list[int]]:
+    """(fit part, validation part) as indices into a train split of `n` worlds: the last
+    `fraction` validates (at least one world); with one world (or no validation fraction)
+    both parts are every world."""
+    if n == 1 or fraction == 0.0:
+        return list(range(n)), list(range(n))
+    n_val = min(n - 1, max(1, int(round(fraction * n))))
+    return list(range(n - n_val)), list(range(n - n_val, n))
+
+
 def is_learner(policy_cls) -> bool:
     return bool(getattr(policy_cls, "is_learner", False))

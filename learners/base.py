@@ -59,15 +59,6 @@ class LearnerParams(BaseModel):
         return value
 
 
-def split_indices(n: int, fraction: float) -> tuple[list[int], list[int]]:
-    """(fit part, validation part) as indices into the train split; with one world (or no
-    validation fraction) both parts are every world."""
-    if n == 1 or fraction == 0.0:
-        return list(range(n)), list(range(n))
-    n_val = min(n - 1, max(1, int(round(fraction * n))))
-    return list(range(n - n_val)), list(range(n - n_val, n))
-
-
 @dataclass(frozen=True)
 class Rollin:
     """One roll-in of a training iteration, drawn up front from its own seed, so the data

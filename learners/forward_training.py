@@ -8,7 +8,9 @@ import time
 
 from harness.seeding import derive_seed, generator
 
-from .base import ImitationLearner, Rollin, split_indices
+from harness.learner import split_indices
+
+from .base import ImitationLearner, Rollin
 from .policy import LearnedPolicy
 
 

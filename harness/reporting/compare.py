@@ -35,7 +35,8 @@ def paired(scores: dict, other: dict, confidence: float = 0.95, method: str = "t
     return {"n": len(worlds), "mean": float(differences.mean()), "ci_lo": lo, "ci_hi": hi, "verdict": verdict}
 
 
-def _best(scores: dict, members: list[str]):
+def best_by_mean(scores: dict, members) -> str | None:
+    """The member of `scores` ({policy: {world: final reward}}) with the best mean."""
     means = {p: np.mean(list(scores[p].values())) for p in members if scores.get(p)}
     return max(means, key=means.get) if means else None
 
@@ -52,10 +53,10 @@ def comparisons(rows, datasets: list[str], styles: dict, named=(), confidence=0.
                 scores.setdefault(r["policy"], {})[r["world_index"]] = r["final_reward"]
         of_kind = lambda kind: [p for p in styles if styles[p].kind == kind]  # noqa: E731
         pairs = []
-        learner, heuristic = _best(scores, of_kind("learner")), _best(scores, of_kind("heuristic"))
+        learner, heuristic = best_by_mean(scores, of_kind("learner")), best_by_mean(scores, of_kind("heuristic"))
         if learner and heuristic:
             pairs.append(("best learner vs best heuristic", learner, heuristic, False))
-        oracle = _best(scores, of_kind("oracle"))
+        oracle = best_by_mean(scores, of_kind("oracle"))
         if oracle and scores.get("random"):
             pairs.append(("headroom", oracle, "random", False))
         pairs += [("named", a, b, True) for a, b in named]

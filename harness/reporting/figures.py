@@ -55,12 +55,11 @@ def plot_curves(rows, dataset, policies, styles: dict, confidence=0.95, ax=None)
 def reference_policy(rows, dataset: str, policies, styles: dict) -> str | None:
     """The default reference of the difference plot: the heuristic of best mean final
     reward (else the best competing policy)."""
-    def best(kinds):
-        means = {p: np.mean(list(s.values())) for p in policies if styles[p].kind in kinds
-                 for s in [final_scores(rows, dataset, p)] if s}
-        return max(means, key=means.get) if means else None
+    from .compare import best_by_mean
 
-    return best({"heuristic"}) or best({"floor", "learner"})
+    scores = {p: final_scores(rows, dataset, p) for p in policies}
+    of_kinds = lambda kinds: [p for p in policies if styles[p].kind in kinds]  # noqa: E731
+    return best_by_mean(scores, of_kinds({"heuristic"})) or best_by_mean(scores, of_kinds({"floor", "learner"}))
 
 
 def plot_differences(rows, dataset, policies, styles: dict, reference: str, confidence=0.95, ax=None):

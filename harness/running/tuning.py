@@ -11,18 +11,10 @@ from __future__ import annotations
 import numpy as np
 
 from .. import registry
-from ..learner import Learner, TrainSplit, is_learner
+from ..learner import Learner, TrainSplit, is_learner, split_indices
 from ..seeding import derive_seed
 
 VALIDATION_FRACTION = 0.25
-
-
-def validation_part(n: int) -> list[int]:
-    """The validation worlds of a train split of `n` (as the learners' default split)."""
-    if n == 1:
-        return [0]
-    n_val = min(n - 1, max(1, int(round(VALIDATION_FRACTION * n))))
-    return list(range(n - n_val, n))
 
 
 class Tuner(Learner):
@@ -37,7 +29,7 @@ class Tuner(Learner):
         say = progress or (lambda message: None)
         cls = registry.resolve("policy", self.policy_id)
         seed = self.random_state if self.random_state is not None else 0
-        validation = validation_part(len(train))
+        _, validation = split_indices(len(train), VALIDATION_FRACTION)
         self.history_, policies = [], []
         for index, candidate in enumerate(self.candidates):
             if is_learner(cls):
