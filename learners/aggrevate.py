@@ -8,7 +8,6 @@ import time
 import numpy as np
 
 from harness.seeding import derive_seed, generator
-
 from harness.learner import split_indices
 
 from .base import ImitationLearner, Rollin

@@ -7,7 +7,6 @@ from __future__ import annotations
 import time
 
 from harness.seeding import derive_seed, generator
-
 from harness.learner import split_indices
 
 from .base import ImitationLearner, Rollin
