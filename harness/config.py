@@ -117,12 +117,25 @@ class PolicySpec(Strict):
     id: str
     name: str | None = Field(None, pattern=NAME_PATTERN, max_length=64)
     params: dict[str, Any] = Field(default_factory=dict)
+    datasets: list[str] | None = Field(None, min_length=1, max_length=1000,
+                                       description="run only on these datasets (names); default: all")
 
     _name = field_validator("name")(_not_reserved)
+
+    @model_serializer(mode="wrap")
+    def _all_datasets_unsaid(self, handler):
+        """Running everywhere (the default) leaves no trace in dumps and model hashes."""
+        data = handler(self)
+        if isinstance(data, dict) and data.get("datasets") is None:
+            data.pop("datasets", None)
+        return data
 
     @property
     def label(self) -> str:
         return self.name or self.id
+
+    def runs_on(self, dataset: str) -> bool:
+        return self.datasets is None or dataset in self.datasets
 
 
 class ExecutorSpec(Strict):

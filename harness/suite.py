@@ -136,14 +136,17 @@ def resolve_suite(suite: Suite, plugin_dirs=()) -> ResolvedSuite:
         if same in specs:
             raise ConfigError(f"{where}", f"same id and parameters as policies[{specs[same]}] under another name "
                                           "(the two columns would be one run)", spec.label)
+        for j, name in enumerate(spec.datasets or []):
+            if name not in names:
+                raise UnknownId("dataset", name, names, f"{where}.datasets[{j}]")
         if is_learner(policy_cls) or grid is not None:
             for d_index, dataset in enumerate(datasets):
-                if dataset.train < 1:
+                if dataset.train < 1 and spec.runs_on(dataset.name):
                     raise ConfigError(f"datasets[{d_index}].train", f"{spec.label!r} is trained or tuned: it needs "
                                                                      "at least one train world", dataset.train)
         labels.append(spec.label)
         specs[same] = i
-        policies.append(PolicySpec(id=spec.id, name=spec.name, params=params))
+        policies.append(PolicySpec(id=spec.id, name=spec.name, params=params, datasets=spec.datasets))
     for i, pair in enumerate(suite.report.compare):
         for name in pair:
             if name not in labels:

@@ -65,7 +65,8 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, units
     reference = {p for p in policies if not styles[p].competes}
     ordered = [p for p in policies if p not in reference] + [p for p in policies if p in reference]
     compared = comparisons(rows, datasets, styles, [tuple(pair) for pair in spec.compare], spec.confidence, spec.ci,
-                           resolved.suite.seed)
+                           resolved.suite.seed, absent={d: {p.label for p in resolved.policies if not p.runs_on(d)}
+                                                        for d in datasets})
     room = headroom(compared) if reference and "random" in policies else None
     atomic_write(out_dir / "table.csv", table_csv(records))
     atomic_write(out_dir / "table.md", table_md(records, datasets, ordered, spec.confidence, reference, room))

@@ -79,6 +79,8 @@ def trainings(resolved: ResolvedSuite) -> dict[tuple[int, int], Training]:
         if not (is_learner(registry.resolve("policy", policy.id)) or is_tuned(policy)):
             continue
         for d_index, dataset in enumerate(resolved.datasets):
+            if not policy.runs_on(dataset.name):
+                continue
             mine = tuple(w for w in train_worlds if w.dataset_index == d_index)
             seed = derive_seed(resolved.suite.seed, "learner", dataset.name, policy.label)
             key = model_key(dataset, [w.key for w in mine], policy, resolved.suite.belief, seed)
@@ -94,6 +96,8 @@ def plan(resolved: ResolvedSuite) -> list[Unit]:
     for world in worlds(resolved, "test"):
         dataset = resolved.datasets[world.dataset_index]
         for p_index, policy in enumerate(resolved.policies):
+            if not policy.runs_on(world.dataset):
+                continue
             policy_hash = stable_hash({"id": policy.id, "params": policy.params})
             episode_seed = derive_seed(root, "episode", world.dataset, world.split, world.index, policy_hash)
             training = models.get((world.dataset_index, p_index))

@@ -29,6 +29,8 @@ BAD = {
                          "policies[0].params.lambda"),
     "unknown_policy_param": (TINY_SUITE.replace("  - id: random\n", "  - id: rear_side_voxel\n    params: {lamda: 1}\n"),
                              "policies[0].params.lamda: unknown key"),
+    "policy_unknown_dataset": (TINY_SUITE.replace("  - id: random\n", "  - id: random\n    datasets: [lines, dsk]\n"),
+                               "policies[0].datasets[1]: unknown dataset id 'dsk'; did you mean 'desk'"),
     "bad_belief": (TINY_SUITE + "belief: {p_hit: 0.3}\n", "belief.p_hit"),
     "empty": ("", "empty"),
     "not_yaml": ("name: [unclosed\n", "not valid YAML"),
@@ -109,3 +111,20 @@ def test_cli_unknown_preview_world(tmp_path):
     assert done.returncode == 2
     assert "did you mean 'forest'" in done.stderr
     assert not (tmp_path / "x.png").exists()
+
+
+def test_policy_restricted_to_datasets_plans_only_there(write_suite):
+    from harness.running.planning import plan, trainings
+
+    text = TINY_SUITE.replace("  - id: random\n", "  - id: random\n    datasets: [desk]\n") + \
+        "  - id: reward_agg\n    datasets: [lines]\n    params: {iterations: 1, rollins: 2}\n"
+    resolved = load_suite(write_suite(text))
+    units = plan(resolved)
+    by_policy = {}
+    for u in units:
+        by_policy.setdefault(u.policy, set()).add(u.dataset)
+    assert by_policy == {"random": {"desk"}, "oracle_greedy": {"lines", "desk"}, "reward_agg": {"lines"}}
+    assert [resolved.datasets[d].name for d, _ in trainings(resolved)] == ["lines"]
+    # a policy on every dataset keeps the unit ids it had before the field existed
+    plain = {u.unit_id for u in plan(load_suite(write_suite(TINY_SUITE)))}
+    assert {u.unit_id for u in units if u.policy == "oracle_greedy"} <= plain
