@@ -1,4 +1,4 @@
-# The example plug-ins (pillars world, frontier policy, k-NN learner) in one small suite;
+# The example plug-ins (pillars world, frontier policy, k-NN learner, a gym agent) in one suite;
 # the plug-in modules sit next to this file, which is where `plugins:` are looked for
 # first. Run: .venv/bin/python -m harness run examples/suite.yaml
 # Settings are the examples' defaults; nothing was chosen from test results.
@@ -21,8 +21,12 @@ policies:
   - id: random
   - id: frontier
   - id: rear_side_voxel
+  - id: unobserved_voxel
+  - id: gym_policy            # an agent of the Gymnasium environment (examples/gym_agents.py)
+    name: gym_most_unobserved
+    params: {agent: "gym_agents:most_unobserved"}
   - id: knn_agg
     params: {iterations: 2, rollins: 8}
   - id: oracle_greedy
-plugins: [pillars, frontier, knn]
+plugins: [pillars, frontier, knn, gym_agents]
 report: {snapshots: []}

@@ -117,6 +117,15 @@ class Episode:
             self._integrate(self.measurements[-1])
         return gain / self.norm
 
+    def skip(self) -> float:
+        """A step that does not move: nothing is measured, the reward is 0 and the step
+        counts toward the horizon (the Gymnasium environment's answer to an infeasible
+        action; the harness's own policies never take one)."""
+        self.state.t += 1
+        self.rewards.append(0.0)
+        self.cumulative.append(self.cumulative[-1])
+        return 0.0
+
     policy_name = "?"
 
     def act(self, policy: Policy) -> int:

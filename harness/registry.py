@@ -125,6 +125,7 @@ _BUILTINS = [
     ("policy", "qval_ft", "learners.forward_training:QvalFT", "learned: ForwardTraining on GCB reward-to-go"),
     ("policy", "reward_agg", "learners.aggrevate:RewardAgg", "learned: DAgger on clairvoyant one-step reward"),
     ("policy", "qval_agg", "learners.aggrevate:QvalAgg", "learned: AggreVaTe on GCB reward-to-go"),
+    ("policy", "gym_policy", "learners.gym_policy:GymPolicy", "an agent obs -> action from the Gymnasium environment"),
     ("policy", "lawnmower", "heuristics.lawnmower:Lawnmower", "non-adaptive boustrophedon sweep over the pose graph"),
     ("policy", "average_entropy", "heuristics.information_gain:AverageEntropy", "IG: mean entropy along the rays"),
     ("policy", "occlusion_aware", "heuristics.information_gain:OcclusionAware", "IG: visibility-weighted entropy"),

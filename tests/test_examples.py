@@ -20,5 +20,13 @@ def test_the_example_suite_runs_end_to_end(tmp_path):
     done = run_cli("run", EXAMPLES / "suite.yaml", "--results", tmp_path, "--quiet", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     table = (tmp_path / "examples" / "table.csv").read_text()
-    for name in ("frontier", "knn_agg", "pillars_2d", "pillars_3d"):
+    for name in ("frontier", "knn_agg", "gym_most_unobserved", "pillars_2d", "pillars_3d"):
         assert name in table
+    # the gym agent picks what the unobserved_voxel heuristic picks (no motion penalty)
+    from harness.running.store import Store
+
+    rows = Store(tmp_path / "examples", "examples", create=False).rows()
+    final = {(r["dataset"], r["world_index"], r["policy"]): r["final_reward"] for r in rows}
+    agent = {k[:2]: v for k, v in final.items() if k[2] == "gym_most_unobserved"}
+    heuristic = {k[:2]: v for k, v in final.items() if k[2] == "unobserved_voxel"}
+    assert agent and agent == heuristic

@@ -54,3 +54,23 @@ def feature_matrix(obs: Observation, candidates: np.ndarray | None = None, relat
         scale = ig.max(axis=0) if np.array_equal(feasible, candidates) else ig_features(obs, feasible).max(axis=0)
         columns.append(np.divide(ig, scale, out=np.zeros_like(ig), where=scale > 0))
     return candidates, np.hstack(columns)
+
+
+def feature_names(relative: bool = False) -> tuple[str, ...]:
+    """The columns of `feature_matrix`, in order."""
+    return FEATURES + (RELATIVE if relative else ())
+
+
+def gym_observation(obs: Observation, belief_grid: bool = False, relative: bool = False) -> dict:
+    """The observation of the Gymnasium environment (and of `gym_policy` agents), from what
+    a non-clairvoyant policy sees: `features` (|A|, F) float32, row i the features of node i
+    (`feature_names`; zeros where node i is not feasible), `action_mask` (|A|,) int8 of the
+    feasible nodes, and with `belief_grid` the occupancy probabilities as the grid's shape."""
+    n = len(obs.feasible)
+    candidates, values = feature_matrix(obs, relative=relative)
+    features = np.zeros((n, len(feature_names(relative))), np.float32)
+    features[candidates] = values
+    out = {"features": features, "action_mask": obs.feasible.astype(np.int8)}
+    if belief_grid:
+        out["belief"] = obs.belief.prob.reshape(tuple(obs.belief.grid.shape)).astype(np.float32)
+    return out

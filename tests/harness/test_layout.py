@@ -15,7 +15,7 @@ MAX_LINES = 300
 
 CORE = {"errors", "seeding", "registry", "config", "suite", "files", "params", "candidates", "scene", "world", "policy",
         "problem", "learner"}
-ENTRY = {"pipeline", "cli", "__main__", "checks"}
+ENTRY = {"pipeline", "cli", "__main__", "checks", "gym"}
 # which stages a stage may import (besides itself); the order of the pipeline
 ALLOWED = {
     "core": {"core"},

@@ -1,0 +1,43 @@
+# The paper's 3D office desk (section "Experimental Results") at the paper's setting:
+# Hidden-Con, T = 10, travel budget B = 12 m, a dome of |A| = 50 camera poses of radius
+# 1.3 m, 100 train / 50 test worlds; qval_agg against the motion-penalised heuristics,
+# the random floor and the clairvoyant GCB oracle. (The recorded TUM desk of the paper
+# needs the real-data loader, not built yet: this suite is the synthetic half.)
+# How the settings were chosen, on the train split only (the Tuner: every candidate is
+# trained or run on the train worlds and scored on their last quarter, the validation
+# worlds; the best is the one evaluated on the test worlds):
+#   - each heuristic's motion penalty lambda from {0.25, 0.5, 1.0};
+#   - qval_agg's roll-ins per iteration m from {20, 60} (the paper gives no m).
+# Nothing else was changed after looking at any result.
+name: paper_desk_3d
+seed: 2017
+problem: {kind: hidden_con, T: 10, budget: 12.0}
+datasets:
+  - name: office_desk
+    world: office_desk
+    params: {min_objects: 3, max_objects: 10}
+    pose_graph: {kind: dome, n: 50, radius: 1.3, elevation: [15, 70]}
+    train: 100
+    test: 50
+policies:
+  - id: random
+  - id: average_entropy
+    params: {lambda: [0.25, 0.5, 1.0]}
+  - id: occlusion_aware
+    params: {lambda: [0.25, 0.5, 1.0]}
+  - id: unobserved_voxel
+    params: {lambda: [0.25, 0.5, 1.0]}
+  - id: unobserved_entropy
+    params: {lambda: [0.25, 0.5, 1.0]}
+  - id: rear_side_voxel
+    params: {lambda: [0.25, 0.5, 1.0]}
+  - id: rear_side_entropy
+    params: {lambda: [0.25, 0.5, 1.0]}
+  - id: qval_agg
+    params: {rollins: [20, 60]}
+  - id: oracle_gcb
+report:
+  compare:
+    - [qval_agg, occlusion_aware]
+    - [qval_agg, rear_side_entropy]
+    - [qval_agg, random]
