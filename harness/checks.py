@@ -69,11 +69,20 @@ def check_world(world_id: str, seed: int = 0, dimension: int = 3, other_seed: in
     return figures
 
 
+def _tiny_dataset():
+    """16 uniform nodes on a 2D parallel-lines world: fast enough to run a contract on."""
+    from .config import PoseGraphSpec
+
+    return resolve_dataset(DatasetSpec(name="check", world="parallel_lines", dimension=2, test=1,
+                                       pose_graph=PoseGraphSpec(kind="uniform", n=16, look="random",
+                                                                lo=(-4.0, -4.0, 0.5), hi=(4.0, 4.0, 0.5))), None)
+
+
 def policy_problems(policy_id: str, params: dict | None = None, seed: int = 0) -> list[str]:
     """Every broken rule of the policy contract: a Policy (or Learner) class with a strict
     Params; run on tiny 2D worlds (unconstrained and budgeted) it returns feasible integer
     nodes without being handed the world (unless clairvoyant), the same ones for the same
-    episode seed. Learners are checked for their declaration only (training needs a suite)."""
+    episode seed. A learner is checked by `learner_problems`."""
     from .config import PoseGraphSpec, ProblemSpec
     from .episode import run_episode
     from .learner import Learner, is_learner
@@ -91,15 +100,10 @@ def policy_problems(policy_id: str, params: dict | None = None, seed: int = 0) -
     if model is not None and model.model_config.get("extra") != "forbid":
         problems.append("Params does not refuse unknown keys (a typo would be ignored): subclass harness.params.Params")
     if is_learner(cls):
-        if not callable(getattr(cls, "fit", None)):
-            problems.append("a learner needs fit(train, problem, oracle=None, belief_spec=None, progress=None)")
-        return problems
+        return problems + learner_problems(policy_id, params, seed)
     from .belief import belief_factory
 
-    dataset = resolve_dataset(DatasetSpec(name="check", world="parallel_lines", dimension=2, test=1,
-                                          pose_graph=PoseGraphSpec(kind="uniform", n=16, look="random",
-                                                                   lo=(-4.0, -4.0, 0.5), hi=(4.0, 4.0, 0.5))), None)
-    instance = build_instance(dataset, seed)
+    instance = build_instance(_tiny_dataset(), seed)
     for spec in (ProblemSpec(kind="hidden_unc", T=4), ProblemSpec(kind="hidden_con", T=4, budget=8.0)):
         try:
             runs = []
@@ -122,3 +126,111 @@ def check_policy(policy_id: str, params: dict | None = None, seed: int = 0) -> N
     problems = policy_problems(policy_id, params, seed)
     if problems:
         raise ContractError(f"policy {policy_id!r}", problems)
+
+
+QUICK = {"iterations": 2, "rollins": 4}  # learner parameters the check shrinks, when the learner has them
+
+
+def learner_problems(policy_id: str, params: dict | None = None, seed: int = 0, train_worlds: int = 3) -> list[str]:
+    """Every broken rule of the learner contract (`harness.learner`): `__init__` takes the
+    parameters and `random_state` and fits nothing; `fit(train, problem, oracle=None,
+    belief_spec=None, progress=None)` on a small 2D train split returns `self` with a
+    non-clairvoyant `policy_` that pickles (the harness stores it), a JSON-serialisable
+    `history_` of dicts with a `validation` score (per iteration, or at the end) and a
+    `best_iteration_` that is None or points into it; the same
+    `random_state` gives the same history and the same choices on a world it never saw;
+    `TrainSplit` refuses it a test world. `iterations` and `rollins`, when the learner
+    has them, are shrunk (`QUICK`) unless given."""
+    import inspect
+    import json
+    import pickle
+
+    from .config import ProblemSpec
+    from .episode import run_episode
+    from .errors import FairnessError
+    from .learner import TrainSplit, is_learner
+    from .policy import Policy
+    from .problem import Problem
+
+    try:
+        cls = registry.resolve("policy", policy_id)
+    except HarnessError as exc:
+        return [str(exc)]
+    if not (isinstance(cls, type) and is_learner(cls)):
+        return [f"{policy_id!r} is not a learner class (is_learner = True, a harness.learner.Learner)"]
+    problems = []
+    fit = getattr(cls, "fit", None)
+    names = list(inspect.signature(fit).parameters) if callable(fit) else []
+    if names[1:3] != ["train", "problem"] or not {"oracle", "belief_spec", "progress"} <= set(names):
+        return problems + [f"fit must be fit(self, train, problem, oracle=None, belief_spec=None, progress=None) "
+                           f"(got {names})"]
+    fields = getattr(getattr(cls, "Params", None), "model_fields", {})
+    given = {**{k: v for k, v in QUICK.items() if k in fields}, **(params or {})}
+    dataset = _tiny_dataset()
+    instances = [build_instance(dataset, seed + 10 + i) for i in range(train_worlds)]
+    unseen = build_instance(dataset, seed)
+    spec = ProblemSpec(kind="hidden_unc", T=4)
+    try:
+        TrainSplit((instances[0], unseen), frozenset({unseen.key}))
+        problems.append("TrainSplit accepted a test world (the harness's own guard is broken)")
+    except FairnessError:
+        pass
+
+    def fitted():
+        learner = cls(**given, random_state=seed)
+        if any(k.endswith("_") and not k.startswith("_") for k in vars(learner)):
+            problems.append("__init__ sets fitted attributes (names ending in '_'): fit does the work")
+        out = learner.fit(TrainSplit(tuple(instances), frozenset({unseen.key})), spec, progress=lambda m: None)
+        if out is not learner:
+            problems.append("fit does not return self")
+        return learner
+
+    try:
+        first, second = fitted(), fitted()
+    except Exception as exc:
+        return problems + [f"fit fails: {type(exc).__name__}: {str(exc)[:200]}"]
+    policy = getattr(first, "policy_", None)
+    history = getattr(first, "history_", None)
+    if not isinstance(policy, Policy):
+        return problems + [f"policy_ is {type(policy).__name__}, not a harness.policy.Policy"]
+    if policy.clairvoyant:
+        problems.append("policy_ is clairvoyant: a learned policy must act on the observation alone")
+    if not (isinstance(history, list) and all(isinstance(h, dict) for h in history)
+            and any("validation" in h for h in history)):
+        problems.append("history_ must be a list of dicts, with a 'validation' score in at least one")
+    else:
+        try:
+            json.dumps(history, default=float)
+        except (TypeError, ValueError) as exc:
+            problems.append(f"history_ is not JSON-serialisable: {exc}")
+        best = getattr(first, "best_iteration_", "missing")
+        if best == "missing" or not (best is None or (isinstance(best, int) and 1 <= best <= len(history))):
+            problems.append(f"best_iteration_ must be None or 1..{len(history)} (got {best!r})")
+        if [h.get("validation") for h in history] != [h.get("validation") for h in (second.history_ or [])]:
+            problems.append("the same random_state gave different validation scores")
+    try:
+        pickle.dumps(policy)
+    except Exception as exc:
+        problems.append(f"policy_ does not pickle (the harness stores it): {type(exc).__name__}: {exc}")
+    try:
+        runs = [run_episode(learner.policy_, unseen, Problem(spec, unseen.distances), seed,
+                            _belief(learner.policy_)).nodes for learner in (first, second)]
+        if runs[0] != runs[1]:
+            problems.append(f"the same random_state gave different choices {runs[0]} and {runs[1]}")
+    except Exception as exc:
+        problems.append(f"policy_ fails on an unseen world: {type(exc).__name__}: {str(exc)[:200]}")
+    return problems
+
+
+def _belief(policy):
+    from .belief import belief_factory
+
+    return belief_factory(None) if policy.needs_belief else None
+
+
+def check_learner(policy_id: str, params: dict | None = None, seed: int = 0) -> None:
+    """Check the learner contract (see `learner_problems`); raises `ContractError` listing
+    every broken rule."""
+    problems = learner_problems(policy_id, params, seed)
+    if problems:
+        raise ContractError(f"learner {policy_id!r}", problems)
