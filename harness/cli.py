@@ -209,7 +209,7 @@ def cmd_report(args) -> int:
     from .running.planning import plan
     from .running.store import STORE_NAME, Store
 
-    folder = Path(args.folder)
+    folder = Path(args.folder).absolute()
     if not (folder / STORE_NAME).exists():
         raise StoreError(f"{folder}: no results store ({STORE_NAME}) here")
     store = Store(folder, None, create=False)
@@ -222,6 +222,7 @@ def cmd_report(args) -> int:
         except ValueError as exc:  # pydantic's ValidationError included: another version wrote it
             raise StoreError(f"{folder}: the stored suite configuration is not readable by this version "
                              f"({type(exc).__name__}); run the suite again to re-create the report") from None
+        registry.add_plugin_dirs(json.loads(store.get_meta("plugin_dirs") or "[]"))  # where the suite found them
         registry.import_plugins(resolved.suite.plugins)
         if args.ci is not None:
             suite = resolved.suite.model_copy(update={"report": resolved.suite.report.model_copy(update={"ci": args.ci})})

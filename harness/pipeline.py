@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from . import registry
 from .config import ResolvedSuite
 from .reporting.report import write_report
 from .running.executors import make_executor
@@ -20,18 +21,21 @@ def default_cache(results_root: Path) -> Path:
 
 
 def report(resolved: ResolvedSuite, units: list, store: Store, out_dir: Path, cache_dir: Path,
-           force: bool = True) -> list[dict]:
+           force: bool = True, strict: bool = True) -> list[dict]:
     """Write the report of the planned `units` from the store (with `force` off, only if
-    what it is made from changed); returns the summary records."""
-    return write_report(out_dir, store.rows({u.unit_id for u in units}), resolved, units, cache_dir, force)
+    what it is made from changed); returns the summary records. With `strict` off, a named
+    comparison whose policies did not run on the same worlds is marked incomplete instead
+    of refused (a run whose units failed still reports, then lists the failures)."""
+    return write_report(out_dir, store.rows({u.unit_id for u in units}), resolved, units, cache_dir, force, strict)
 
 
 def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = None, workers: int | None = None,
         console=None) -> RunOutcome:
     """Plan, skip what is stored, render / train / execute the rest, report."""
-    results_root = Path(results_root)
+    # absolute: isolated policies run in another working directory and load models by path
+    results_root = Path(results_root).absolute()
     out_dir = results_root / resolved.suite.name
-    cache_dir = Path(cache_dir) if cache_dir else default_cache(results_root)
+    cache_dir = Path(cache_dir).absolute() if cache_dir else default_cache(results_root)
     check_writable(results_root)
     check_writable(cache_dir)
     # the executor first: an unreachable cluster is refused before anything is written
@@ -45,7 +49,9 @@ def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = No
                 run_units(todo, resolved, executor, store, out_dir, cache_dir, outcome, console)
             # `harness report` re-renders from the store alone: it keeps the configuration
             store.set_meta("resolved_suite", json.dumps(resolved.to_json(), sort_keys=True))
-            outcome.records = report(resolved, units, store, out_dir, cache_dir, force=False)
+            store.set_meta("plugin_dirs", json.dumps(registry.plugin_dirs()))  # the suite's folder, for `report`
+            outcome.records = report(resolved, units, store, out_dir, cache_dir, force=False,
+                                     strict=not outcome.failures)
         finally:
             store.close()
     return outcome

@@ -1,5 +1,5 @@
-"""String ids mapped to lazy ``"module:attr"`` entry points, for worlds, policies and
-sensors. Built-ins are declared here as strings; nothing in `harness` imports the
+"""String ids mapped to lazy ``"module:attr"`` entry points, for worlds, policies,
+sensors and information-gain metrics (a metric is also a heuristic policy id). Built-ins are declared here as strings; nothing in `harness` imports the
 plug-in packages except through `resolve`."""
 
 from __future__ import annotations
@@ -11,7 +11,8 @@ from dataclasses import dataclass
 
 from .errors import PluginError, UnknownId
 
-KINDS = ("world", "policy", "sensor")
+KINDS = ("world", "policy", "sensor", "metric")
+METRIC_HEURISTICS = "heuristics.information_gain"  # builds the heuristic of a registered metric
 
 
 @dataclass(frozen=True)
@@ -32,6 +33,8 @@ def register(kind: str, id: str, entry_point: str, description: str = "") -> Non
     if ":" not in entry_point:
         raise ValueError(f"entry point must be 'module:attr', got {entry_point!r}")
     _REGISTRY[kind][id] = Entry(kind, id, entry_point, description)
+    if kind == "metric" and id not in _REGISTRY["policy"]:
+        register("policy", id, f"{METRIC_HEURISTICS}:{id}", f"IG: {description}" if description else "IG heuristic")
 
 
 def entries(kind: str) -> list[Entry]:
@@ -89,6 +92,11 @@ def add_plugin_dirs(folders) -> None:
     _use_plugin_dirs()
 
 
+def plugin_dirs() -> list[str]:
+    """The folders searched first for plug-in modules (see `add_plugin_dirs`)."""
+    return [f for f in os.environ.get(PLUGIN_PATH_VAR, "").split(os.pathsep) if f]
+
+
 def _use_plugin_dirs() -> None:
     for folder in reversed([f for f in os.environ.get(PLUGIN_PATH_VAR, "").split(os.pathsep) if f]):
         if folder not in sys.path:
@@ -137,5 +145,11 @@ _BUILTINS = [
     ("policy", "rear_side_entropy", "heuristics.information_gain:RearSideEntropy",
      "IG: entropy of unknown runs that end at an occupied voxel"),
 ]
+_BUILTINS += [("metric", name, f"harness.belief.metrics:{name.upper()}", description) for name, description in [
+    ("average_entropy", "mean entropy along the rays"), ("occlusion_aware", "visibility-weighted entropy"),
+    ("unobserved_voxel", "count of unknown voxels"),
+    ("unobserved_entropy", "visibility-weighted entropy of unknown voxels"),
+    ("rear_side_voxel", "unknown voxels just in front of occupied ones"),
+    ("rear_side_entropy", "entropy of unknown runs that end at an occupied voxel")]]
 for _kind, _id, _ep, _desc in _BUILTINS:
     register(_kind, _id, _ep, _desc)

@@ -1,7 +1,9 @@
 """The information-gain heuristics (Isler et al., ICRA 2016, as the paper's baselines):
 `argmax_v m(v)/sum_u m(u) - lambda * d(prev, v)/sum_u d(prev, u)` over the feasible
 nodes, for one metric `m` on the current belief. `lambda` defaults to 0 for unconstrained
-problems and to `DEFAULT_CONSTRAINED_LAMBDA` when there is a travel budget."""
+problems and to `DEFAULT_CONSTRAINED_LAMBDA` when there is a travel budget. Every metric
+registered as a plug-in (`harness.metric`) is a heuristic of the same id: its class is made
+here on first use (`module.__getattr__`), so it pickles by name like the built-ins."""
 
 from __future__ import annotations
 
@@ -30,10 +32,13 @@ class InformationGainPolicy(Policy):
         penalty = self.params.motion_penalty
         self.penalty_ = penalty if penalty is not None else (
             DEFAULT_CONSTRAINED_LAMBDA if problem.budget is not None else 0.0)
-        self.column_ = METRICS.index(self.metric)
+        self.column_ = METRICS.index(self.metric) if self.metric in METRICS else None
 
     def scores(self, obs: Observation, candidates: np.ndarray) -> np.ndarray:
-        values = obs.belief.ig_nodes(candidates)[:, self.column_]
+        if self.column_ is not None:
+            values = obs.belief.ig_nodes(candidates)[:, self.column_]
+        else:
+            values = obs.belief.metric_values(candidates, (self.metric,))[:, 0]
         total = values.sum()
         score = values / total if total > 0 else np.zeros_like(values)
         if self.penalty_:
@@ -59,3 +64,15 @@ UnobservedVoxel = _metric_policy("unobserved_voxel")
 UnobservedEntropy = _metric_policy("unobserved_entropy")
 RearSideVoxel = _metric_policy("rear_side_voxel")
 RearSideEntropy = _metric_policy("rear_side_entropy")
+
+
+def __getattr__(name: str):
+    """The heuristic class of a plug-in metric `name` (registered under `harness.metric`)."""
+    from harness import registry
+
+    if name.startswith("_") or name not in registry.ids("metric"):
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    cls = type(name, (InformationGainPolicy,), {"metric": name, "__module__": __name__, "__qualname__": name,
+                                                 "__doc__": f"Information-gain heuristic on the plug-in `{name}`."})
+    globals()[name] = cls
+    return cls

@@ -50,7 +50,7 @@ class AggLearner(ImitationLearner):
             started = time.perf_counter()
             regressor = self._fit_regressor(features, labels, derive_seed(self._seed, "regressor", iteration))
             fit_seconds = time.perf_counter() - started
-            learned = LearnedPolicy([regressor], True, self.params.relative_features)
+            learned = LearnedPolicy([regressor], True, self.params.relative_features, self.params.metrics)
             score = self.validate(learned, [train[i] for i in val_worlds], problem_spec)
             rows = int(sum(len(v) for v in labels))
             beta = self.beta(iteration)

@@ -7,7 +7,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_serializer
 
 from harness.belief import belief_factory
 from harness.belief.features import feature_matrix
@@ -30,9 +30,32 @@ class LearnerParams(BaseModel):
     q_actions: int = Field(8, ge=1, le=100_000, description="k: actions labelled per state by reward-to-go")
     validation_fraction: float = Field(0.25, ge=0.0, lt=1.0)
     relative_features: bool = Field(False, description="also each metric relative to the state's best candidate")
+    metrics: tuple[str, ...] = Field((), max_length=32, description="plug-in metric ids added as feature columns")
     regressor: str = Field(DEFAULT_REGRESSOR, description="'module:Class' of a scikit-learn regressor")
     regressor_params: dict = Field(default_factory=lambda: dict(DEFAULT_REGRESSOR_PARAMS))
     random_state: int | None = Field(None, ge=0)
+
+    @field_validator("metrics")
+    @classmethod
+    def _known_metrics(cls, value: tuple) -> tuple:
+        from harness.belief.metrics import metric
+
+        for name in value:
+            try:
+                metric(name)
+            except Exception as exc:  # UnknownId / PluginError: one line
+                raise ValueError(str(exc)) from None
+        if len(set(value)) != len(value):
+            raise ValueError(f"a metric is listed twice: {list(value)}")
+        return tuple(value)
+
+    @model_serializer(mode="wrap")
+    def _no_metrics_unsaid(self, handler):
+        """No plug-in metric (the default) leaves no trace in dumps, so model hashes stay."""
+        data = handler(self)
+        if isinstance(data, dict) and not data.get("metrics"):
+            data.pop("metrics", None)
+        return data
 
     @field_validator("regressor")
     @classmethod
@@ -72,7 +95,7 @@ class Rollin:
 
 
 def rollin_task(world, problem_spec, rollin: Rollin, policy, oracle, target: str, q_actions: int,
-                belief_spec, relative_features: bool = False):
+                belief_spec, relative_features: bool = False, metrics: tuple[str, ...] = ()):
     """Roll in and label one state (a distributable unit): (index, features, labels), or
     (index, None, None) when the episode ended before the step."""
     instance = world.load() if hasattr(world, "load") else world
@@ -91,7 +114,7 @@ def rollin_task(world, problem_spec, rollin: Rollin, policy, oracle, target: str
     candidates = np.flatnonzero(observation.feasible)
     if target == "qval" and len(candidates) > q_actions:
         candidates = candidates[np.sort(rng.choice(len(candidates), q_actions, replace=False))]
-    candidates, features = feature_matrix(observation, candidates, relative_features)
+    candidates, features = feature_matrix(observation, candidates, relative_features, metrics)
     return rollin.index, features, oracle.q_values(episode.ground_truth(), candidates)
 
 
@@ -126,7 +149,8 @@ class ImitationLearner(Learner):
         features and labels of those that reached their step, in roll-in order.
         `policies[i]` is roll-in i's policy (ignored where it uses the oracle)."""
         args = [(train.handle(r.world), problem_spec, r, oracle if r.use_oracle else policies[i], oracle,
-                 self.target, self.params.q_actions, self._belief_spec, self.params.relative_features)
+                 self.target, self.params.q_actions, self._belief_spec, self.params.relative_features,
+                 self.params.metrics)
                 for i, r in enumerate(rollins)]
         results = sorted(train.run(rollin_task, args), key=lambda item: item[0])
         features = [x for _, x, _ in results if x is not None]

@@ -20,7 +20,8 @@ class ForwardTraining(ImitationLearner):
         fit_worlds, val_worlds = split_indices(len(train), self.params.validation_fraction)
         self.regressors_, self.history_ = [], []
         for t in range(problem_spec.T):
-            rollin_policy = LearnedPolicy(self.regressors_, False, self.params.relative_features) if t else None
+            rollin_policy = LearnedPolicy(self.regressors_, False, self.params.relative_features,
+                                          self.params.metrics) if t else None
             rollins = []
             for j in range(self.params.rollins):
                 seed = derive_seed(self._seed, "rollin", t, j)
@@ -38,7 +39,7 @@ class ForwardTraining(ImitationLearner):
             self.regressors_.append(regressor)
             self.history_.append({"step": t + 1, "rows": rows, "fit_seconds": time.perf_counter() - started})
             self._progress(f"step {t + 1}/{problem_spec.T}: {rows} rows")
-        self.policy_ = LearnedPolicy(self.regressors_, False, self.params.relative_features)
+        self.policy_ = LearnedPolicy(self.regressors_, False, self.params.relative_features, self.params.metrics)
         score = self.validate(self.policy_, [train[i] for i in val_worlds], problem_spec)
         self.history_.append({"validation": score})
         self.best_iteration_ = problem_spec.T

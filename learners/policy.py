@@ -33,16 +33,20 @@ def predict(regressor, features: np.ndarray) -> np.ndarray:
 class LearnedPolicy(Policy):
     needs_belief = True
 
-    def __init__(self, regressors: list, stationary: bool = True, relative_features: bool = False):
+    metrics: tuple[str, ...] = ()  # plug-in metric feature columns (models stored before them have none)
+
+    def __init__(self, regressors: list, stationary: bool = True, relative_features: bool = False,
+                 metrics: tuple[str, ...] = ()):
         self.params = None
         self.regressors = list(regressors)
         self.stationary = stationary
         self.relative_features = relative_features
+        self.metrics = tuple(metrics)
 
     def regressor_for(self, t: int):
         return self.regressors[0] if self.stationary else self.regressors[min(t, len(self.regressors) - 1)]
 
     def act(self, obs: Observation, world=None) -> int:
-        candidates, features = feature_matrix(obs, relative=self.relative_features)
+        candidates, features = feature_matrix(obs, relative=self.relative_features, metrics=self.metrics)
         predicted = predict(self.regressor_for(obs.t), features)
         return int(candidates[int(np.argmax(predicted))])

@@ -37,14 +37,16 @@ def ig_features(obs: Observation, candidates: np.ndarray) -> np.ndarray:
     return obs.belief.ig_nodes(candidates)
 
 
-def feature_matrix(obs: Observation, candidates: np.ndarray | None = None, relative: bool = False):
+def feature_matrix(obs: Observation, candidates: np.ndarray | None = None, relative: bool = False,
+                   metrics: tuple[str, ...] = ()):
     """(candidates (k,), features (k, 15)) for the feasible candidates (or those given).
     With `relative`, six more columns: each metric divided by its largest value over all
-    feasible candidates of the state (what the heuristics compare), so 21 in all."""
+    feasible candidates of the state (what the heuristics compare), so 21 in all. Then one
+    column per plug-in metric id in `metrics` (`feature_names` gives the order)."""
     if candidates is None:
         candidates = np.flatnonzero(obs.feasible)
     candidates = np.asarray(candidates, dtype=np.int64)
-    width = len(FEATURES) + (len(RELATIVE) if relative else 0)
+    width = len(feature_names(relative, metrics))
     if len(candidates) == 0:
         return candidates, np.zeros((0, width))
     ig = ig_features(obs, candidates)
@@ -53,12 +55,14 @@ def feature_matrix(obs: Observation, candidates: np.ndarray | None = None, relat
         feasible = np.flatnonzero(obs.feasible)
         scale = ig.max(axis=0) if np.array_equal(feasible, candidates) else ig_features(obs, feasible).max(axis=0)
         columns.append(np.divide(ig, scale, out=np.zeros_like(ig), where=scale > 0))
+    if metrics:
+        columns.append(obs.belief.metric_values(candidates, metrics))
     return candidates, np.hstack(columns)
 
 
-def feature_names(relative: bool = False) -> tuple[str, ...]:
+def feature_names(relative: bool = False, metrics: tuple[str, ...] = ()) -> tuple[str, ...]:
     """The columns of `feature_matrix`, in order."""
-    return FEATURES + (RELATIVE if relative else ())
+    return FEATURES + (RELATIVE if relative else ()) + tuple(metrics)
 
 
 def gym_observation(obs: Observation, belief_grid: bool = False, relative: bool = False) -> dict:

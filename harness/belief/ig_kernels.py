@@ -9,7 +9,9 @@ poses (a pose graph's nodes), the inverted index voxel -> rays crossing it, and
 ray not flagged keeps sums identical to a fresh evaluation.
 
 Ray r = v * R + k is direction k of view v. Columns of a ray's sums: the six `METRICS`,
-then the number of voxels read."""
+then the number of voxels read, then any plug-in metrics: `harness.belief.metrics`
+compiles a variant of `ig_rays` from this source with their per-voxel functions inserted
+at the `# metric hooks` lines, so they are summed in the same walk over the rays."""
 
 from __future__ import annotations
 
@@ -58,6 +60,7 @@ def ig_rays(table, origins, rotations, directions, max_range, lo, size, shape, o
         previous_unknown = False
         ended_occupied = False
         count = 0
+        # metric hooks: start
         ny, nz = shape[1], shape[2]
         while inside:
             c = (i * ny + j) * nz + k
@@ -76,6 +79,7 @@ def ig_rays(table, origins, rotations, directions, max_range, lo, size, shape, o
                 unobserved += 1.0
                 unobserved_entropy += vh
                 run += vh
+            # metric hooks: voxel
             if p > occupied_above:
                 if previous_unknown:
                     rear_voxel += 1.0
@@ -102,6 +106,7 @@ def ig_rays(table, origins, rotations, directions, max_range, lo, size, shape, o
         sums[r, 4] = rear_voxel
         sums[r, 5] = rear_entropy
         sums[r, 6] = count
+        # metric hooks: store
     return evaluated
 
 

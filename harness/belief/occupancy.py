@@ -8,6 +8,7 @@ import numpy as np
 
 from ..config import BeliefSpec
 from .ig_kernels import N_SUMS, ig_rays, mark_dirty, reduce_views
+from .metrics import dilate, metric, plugin_names, ray_kernel, reduce_extras
 from .kernels import METRICS, integrate_scan
 from .node_rays import NodeRays, shared_node_rays
 from ..sensing.voxels import Grid
@@ -67,6 +68,8 @@ class OccupancyBelief:
         self._sums = self._dirty = None  # per node ray: the last sums, whether a voxel changed since
         self._checked = 0  # the version up to which changes are flagged in `_dirty`
         self._ig_calls = 0
+        self._extras: tuple[str, ...] = ()  # plug-in metrics summed in the same walk
+        self._reach = 0  # how far around its voxels a plug-in metric reads
 
     def update(self, position, rotation, directions, ranges, hit) -> int:
         """Integrate one scan: rays `directions` (R, 3) in the sensor frame of the pose
@@ -126,7 +129,7 @@ class OccupancyBelief:
             raise ValueError("this belief has no pose-graph rays (make it with belief_factory)")
         rays = self.node_rays
         if self._sums is None:
-            self._sums = np.empty((rays.n_rays, N_SUMS))
+            self._sums = np.empty((rays.n_rays, N_SUMS + len(self._extras)))
             self._dirty = np.ones(rays.n_rays, np.bool_)
         self._ig_calls += 1
         if self.version > self._checked:
@@ -134,6 +137,8 @@ class OccupancyBelief:
             if rays.indexed or self._ig_calls > 1:
                 offsets, ray_ids = rays.index()
                 changed = np.flatnonzero(self.stamps > self._checked)
+                if self._reach:  # a plug-in reads around its voxel: a change reaches the rays nearby
+                    changed = dilate(changed, self.grid.shape, self._reach)
                 if offsets[changed + 1].sum() - offsets[changed].sum() > len(ray_ids) // 4:
                     self._dirty[:] = True  # most rays would be flagged: flagging costs more
                 else:
@@ -143,9 +148,26 @@ class OccupancyBelief:
             self._checked = self.version
         return self._evaluate(rays, np.asarray(nodes, np.int64), self._sums, self._dirty)
 
+    def metric_values(self, nodes: np.ndarray, names) -> np.ndarray:
+        """(V, len(names)) values of the metrics `names` (built-in or plug-in ids) for the
+        pose-graph `nodes`. Plug-in metrics join the built-in walk over the rays: asking
+        for a new one re-walks every ray once, with all of them."""
+        wanted = plugin_names(names)
+        if not set(wanted) <= set(self._extras):
+            self._extras = self._extras + tuple(n for n in wanted if n not in self._extras)
+            self._reach = max(metric(n).reach for n in self._extras)
+            self._sums = None  # every ray is walked again, now with the new metrics
+        nodes = np.asarray(nodes, np.int64)
+        builtin = self.ig_nodes(nodes)
+        extra = reduce_extras(self._sums, nodes, self.node_rays.n_dirs, self._extras) if self._extras else None
+        columns = [builtin[:, METRICS.index(n)] if n in METRICS else extra[:, self._extras.index(n)]
+                   for n in names]
+        return np.column_stack(columns) if columns else np.zeros((len(nodes), 0))
+
     def _evaluate(self, views: NodeRays, nodes: np.ndarray, sums: np.ndarray, dirty: np.ndarray):
-        ig_rays(self.ig_table, *views.geometry(), self.spec.occupied_above, self.spec.visibility_stop,
-                self.spec.rpg_ig, views.ray_ids(nodes), dirty, sums)
+        kernel = ray_kernel(self._extras) if sums.shape[1] > N_SUMS else ig_rays
+        kernel(self.ig_table, *views.geometry(), self.spec.occupied_above, self.spec.visibility_stop,
+               self.spec.rpg_ig, views.ray_ids(nodes), dirty, sums)
         return reduce_views(sums, nodes, views.n_dirs)
 
 

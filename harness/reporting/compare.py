@@ -42,11 +42,12 @@ def best_by_mean(scores: dict, members) -> str | None:
 
 
 def comparisons(rows, datasets: list[str], styles: dict, named=(), confidence=0.95, method="t", seed=0,
-                absent=None) -> list[dict]:
+                absent=None, strict: bool = True) -> list[dict]:
     """One record per (dataset, pair): what, a, b, n, mean, ci_lo, ci_hi, verdict (a vs b).
     A named pair whose test worlds differ raises `ComparisonError`; an automatic one is
     recorded as incomplete. `absent` ({dataset: policies}) names the policies a suite does
-    not run on a dataset (a policy's `datasets`): named pairs with one of them are skipped there."""
+    not run on a dataset (a policy's `datasets`): named pairs with one of them are skipped there.
+    With `strict` off, named pairs are recorded as incomplete too."""
     absent = absent or {}
     out = []
     for dataset in datasets:
@@ -62,7 +63,7 @@ def comparisons(rows, datasets: list[str], styles: dict, named=(), confidence=0.
         oracle = best_by_mean(scores, of_kind("oracle"))
         if oracle and scores.get("random"):
             pairs.append(("headroom", oracle, "random", False))
-        pairs += [("named", a, b, True) for a, b in named if not {a, b} & set(absent.get(dataset, ()))]
+        pairs += [("named", a, b, strict) for a, b in named if not {a, b} & set(absent.get(dataset, ()))]
         for what, a, b, strict in pairs:
             record = {"dataset": dataset, "what": what, "a": a, "b": b}
             try:

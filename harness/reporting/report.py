@@ -40,7 +40,7 @@ def _written_hash(out_dir: Path) -> str | None:
 
 
 def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, units: list,
-                 cache_dir: Path, force: bool = True) -> list[dict]:
+                 cache_dir: Path, force: bool = True, strict: bool = True) -> list[dict]:
     """Write every report file into `out_dir` from the store's `rows` of the planned
     `units` (unless `force` is off and the report on disk was made from the same
     content); returns the summary records."""
@@ -66,7 +66,7 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, units
     ordered = [p for p in policies if p not in reference] + [p for p in policies if p in reference]
     compared = comparisons(rows, datasets, styles, [tuple(pair) for pair in spec.compare], spec.confidence, spec.ci,
                            resolved.suite.seed, absent={d: {p.label for p in resolved.policies if not p.runs_on(d)}
-                                                        for d in datasets})
+                                                        for d in datasets}, strict=strict)
     room = headroom(compared) if reference and "random" in policies else None
     atomic_write(out_dir / "table.csv", table_csv(records))
     atomic_write(out_dir / "table.md", table_md(records, datasets, ordered, spec.confidence, reference, room))

@@ -118,3 +118,14 @@ def test_a_rerun_with_nothing_new_leaves_the_report_alone(tiny_suite, tmp_path):
     db.close()
     pipeline.run(resolved, tmp_path / "r", workers=1)
     assert (folder / "table.csv").stat().st_mtime_ns != stamps["table.csv"]
+
+
+def test_a_relative_results_folder_reaches_isolated_learned_policies(write_suite, tmp_path):
+    """The README's own command uses `results/` relative to the working directory; the
+    isolated policy processes run elsewhere and must still find the stored models."""
+    suite = write_suite(TINY_SUITE + "  - id: reward_agg\n    datasets: [lines]\n"
+                        "    params: {iterations: 1, rollins: 2}\nisolation: process\n")
+    done = run_cli("run", suite, "--results", "relative_results", "--workers", "1", "--quiet", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    rows = Store(tmp_path / "relative_results" / "tiny", "tiny", create=False).rows()
+    assert sum(r["policy"] == "reward_agg" for r in rows) == 3
