@@ -1,4 +1,5 @@
-# The example plug-ins (pillars world, frontier policy, k-NN learner, a gym agent) in one suite;
+# The example plug-ins (pillars world, frontier policy, k-NN learner, proximity-count metric,
+# a gym agent) in one suite;
 # the plug-in modules sit next to this file, which is where `plugins:` are looked for
 # first. Run: .venv/bin/python -m harness run examples/suite.yaml
 # Settings are the examples' defaults; nothing was chosen from test results.
@@ -27,6 +28,10 @@ policies:
     params: {agent: "gym_agents:most_unobserved"}
   - id: knn_agg
     params: {iterations: 2, rollins: 8}
+  - id: proximity_count         # the metric plug-in as a heuristic ...
+  - id: reward_agg              # ... and as a learner's feature column
+    name: reward_agg_proximity
+    params: {iterations: 2, rollins: 8, metrics: [proximity_count]}
   - id: oracle_greedy
-plugins: [pillars, frontier, knn, gym_agents]
+plugins: [pillars, frontier, knn, proximity, gym_agents]
 report: {snapshots: []}
