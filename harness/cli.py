@@ -101,8 +101,9 @@ def cmd_run(args) -> int:
     outcome = run(resolved, Path(args.results), args.cache, args.workers, None if args.quiet else console)
     out = Console()
     print_summary(outcome.records, out)
-    out.print(f"{outcome.planned} episodes planned, {outcome.skipped} already stored, {outcome.stored} run now; "
-              f"report in {Path(args.results) / resolved.suite.name}/")
+    spent = ", ".join(f"{stage} {seconds:.0f} s" for stage, seconds in outcome.seconds.items())
+    out.print(f"{outcome.planned} episodes planned, {outcome.skipped} already stored, {outcome.stored} run now"
+              f"{f' ({spent})' if spent else ''}; report in {Path(args.results) / resolved.suite.name}/")
     if outcome.failures:
         print(f"{len(outcome.failures)} unit(s) failed:", file=sys.stderr)
         for failure in outcome.failures:

@@ -4,6 +4,7 @@ strings these steps together with planning and reporting."""
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -22,6 +23,7 @@ class RunOutcome:
     rendered: int = 0
     failures: list = field(default_factory=list)
     records: list = field(default_factory=list)
+    seconds: dict = field(default_factory=dict)  # wall time per stage: rendering, training, episodes
 
 
 def slot_unit_id(slot: InstanceSlot) -> str:
@@ -70,6 +72,7 @@ def run_units(todo: list[Unit], resolved: ResolvedSuite, executor, store: Store,
 
     say = console.print if console is not None else (lambda message: None)
     stored_before = store.count()
+    clock = time.perf_counter()
     with progress_bar(console) as bar:
         missing = worlds_to_render(todo, resolved, out_dir, cache_dir)
         broken = {}
@@ -77,10 +80,13 @@ def run_units(todo: list[Unit], resolved: ResolvedSuite, executor, store: Store,
             broken = render(missing, resolved, executor, cache_dir, bar.task("rendering worlds", len(missing)))
             outcome.rendered = len(missing) - len(broken)
             outcome.failures += list(broken.values())
+        outcome.seconds["rendering"], clock = time.perf_counter() - clock, time.perf_counter()
         test_keys = {w.key for w in worlds(resolved, "test")}
         models, train_failures = train(todo, resolved, trainings(resolved), test_keys, out_dir, cache_dir, say,
                                        executor)
         outcome.failures += train_failures
+        outcome.seconds["training"], clock = time.perf_counter() - clock, time.perf_counter()
         outcome.failures += execute(todo, resolved, executor, store, cache_dir, bar.task("episodes", len(todo)),
                                     frozenset(broken), models)
+        outcome.seconds["episodes"] = time.perf_counter() - clock
     outcome.stored = store.count() - stored_before
