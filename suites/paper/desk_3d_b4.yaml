@@ -1,0 +1,38 @@
+# Variant of desk_3d.yaml for its saturated setting. At the paper's budget B = 12 m the
+# budget hardly binds: on 20 train worlds the GCB oracle leaves random only 0.034
+# [0.020, 0.049]. The budget here was chosen on train worlds only, by the rule
+# "the budget with the largest headroom" (scripts/headroom.py on the first 20
+# train worlds: B=3 0.181, B=4 0.200, B=5 0.169, B=6 0.147, B=8 0.083, B=12 0.034): B = 4 m.
+# Everything else is desk_3d's (same worlds, policies, tuning candidates).
+name: paper_desk_3d_b4
+seed: 2017
+problem: {kind: hidden_con, T: 10, budget: 4.0}
+datasets:
+  - name: office_desk
+    world: office_desk
+    params: {min_objects: 3, max_objects: 10}
+    pose_graph: {kind: dome, n: 50, radius: 1.3, elevation: [15, 70]}
+    train: 100
+    test: 50
+policies:
+  - id: random
+  - id: average_entropy
+    params: {lambda: [0.25, 0.5, 1.0]}
+  - id: occlusion_aware
+    params: {lambda: [0.25, 0.5, 1.0]}
+  - id: unobserved_voxel
+    params: {lambda: [0.25, 0.5, 1.0]}
+  - id: unobserved_entropy
+    params: {lambda: [0.25, 0.5, 1.0]}
+  - id: rear_side_voxel
+    params: {lambda: [0.25, 0.5, 1.0]}
+  - id: rear_side_entropy
+    params: {lambda: [0.25, 0.5, 1.0]}
+  - id: qval_agg
+    params: {rollins: [20, 60]}
+  - id: oracle_gcb
+report:
+  compare:
+    - [qval_agg, occlusion_aware]
+    - [qval_agg, rear_side_entropy]
+    - [qval_agg, random]
