@@ -2,7 +2,9 @@
 compared by their per-world differences of final reward, paired by world id (never by
 position): a Student-t interval on the differences, or a bootstrap that resamples world
 ids. Per dataset: the best learner against the best heuristic, the headroom (the best
-oracle against `random`), and every pair the suite names under `report.compare`.
+oracle against `random`), and every pair the suite names under `report.compare`. Where
+the headroom is below `SATURATED` the dataset is saturated: its comparisons say so in
+place of a verdict (the statistical one kept in brackets).
 Written as `compare.md`, `compare.csv` and `compare.tex`."""
 
 from __future__ import annotations
@@ -12,6 +14,9 @@ import numpy as np
 from ..errors import HarnessError
 from ..seeding import derive_seed
 from .stats import bootstrap_indices, t_interval
+
+
+SATURATED = 0.10  # headroom (best oracle minus random) below which a dataset compares nothing
 
 
 class ComparisonError(HarnessError):
@@ -78,6 +83,11 @@ def comparisons(rows, datasets: list[str], styles: dict, named=(), confidence=0.
                 record.update({"n": 0, "mean": float("nan"), "ci_lo": float("nan"), "ci_hi": float("nan"),
                                "verdict": f"incomplete ({exc})"})
             out.append(record)
+        room = next((r for r in out if r["dataset"] == dataset and r["what"] == "headroom" and r["n"]), None)
+        if room is not None and room["mean"] < SATURATED:  # random is within a few points of the oracle
+            for r in out:
+                if r["dataset"] == dataset and r["what"] != "headroom" and r["n"]:
+                    r["verdict"] = f"saturated: no verdict ({r['verdict']})"
     return out
 
 

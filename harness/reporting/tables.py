@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..seeding import derive_seed
+from .compare import SATURATED
 from .stats import bootstrap_indices, summarize
 
 
@@ -79,7 +80,10 @@ def _rows_of_cells(records, datasets, policies, bold, missing, reference=(), hea
             texts.append(bold(text) if policy == best else text)
         if headroom is not None:
             room = headroom.get(dataset)
-            texts.append(missing if room is None else f"[{room['ci_lo']:.3f}, {room['ci_hi']:.3f}]")
+            text = missing if room is None else f"[{room['ci_lo']:.3f}, {room['ci_hi']:.3f}]"
+            if room is not None and room["mean"] < SATURATED:
+                text += " saturated"
+            texts.append(text)
         yield dataset, texts
 
 
@@ -94,7 +98,8 @@ def table_md(records, datasets, policies, confidence, reference=(), headroom=Non
     rule = "|---|" + "---|" * len(names)
     note = "best median in bold" + (" among the policies that do not see the world" if reference else "")
     if headroom is not None:
-        note += "; headroom: oracle minus random, paired by test world"
+        note += (f"; headroom: oracle minus random, paired by test world (saturated: mean below {SATURATED:.2f}, "
+                 "where no comparison means much)")
     lines = [f"Final cumulative reward on the test worlds, {confidence:.0%} CI `[lo, hi]`; {note}."
              + (INCOMPLETE_NOTE if incomplete(records) else ""), "", head, rule]
     for dataset, texts in _rows_of_cells(records, datasets, policies, lambda t: f"**{t}**", "-", reference, headroom):

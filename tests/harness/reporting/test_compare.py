@@ -75,3 +75,18 @@ def test_an_unknown_name_in_compare_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2 and "report.compare[0]: unknown policy name id 'oracle_gredy'" in err
     assert "did you mean 'oracle_greedy'" in err
+
+
+def test_a_saturated_dataset_gives_no_verdict():
+    from harness.reporting.compare import SATURATED
+
+    rows = [r for r in _rows() if r["policy"] != "oracle_greedy"]
+    # an oracle a hair above random on every world: the headroom is below the threshold
+    rows += [dict(r, policy="oracle_greedy", final_reward=r["final_reward"] + SATURATED / 2)
+             for r in rows if r["policy"] == "random"]
+    records = comparisons(rows, ["d"], STYLES, named=[("reward_agg", "random")])
+    room = next(r for r in records if r["what"] == "headroom")
+    assert room["mean"] == pytest.approx(SATURATED / 2) and room["verdict"] == "better"
+    assert all(r["verdict"].startswith("saturated: no verdict (") for r in records if r["what"] != "headroom")
+    wide = comparisons(_rows(), ["d"], STYLES, named=[("reward_agg", "random")])
+    assert not any(r["verdict"].startswith("saturated") for r in wide)
