@@ -25,11 +25,13 @@ def _parser() -> argparse.ArgumentParser:
     listing = sub.add_parser("list", help="registered worlds, policies and sensors")
     listing.add_argument("--plugins", action="append", default=[], metavar="MODULE",
                          help="import a plug-in module first (repeatable; looked for in the current folder)")
-    preview = sub.add_parser("preview", help="picture of one world and its pose graph")
+    preview = sub.add_parser("preview", help="picture of one world and its pose graph (or of each dataset of a "
+                                             "suite file)")
     preview.add_argument("--plugins", action="append", default=[], metavar="MODULE",
                          help="import a plug-in module first (repeatable; looked for in the current folder)")
-    preview.add_argument("world")
-    preview.add_argument("--seed", type=int, default=0)
+    preview.add_argument("world", help="a world id, or a suite file (one picture per dataset: its test world "
+                                       "--seed, into the folder -o)")
+    preview.add_argument("--seed", type=int, default=0, help="world seed (with a suite file: test world index)")
     preview.add_argument("--dimension", type=int, choices=(2, 3), default=3)
     preview.add_argument("--params", default="{}", help="world parameters as JSON")
     preview.add_argument("-o", "--output", default=None, help="PNG path (default: preview_<world>_<seed>.png)")
@@ -154,6 +156,8 @@ def cmd_preview(args) -> int:
     _import_cli_plugins(args.plugins)
     if args.seed < 0:
         raise ConfigError("--seed", "must be a non-negative integer", args.seed)
+    if args.world.endswith((".yaml", ".yml")):
+        return _preview_suite(args)
     output = Path(args.output or f"preview_{args.world}_{args.seed}.png")
     if output.is_dir():
         raise ConfigError("-o", "is a directory; give a PNG file path", str(output))
@@ -169,6 +173,37 @@ def cmd_preview(args) -> int:
                                    f"{instance.n_nodes} nodes, {instance.n_surface} target surface voxels")
     save_figure(fig, output)
     print(output)
+    return 0
+
+
+def _preview_suite(args) -> int:
+    """One picture per dataset of a suite file: its test world `--seed` (the world the suite
+    evaluates), into the folder `-o` (default preview_<suite>/)."""
+    from .errors import ConfigError
+    from .reporting.figures import save_figure
+    from .reporting.preview import preview_figure
+    from .running.planning import worlds
+    from .sensing.instance import build_instance
+    from .suite import load_suite
+
+    resolved = load_suite(args.world)
+    folder = Path(args.output or f"preview_{resolved.suite.name}")
+    if folder.exists() and not folder.is_dir():
+        raise ConfigError("-o", "is a file; with a suite file give a folder", str(folder))
+    for d_index, dataset in enumerate(resolved.datasets):
+        if args.seed >= dataset.test:
+            raise ConfigError("--seed", f"dataset {dataset.name!r} has {dataset.test} test worlds", args.seed)
+    folder.mkdir(parents=True, exist_ok=True)
+    test = worlds(resolved, "test")
+    for d_index, dataset in enumerate(resolved.datasets):
+        slot = next(w for w in test if w.dataset_index == d_index and w.index == args.seed)
+        instance = build_instance(dataset, slot.seed)
+        fig = preview_figure(instance, f"{resolved.suite.name} / {dataset.name}: test world {args.seed} "
+                                       f"({dataset.world}, {dataset.dimension}D), {instance.n_nodes} nodes, "
+                                       f"{instance.n_surface} target surface voxels")
+        path = folder / f"{dataset.name}.png"
+        save_figure(fig, path)  # atomic
+        print(path)
     return 0
 
 

@@ -128,3 +128,13 @@ def test_policy_restricted_to_datasets_plans_only_there(write_suite):
     # a policy on every dataset keeps the unit ids it had before the field existed
     plain = {u.unit_id for u in plan(load_suite(write_suite(TINY_SUITE)))}
     assert {u.unit_id for u in units if u.policy == "oracle_greedy"} <= plain
+
+
+def test_cli_preview_of_a_suite_file(tiny_suite, tmp_path):
+    done = run_cli("preview", tiny_suite, "-o", tmp_path / "pics", "--seed", 1)
+    assert done.returncode == 0, done.stderr
+    assert sorted(p.name for p in (tmp_path / "pics").iterdir()) == ["desk.png", "lines.png"]
+    assert all(p.stat().st_size > 10_000 for p in (tmp_path / "pics").iterdir())
+    beyond = run_cli("preview", tiny_suite, "-o", tmp_path / "none", "--seed", 2)
+    assert beyond.returncode == 2 and "'desk' has 2 test worlds" in beyond.stderr
+    assert not (tmp_path / "none").exists()

@@ -1,0 +1,192 @@
+"""Write docs/results/paper/CLAIMS.md: each claim of the paper's results section, checked
+against the stores of the paper suites (results/paper_*) by paired differences of final
+reward over the test worlds (paired by world id, 95% Student-t CI). A dataset whose
+headroom (best oracle minus random) is below 0.10 is saturated: no verdict there.
+
+    .venv/bin/python scripts/claims.py [--results results] [--out docs/results/paper/CLAIMS.md]
+
+The numbers come from the stores; the notes (the likeliest reason where a claim does not
+hold) are in NOTES below, written after reading the numbers."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+HEURISTICS = ("average_entropy", "occlusion_aware", "unobserved_voxel", "unobserved_entropy", "rear_side_voxel",
+              "rear_side_entropy")
+ORACLES = ("oracle_greedy", "oracle_gcb")
+
+
+def scores(results: Path, suite: str) -> dict:
+    """{dataset: {policy: {world: final reward}}} of a suite's test episodes."""
+    from harness.running.store import Store
+
+    folder = results / suite
+    if not (folder / "episodes.sqlite").exists():
+        return {}
+    store = Store(folder, None, create=False)
+    try:
+        rows = store.rows()
+    finally:
+        store.close()
+    out: dict = {}
+    for r in rows:
+        if r["split"] == "test":
+            out.setdefault(r["dataset"], {}).setdefault(r["policy"], {})[r["world_index"]] = r["final_reward"]
+    return out
+
+
+def best(data: dict, members) -> str | None:
+    means = {p: np.mean(list(data[p].values())) for p in members if p in data}
+    return max(means, key=means.get) if means else None
+
+
+def compare(data: dict, a: str, b: str) -> dict | None:
+    from harness.reporting.compare import paired
+
+    if a not in data or b not in data or set(data[a]) != set(data[b]):
+        return None
+    return paired(data[a], data[b])
+
+
+def headroom(data: dict) -> dict | None:
+    oracle = best(data, ORACLES)
+    return compare(data, oracle, "random") if oracle and "random" in data else None
+
+
+def verdict(result: dict | None, room: dict | None) -> str:
+    if result is None:
+        return "not run"
+    if room is not None and room["mean"] < 0.10:
+        return "saturated: no verdict"
+    return {"better": "reproduced", "worse": "not reproduced (reversed)",
+            "inconclusive": "inconclusive"}[result["verdict"]]
+
+
+def cell(result: dict | None) -> str:
+    if result is None:
+        return "-"
+    return f"{result['mean']:+.3f} [{result['ci_lo']:+.3f}, {result['ci_hi']:+.3f}] (n={result['n']})"
+
+
+# (claim id, the paper's claim, [(suite, dataset, a, b)]); a or b "best_heuristic" / "best_other_heuristic"
+CLAIMS = [
+    ("agg_vs_ft", "RewardAgg beats RewardFT (Fig. 3)",
+     [("paper_fig3_2d", "parallel_lines", "reward_agg", "reward_ft"),
+      ("paper_fig3_2d_t15", "parallel_lines", "reward_agg", "reward_ft"),
+      ("paper_fig3_2d", "distributed_blocks", "reward_agg", "reward_ft")]),
+    ("lines_rsv_ae", "Parallel lines: Rear Side Voxel beats Average Entropy",
+     [("paper_fig3_2d", "parallel_lines", "rear_side_voxel", "average_entropy"),
+      ("paper_fig3_2d_t15", "parallel_lines", "rear_side_voxel", "average_entropy")]),
+    ("lines_agg_all", "Parallel lines: RewardAgg beats both (and every heuristic)",
+     [("paper_fig3_2d", "parallel_lines", "reward_agg", "best_heuristic"),
+      ("paper_fig3_2d_t15", "parallel_lines", "reward_agg", "best_heuristic")]),
+    ("blocks_ae_rsv", "Distributed blocks: Average Entropy overtakes Rear Side Voxel",
+     [("paper_fig3_2d", "distributed_blocks", "average_entropy", "rear_side_voxel")]),
+    ("blocks_agg_all", "Distributed blocks: RewardAgg beats every heuristic",
+     [("paper_fig3_2d", "distributed_blocks", "reward_agg", "best_heuristic")]),
+    ("forest_ae_best", "Poisson forest: Average Entropy performs best (spectrum)",
+     [("paper_spectrum", d, "average_entropy", "best_other") for d in
+      ("forest_2d_unc", "forest_2d_con", "forest_3d_unc", "forest_3d_con")]),
+    ("desk_qval", "Budgeted desk: QvalAgg beats the motion-penalised heuristics",
+     [("paper_desk_3d", "office_desk", "qval_agg", "best_heuristic"),
+      ("paper_desk_3d_b4", "office_desk", "qval_agg", "best_heuristic")]),
+]
+RPG_IG = {"paper_fig3_2d": "paper_fig3_2d_rpg_ig", "paper_spectrum": "paper_spectrum_forest_rpg_ig"}
+NOTES: dict[str, str] = {}
+
+
+def resolve_b(data: dict, a: str, b: str) -> str | None:
+    if b == "best_heuristic":
+        return best(data, HEURISTICS)
+    if b == "best_other":  # the best other non-clairvoyant policy (heuristic or learner)
+        return best(data, [p for p in data if p not in ORACLES + (a, "random", "lawnmower")])
+    return b
+
+
+def claim_rows(results: Path) -> list[str]:
+    cache: dict = {}
+
+    def data_of(suite):
+        if suite not in cache:
+            cache[suite] = scores(results, suite)
+        return cache[suite]
+
+    lines = ["| claim | suite / dataset | a | b | a - b, 95% CI | headroom | verdict | with rpg_ig semantics |",
+             "|---|---|---|---|---|---|---|---|"]
+    for claim_id, text, checks in CLAIMS:
+        for suite, dataset, a, b in checks:
+            data = data_of(suite).get(dataset, {})
+            other = resolve_b(data, a, b)
+            result = compare(data, a, other) if other else None
+            room = headroom(data)
+            rpg = "-"
+            if suite in RPG_IG and a not in data_of(RPG_IG[suite]).get(dataset, {}) and a in HEURISTICS:
+                rpg = "not run"
+            elif suite in RPG_IG and a in HEURISTICS:
+                alt = data_of(RPG_IG[suite]).get(dataset, {})
+                alt_b = resolve_b(alt, a, b if b != "best_other" else "best_heuristic")
+                alt_result = compare(alt, a, alt_b) if alt_b else None
+                rpg = f"{verdict(alt_result, headroom(alt))}: vs {alt_b} {cell(alt_result)}"
+            room_text = "-" if room is None else f"{room['mean']:.3f} [{room['ci_lo']:.3f}, {room['ci_hi']:.3f}]"
+            lines.append(f"| {text} | {suite} / {dataset} | {a} | {other or b} | {cell(result)} | {room_text} | "
+                         f"{verdict(result, room)} | {rpg} |")
+    return lines
+
+
+def spectrum_rows(results: Path) -> list[str]:
+    """Per spectrum dataset: the learner against the best heuristic."""
+    data = scores(results, "paper_spectrum")
+    lines = ["| dataset | learner | best heuristic | learner - heuristic, 95% CI | headroom | verdict |",
+             "|---|---|---|---|---|---|"]
+    tally = {"reproduced": 0, "other": 0}
+    for dataset in sorted(data):
+        learner = "reward_agg" if dataset.endswith("_unc") else "qval_agg"
+        heuristic = best(data[dataset], HEURISTICS)
+        result = compare(data[dataset], learner, heuristic)
+        room = headroom(data[dataset])
+        found = verdict(result, room)
+        if not found.startswith("saturated"):
+            tally["reproduced" if found == "reproduced" else "other"] += 1
+        room_text = "-" if room is None else f"{room['mean']:.3f}"
+        lines.append(f"| {dataset} | {learner} | {heuristic} | {cell(result)} | {room_text} | {found} |")
+    counted = tally["reproduced"] + tally["other"]
+    overall = "reproduced" if counted and tally["reproduced"] > counted / 2 else "not reproduced"
+    lines += ["", f"Learner better on {tally['reproduced']} of {counted} non-saturated datasets: "
+                  f"**{overall}** (the claim: the learnt policies outperform all heuristics on most datasets)."]
+    return lines
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--results", default=str(ROOT / "results"))
+    parser.add_argument("--out", default=str(ROOT / "docs" / "results" / "paper" / "CLAIMS.md"))
+    args = parser.parse_args()
+    results = Path(args.results)
+    text = [HEADER, "", *claim_rows(results), "", "## Learners against the best heuristic on the spectrum", "",
+            *spectrum_rows(results), "", "## Notes", ""]
+    text += [f"- **{claim_id}**: {note}" for claim_id, note in NOTES.items()]
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text("\n".join(text) + "\n")
+    print(f"wrote {args.out}")
+
+
+HEADER = """# Claims of the paper, checked
+
+Generated by `scripts/claims.py` from the stores of the suites in `suites/paper/` (reports
+beside this file). Each row: a paired difference of final reward over the same test
+worlds (paired by world id, 95% Student-t CI); verdict *reproduced* when the CI excludes 0
+in the claimed direction, *not reproduced (reversed)* when it excludes 0 the other way,
+*inconclusive* otherwise; a dataset whose headroom (best oracle minus `random`) is below
+0.10 is *saturated* and gets no verdict. "best_heuristic": the heuristic with the best
+mean on that dataset (chosen on the same test worlds, so a claim against it is the
+strictest one). The last column repeats a heuristic-only comparison with Isler et al.'s
+metric semantics (`belief: {semantics: rpg_ig}`)."""
+
+
+if __name__ == "__main__":
+    main()
