@@ -44,7 +44,7 @@ def test_check_env_2d_and_3d():
 
 def test_random_agent_matches_the_harness_random_policy(tiny_suite):
     resolved = load_suite(tiny_suite)
-    env = make_from_suite(tiny_suite, "lines", split="test")
+    env = gymnasium.make("infogather/Suite-v0", suite=str(tiny_suite), dataset="lines", split="test")
     units = [u for u in plan(resolved) if u.policy == "random" and u.dataset == "lines"]
     assert len(units) == 3
     for unit in units:
@@ -103,3 +103,8 @@ def test_bad_world_option():
     env = gymnasium.make("infogather/ParallelLines-v0", dimension=2, worlds=2)
     with pytest.raises(ValueError, match="world index in 0..1"):
         env.reset(options={"world": 5})
+
+
+def test_a_suite_without_the_dataset_is_refused(tiny_suite):
+    with pytest.raises(ValueError, match="has no dataset 'nope'"):
+        make_from_suite(tiny_suite, "nope")
