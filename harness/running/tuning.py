@@ -43,10 +43,14 @@ class Tuner(Learner):
             self.history_.append({"iteration": index + 1, "candidate": candidate, "validation": score,
                                   "validation_worlds": [train[i].key for i in validation]})
             policies.append(policy)
-            say(f"candidate {index + 1}/{len(self.candidates)} {candidate}: validation {score:.4f}")
+            say(f"candidate {index + 1}/{len(self.candidates)} {self._tuned(candidate)}: validation {score:.4f}")
         self.best_iteration_ = int(np.argmax([h["validation"] for h in self.history_])) + 1
         self.policy_ = policies[self.best_iteration_ - 1]
         return self
+
+    def _tuned(self, candidate: dict) -> dict:
+        """The parameters in which the candidates differ (what a progress line needs)."""
+        return {k: v for k, v in candidate.items() if any(c.get(k) != v for c in self.candidates)}
 
     @staticmethod
     def _score(policy, worlds, problem_spec, belief_spec, seed: int, index: int) -> float:
