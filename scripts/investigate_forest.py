@@ -33,6 +33,7 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--worlds", type=int, default=15)
     parser.add_argument("--dataset", default="forest_3d_unc")
+    parser.add_argument("--p-miss", type=float, default=None, help="the belief's p_miss (default: the suite's)")
     args = parser.parse_args()
     resolved = load_suite(ROOT / "suites" / "paper" / "spectrum.yaml")
     index = [d.name for d in resolved.datasets].index(args.dataset)
@@ -42,9 +43,10 @@ def main() -> None:
     instances = [build_instance(dataset, w.seed, cache) for w in train]
     print(f"{args.dataset}: {len(instances)} train worlds, T={dataset.problem.T}, "
           f"|A|={len(instances[0].positions)}, sensor range {instances[0].max_range:.1f} m")
+    extra = {} if args.p_miss is None else {"p_miss": args.p_miss}
     for semantics in (None, "rpg_ig"):
-        factory = belief_factory(BeliefSpec(semantics=semantics))
-        print(f"semantics: {semantics or 'default'}")
+        factory = belief_factory(BeliefSpec(semantics=semantics, **extra))
+        print(f"semantics: {semantics or 'default'}{f', p_miss {args.p_miss}' if extra else ''}")
         for policy_id in POLICIES:
             finals, nothing, ranges = [], [], []
             for w, instance in zip(train, instances):
