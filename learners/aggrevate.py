@@ -6,11 +6,12 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from pydantic import Field
 
 from harness.seeding import derive_seed, generator
 from harness.learner import split_indices
 
-from .base import ImitationLearner, Rollin
+from .base import ImitationLearner, LearnerParams, Rollin
 from .policy import LearnedPolicy
 
 
@@ -73,7 +74,17 @@ class RewardAgg(AggLearner):
     target = "reward"
 
 
+class QvalAggParams(LearnerParams):
+    """qval_agg's defaults: m = 60 roll-ins per iteration and k = 16 actions labelled per
+    state, chosen on validation worlds (README, "The learners' defaults"): with the shared
+    m = 20, k = 8 it had 800 labelled rows from 100 train worlds and lost to the heuristics."""
+
+    rollins: int = Field(60, ge=1, le=100_000, description="m: roll-ins per iteration")
+    q_actions: int = Field(16, ge=1, le=100_000, description="k: actions labelled per state by reward-to-go")
+
+
 class QvalAgg(AggLearner):
     """`qval_agg`: AggreVaTe imitating the GCB reward-to-go."""
 
+    Params = QvalAggParams
     target = "qval"

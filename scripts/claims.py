@@ -97,7 +97,55 @@ CLAIMS = [
       ("paper_desk_3d_b4", "office_desk", "qval_agg", "best_heuristic")]),
 ]
 RPG_IG = {"paper_fig3_2d": "paper_fig3_2d_rpg_ig", "paper_spectrum": "paper_spectrum_forest_rpg_ig"}
-NOTES: dict[str, str] = {}
+NOTES: dict[str, str] = {
+    "agg_vs_ft": "a tie at our scale (100 test worlds; |difference| <= 0.003 with CIs of about +-0.004 on "
+                 "both datasets and on the lines variant). With the one-step reward as target both learners "
+                 "imitate the same greedy oracle; the non-stationary FT policy (one regressor per step) has as "
+                 "much data per step here (20 roll-ins x 300 candidates) as Agg has per iteration, which is the "
+                 "likeliest reason the paper's gap does not appear.",
+    "lines_rsv_ae": "reproduced at the paper's T = 30 (where the lines are near saturation: headroom 0.101) "
+                    "and by a wide margin on the T = 15 variant (+0.096).",
+    "lines_agg_all": "reproduced against the best heuristic (Rear Side Voxel), small at T = 30 (+0.008) and "
+                     "larger at T = 15 (+0.019).",
+    "blocks_ae_rsv": "reversed: Average Entropy stays below Rear Side Voxel by 0.034. The paper's reading is "
+                     "that the mean entropy pays off when targets are spread over the map; our blocks lie on "
+                     "the periphery of an open map, and Average Entropy (a mean over every voxel a view "
+                     "reads) prefers views whose rays leave the map through unknown space (see the forest "
+                     "note); with Isler et al.'s semantics (mean over rays that end on an occupied voxel) "
+                     "the verdict is in the last column.",
+    "blocks_agg_all": "a tie with the best heuristic (Unobserved Voxel, -0.002 [-0.005, +0.001]); RewardAgg "
+                      "does beat Rear Side Voxel (+0.014) and Average Entropy (+0.048) there (compare.md).",
+    "forest_ae_best": "holds on one of the four forest settings (2D, budgeted: Average Entropy beats every "
+                      "other policy, qval_agg included). Why Average Entropy and Occlusion Aware fall to or "
+                      "below random on the unbudgeted forests (scripts/investigate_forest.py, train worlds): "
+                      "not a defect of the kernels (their values match the numpy reference and hand-derived "
+                      "values in the tests) but the metrics as defined. Average Entropy is a mean over all "
+                      "voxels a view reads, so views that look out of the forest into unknown space score "
+                      "ln 2 per voxel, the maximum: on the 3D forest its chosen views have 73% of their rays "
+                      "hitting nothing (random's: 61%); averaging over the rays that end on an occupied voxel "
+                      "(rpg_ig) lifts it above random (0.558 against 0.487 on 10 train worlds). Occlusion "
+                      "Aware sums visibility x entropy along each ray; a voxel seen free once keeps P_o = 0.4 "
+                      "(H = 0.67 nats) and passes 0.6 of the visibility, so a ray through observed free space "
+                      "is worth about 0.67 / 0.4 = 1.7 nats against about 2 ln 2 = 1.4 for a ray into unknown "
+                      "space (transmittance 0.5): it prefers to look again through space already seen, which "
+                      "in a sparse forest (85% of rays hit nothing in 2D) is most of every view (2D forest: "
+                      "0.59 against random's 0.77; with p_miss = 0.2 still 0.63). Paired against random on "
+                      "the test worlds: forest_3d_unc Average Entropy -0.029 [-0.087, +0.030], Occlusion Aware "
+                      "-0.020 [-0.114, +0.075] (inconclusive); forest_2d_unc Occlusion Aware -0.149 "
+                      "[-0.177, -0.121].",
+    "desk_qval": "the paper's setting (B = 12 m) is saturated: random reaches 0.935 and the GCB oracle 0.964 "
+                 "(headroom 0.030), so no comparison there means much. On the B = 4 m variant (chosen on "
+                 "train worlds for its headroom) qval_agg, its roll-ins chosen on validation worlds, is ahead of "
+                 "the best penalised heuristic (Occlusion Aware, lambda chosen on validation worlds) by +0.014, "
+                 "with the CI touching 0: inconclusive.",
+    "spectrum": "reward_agg (Hidden-Unc) is ahead of or tied with the best heuristic everywhere but the "
+                "saturated 2D desk; qval_agg (Hidden-Con) at the package defaults (5 iterations, m = 20 "
+                "roll-ins, k = 8 actions labelled per state: 800 labelled rows from 100 train worlds) loses to "
+                "the best penalised heuristic on most budgeted datasets. The likeliest reason is data: "
+                "reward_agg labels every candidate of a roll-in state (about 20 x 100-300 rows per iteration), "
+                "qval_agg only k of them with a GCB reward-to-go; see the probe of m and of relative features "
+                "(suites/paper/qval_probe.yaml) in the README.",
+}
 
 
 def resolve_b(data: dict, a: str, b: str) -> str | None:

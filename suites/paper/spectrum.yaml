@@ -5,9 +5,12 @@
 # worlds per dataset as in the paper and 20 test worlds (the paper: 10).
 # How the settings were chosen: horizons (T = 20 in 2D, 10 in 3D), the budgets and the
 # pose graphs (each world's default) were fixed from the worlds' sizes before any run;
-# the learners run at the package defaults (5 iterations, m = 20 roll-ins, 40 trees) and
-# keep their best iteration by validation score on the last quarter of the train worlds.
-# Nothing was changed after looking at a result.
+# the learners run at the package defaults (5 iterations, m = 20 roll-ins, 40 trees; for
+# qval_agg k = 8 actions labelled per state) and keep their best iteration by validation
+# score on the last quarter of the train worlds. After this first run qval_agg's defaults
+# were re-derived on validation worlds (suites/paper/defaults.yaml and qval_probe.yaml:
+# m = 60, k = 16); `qval_agg_m60_k16` is qval_agg at those defaults, added then, and the
+# first `qval_agg` column is kept with its settings spelled out.
 name: paper_spectrum
 seed: 2017
 problem: {kind: hidden_unc, T: 10}
@@ -118,7 +121,11 @@ policies:
   - id: rear_side_entropy
   - id: reward_agg
     datasets: [desk_2d_unc, forest_2d_unc, blocks_2d_unc, lines_2d_unc, desk_3d_unc, forest_3d_unc, blocks_3d_unc, lines_3d_unc]
-  - id: qval_agg
+  - id: qval_agg              # the defaults the spectrum was first run with
+    datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con, forest_3d_con, blocks_3d_con, lines_3d_con]
+    params: {rollins: 20, q_actions: 8}
+  - id: qval_agg              # qval_agg's defaults re-derived on validation worlds (m = 60, k = 16)
+    name: qval_agg_m60_k16
     datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con, forest_3d_con, blocks_3d_con, lines_3d_con]
   - id: oracle_greedy
     datasets: [desk_2d_unc, forest_2d_unc, blocks_2d_unc, lines_2d_unc, desk_3d_unc, forest_3d_unc, blocks_3d_unc, lines_3d_unc]
