@@ -107,12 +107,16 @@ NOTES: dict[str, str] = {
                     "and by a wide margin on the T = 15 variant (+0.096).",
     "lines_agg_all": "reproduced against the best heuristic (Rear Side Voxel), small at T = 30 (+0.008) and "
                      "larger at T = 15 (+0.019).",
-    "blocks_ae_rsv": "reversed: Average Entropy stays below Rear Side Voxel by 0.034. The paper's reading is "
-                     "that the mean entropy pays off when targets are spread over the map; our blocks lie on "
-                     "the periphery of an open map, and Average Entropy (a mean over every voxel a view "
-                     "reads) prefers views whose rays leave the map through unknown space (see the forest "
-                     "note); with Isler et al.'s semantics (mean over rays that end on an occupied voxel) "
-                     "the verdict is in the last column.",
+    "blocks_ae_rsv": "reversed with the default metric semantics (Average Entropy 0.034 below Rear Side "
+                     "Voxel) and reproduced with Isler et al.'s (rpg_ig: +0.069 [+0.056, +0.083]): the verdict "
+                     "depends on the definition. The default Average Entropy is a mean over every voxel a "
+                     "view reads, so it favours views whose rays leave the map through unknown space (see "
+                     "the forest note); Isler et al.'s code averages only over rays that end on an occupied "
+                     "voxel, which is the version the paper's baselines used. But the flip comes mostly from Rear "
+                     "Side Voxel falling (mean 0.915 -> 0.817; Average Entropy 0.881 -> 0.886): under rpg_ig "
+                     "a voxel is occupied only above P_o = 0.8, which our sensor model (p_hit = 0.7) reaches "
+                     "after two hits, so after one scan a surface still reads as unknown and Rear Side Voxel "
+                     "finds few occupied voxels behind unknown ones.",
     "blocks_agg_all": "a tie with the best heuristic (Unobserved Voxel, -0.002 [-0.005, +0.001]); RewardAgg "
                       "does beat Rear Side Voxel (+0.014) and Average Entropy (+0.048) there (compare.md).",
     "forest_ae_best": "holds on one of the four forest settings (2D, budgeted: Average Entropy beats every "
@@ -150,7 +154,7 @@ NOTES: dict[str, str] = {
 
 def resolve_b(data: dict, a: str, b: str) -> str | None:
     if b == "best_heuristic":
-        return best(data, HEURISTICS)
+        return best(data, [h for h in HEURISTICS if h != a])
     if b == "best_other":  # the best other non-clairvoyant policy (heuristic or learner)
         return best(data, [p for p in data if p not in ORACLES + (a, "random", "lawnmower")])
     return b
