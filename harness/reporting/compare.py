@@ -13,10 +13,7 @@ import numpy as np
 
 from ..errors import HarnessError
 from ..seeding import derive_seed
-from .stats import bootstrap_indices, t_interval
-
-
-SATURATED = 0.10  # headroom (best oracle minus random) below which a dataset compares nothing
+from .stats import SATURATED, bootstrap_indices, t_interval
 
 
 class ComparisonError(HarnessError):

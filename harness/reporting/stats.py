@@ -6,6 +6,8 @@ from __future__ import annotations
 import numpy as np
 from scipy import stats as sps
 
+SATURATED = 0.10  # headroom (best oracle minus random) below which a dataset compares nothing
+
 
 def t_interval(scores: np.ndarray, confidence: float = 0.95) -> tuple[float, float]:
     """Student-t confidence interval of the mean; a single score gives [x, x]."""

@@ -7,8 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..seeding import derive_seed
-from .compare import SATURATED
-from .stats import bootstrap_indices, summarize
+from .stats import SATURATED, bootstrap_indices, summarize
 
 
 def summary_table(rows: list[dict], datasets: list[str], policies: list[str], confidence: float = 0.95,

@@ -78,7 +78,7 @@ def test_an_unknown_name_in_compare_is_refused(tmp_path, capsys):
 
 
 def test_a_saturated_dataset_gives_no_verdict():
-    from harness.reporting.compare import SATURATED
+    from harness.reporting.stats import SATURATED
 
     rows = [r for r in _rows() if r["policy"] != "oracle_greedy"]
     # an oracle a hair above random on every world: the headroom is below the threshold
