@@ -1,7 +1,12 @@
 # The paper's 3D office desk at small scale: hidden_con with a travel budget, a dome of
 # 50 camera poses, T = 10. Learned policies against the motion-penalised heuristics.
-# Training needs data: with 12 train worlds and 20 roll-ins per iteration qval_agg only
-# matched occlusion_aware; with 32 worlds and 80 roll-ins it beats it (about 6 min here).
+# How the learners' settings were chosen: on the train split only. Roll-ins per iteration
+# (and, for qval_agg, the actions labelled per state) are candidate lists: each candidate
+# is trained on the train worlds and scored on their last quarter (validation); the best
+# is evaluated on the test worlds (every candidate's score: manifest.json, `training`).
+# (An earlier version of this suite fixed rollins 80 and q_actions 16 after a test-split
+# result; they were replaced by this choice on validation worlds. The 32 train worlds,
+# also raised then, were kept.)
 name: desk_3d_budget
 seed: 5
 problem: {kind: hidden_con, T: 10, budget: 5.0}
@@ -20,7 +25,7 @@ policies:
   - id: rear_side_voxel
   - id: rear_side_entropy
   - id: reward_agg
-    params: {iterations: 8, rollins: 80}
+    params: {iterations: 8, rollins: [20, 80]}
   - id: qval_agg
-    params: {iterations: 8, rollins: 80, q_actions: 16}
+    params: {iterations: 8, rollins: [20, 80], q_actions: [8, 16]}
   - id: oracle_gcb
