@@ -191,26 +191,43 @@ def claim_rows(results: Path) -> list[str]:
 
 
 def spectrum_rows(results: Path) -> list[str]:
-    """Per spectrum dataset: the learner against the best heuristic."""
+    """Per spectrum dataset: each learner against the best heuristic; the tally counts
+    reward_agg on Hidden-Unc and, on Hidden-Con, qval_agg at each of its settings."""
     data = scores(results, "paper_spectrum")
     lines = ["| dataset | learner | best heuristic | learner - heuristic, 95% CI | headroom | verdict |",
              "|---|---|---|---|---|---|"]
-    tally = {"reproduced": 0, "other": 0}
+    tally: dict = {}
     for dataset in sorted(data):
-        learner = "reward_agg" if dataset.endswith("_unc") else "qval_agg"
+        learners = ["reward_agg"] if dataset.endswith("_unc") else [p for p in SPECTRUM_QVAL if p in data[dataset]]
         heuristic = best(data[dataset], HEURISTICS)
-        result = compare(data[dataset], learner, heuristic)
         room = headroom(data[dataset])
-        found = verdict(result, room)
-        if not found.startswith("saturated"):
-            tally["reproduced" if found == "reproduced" else "other"] += 1
-        room_text = "-" if room is None else f"{room['mean']:.3f}"
-        lines.append(f"| {dataset} | {learner} | {heuristic} | {cell(result)} | {room_text} | {found} |")
-    counted = tally["reproduced"] + tally["other"]
-    overall = "reproduced" if counted and tally["reproduced"] > counted / 2 else "not reproduced"
-    lines += ["", f"Learner better on {tally['reproduced']} of {counted} non-saturated datasets: "
-                  f"**{overall}** (the claim: the learnt policies outperform all heuristics on most datasets)."]
+        for learner in learners:
+            result = compare(data[dataset], learner, heuristic)
+            found = verdict(result, room)
+            key = "reward_agg" if learner == "reward_agg" else learner
+            counts = tally.setdefault(key, [0, 0, 0])
+            if not found.startswith("saturated"):
+                counts[0] += found == "reproduced"
+                counts[1] += 1
+                counts[2] += found.startswith("not reproduced")
+            room_text = "-" if room is None else f"{room['mean']:.3f}"
+            lines.append(f"| {dataset} | {learner} | {heuristic} | {cell(result)} | {room_text} | {found} |")
+    lines.append("")
+    for learner, (won, counted, lost) in tally.items():
+        lines.append(f"- {learner} ({SPECTRUM_QVAL.get(learner, 'package defaults')}): better than the best "
+                     f"heuristic on {won} of {counted} non-saturated datasets, worse on {lost}, tied on "
+                     f"{counted - won - lost}.")
+    current = [tally.get("reward_agg", [0, 0, 0]), tally.get("qval_agg_m60_k16", [0, 0, 0])]
+    won, counted = sum(t[0] for t in current), sum(t[1] for t in current)
+    overall = "reproduced" if counted and won > counted / 2 else "not reproduced"
+    lines += ["", f"With the current defaults (reward_agg; qval_agg m=60, k=16) the learner is better on {won} of "
+                  f"{counted} non-saturated datasets: **{overall}** (the paper: the learnt policies outperform "
+                  "all heuristics on most datasets)."]
     return lines
+
+
+SPECTRUM_QVAL = {"qval_agg": "m=20, k=8: the first run's defaults", "qval_agg_m60_k16": "m=60, k=16: the defaults "
+                 "re-derived on validation worlds"}
 
 
 def main() -> None:
