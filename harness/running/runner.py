@@ -24,6 +24,7 @@ class RunOutcome:
     failures: list = field(default_factory=list)
     records: list = field(default_factory=list)
     seconds: dict = field(default_factory=dict)  # wall time per stage: rendering, training, episodes
+    training_seconds: dict = field(default_factory=dict)  # wall time per trained model ("policy@dataset")
 
 
 def slot_unit_id(slot: InstanceSlot) -> str:
@@ -83,7 +84,7 @@ def run_units(todo: list[Unit], resolved: ResolvedSuite, executor, store: Store,
         outcome.seconds["rendering"], clock = time.perf_counter() - clock, time.perf_counter()
         test_keys = {w.key for w in worlds(resolved, "test")}
         models, train_failures = train(todo, resolved, trainings(resolved), test_keys, out_dir, cache_dir, say,
-                                       executor)
+                                       executor, outcome.training_seconds)
         outcome.failures += train_failures
         outcome.seconds["training"], clock = time.perf_counter() - clock, time.perf_counter()
         outcome.failures += execute(todo, resolved, executor, store, cache_dir, bar.task("episodes", len(todo)),

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 import traceback
 import zlib
 from dataclasses import dataclass
@@ -94,9 +95,9 @@ def _executor_map(executor):
 
 
 def train(todo, resolved, trainings: dict, test_keys: set, out_dir: Path, cache_dir: Path, say=print,
-          executor=None):
+          executor=None, seconds: dict | None = None):
     """Train every learner the units `todo` need (stored models are reused). Returns
-    ({(dataset, policy): model path}, failures)."""
+    ({(dataset, policy): model path}, failures); `seconds` gets each model's wall time."""
     needed = {(u.dataset_index, u.policy_index) for u in todo}
     models, failures = {}, []
     for (d_index, p_index), training in sorted(trainings.items()):
@@ -119,9 +120,12 @@ def train(todo, resolved, trainings: dict, test_keys: set, out_dir: Path, cache_
             else:
                 learner = registry.resolve("policy", spec.id)(**{**spec.params, "random_state": training.seed})
             say(f"training {name} on {len(split)} train worlds")
+            started = time.perf_counter()
             learner.fit(split, dataset.problem, belief_spec=resolved.suite.belief,
                         progress=lambda message: say(f"  {name}: {message}"))
             save_model(learner, path)
+            if seconds is not None:
+                seconds[name] = time.perf_counter() - started
             models[(d_index, p_index)] = str(path)
         except FairnessError:
             raise
