@@ -98,11 +98,11 @@ CLAIMS = [
 ]
 RPG_IG = {"paper_fig3_2d": "paper_fig3_2d_rpg_ig", "paper_spectrum": "paper_spectrum_forest_rpg_ig"}
 NOTES: dict[str, str] = {
-    "agg_vs_ft": "a tie at our scale (100 test worlds; |difference| <= 0.003 with CIs of about +-0.004 on "
-                 "both datasets and on the lines variant). With the one-step reward as target both learners "
-                 "imitate the same greedy oracle; the non-stationary FT policy (one regressor per step) has as "
-                 "much data per step here (20 roll-ins x 300 candidates) as Agg has per iteration, which is the "
-                 "likeliest reason the paper's gap does not appear.",
+    "agg_vs_ft": "a tie at our scale (100 test worlds; |difference| <= 0.003 with CIs of about +-0.005 on "
+                 "both datasets and on the lines variant). Both imitate the same one-step greedy oracle on the "
+                 "same features with about 6,000 labelled rows per iteration (Agg) or per step (FT); we found "
+                 "no setting where the stationary policy gains. The paper gives no confidence interval for "
+                 "this gap, so it may be within its noise as well.",
     "lines_rsv_ae": "reproduced at the paper's T = 30 (where the lines are near saturation: headroom 0.101) "
                     "and by a wide margin on the T = 15 variant (+0.096).",
     "lines_agg_all": "reproduced against the best heuristic (Rear Side Voxel), small at T = 30 (+0.008) and "
@@ -142,13 +142,17 @@ NOTES: dict[str, str] = {
                  "train worlds for its headroom) qval_agg, its roll-ins chosen on validation worlds, is ahead of "
                  "the best penalised heuristic (Occlusion Aware, lambda chosen on validation worlds) by +0.014, "
                  "with the CI touching 0: inconclusive.",
-    "spectrum": "reward_agg (Hidden-Unc) is ahead of or tied with the best heuristic everywhere but the "
-                "saturated 2D desk; qval_agg (Hidden-Con) at the package defaults (5 iterations, m = 20 "
-                "roll-ins, k = 8 actions labelled per state: 800 labelled rows from 100 train worlds) loses to "
-                "the best penalised heuristic on most budgeted datasets. The likeliest reason is data: "
-                "reward_agg labels every candidate of a roll-in state (about 20 x 100-300 rows per iteration), "
-                "qval_agg only k of them with a GCB reward-to-go; see the probe of m and of relative features "
-                "(suites/paper/qval_probe.yaml) in the README.",
+    "spectrum": "reward_agg (Hidden-Unc) is better than or tied with the best heuristic on every "
+                "non-saturated dataset (better on 3 of 6), never worse. qval_agg (Hidden-Con) is never better: "
+                "at the first run's defaults (m = 20 roll-ins, k = 8 labelled actions: 800 labelled rows from "
+                "100 train worlds) it is worse on 6 of 8; at the defaults re-derived on validation worlds "
+                "(m = 60, k = 16) it gains on 6 of the 8 datasets and is worse on 5. Data is part of the "
+                "reason (validation: +0.036 on the B = 4 m desk, +0.084 on the 2D lines, but +0.001 on the "
+                "2D blocks, suites/paper/qval_probe.yaml); the likeliest rest, not tested here: the motion "
+                "features give the translation to a candidate as a camera-frame vector, whose norm (the travel "
+                "cost the penalised heuristics use directly) a forest must learn from a few thousand rows, "
+                "and the comparison is against the best heuristic picked on the same test worlds with its "
+                "lambda tuned on validation worlds, the strictest opponent.",
 }
 
 
