@@ -15,7 +15,8 @@ from .ig_kernels import index_rays
 
 _NO_IDS = np.zeros(0, np.int32)
 _SHARED: "OrderedDict[tuple, NodeRays]" = OrderedDict()
-_SHARED_SIZE = 6  # as many as a worker keeps instances
+_SHARED_SIZE = 64  # pose graphs kept per process ...
+_SHARED_BYTES = 512 * 2**20  # ... while their inverted indexes fit in this many bytes
 
 
 class NodeRays:
@@ -80,6 +81,7 @@ def shared_node_rays(key, positions, rotations, directions, max_range: float, gr
         return _SHARED[key]
     rays = NodeRays(positions, rotations, directions, max_range, grid)
     _SHARED[key] = rays
-    while len(_SHARED) > _SHARED_SIZE:
-        _SHARED.popitem(last=False)
+    while len(_SHARED) > 1 and (len(_SHARED) > _SHARED_SIZE
+                                or sum(r.nbytes for r in _SHARED.values()) > _SHARED_BYTES):
+        _SHARED.popitem(last=False)  # a roll-in over many train worlds keeps their indexes
     return rays
