@@ -8,6 +8,7 @@ import contextlib
 import json
 import os
 import sqlite3
+import time
 from pathlib import Path
 
 from ..errors import StoreError
@@ -88,11 +89,25 @@ class Store:
                 self.db.rollback()
                 self.db.close()
                 raise StoreError(problem)
-            self.db.execute("PRAGMA journal_mode=WAL")
+            self._when_free("PRAGMA journal_mode=WAL")
             self.db.execute("PRAGMA synchronous=FULL")
         except sqlite3.DatabaseError as exc:
             raise StoreError(f"{self.path}: not a usable results store ({exc})") from None
         self.suite_name = meta.get("suite", suite_name)
+
+    def _when_free(self, statement: str, patience: float = 30.0) -> None:
+        """Run `statement`, retrying while another process holds the database: switching to
+        WAL needs an exclusive lock, and SQLite answers "locked" at once (no busy wait) when
+        the other run is inside its own first transaction."""
+        deadline = time.monotonic() + patience
+        while True:
+            try:
+                self.db.execute(statement)
+                return
+            except sqlite3.OperationalError as exc:
+                if "locked" not in str(exc) or time.monotonic() > deadline:
+                    raise
+                time.sleep(0.02)
 
     def _foreign(self, tables: set, meta: dict, suite_name: str | None) -> str | None:
         """Why this database cannot be used (checked before anything is written), or None."""
