@@ -5,7 +5,8 @@ import textwrap
 
 import pytest
 
-from tests.conftest import run_cli
+from harness import registry
+from tests.conftest import ROOT, run_cli
 
 PLUGIN = '''
 import numpy as np
@@ -160,12 +161,18 @@ def test_a_dimension_the_world_does_not_declare_is_one_line(tmp_path):
     assert done.returncode == 2 and "declares no default pose graph and voxel size for 2D" in done.stderr
 
 
-@pytest.mark.parametrize("policy_id", ["random", "lawnmower", "average_entropy", "rear_side_entropy",
-                                       "oracle_greedy", "oracle_gcb", "reward_agg"])
-def test_builtin_policies_pass_the_shipped_policy_check(policy_id):
+BUILTIN_POLICIES = sorted(e.id for e in registry.entries("policy")
+                          if e.entry_point.split(".")[0] in ("heuristics", "oracles", "learners"))
+CHECK_PARAMS = {"gym_policy": {"agent": "gym_agents:most_unobserved"}}  # the one id that needs a parameter
+
+
+@pytest.mark.parametrize("policy_id", BUILTIN_POLICIES)
+def test_builtin_policies_pass_the_shipped_policy_check(policy_id, monkeypatch):
+    """Every registered policy id (learners through check_learner)."""
     from harness.checks import check_policy
 
-    check_policy(policy_id)
+    monkeypatch.syspath_prepend(str(ROOT / "examples"))
+    check_policy(policy_id, CHECK_PARAMS.get(policy_id))
 
 
 def test_the_check_command_lists_broken_rules(tmp_path):
