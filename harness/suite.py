@@ -5,6 +5,7 @@ one-line `ConfigError` naming the place in the file."""
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import yaml
@@ -47,6 +48,18 @@ def format_validation_error(exc: ValidationError, prefix: str = "") -> str:
     return text
 
 
+_WARNED: set = set()
+
+
+def warn_if_loose(model, kind: str, id: str) -> None:
+    """One line on stderr (once per class) when a plug-in's Params accepts unknown keys:
+    a typo in the suite would then be ignored silently."""
+    if model is not None and model.model_config.get("extra") != "forbid" and model not in _WARNED:
+        _WARNED.add(model)
+        print(f"warning: {kind} {id!r}: its Params does not refuse unknown keys, so a misspelt parameter "
+              "is ignored (subclass harness.params.Params)", file=sys.stderr)
+
+
 def _validate_params(model: type[BaseModel], params: dict, where: str) -> dict:
     try:
         return model(**params).model_dump(mode="json")
@@ -81,6 +94,7 @@ def resolve_dataset(ds: DatasetSpec, suite: Suite | None, where: str = "datasets
         raise ConfigError(f"{where}.dimension", f"world {ds.world!r} declares no default pose graph and voxel size "
                                                 f"for {ds.dimension}D (it has {list(world.dimensions)}); give "
                                                 "pose_graph and voxel_size", ds.dimension)
+    warn_if_loose(world.Params, "world", ds.world)
     params = _validate_params(world.Params, ds.params, f"{where}.params")
     if ds.pose_graph is not None:
         pose_graph = ds.pose_graph
@@ -119,6 +133,7 @@ def resolve_suite(suite: Suite, plugin_dirs=()) -> ResolvedSuite:
         if not (isinstance(policy_cls, type) and issubclass(policy_cls, (Policy, Learner))):
             raise ConfigError(f"{where}.id", "is not a Policy or Learner class", spec.id)
         params_model = getattr(policy_cls, "Params", None)
+        warn_if_loose(params_model, "policy", spec.id)
         if params_model is None and spec.params:
             raise ConfigError(f"{where}.params", f"policy {spec.id!r} takes no parameters", sorted(spec.params))
         grid = candidate_grid(params_model, spec.params)

@@ -215,3 +215,27 @@ def test_the_policy_check_finds_a_policy_that_ignores_its_rng(tmp_path, monkeypa
     problems = policy_problems("moody")
     assert any("the same episode seed gave different nodes" in p for p in problems)
     assert any("Params" not in p for p in problems)
+
+
+def test_a_loose_params_class_is_warned_about_once(tmp_path, capsys, monkeypatch):
+    import harness.suite
+
+    monkeypatch.setattr(harness.suite, "_WARNED", set())  # other tests may have warned already
+    (tmp_path / "broken_world.py").write_text(textwrap.dedent(BROKEN))
+    suite = tmp_path / "suite.yaml"
+    suite.write_text(textwrap.dedent("""
+        name: loose
+        problem: {kind: hidden_unc, T: 2}
+        plugins: [broken_world]
+        datasets:
+          - {name: a, world: broken_world, test: 1}
+          - {name: b, world: broken_world, test: 1, params: {anything: 1}}
+        policies:
+          - id: random
+    """))
+    from harness.suite import load_suite
+
+    load_suite(suite)
+    err = capsys.readouterr().err
+    assert err.count("warning: world 'broken_world': its Params does not refuse unknown keys") == 1
+    assert len(err.strip().splitlines()) == 1
