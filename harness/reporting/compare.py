@@ -66,7 +66,7 @@ def comparisons(rows, datasets: list[str], styles: dict, named=(), confidence=0.
         if oracle and scores.get("random"):
             pairs.append(("headroom", oracle, "random", False))
         pairs += [("named", a, b, strict) for a, b in named if not {a, b} & set(absent.get(dataset, ()))]
-        for what, a, b, strict in pairs:
+        for what, a, b, refuse in pairs:
             record = {"dataset": dataset, "what": what, "a": a, "b": b}
             try:
                 if not scores.get(a) or not scores.get(b):
@@ -74,7 +74,7 @@ def comparisons(rows, datasets: list[str], styles: dict, named=(), confidence=0.
                 record.update(paired(scores[a], scores[b], confidence, method,
                                      derive_seed(seed, "compare", dataset, a, b)))
             except ValueError as exc:
-                if strict:
+                if refuse:
                     raise ComparisonError(f"report.compare: cannot pair {a!r} with {b!r} on {dataset!r}: {exc}") \
                         from None
                 record.update({"n": 0, "mean": float("nan"), "ci_lo": float("nan"), "ci_hi": float("nan"),

@@ -90,3 +90,10 @@ def test_a_saturated_dataset_gives_no_verdict():
     assert all(r["verdict"].startswith("saturated: no verdict (") for r in records if r["what"] != "headroom")
     wide = comparisons(_rows(), ["d"], STYLES, named=[("reward_agg", "random")])
     assert not any(r["verdict"].startswith("saturated") for r in wide)
+
+
+def test_a_named_pair_is_refused_on_every_dataset_not_just_the_first():
+    rows = [r for r in _rows() if r["policy"] != "reward_agg"] + [dict(r, dataset="e") for r in _rows()]
+    rows = [r for r in rows if not (r["dataset"] == "e" and r["policy"] == "random" and r["world_index"] == 3)]
+    with pytest.raises(ComparisonError, match="on 'e'"):  # d, where reward_agg does not run, comes first
+        comparisons(rows, ["d", "e"], STYLES, named=[("reward_agg", "random")], absent={"d": {"reward_agg"}})
