@@ -19,9 +19,8 @@ from .. import registry
 from ..errors import PluginError
 from ..metric import Metric
 from . import ig_kernels
+from .ig_kernels import N_SUMS
 from .kernels import METRICS, N_METRICS
-
-N_SUMS = N_METRICS + 1
 
 AVERAGE_ENTROPY, OCCLUSION_AWARE, UNOBSERVED_VOXEL, UNOBSERVED_ENTROPY, REAR_SIDE_VOXEL, REAR_SIDE_ENTROPY = (
     Metric(column=i, reduce="mean" if name == "average_entropy" else "sum", description=name)
@@ -100,22 +99,18 @@ def dilate(cells: np.ndarray, shape, reach: int) -> np.ndarray:
 
 
 @njit(cache=True, parallel=True, nogil=True)
-def _reduce_extras(sums, views, n_dirs, means):
+def reduce_extras(sums, views, n_dirs, means):
+    """Per-view values (len(views), len(means)) of the plug-in metrics from the ray sums;
+    `means[e]`: plug-in e is divided by the voxels read (column N_METRICS of the sums)."""
     out = np.zeros((views.shape[0], means.shape[0]))
     for q in prange(views.shape[0]):
         v = views[q]
         count = 0.0
         for r in range(v * n_dirs, (v + 1) * n_dirs):
             for e in range(means.shape[0]):
-                out[q, e] += sums[r, N_METRICS + 1 + e]
+                out[q, e] += sums[r, N_SUMS + e]
             count += sums[r, N_METRICS]
         for e in range(means.shape[0]):
             if means[e]:
                 out[q, e] = out[q, e] / count if count > 0 else 0.0
     return out
-
-
-def reduce_extras(sums: np.ndarray, views: np.ndarray, n_dirs: int, extras: tuple[str, ...]) -> np.ndarray:
-    """Per-view values (len(views), len(extras)) of the plug-in metrics from the ray sums."""
-    means = np.array([metric(name).reduce == "mean" for name in extras], np.bool_)
-    return _reduce_extras(sums, views, n_dirs, means)

@@ -152,14 +152,16 @@ class OccupancyBelief:
         """(V, len(names)) values of the metrics `names` (built-in or plug-in ids) for the
         pose-graph `nodes`. Plug-in metrics join the built-in walk over the rays: asking
         for a new one re-walks every ray once, with all of them."""
-        wanted = plugin_names(names)
-        if not set(wanted) <= set(self._extras):
-            self._extras = self._extras + tuple(n for n in wanted if n not in self._extras)
-            self._reach = max(metric(n).reach for n in self._extras)
+        new = plugin_names([n for n in names if n not in self._extras])  # resolved once, not per step
+        if new:
+            self._extras += new
+            plugins = [metric(n) for n in self._extras]
+            self._reach = max(m.reach for m in plugins)
+            self._means = np.array([m.reduce == "mean" for m in plugins], np.bool_)
             self._sums = None  # every ray is walked again, now with the new metrics
         nodes = np.asarray(nodes, np.int64)
         builtin = self.ig_nodes(nodes)
-        extra = reduce_extras(self._sums, nodes, self.node_rays.n_dirs, self._extras) if self._extras else None
+        extra = reduce_extras(self._sums, nodes, self.node_rays.n_dirs, self._means) if self._extras else None
         columns = [builtin[:, METRICS.index(n)] if n in METRICS else extra[:, self._extras.index(n)]
                    for n in names]
         return np.column_stack(columns) if columns else np.zeros((len(nodes), 0))
