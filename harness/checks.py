@@ -9,7 +9,7 @@ from . import registry
 from .config import DatasetSpec
 from .errors import HarnessError
 from .sensing.instance import build_instance
-from .suite import resolve_dataset
+from .suite import LOOSE_PARAMS, is_loose, resolve_dataset
 from .world import WorldGenerator
 
 COVERAGE_FLOOR = 0.5  # share of the target surface the default pose graph must see
@@ -32,8 +32,8 @@ def world_problems(world_id: str, dimension: int = 3, seed: int = 0, other_seed:
         return [str(exc)], figures
     if not isinstance(world, WorldGenerator):
         return [f"{world_id!r} resolves to {type(world).__name__}, not a harness.world.WorldGenerator"], figures
-    if world.Params.model_config.get("extra") != "forbid":
-        problems.append("Params does not refuse unknown keys (a typo would be ignored): subclass harness.params.Params")
+    if is_loose(world.Params):
+        problems.append(LOOSE_PARAMS)
     if dimension not in world.dimensions:
         return problems + [f"declares no default pose graph and voxel size for {dimension}D"], figures
     try:
@@ -97,8 +97,8 @@ def policy_problems(policy_id: str, params: dict | None = None, seed: int = 0) -
         return [f"{policy_id!r} resolves to {cls!r:.80}, not a Policy or Learner class"]
     problems = []
     model = getattr(cls, "Params", None)
-    if model is not None and model.model_config.get("extra") != "forbid":
-        problems.append("Params does not refuse unknown keys (a typo would be ignored): subclass harness.params.Params")
+    if is_loose(model):
+        problems.append(LOOSE_PARAMS)
     if is_learner(cls):
         return problems + learner_problems(policy_id, params, seed)
     from .belief import belief_factory

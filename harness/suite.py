@@ -49,15 +49,20 @@ def format_validation_error(exc: ValidationError, prefix: str = "") -> str:
 
 
 _WARNED: set = set()
+LOOSE_PARAMS = "Params does not refuse unknown keys (a typo would be ignored): subclass harness.params.Params"
+
+
+def is_loose(model) -> bool:
+    """Whether a plug-in's Params class accepts unknown keys."""
+    return model is not None and model.model_config.get("extra") != "forbid"
 
 
 def warn_if_loose(model, kind: str, id: str) -> None:
     """One line on stderr (once per class) when a plug-in's Params accepts unknown keys:
     a typo in the suite would then be ignored silently."""
-    if model is not None and model.model_config.get("extra") != "forbid" and model not in _WARNED:
+    if is_loose(model) and model not in _WARNED:
         _WARNED.add(model)
-        print(f"warning: {kind} {id!r}: its Params does not refuse unknown keys, so a misspelt parameter "
-              "is ignored (subclass harness.params.Params)", file=sys.stderr)
+        print(f"warning: {kind} {id!r}: its {LOOSE_PARAMS}", file=sys.stderr)
 
 
 def _validate_params(model: type[BaseModel], params: dict, where: str) -> dict:
