@@ -47,7 +47,7 @@ BUILTIN = {"OfficeDesk": "office_desk", "Forest": "forest", "Blocks": "blocks", 
 KEPT_INSTANCES = 16
 
 
-def dataset(world: str, dimension: int = 3, params: dict | None = None, pose_graph: dict | None = None,
+def builtin_dataset(world: str, dimension: int = 3, params: dict | None = None, pose_graph: dict | None = None,
             problem: dict | None = None, name: str | None = None, worlds: int = 100, split: str = "train"):
     """A resolved dataset as a suite would declare it (`worlds` worlds in `split`)."""
     counts = {"train": worlds, "test": worlds} if split == "test" else {"train": worlds, "test": 1}
@@ -140,7 +140,7 @@ class InfoGatherEnv(gymnasium.Env):
 
 def make_builtin(world: str, dimension: int = 3, params: dict | None = None, pose_graph: dict | None = None,
                  problem: dict | None = None, split: str = "train", worlds: int = 100, root_seed: int = 0, **kwargs):
-    return InfoGatherEnv(dataset(world, dimension, params, pose_graph, problem, worlds=worlds, split=split),
+    return InfoGatherEnv(builtin_dataset(world, dimension, params, pose_graph, problem, worlds=worlds, split=split),
                          split=split, root_seed=root_seed, worlds=worlds, **kwargs)
 
 

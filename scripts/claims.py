@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 HEURISTICS = ("average_entropy", "occlusion_aware", "unobserved_voxel", "unobserved_entropy", "rear_side_voxel",
@@ -41,8 +40,9 @@ def scores(results: Path, suite: str) -> dict:
 
 
 def best(data: dict, members) -> str | None:
-    means = {p: np.mean(list(data[p].values())) for p in members if p in data}
-    return max(means, key=means.get) if means else None
+    from harness.reporting.compare import best_by_mean
+
+    return best_by_mean(data, members)
 
 
 def compare(data: dict, a: str, b: str) -> dict | None:
