@@ -7,7 +7,8 @@
 # trained or run on the train worlds and scored on their last quarter, the validation
 # worlds; the best is the one evaluated on the test worlds):
 #   - each heuristic's motion penalty lambda from {0.25, 0.5, 1.0};
-#   - qval_agg's roll-ins per iteration m from {20, 60} (the paper gives no m).
+#   - qval_agg's roll-ins per iteration m from {20, 60} (the paper gives no m); k = 8
+#     actions labelled per state, the default when this suite ran.
 # Nothing else was changed after looking at any result.
 name: paper_desk_3d
 seed: 2017
