@@ -22,3 +22,9 @@ pipeline that data flows through; each stage imports only the core and earlier s
 
 `tests/harness/test_layout.py` enforces the direction and the absence of import cycles.
 """
+
+import os as _os
+
+# numba's TBB layer is too old on Debian's TBB and warns once Open3D has loaded TBB;
+# workqueue is deterministic and needs nothing (set before any kernel compiles).
+_os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")

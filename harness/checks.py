@@ -23,8 +23,10 @@ class ContractError(AssertionError):
         super().__init__(f"{subject} breaks {len(problems)} rule(s):\n" + "\n".join(f"  - {p}" for p in problems))
 
 
-def world_problems(world_id: str, dimension: int = 3, seed: int = 0, other_seed: int = 1) -> tuple[list, dict]:
-    """(every broken rule of the world contract, the measured figures)."""
+def world_problems(world_id: str, dimension: int = 3, seed: int = 0, other_seed: int = 1,
+                   params: dict | None = None) -> tuple[list, dict]:
+    """(every broken rule of the world contract, the measured figures); `params` are the
+    world's (a world with a required parameter, such as a file, needs them)."""
     problems, figures = [], {"world": world_id, "dimension": dimension}
     try:
         world = registry.resolve("world", world_id)
@@ -37,7 +39,8 @@ def world_problems(world_id: str, dimension: int = 3, seed: int = 0, other_seed:
     if dimension not in world.dimensions:
         return problems + [f"declares no default pose graph and voxel size for {dimension}D"], figures
     try:
-        dataset = resolve_dataset(DatasetSpec(name="check", world=world_id, dimension=dimension, test=1), None)
+        dataset = resolve_dataset(DatasetSpec(name="check", world=world_id, dimension=dimension, test=1,
+                                              params=dict(params or {})), None)
         first, second, other = (build_instance(dataset, s) for s in (seed, seed, other_seed))
     except Exception as exc:  # the plug-in's own failure is one of the findings
         return problems + [f"building a {dimension}D instance fails: {type(exc).__name__}: {exc}"], figures
@@ -58,12 +61,13 @@ def world_problems(world_id: str, dimension: int = 3, seed: int = 0, other_seed:
     return problems, figures
 
 
-def check_world(world_id: str, seed: int = 0, dimension: int = 3, other_seed: int = 1) -> dict:
+def check_world(world_id: str, seed: int = 0, dimension: int = 3, other_seed: int = 1,
+                params: dict | None = None) -> dict:
     """Check the world contract for `world_id`: a WorldGenerator with a strict Params, a
     scene of the asked dimension, deterministic per seed, different across seeds, with
     targets, a default pose graph that sees at least `COVERAGE_FLOOR` of them. Returns the
     measured figures; raises `ContractError` listing every broken rule."""
-    problems, figures = world_problems(world_id, dimension, seed, other_seed)
+    problems, figures = world_problems(world_id, dimension, seed, other_seed, params)
     if problems:
         raise ContractError(f"world {world_id!r} ({dimension}D)", problems)
     return figures

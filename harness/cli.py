@@ -39,6 +39,7 @@ def _parser() -> argparse.ArgumentParser:
     check.add_argument("id", help="a registered world or policy id, or module:attr")
     check.add_argument("--plugins", action="append", default=[], metavar="MODULE",
                        help="import a plug-in module first (repeatable; looked for in the current folder)")
+    check.add_argument("--params", default="{}", help="world parameters as JSON (e.g. a mesh_file's path)")
     report = sub.add_parser("report", help="re-render tables and plots from a results folder")
     report.add_argument("folder")
     report.add_argument("--ci", choices=("t", "bootstrap"), default=None)
@@ -147,12 +148,7 @@ def cmd_preview(args) -> int:
     from .sensing.instance import build_instance
     from .suite import resolve_dataset
 
-    try:
-        params = json.loads(args.params)
-    except json.JSONDecodeError as exc:
-        raise ConfigError("--params", f"not valid JSON: {exc}") from None
-    if not isinstance(params, dict):
-        raise ConfigError("--params", "must be a JSON object", params)
+    params = _json_params(args.params)
     _import_cli_plugins(args.plugins)
     if args.seed < 0:
         raise ConfigError("--seed", "must be a non-negative integer", args.seed)
@@ -207,6 +203,21 @@ def _preview_suite(args) -> int:
     return 0
 
 
+def _json_params(text: str) -> dict:
+    """`--params` as a JSON object."""
+    import json
+
+    from .errors import ConfigError
+
+    try:
+        params = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ConfigError("--params", f"not valid JSON: {exc}") from None
+    if not isinstance(params, dict):
+        raise ConfigError("--params", "must be a JSON object", params)
+    return params
+
+
 def cmd_check(args) -> int:
     """Every broken rule of the plug-in's contract, one per line; exit 1 if any."""
     from . import registry
@@ -225,7 +236,7 @@ def cmd_check(args) -> int:
         if kind == "world":
             declared = getattr(registry.resolve("world", args.id, "id"), "dimensions", None) or (3,)
             for dimension in declared:
-                found, _ = world_problems(args.id, dimension)
+                found, _ = world_problems(args.id, dimension, params=_json_params(args.params))
                 problems += [f"world {args.id} ({dimension}D): {p}" for p in found]
         else:
             problems += [f"policy {args.id}: {p}" for p in policy_problems(args.id)]

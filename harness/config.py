@@ -224,12 +224,25 @@ class ResolvedDataset(Strict):
     problem: ProblemSpec
     train: int
     test: int
+    data: str | None = None  # fingerprint of the world's input files (mesh, recording), if any
+
+    @model_serializer(mode="wrap")
+    def _no_data_unsaid(self, handler):
+        """A world without input files leaves no trace in dumps and hashes."""
+        data = handler(self)
+        if isinstance(data, dict) and data.get("data") is None:
+            data.pop("data", None)
+        return data
 
     def instance_spec(self) -> dict:
-        """Everything that determines an instance except the world seed."""
-        return {"world": self.world, "params": self.params, "dimension": self.dimension,
+        """Everything that determines an instance except the world seed (and the contents
+        of its input files, when it reads any)."""
+        spec = {"world": self.world, "params": self.params, "dimension": self.dimension,
                 "pose_graph": self.pose_graph.model_dump(mode="json"), "voxel_size": self.voxel_size,
                 "sensor": self.sensor}
+        if self.data is not None:
+            spec["data"] = self.data
+        return spec
 
 
 def stable_hash(obj: Any, length: int = 16) -> str:

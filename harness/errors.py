@@ -53,6 +53,10 @@ class PluginError(HarnessError):
     """A plug-in module or entry point that cannot be imported."""
 
 
+class DataError(HarnessError):
+    """An input file (a mesh, a recorded sequence) that cannot be used; the message names it."""
+
+
 class StoreError(HarnessError):
     """A results store that cannot be used (other suite, other format, not writable)."""
 

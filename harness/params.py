@@ -3,9 +3,10 @@ unknown keys refused (a typo is an error, not a silent default), numbers finite.
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Annotated
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, PositiveFloat
+from pydantic import AfterValidator, BaseModel, ConfigDict, PositiveFloat, ValidationInfo
 
 
 class Params(BaseModel):
@@ -30,3 +31,22 @@ def check_min_max(low: int, high: int, low_name: str, high_name: str) -> None:
     """For a model validator: `low_name` must not exceed `high_name`."""
     if low > high:
         raise ValueError(f"{low_name} ({low}) must not exceed {high_name} ({high})")
+
+
+def _input_path(value: str, info: ValidationInfo) -> str:
+    """An existing file or folder; a relative path is taken from the suite file's folder
+    (the validation context's `base_dir`), else from the working directory. Stored absolute,
+    so that every worker process, in any working directory, reads the same file."""
+    if not value:
+        raise ValueError("must name a file or folder")
+    path = Path(value).expanduser()
+    base = (info.context or {}).get("base_dir") if info is not None else None
+    if not path.is_absolute():
+        path = Path(base) / path if base else Path.cwd() / path
+    if not path.exists():
+        raise ValueError(f"no such file or folder: {path}")
+    return str(path.resolve())
+
+
+# a path to an input file or folder (resolved from the suite file's folder, must exist)
+InputPath = Annotated[str, AfterValidator(_input_path)]

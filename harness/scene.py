@@ -1,23 +1,75 @@
 """A world `phi`: rigid bodies with poses inside an axis-aligned workspace, available as
 trimesh meshes (for voxelization and previews) and as a PyBullet DIRECT client (for
 rendering, `harness.sensing.bullet.BulletScene`). Both are built from the same triangle
-meshes, so they agree exactly."""
+meshes, so they agree exactly. A body is a primitive (box, cylinder, sphere) or a triangle
+mesh read from a file (`shape="mesh"`, see `Body.mesh_file`)."""
 
 from __future__ import annotations
 
 import functools
 import hashlib
 import json
+import os
 from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
+
+PYBULLET_DATA = "pybullet_data:"  # mesh_file prefix: a file shipped with pybullet_data
+MESH_UP_AXES = ("z", "y", "x")
+
+
+def mesh_path(mesh_file: str) -> Path:
+    """The file a `Body.mesh_file` names ("pybullet_data:duck.obj" or a path)."""
+    if mesh_file.startswith(PYBULLET_DATA):
+        import pybullet_data
+
+        return Path(pybullet_data.getDataPath()) / mesh_file[len(PYBULLET_DATA):]
+    return Path(mesh_file)
+
+
+@functools.lru_cache(maxsize=64)
+def _load_raw(mesh_file: str, up: str, mtime: float):
+    """The mesh of a file, z up, centred on its bounding box (cached per file version)."""
+    from .sensing.meshes import load_mesh
+
+    mesh = load_mesh(mesh_path(mesh_file))
+    if up != "z":
+        import trimesh
+
+        # y up -> z up: +90 degrees about x; x up -> z up: -90 degrees about y
+        axis, angle = ([1, 0, 0], np.pi / 2) if up == "y" else ([0, 1, 0], -np.pi / 2)
+        mesh.apply_transform(trimesh.transformations.rotation_matrix(angle, axis))
+    lo, hi = mesh.bounds
+    mesh.apply_translation(-(lo + hi) / 2)
+    return mesh
+
+
+def mesh_extents(mesh_file: str, up: str = "z") -> np.ndarray:
+    """(x, y, z) extents of a mesh file's bounding box once turned z up (file units)."""
+    return np.asarray(_raw_mesh(mesh_file, up).extents, float)
+
+
+def _raw_mesh(mesh_file: str, up: str):
+    path = mesh_path(mesh_file)
+    try:
+        mtime = os.stat(path).st_mtime
+    except OSError:
+        mtime = -1.0
+    return _load_raw(mesh_file, up, mtime)
 
 
 @dataclass(frozen=True)
 class Body:
     """One rigid body. `size` is (x, y, z) extents for a box, (radius, height) for an
     upright cylinder, (radius,) for a sphere; `position` is the body centre in metres,
-    `yaw` its rotation about z in radians."""
+    `yaw` its rotation about z in radians.
+
+    A mesh body (`shape="mesh"`) is the triangle mesh of `mesh_file` (a path, or
+    "pybullet_data:<file>"), turned so that its axis `mesh_up` points up, scaled uniformly
+    so that its bounding box is `size` (x, y, z) (give the file's proportions; the largest
+    axis sets the scale), centred on `position`. For pose clearance and 2D footprints its
+    bounding box stands in for it (`contains`)."""
 
     shape: str
     size: tuple[float, ...]
@@ -25,6 +77,17 @@ class Body:
     yaw: float = 0.0
     role: str = "clutter"
     color: tuple[float, float, float, float] = (0.6, 0.6, 0.6, 1.0)
+    mesh_file: str = ""
+    mesh_up: str = "z"
+
+    def to_json(self) -> dict:
+        """The body's fields; a primitive's omit the (empty) mesh fields, so scenes made of
+        primitives keep the fingerprint they had before mesh bodies existed."""
+        data = asdict(self)
+        if self.shape != "mesh":
+            data.pop("mesh_file")
+            data.pop("mesh_up")
+        return data
 
     @property
     def is_target(self) -> bool:
@@ -43,6 +106,11 @@ class Body:
             mesh = trimesh.creation.cylinder(radius=self.size[0], height=self.size[1], sections=24)
         elif self.shape == "sphere":
             mesh = trimesh.creation.icosphere(subdivisions=2, radius=self.size[0])
+        elif self.shape == "mesh":
+            raw = _raw_mesh(self.mesh_file, self.mesh_up)
+            scale = float(max(self.size)) / max(float(raw.extents.max()), 1e-12)
+            mesh = raw.copy()
+            mesh.apply_scale(scale)
         else:
             raise ValueError(f"unknown shape {self.shape!r}")
         transform = trimesh.transformations.rotation_matrix(self.yaw, [0, 0, 1])
@@ -51,12 +119,17 @@ class Body:
         return mesh
 
     def contains(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
-        """(m,) bool: points (m, 3) inside the body grown by `margin` metres."""
+        """(m,) bool: points (m, 3) inside the body grown by `margin` metres. For a mesh:
+        within `margin` of its surface, or inside it by the parity of ray crossings (for a
+        mesh that is not watertight, the majority of 9 rays: a closed pillar of an open
+        building is inside, its courtyards are not)."""
+        if self.shape == "mesh":
+            return _mesh_contains(self, np.asarray(points, float), margin)
         local = np.asarray(points, float) - np.asarray(self.position)
         c, s = np.cos(-self.yaw), np.sin(-self.yaw)
         x, y = c * local[:, 0] - s * local[:, 1], s * local[:, 0] + c * local[:, 1]
         z = local[:, 2]
-        if self.shape == "box":
+        if self.shape in ("box", "mesh"):
             hx, hy, hz = (np.asarray(self.size) / 2) + margin
             return (np.abs(x) <= hx) & (np.abs(y) <= hy) & (np.abs(z) <= hz)
         if self.shape == "cylinder":
@@ -64,7 +137,10 @@ class Body:
         return np.sqrt(x * x + y * y + z * z) <= self.size[0] + margin
 
     def footprint_prism(self, height: float) -> "Body":
-        """The body extruded in z from the ground to `height` (for 2D worlds)."""
+        """The body extruded in z from the ground to `height` (for 2D worlds); a mesh body
+        has no prism (`Scene.slice_2d` keeps meshes as they are)."""
+        if self.shape == "mesh":
+            raise ValueError("a mesh body has no footprint prism: use Scene.slice_2d")
         if self.shape == "box":
             size = (self.size[0], self.size[1], height)
             shape = "box"
@@ -78,6 +154,30 @@ class Body:
 @functools.lru_cache(maxsize=4096)
 def _body_mesh(body: Body):
     return body._build_mesh()
+
+
+@functools.lru_cache(maxsize=64)
+def _distance_scene(body: Body):
+    import open3d as o3d
+
+    mesh = body.mesh()
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d.core.Tensor(np.asarray(mesh.vertices, np.float32)),
+                        o3d.core.Tensor(np.asarray(mesh.faces, np.uint32)))
+    return scene, bool(mesh.is_watertight)
+
+
+def _mesh_contains(body: Body, points: np.ndarray, margin: float) -> np.ndarray:
+    import open3d as o3d
+
+    if len(points) == 0:
+        return np.zeros(0, bool)
+    scene, watertight = _distance_scene(body)
+    query = o3d.core.Tensor(points.astype(np.float32))
+    near = scene.compute_distance(query).numpy() <= margin
+    # inside by the parity of ray crossings; an open mesh by a majority of 9 rays
+    near |= scene.compute_occupancy(query, nsamples=1 if watertight else 9).numpy() > 0
+    return near
 
 
 @dataclass(frozen=True)
@@ -108,9 +208,17 @@ class Scene:
         hi = (self.workspace_hi[0], self.workspace_hi[1], wall_height)
         return Scene(bodies, lo, hi, dimension=2, plane_height=plane_height, meta=self.meta)
 
+    def slice_2d(self, plane_height: float) -> "Scene":
+        """The 2D version of a scene that keeps its bodies (meshes) as they are: the planar
+        sensor at `plane_height` sees their horizontal slice, and the one-layer grid holds
+        the slice's surface voxels. Supports are kept (a mesh scene has no prisms to drop
+        them from)."""
+        return Scene(self.bodies, self.workspace_lo, self.workspace_hi, dimension=2,
+                     plane_height=float(plane_height), meta=self.meta)
+
     def to_json(self) -> dict:
         return {
-            "bodies": [asdict(b) for b in self.bodies],
+            "bodies": [b.to_json() for b in self.bodies],
             "workspace_lo": list(self.workspace_lo),
             "workspace_hi": list(self.workspace_hi),
             "dimension": self.dimension,

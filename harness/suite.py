@@ -16,6 +16,7 @@ from .config import (MAX_GRID_VOXELS, DatasetSpec, PolicySpec, PoseGraphSpec, Pr
                      ResolvedSuite, SensorSpec, Suite)
 from .candidates import MAX_CANDIDATES, TUNE_KEY, candidate_grid
 from .config import stable_hash
+from .files import files_fingerprint
 from .errors import MAX_ECHO, ConfigError, HarnessError, UnknownId, shorten
 from .learner import Learner, is_learner
 from .policy import Policy
@@ -65,9 +66,9 @@ def warn_if_loose(model, kind: str, id: str) -> None:
         print(f"warning: {kind} {id!r}: its {LOOSE_PARAMS}", file=sys.stderr)
 
 
-def _validate_params(model: type[BaseModel], params: dict, where: str) -> dict:
+def _validate_params(model: type[BaseModel], params: dict, where: str, base_dir: str | None = None) -> dict:
     try:
-        return model(**params).model_dump(mode="json")
+        return model.model_validate(dict(params), context={"base_dir": base_dir}).model_dump(mode="json")
     except ValidationError as exc:
         raise ConfigError(format_validation_error(exc, where + ".")) from None
     except TypeError as exc:
@@ -87,8 +88,10 @@ def _sensor_params(spec: SensorSpec | None, dimension: int, where: str) -> dict:
     return {"kind": kind, **params}
 
 
-def resolve_dataset(ds: DatasetSpec, suite: Suite | None, where: str = "datasets[0]") -> ResolvedDataset:
-    """Fill a dataset's defaults from the world generator and the suite."""
+def resolve_dataset(ds: DatasetSpec, suite: Suite | None, where: str = "datasets[0]",
+                    base_dir: str | None = None) -> ResolvedDataset:
+    """Fill a dataset's defaults from the world generator and the suite. Relative input
+    paths in the world's params are taken from `base_dir` (the suite file's folder)."""
     from .world import WorldGenerator
 
     registry.check_known("world", ds.world, f"{where}.world")
@@ -100,7 +103,13 @@ def resolve_dataset(ds: DatasetSpec, suite: Suite | None, where: str = "datasets
                                                 f"for {ds.dimension}D (it has {list(world.dimensions)}); give "
                                                 "pose_graph and voxel_size", ds.dimension)
     warn_if_loose(world.Params, "world", ds.world)
-    params = _validate_params(world.Params, ds.params, f"{where}.params")
+    params = _validate_params(world.Params, ds.params, f"{where}.params", base_dir)
+    data = None
+    if world.inputs is not None:
+        try:
+            data = files_fingerprint(world.inputs(params))
+        except OSError as exc:
+            raise ConfigError(f"{where}.params", f"cannot read an input file ({exc})") from None
     if ds.pose_graph is not None:
         pose_graph = ds.pose_graph
     else:
@@ -111,14 +120,15 @@ def resolve_dataset(ds: DatasetSpec, suite: Suite | None, where: str = "datasets
     voxel_size = ds.voxel_size or world.voxel_size[ds.dimension]
     return ResolvedDataset(name=ds.name, world=ds.world, params=params, dimension=ds.dimension,
                            pose_graph=pose_graph, voxel_size=voxel_size, sensor=sensor, problem=problem,
-                           train=ds.train, test=ds.test)
+                           train=ds.train, test=ds.test, data=data)
 
 
 
 
-def resolve_suite(suite: Suite, plugin_dirs=()) -> ResolvedSuite:
+def resolve_suite(suite: Suite, plugin_dirs=(), base_dir: str | None = None) -> ResolvedSuite:
     """Semantic checks that need the registry; fills defaults. `plugins:` modules are
-    looked for in `plugin_dirs` (the suite file's folder) first."""
+    looked for in `plugin_dirs` (the suite file's folder) first; relative input paths of
+    world params are taken from `base_dir` (the suite file's folder)."""
     if suite.plugins and plugin_dirs:
         registry.add_plugin_dirs(plugin_dirs)
     registry.import_plugins(suite.plugins)
@@ -126,7 +136,7 @@ def resolve_suite(suite: Suite, plugin_dirs=()) -> ResolvedSuite:
     for i, name in enumerate(names):
         if names.index(name) != i:
             raise ConfigError(f"datasets[{i}].name", "duplicate dataset name", name)
-    datasets = [resolve_dataset(ds, suite, f"datasets[{i}]") for i, ds in enumerate(suite.datasets)]
+    datasets = [resolve_dataset(ds, suite, f"datasets[{i}]", base_dir) for i, ds in enumerate(suite.datasets)]
     for i, ds in enumerate(datasets):
         _check_grid_size(ds, f"datasets[{i}]")
     policies = []
@@ -252,7 +262,7 @@ def load_suite(path: str | Path) -> ResolvedSuite:
     except ValidationError as exc:
         raise ConfigError(str(path), format_validation_error(exc)) from None
     try:
-        return resolve_suite(suite, [str(path.resolve().parent)])
+        return resolve_suite(suite, [str(path.resolve().parent)], str(path.resolve().parent))
     except HarnessError as exc:
         exc.args = (f"{path}: {exc}",)
         raise

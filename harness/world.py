@@ -20,6 +20,7 @@ class WorldGenerator:
     voxel_size: dict[int, float] = field(default_factory=lambda: {3: 0.05, 2: 0.05})
     description: str = ""
     extent: Callable | None = None  # (params: dict, dimension) -> workspace size (x, y, z), metres
+    inputs: Callable | None = None  # (params: dict) -> the files it reads; their contents key its instances
 
     def __post_init__(self):
         """Validated when the plug-in module builds it: a wrong declaration fails its import
@@ -39,6 +40,8 @@ class WorldGenerator:
                 wrong(name, f"a dict keyed by dimension (2, 3), e.g. {example}", value)
         if self.extent is not None and not callable(self.extent):
             wrong("extent", "None or a function extent(params, dimension) -> (x, y, z)", self.extent)
+        if self.inputs is not None and not callable(self.inputs):
+            wrong("inputs", "None or a function inputs(params) -> list of file paths", self.inputs)
 
     @property
     def dimensions(self) -> tuple[int, ...]:

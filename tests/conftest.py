@@ -8,6 +8,17 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
+
+def bunny_path() -> str:
+    import pybullet_data
+
+    return str(Path(pybullet_data.getDataPath()) / "bunny.obj")
+
+
+def world_params(world: str) -> dict:
+    """The parameters a built-in world needs to run in a test (a mesh_file needs a file)."""
+    return {"path": bunny_path()} if world == "mesh_file" else {}
+
 TINY_SUITE = """
 name: tiny
 seed: 3

@@ -38,15 +38,20 @@ def _random_object(rng):
     return "cylinder", (rng.uniform(0.035, 0.05), rng.uniform(0.08, 0.12))
 
 
-def generate(rng: np.random.Generator, params: Params, dimension: int) -> Scene:
-    width, depth, height = params.desk_width, params.desk_depth, params.desk_height
-    top = 0.04
+def desk_bodies(width: float, depth: float, height: float, top: float = 0.04) -> list[Body]:
+    """The desk: its top and four legs (supports)."""
     bodies = [Body("box", (width, depth, top), (0.0, 0.0, height - top / 2), role="support", color=SUPPORT_COLOUR)]
     for sx in (-1, 1):
         for sy in (-1, 1):
             bodies.append(Body("box", (0.05, 0.05, height - top),
                                (sx * (width / 2 - 0.05), sy * (depth / 2 - 0.05), (height - top) / 2),
                                role="support", color=SUPPORT_COLOUR))
+    return bodies
+
+
+def generate(rng: np.random.Generator, params: Params, dimension: int) -> Scene:
+    width, depth, height = params.desk_width, params.desk_depth, params.desk_height
+    bodies = desk_bodies(width, depth, height)
     count = int(rng.integers(params.min_objects, max(params.min_objects, params.max_objects) + 1))
     placed = []
     lo, hi = (-width / 2, -depth / 2), (width / 2, depth / 2)

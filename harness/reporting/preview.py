@@ -6,16 +6,37 @@ from __future__ import annotations
 import numpy as np
 
 
-def _faces(mesh):
-    return np.asarray(mesh.vertices)[np.asarray(mesh.faces)]
+MAX_DRAWN_FACES = 30_000  # a building-scale mesh is thinned to this many faces for drawing
+
+
+def _faces(mesh, lo=None, hi=None):
+    """The mesh's triangles (F, 3, 3); with a box `[lo, hi]` only those whose centroid is in
+    it (a large scene drawn around its workspace), thinned to MAX_DRAWN_FACES."""
+    faces = np.asarray(mesh.vertices)[np.asarray(mesh.faces)]
+    if lo is not None:
+        centroid = faces.mean(axis=1)
+        faces = faces[np.all((centroid >= lo) & (centroid <= hi), axis=1)]
+    if len(faces) > MAX_DRAWN_FACES:
+        faces = faces[np.linspace(0, len(faces) - 1, MAX_DRAWN_FACES).astype(int)]
+    return faces
+
+
+def _slice_segments(mesh, height: float) -> np.ndarray:
+    """(m, 2, 2) xy segments where the plane z = height cuts the mesh."""
+    import trimesh
+
+    segments = trimesh.intersections.mesh_plane(mesh, plane_normal=[0, 0, 1], plane_origin=[0, 0, height])
+    return np.asarray(segments)[:, :, :2].reshape(-1, 2, 2)
 
 
 def draw_scene_3d(ax, scene, graph=None, arrow=0.15, alpha=0.9):
     """Bodies and pose graph on a 3D axes; returns the axes."""
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
+    lo, hi = np.asarray(scene.workspace_lo), np.asarray(scene.workspace_hi)
+    margin = 0.1 * (hi - lo)
     for body in scene.bodies:
-        faces = _faces(body.mesh())
+        faces = _faces(body.mesh(), lo - margin, hi + margin) if body.shape == "mesh" else _faces(body.mesh())
         colour = body.color if body.role != "support" else (0.6, 0.5, 0.4, 0.35)
         ax.add_collection3d(Poly3DCollection(faces, facecolor=colour, edgecolor=(0, 0, 0, 0.08),
                                              linewidths=0.2, alpha=alpha if body.role != "support" else 0.35))
@@ -46,11 +67,17 @@ def _draw_nodes_3d(ax, graph, arrow):
 
 
 def draw_scene_top(ax, scene, graph=None, arrow=0.3):
-    """Top view: body footprints and pose graph; returns the axes."""
+    """Top view: body footprints (a mesh body: its slice by the sensor plane) and pose
+    graph; returns the axes."""
+    from matplotlib.collections import LineCollection
     from matplotlib.patches import Polygon
 
     for body in sorted(scene.bodies, key=lambda b: b.role != "support"):
         mesh = body.mesh()
+        if body.shape == "mesh":
+            segments = _slice_segments(mesh, scene.plane_height)
+            ax.add_collection(LineCollection(segments, colors=[body.color], linewidths=1.5))
+            continue
         points = np.asarray(mesh.vertices)[:, :2]
         from scipy.spatial import ConvexHull
 

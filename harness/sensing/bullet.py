@@ -45,6 +45,21 @@ def new_client():
         return bullet_client.BulletClient(connection_mode=p.DIRECT)
 
 
+MAX_CHUNK_FACES = 40_000  # PyBullet takes at most 131,072 vertices and 524,288 indices per shape
+
+
+def _chunks(vertices: np.ndarray, faces: np.ndarray):
+    """(vertices, indices) lists of at most MAX_CHUNK_FACES triangles each, vertices
+    renumbered per chunk (a large mesh becomes several PyBullet bodies)."""
+    if len(faces) <= MAX_CHUNK_FACES:
+        yield vertices.tolist(), faces.reshape(-1).astype(int).tolist()
+        return
+    for lo in range(0, len(faces), MAX_CHUNK_FACES):
+        part = faces[lo:lo + MAX_CHUNK_FACES]
+        used, local = np.unique(part.reshape(-1), return_inverse=True)
+        yield vertices[used].tolist(), local.astype(int).tolist()
+
+
 class BulletScene:
     """The scene loaded into its own PyBullet DIRECT client. `body_ids[k]` is the PyBullet
     unique id of `scene.bodies[k]`; `target_ids` those of the targets."""
@@ -53,18 +68,23 @@ class BulletScene:
         p = pybullet()
         self.scene = scene
         self.client = new_client()
-        self.body_ids: list[int] = []
-        for body in scene.bodies:
+        self.body_ids: list[int] = []  # one PyBullet body per chunk of a body's triangles
+        owner: list[int] = []
+        for index, body in enumerate(scene.bodies):
             mesh = body.mesh()
-            vertices = np.asarray(mesh.vertices, dtype=float).tolist()
-            indices = np.asarray(mesh.faces, dtype=int).reshape(-1).tolist()
-            visual = self.client.createVisualShape(
-                p.GEOM_MESH, vertices=vertices, indices=indices, rgbaColor=list(body.color)
-            )
-            collision = self.client.createCollisionShape(p.GEOM_MESH, vertices=vertices, indices=indices)
-            self.body_ids.append(self.client.createMultiBody(0, collision, visual))
+            faces = np.asarray(mesh.faces, np.int64)
+            if body.shape == "mesh" and not mesh.is_watertight:
+                # TinyRenderer culls back faces; an open mesh (or one with flipped faces) is
+                # drawn from both sides, as Open3D's ray caster sees it
+                faces = np.concatenate([faces, faces[:, ::-1]])
+            for vertices, indices in _chunks(np.asarray(mesh.vertices, float), faces):
+                visual = self.client.createVisualShape(
+                    p.GEOM_MESH, vertices=vertices, indices=indices, rgbaColor=list(body.color))
+                collision = self.client.createCollisionShape(p.GEOM_MESH, vertices=vertices, indices=indices)
+                self.body_ids.append(self.client.createMultiBody(0, collision, visual))
+                owner.append(index)
         self._index_of_uid = np.full(max(self.body_ids, default=-1) + 2, -1, np.int64)
-        self._index_of_uid[self.body_ids] = np.arange(len(self.body_ids))
+        self._index_of_uid[self.body_ids] = owner
 
     def body_index(self, uids: np.ndarray) -> np.ndarray:
         """Index into `scene.bodies` of each PyBullet unique id (-1 for none)."""

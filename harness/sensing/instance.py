@@ -47,7 +47,7 @@ class Instance:
     grid: Grid
     surface: np.ndarray      # (S,) sorted linear indices of target surface voxels
     covered: np.ndarray      # (n, words) uint64 bitsets over `surface`
-    target_hit_in_surface: float  # share of target hits that fall into a surface voxel
+    target_hit_in_surface: float  # share of target hits inside the grid that fall into a surface voxel
 
     @property
     def n_nodes(self) -> int:
@@ -153,7 +153,7 @@ def render_instance(dataset: ResolvedDataset, seed: int, graph: pg.PoseGraph | N
             covered_mask[node, slot[valid]] = True
         else:
             valid = np.zeros(len(linear), bool)
-        hits_total += int(rays.sum())
+        hits_total += int((linear >= 0).sum())  # hits outside the grid are no coverage target
         hits_in_surface += int(valid.sum())
     return Instance(
         key=instance_key(dataset, seed), world=dataset.world, seed=int(seed), dimension=dataset.dimension,

@@ -79,8 +79,16 @@ def surface_voxels(target_meshes, grid: Grid) -> np.ndarray:
 
     mask = np.zeros(grid.size, np.bool_)
     lo, shape = np.asarray(grid.lo, float), np.asarray(grid.shape, np.int64)
+    hi = lo + shape * grid.voxel_size
     for mesh in target_meshes:
-        if not surface_mask(np.asarray(mesh.vertices, np.float64), np.asarray(mesh.faces, np.int64),
+        vertices, faces = np.asarray(mesh.vertices, np.float64), np.asarray(mesh.faces, np.int64)
+        corners = vertices[faces]  # only faces whose box meets the grid's can mark a voxel
+        meets = np.all((corners.min(axis=1) <= hi + grid.voxel_size) & (corners.max(axis=1) >= lo - grid.voxel_size), axis=1)
+        if not meets.all():
+            faces = faces[meets]
+        if not len(faces):
+            continue
+        if not surface_mask(vertices, faces,
                             grid.voxel_size / 3, SURFACE_INSET, lo, grid.voxel_size, shape, mask):
             raise ValueError("a target mesh needs more than 30 levels of subdivision at this voxel size")
     return np.flatnonzero(mask)

@@ -9,7 +9,7 @@ import pytest
 
 from harness import registry
 from harness.checks import COVERAGE_FLOOR, check_world
-from tests.conftest import ROOT
+from tests.conftest import ROOT, world_params
 
 WORLDS = [w for w in registry.ids("world") if not w.startswith("_")]
 
@@ -17,7 +17,7 @@ WORLDS = [w for w in registry.ids("world") if not w.startswith("_")]
 @pytest.mark.parametrize("dimension", [3, 2])
 @pytest.mark.parametrize("world", WORLDS)
 def test_check_world(world, dimension):
-    report = check_world(world, seed=5, dimension=dimension)
+    report = check_world(world, seed=5, dimension=dimension, params=world_params(world))
     assert report["surface_voxels"] > 0
     assert report["visible_share"] >= COVERAGE_FLOOR
     assert report["target_hit_in_surface"] > 0.98
@@ -28,7 +28,8 @@ import hashlib, json, sys
 from harness.config import DatasetSpec
 from harness.suite import resolve_dataset
 from harness.sensing.instance import render_instance
-ds = resolve_dataset(DatasetSpec(name="x", world=sys.argv[1], test=1, dimension=int(sys.argv[2])), None)
+ds = resolve_dataset(DatasetSpec(name="x", world=sys.argv[1], test=1, dimension=int(sys.argv[2]),
+                                 params=json.loads(sys.argv[3])), None)
 inst = render_instance(ds, 11)
 print(json.dumps({"scene": inst.scene_fingerprint, "covered": hashlib.sha256(inst.covered.tobytes()).hexdigest(),
                   "ranges": hashlib.sha256(inst.ranges.tobytes()).hexdigest()}))
@@ -44,9 +45,9 @@ def test_same_seed_same_instance_across_processes(world):
     from harness.suite import resolve_dataset
     from harness.sensing.instance import render_instance
 
-    ds = resolve_dataset(DatasetSpec(name="x", world=world, test=1, dimension=2), None)
+    ds = resolve_dataset(DatasetSpec(name="x", world=world, test=1, dimension=2, params=world_params(world)), None)
     here = render_instance(ds, 11)
-    out = subprocess.run([sys.executable, "-c", _CHILD, world, "2"], capture_output=True, text=True, cwd=ROOT,
+    out = subprocess.run([sys.executable, "-c", _CHILD, world, "2", json.dumps(world_params(world))], capture_output=True, text=True, cwd=ROOT,
                          check=True)
     there = json.loads(out.stdout.strip().splitlines()[-1])
     assert there["scene"] == here.scene_fingerprint

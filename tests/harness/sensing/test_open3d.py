@@ -13,6 +13,7 @@ from harness.config import DatasetSpec  # noqa: E402
 from harness.suite import resolve_dataset  # noqa: E402
 from harness.sensing.instance import render_instance  # noqa: E402
 from harness.sensing.voxels import unpack_bits  # noqa: E402
+from tests.conftest import world_params  # noqa: E402
 
 WORLDS = [w for w in registry.ids("world") if not w.startswith("_")]
 
@@ -23,7 +24,7 @@ def test_open3d_matches_pybullet(world, dimension):
     kind = "depth_camera" if dimension == 3 else "planar_laser"
     built = {}
     for backend in ("pybullet", "open3d"):
-        ds = resolve_dataset(DatasetSpec(name="x", world=world, dimension=dimension, test=1,
+        ds = resolve_dataset(DatasetSpec(name="x", world=world, dimension=dimension, test=1, params=world_params(world),
                                          sensor={"kind": kind, "backend": backend}), None)
         built[backend] = render_instance(ds, 3)
     a, b = built["pybullet"], built["open3d"]
