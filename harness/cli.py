@@ -40,6 +40,15 @@ def _parser() -> argparse.ArgumentParser:
     check.add_argument("--plugins", action="append", default=[], metavar="MODULE",
                        help="import a plug-in module first (repeatable; looked for in the current folder)")
     check.add_argument("--params", default="{}", help="world parameters as JSON (e.g. a mesh_file's path)")
+    export = sub.add_parser("export-tum", help="render a world along its pose graph as a TUM RGB-D sequence")
+    export.add_argument("world", help="a 3D world id")
+    export.add_argument("--plugins", action="append", default=[], metavar="MODULE",
+                        help="import a plug-in module first (repeatable; looked for in the current folder)")
+    export.add_argument("--seed", type=int, default=0, help="world seed")
+    export.add_argument("--poses", type=int, default=60, help="frames: nodes of the pose graph, in path order")
+    export.add_argument("--params", default="{}", help="world parameters as JSON")
+    export.add_argument("--intrinsics", default="fr1", help="fr1, fr2, fr3 or 'fx,fy,cx,cy' (640x480 images)")
+    export.add_argument("-o", "--output", required=True, help="the sequence folder to write (must not exist)")
     report = sub.add_parser("report", help="re-render tables and plots from a results folder")
     report.add_argument("folder")
     report.add_argument("--ci", choices=("t", "bootstrap"), default=None)
@@ -50,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         return {"run": cmd_run, "list": cmd_list, "preview": cmd_preview, "report": cmd_report,
-                "check": cmd_check}[args.command](args)
+                "check": cmd_check, "export-tum": cmd_export_tum}[args.command](args)
     except HarnessError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return exc.exit_code
@@ -168,6 +177,43 @@ def cmd_preview(args) -> int:
     fig = preview_figure(instance, f"{args.world} (seed {args.seed}, {args.dimension}D): "
                                    f"{instance.n_nodes} nodes, {instance.n_surface} target surface voxels")
     save_figure(fig, output)
+    print(output)
+    return 0
+
+
+def cmd_export_tum(args) -> int:
+    from .config import DatasetSpec
+    from .errors import ConfigError
+    from .sensing import tum
+    from .sensing.export import export_tum
+    from .suite import resolve_dataset
+
+    params = _json_params(args.params)
+    _import_cli_plugins(args.plugins)
+    if args.seed < 0:
+        raise ConfigError("--seed", "must be a non-negative integer", args.seed)
+    if not 2 <= args.poses <= 5000:
+        raise ConfigError("--poses", "must be between 2 and 5000", args.poses)
+    if args.intrinsics in tum.INTRINSICS:
+        intrinsics = tum.INTRINSICS[args.intrinsics]
+    else:
+        try:
+            intrinsics = tuple(float(v) for v in args.intrinsics.split(","))
+        except ValueError:
+            intrinsics = ()
+        if len(intrinsics) != 4 or min(intrinsics[:2]) <= 0:
+            raise ConfigError("--intrinsics", "must be fr1, fr2, fr3 or 'fx,fy,cx,cy' with positive focal lengths",
+                              args.intrinsics)
+    output = Path(args.output)
+    if output.exists():
+        raise ConfigError("-o", "already exists (give a new folder)", str(output))
+    dataset = resolve_dataset(DatasetSpec(name="export", world=args.world, params=params, dimension=3, test=1),
+                              None, where="export")
+    from . import registry
+
+    if getattr(registry.resolve("world", dataset.world), "record", None) is not None:
+        raise ConfigError("world", "is a recorded world already (nothing to render)", args.world)
+    export_tum(dataset, args.seed, args.poses, output, intrinsics)
     print(output)
     return 0
 

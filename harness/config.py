@@ -109,8 +109,19 @@ class DatasetSpec(Strict):
     problem: ProblemSpec | None = None
     train: StrictInt = Field(0, ge=0, le=100_000)
     test: StrictInt = Field(ge=1, le=100_000)
+    train_from: str | None = Field(None, description="learners and tuned policies use the models trained on this "
+                                                     "dataset's train split (e.g. synthetic desks for a recorded "
+                                                     "desk); the dataset then has no train split of its own")
 
     _name = field_validator("name")(_not_reserved)
+
+    @model_serializer(mode="wrap")
+    def _own_training_unsaid(self, handler):
+        """Training on its own split (the default) leaves no trace in dumps and hashes."""
+        data = handler(self)
+        if isinstance(data, dict) and data.get("train_from") is None:
+            data.pop("train_from", None)
+        return data
 
 
 class PolicySpec(Strict):
@@ -225,13 +236,17 @@ class ResolvedDataset(Strict):
     train: int
     test: int
     data: str | None = None  # fingerprint of the world's input files (mesh, recording), if any
+    train_from: str | None = None  # the dataset whose train split its learners are trained on
 
     @model_serializer(mode="wrap")
-    def _no_data_unsaid(self, handler):
-        """A world without input files leaves no trace in dumps and hashes."""
+    def _defaults_unsaid(self, handler):
+        """A world without input files, trained on its own split, leaves no trace in dumps
+        and hashes."""
         data = handler(self)
-        if isinstance(data, dict) and data.get("data") is None:
-            data.pop("data", None)
+        if isinstance(data, dict):
+            for name in ("data", "train_from"):
+                if data.get(name) is None:
+                    data.pop(name, None)
         return data
 
     def instance_spec(self) -> dict:

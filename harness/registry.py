@@ -127,6 +127,7 @@ _BUILTINS = [
     ("world", "desk_objects", "worlds.desk_objects:WORLD", "the office desk with real meshes (pybullet_data) as objects"),
     ("world", "mesh_file", "worlds.mesh_file:WORLD", "a mesh file (or one per seed from a folder) on a ground plane"),
     ("world", "monastery", "worlds.monastery:WORLD", "a region of pybullet_data's samurai monastery (125k triangles)"),
+    ("world", "tum_rgbd", "worlds.tum_rgbd:WORLD", "a recorded TUM RGB-D sequence: its depth frames are the measurements"),
     ("sensor", "depth_camera", "harness.sensing.sensors:DepthCamera", "pinhole depth camera, PyBullet TinyRenderer (3D)"),
     ("sensor", "planar_laser", "harness.sensing.sensors:PlanarLaser", "planar laser scanner via rayTestBatch (2D)"),
     ("policy", "random", "heuristics.random_policy:RandomPolicy", "uniformly random feasible node (seeded)"),

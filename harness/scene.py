@@ -223,6 +223,8 @@ class Scene:
             "workspace_hi": list(self.workspace_hi),
             "dimension": self.dimension,
             "plane_height": self.plane_height,
+            # a recorded world's camera path, for pictures (absent elsewhere: fingerprints unchanged)
+            **({"trajectory": self.meta["trajectory"]} if "trajectory" in self.meta else {}),
         }
 
     def fingerprint(self) -> str:

@@ -98,6 +98,12 @@ def resolve_dataset(ds: DatasetSpec, suite: Suite | None, where: str = "datasets
     world = registry.resolve("world", ds.world, f"{where}.world")
     if not isinstance(world, WorldGenerator):
         raise ConfigError(f"{where}.world", "entry point is not a WorldGenerator", ds.world)
+    if world.record is not None and ds.dimension != 3:
+        raise ConfigError(f"{where}.dimension", f"world {ds.world!r} is a recorded 3D sequence; it has no 2D version",
+                          ds.dimension)
+    if world.record is not None and ds.pose_graph is not None:
+        raise ConfigError(f"{where}.pose_graph", f"world {ds.world!r} is recorded: its frames are the pose graph "
+                                                 "(set its params' poses and subsample instead)")
     if ds.dimension not in world.dimensions and (ds.pose_graph is None or ds.voxel_size is None):
         raise ConfigError(f"{where}.dimension", f"world {ds.world!r} declares no default pose graph and voxel size "
                                                 f"for {ds.dimension}D (it has {list(world.dimensions)}); give "
@@ -120,7 +126,7 @@ def resolve_dataset(ds: DatasetSpec, suite: Suite | None, where: str = "datasets
     voxel_size = ds.voxel_size or world.voxel_size[ds.dimension]
     return ResolvedDataset(name=ds.name, world=ds.world, params=params, dimension=ds.dimension,
                            pose_graph=pose_graph, voxel_size=voxel_size, sensor=sensor, problem=problem,
-                           train=ds.train, test=ds.test, data=data)
+                           train=ds.train, test=ds.test, data=data, train_from=ds.train_from)
 
 
 
@@ -139,6 +145,19 @@ def resolve_suite(suite: Suite, plugin_dirs=(), base_dir: str | None = None) -> 
     datasets = [resolve_dataset(ds, suite, f"datasets[{i}]", base_dir) for i, ds in enumerate(suite.datasets)]
     for i, ds in enumerate(datasets):
         _check_grid_size(ds, f"datasets[{i}]")
+        if ds.train_from is not None:
+            where = f"datasets[{i}].train_from"
+            if ds.train_from not in names:
+                raise UnknownId("dataset", ds.train_from, names, where)
+            source = datasets[names.index(ds.train_from)]
+            if source.name == ds.name:
+                raise ConfigError(where, "a dataset cannot train from itself", ds.train_from)
+            if source.train_from is not None:
+                raise ConfigError(where, f"dataset {source.name!r} trains from another one itself "
+                                         "(name the dataset that has the train split)", ds.train_from)
+            if ds.train:
+                raise ConfigError(f"datasets[{i}].train", "a dataset with train_from has no train split of its own "
+                                                          "(give train: 0)", ds.train)
     policies = []
     labels, specs = [], {}
     for i, spec in enumerate(suite.policies):
@@ -171,7 +190,12 @@ def resolve_suite(suite: Suite, plugin_dirs=(), base_dir: str | None = None) -> 
                 raise UnknownId("dataset", name, names, f"{where}.datasets[{j}]")
         if is_learner(policy_cls) or grid is not None:
             for d_index, dataset in enumerate(datasets):
-                if dataset.train < 1 and spec.runs_on(dataset.name):
+                if not spec.runs_on(dataset.name):
+                    continue
+                if dataset.train_from is not None:  # trained on the named dataset's split
+                    d_index = names.index(dataset.train_from)
+                    dataset = datasets[d_index]
+                if dataset.train < 1:
                     raise ConfigError(f"datasets[{d_index}].train", f"{spec.label!r} is trained or tuned: it needs "
                                                                      "at least one train world", dataset.train)
         labels.append(spec.label)

@@ -51,7 +51,9 @@ class Unit:
 
 @dataclass(frozen=True)
 class Training:
-    """One learner to train on one dataset's train split (once; the model is stored)."""
+    """One learner to train on one dataset's train split (once; the model is stored).
+    `dataset_index` is the dataset whose train split it learns from (for a dataset with
+    `train_from`, the one it names)."""
 
     dataset_index: int
     policy_index: int
@@ -78,13 +80,17 @@ def trainings(resolved: ResolvedSuite) -> dict[tuple[int, int], Training]:
     for p_index, policy in enumerate(resolved.policies):
         if not (is_learner(registry.resolve("policy", policy.id)) or is_tuned(policy)):
             continue
-        for d_index, dataset in enumerate(resolved.datasets):
-            if not policy.runs_on(dataset.name):
+        names = [d.name for d in resolved.datasets]
+        for d_index, evaluated in enumerate(resolved.datasets):
+            if not policy.runs_on(evaluated.name):
                 continue
-            mine = tuple(w for w in train_worlds if w.dataset_index == d_index)
+            # a dataset with train_from uses the model of the dataset it names (one model)
+            source = names.index(evaluated.train_from) if evaluated.train_from else d_index
+            dataset = resolved.datasets[source]
+            mine = tuple(w for w in train_worlds if w.dataset_index == source)
             seed = derive_seed(resolved.suite.seed, "learner", dataset.name, policy.label)
             key = model_key(dataset, [w.key for w in mine], policy, resolved.suite.belief, seed)
-            out[(d_index, p_index)] = Training(d_index, p_index, key, seed, mine)
+            out[(d_index, p_index)] = Training(source, p_index, key, seed, mine)
     return out
 
 

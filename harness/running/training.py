@@ -107,7 +107,7 @@ def train(todo, resolved, trainings: dict, test_keys: set, out_dir: Path, cache_
         if stored_model_ok(path):
             models[(d_index, p_index)] = str(path)
             continue
-        dataset, spec = resolved.datasets[d_index], resolved.policies[p_index]
+        dataset, spec = resolved.datasets[training.dataset_index], resolved.policies[p_index]
         name = f"{spec.label}@{dataset.name}"
         try:
             split = TrainSplit(tuple(cached_instance(dataset, w.seed, w.key, cache_dir) for w in training.train_worlds),

@@ -130,7 +130,11 @@ def make_sensor(sensor_spec: dict):
 
 def render_instance(dataset: ResolvedDataset, seed: int, graph: pg.PoseGraph | None = None) -> Instance:
     """Generate the world for `seed`, render every node (of `graph`, else of the dataset's
-    pose graph), compute the covered sets."""
+    pose graph), compute the covered sets. A recorded world's measurements are read, not
+    rendered (`WorldGenerator.record`)."""
+    world = registry.resolve("world", dataset.world)
+    if getattr(world, "record", None) is not None and graph is None:
+        return _recorded_instance(world, dataset, seed)
     scene = make_scene(dataset, seed)
     graph = graph if graph is not None else make_pose_graph(dataset.pose_graph, scene, seed)
     sensor = make_sensor(dataset.sensor)
@@ -139,12 +143,38 @@ def render_instance(dataset: ResolvedDataset, seed: int, graph: pg.PoseGraph | N
     ranges, hit_body = sensor.render(scene, graph.positions, graph.rotations)
     is_target = np.array([b.is_target for b in scene.bodies] + [False])  # index -1: no body
     hit_kind = np.where(hit_body < 0, HIT_NONE, np.where(is_target[hit_body], HIT_TARGET, HIT_CLUTTER))
-    hit_kind = hit_kind.astype(np.int8)
-    covered_mask = np.zeros((graph.n, len(surface)), bool)
+    return _instance(dataset, seed, scene, graph.positions, graph.rotations, graph.start, sensor.directions,
+                     float(sensor.max_range), tuple(sensor.shape), ranges, hit_kind.astype(np.int8), grid, surface)
+
+
+def _recorded_instance(world, dataset: ResolvedDataset, seed: int) -> Instance:
+    """A recorded world's instance: its measurements as they were recorded; every surface
+    voxel of its fused cloud is a target, every measured ray a target hit."""
+    from ..world import Recording
+
+    rec = world.record(generator(derive_seed(seed, "scene")), world.Params(**dataset.params), dataset.dimension,
+                       dict(dataset.sensor), float(dataset.voxel_size))
+    if not isinstance(rec, Recording):
+        raise PluginError(f"world {dataset.world!r}: record returned {type(rec).__name__}, not a harness.world.Recording")
+    grid = Grid.for_scene(rec.scene, dataset.voxel_size)
+    linear = grid.index(np.asarray(rec.surface_points, float).reshape(-1, 3))
+    surface = np.unique(linear[linear >= 0])
+    hit_kind = np.where(np.asarray(rec.hit, bool), HIT_TARGET, HIT_NONE).astype(np.int8)
+    start = min(dataset.pose_graph.start, len(rec.positions) - 1)
+    return _instance(dataset, seed, rec.scene, np.asarray(rec.positions, float), np.asarray(rec.rotations, float), start,
+                     np.asarray(rec.directions, float), float(rec.max_range), tuple(rec.image_shape),
+                     np.asarray(rec.ranges, np.float32), hit_kind, grid, surface)
+
+
+def _instance(dataset, seed, scene, positions, rotations, start, directions, max_range, image_shape, ranges,
+              hit_kind, grid, surface) -> Instance:
+    """The instance with its covered sets: node v covers the surface voxels its target hits
+    fall into."""
+    covered_mask = np.zeros((len(positions), len(surface)), bool)
     hits_total = hits_in_surface = 0
-    for node in range(graph.n):
+    for node in range(len(positions)):
         rays = hit_kind[node] == HIT_TARGET
-        points = hit_points_inset(graph.positions[node], sensor.directions[rays] @ graph.rotations[node].T,
+        points = hit_points_inset(positions[node], directions[rays] @ rotations[node].T,
                                   ranges[node][rays].astype(np.float64))
         linear = grid.index(points)
         if len(surface):
@@ -158,8 +188,8 @@ def render_instance(dataset: ResolvedDataset, seed: int, graph: pg.PoseGraph | N
     return Instance(
         key=instance_key(dataset, seed), world=dataset.world, seed=int(seed), dimension=dataset.dimension,
         scene_json=scene.to_json(), scene_fingerprint=scene.fingerprint(),
-        positions=graph.positions, rotations=graph.rotations, start=graph.start,
-        directions=sensor.directions, max_range=float(sensor.max_range), image_shape=tuple(sensor.shape),
+        positions=positions, rotations=rotations, start=start,
+        directions=directions, max_range=max_range, image_shape=image_shape,
         ranges=ranges, hit_kind=hit_kind, grid=grid, surface=surface, covered=pack_bits(covered_mask),
         target_hit_in_surface=hits_in_surface / hits_total if hits_total else 1.0,
     )
