@@ -48,7 +48,10 @@ def world_problems(world_id: str, dimension: int = 3, seed: int = 0, other_seed:
         problems.append("the same seed gave different scenes (generate must use only the rng it is given)")
     elif not (np.array_equal(first.covered, second.covered) and np.array_equal(first.ranges, second.ranges)):
         problems.append("the same seed gave different instances")
-    if first.scene_fingerprint == other.scene_fingerprint:
+    if world.record is not None:  # one recording: a seed draws which of its frames are the nodes
+        if np.array_equal(first.positions, other.positions):
+            problems.append("different seeds gave the same pose graph (a seed draws the frames)")
+    elif first.scene_fingerprint == other.scene_fingerprint:
         problems.append("different seeds gave the same scene")
     if first.n_surface == 0:
         problems.append("the scene has no target surface voxels (mark the bodies worth seeing role='target')")

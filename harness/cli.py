@@ -48,6 +48,8 @@ def _parser() -> argparse.ArgumentParser:
     export.add_argument("--poses", type=int, default=60, help="frames: nodes of the pose graph, in path order")
     export.add_argument("--params", default="{}", help="world parameters as JSON")
     export.add_argument("--intrinsics", default="fr1", help="fr1, fr2, fr3 or 'fx,fy,cx,cy' (640x480 images)")
+    export.add_argument("--noise", choices=("none", "kinect"), default="none",
+                        help="kinect: axial depth noise 0.0012 + 0.0019 (z - 0.4)^2 m and 1%% dropped pixels")
     export.add_argument("-o", "--output", required=True, help="the sequence folder to write (must not exist)")
     report = sub.add_parser("report", help="re-render tables and plots from a results folder")
     report.add_argument("folder")
@@ -213,7 +215,7 @@ def cmd_export_tum(args) -> int:
 
     if getattr(registry.resolve("world", dataset.world), "record", None) is not None:
         raise ConfigError("world", "is a recorded world already (nothing to render)", args.world)
-    export_tum(dataset, args.seed, args.poses, output, intrinsics)
+    export_tum(dataset, args.seed, args.poses, output, intrinsics, noise=args.noise)
     print(output)
     return 0
 

@@ -15,9 +15,30 @@ def bunny_path() -> str:
     return str(Path(pybullet_data.getDataPath()) / "bunny.obj")
 
 
-def world_params(world: str) -> dict:
-    """The parameters a built-in world needs to run in a test (a mesh_file needs a file)."""
-    return {"path": bunny_path()} if world == "mesh_file" else {}
+def exported_desk(folder: Path, poses: int = 40, seed: int = 3, noise: str = "none") -> Path:
+    """An office desk rendered along its dome as a TUM sequence (export-tum), in `folder`."""
+    from harness.config import DatasetSpec
+    from harness.sensing.export import export_tum
+    from harness.suite import resolve_dataset
+
+    dataset = resolve_dataset(DatasetSpec(name="export", world="office_desk", test=1), None)
+    return export_tum(dataset, seed, poses, Path(folder), noise=noise)
+
+
+@pytest.fixture(scope="session")
+def recorded_desk(tmp_path_factory) -> Path:
+    """One exported desk sequence (40 frames, office_desk seed 3) shared by the tests."""
+    return exported_desk(tmp_path_factory.mktemp("tum") / "desk")
+
+
+def world_params(world: str, recorded: Path | None = None) -> dict:
+    """The parameters a built-in world needs to run in a test (a mesh_file needs a file, a
+    recorded world a sequence)."""
+    if world == "mesh_file":
+        return {"path": bunny_path()}
+    if world == "tum_rgbd":
+        return {"path": str(recorded), "poses": 30}
+    return {}
 
 TINY_SUITE = """
 name: tiny

@@ -117,6 +117,13 @@ def preview_figure(instance, title: str = ""):
         ax = fig.add_subplot(1, 2, 1, projection="3d")
         draw_scene_3d(ax, scene, graph, arrow=0.12 * max(np.ptp(graph.positions, 0).max(), 1.0) / 2)
         ax.set_title("scene and pose graph")
+        trajectory = instance.scene_json.get("trajectory")
+        if trajectory:  # a recorded world: its fused cloud, camera path and chosen frames
+            path = np.asarray(trajectory, float)
+            ax.plot(*path.T, c="tab:blue", lw=0.8, label="recorded trajectory")
+            ax.scatter(*centres.T, s=1, c="0.45", depthshade=False, label="fused surface (voxels)")
+            ax.legend(loc="upper left", fontsize=8)
+            ax.set_title("recording: fused cloud, trajectory, pose graph")
         ax2 = fig.add_subplot(1, 2, 2, projection="3d")
         ax2.scatter(*centres[seen].T, s=2, c="tab:green", label=f"seen by some node ({seen.sum()})")
         ax2.scatter(*centres[~seen].T, s=2, c="tab:red", label=f"seen by none ({(~seen).sum()})")

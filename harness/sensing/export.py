@@ -10,6 +10,7 @@ import numpy as np
 
 from ..config import ResolvedDataset
 from ..files import atomic_path
+from ..seeding import derive_seed, generator
 from . import tum
 from .instance import make_pose_graph, make_scene
 from .sensors import Open3DScene
@@ -30,11 +31,19 @@ def tour(positions: np.ndarray, start: int) -> list[int]:
     return order
 
 
+def kinect_sigma(depth: np.ndarray) -> np.ndarray:
+    """Axial noise (metres) of a Kinect-class depth camera at `depth` metres (Nguyen, Izadi
+    and Lovell 2012: 0.0012 + 0.0019 (z - 0.4)^2)."""
+    return 0.0012 + 0.0019 * (depth - 0.4) ** 2
+
+
 def export_tum(dataset: ResolvedDataset, seed: int, poses: int, out: Path, intrinsics=tum.INTRINSICS["fr1"],
-               shape=(480, 640), far: float | None = None) -> Path:
+               shape=(480, 640), far: float | None = None, noise: str = "none") -> Path:
     """Write the world `seed` of `dataset`, seen from `poses` nodes of its pose graph (in
     nearest-neighbour order), as a TUM folder `out` (atomically: all of it or nothing).
-    Depth is cast exactly through the pinhole `intrinsics` (Open3D), metres x 5000."""
+    Depth is cast exactly through the pinhole `intrinsics` (Open3D), metres x 5000.
+    `noise="kinect"` adds axial Gaussian noise (`kinect_sigma`) and drops 1% of the pixels,
+    drawn from the world seed (the same command writes the same files)."""
     if dataset.dimension != 3:
         raise ValueError("export-tum writes depth images: it needs a 3D world")
     scene = make_scene(dataset, seed)
@@ -47,6 +56,7 @@ def export_tum(dataset: ResolvedDataset, seed: int, poses: int, out: Path, intri
     rows, cols = np.meshgrid(np.arange(shape[0]), np.arange(shape[1]), indexing="ij")
     directions, norm = tum.ray_directions(intrinsics, rows.reshape(-1).astype(float), cols.reshape(-1).astype(float))
     caster = Open3DScene(scene)
+    rng = generator(derive_seed(seed, "export-noise"))
     colours = np.array([b.color[:3] for b in scene.bodies] + [(0.0, 0.0, 0.0)])
     depths, rgbs = [], []
     for node in order:
@@ -54,6 +64,11 @@ def export_tum(dataset: ResolvedDataset, seed: int, poses: int, out: Path, intri
         distance, body = caster.cast(np.broadcast_to(graph.positions[node], world_dirs.shape), world_dirs)
         depth = np.where(np.isfinite(distance), distance / norm, 0.0)
         depth[depth > far] = 0.0
+        if noise == "kinect":
+            measured = depth > 0
+            depth[measured] += rng.normal(0.0, 1.0, int(measured.sum())) * kinect_sigma(depth[measured])
+            depth[rng.random(depth.shape) < 0.01] = 0.0
+            depth[(depth > far) | (depth < 0)] = 0.0
         body = np.where(depth > 0, body, -1)
         shade = np.where(depth > 0, 1.0 - 0.5 * depth / far, 0.0)[:, None]
         rgbs.append((colours[body] * shade * 255).astype(np.uint8).reshape(*shape, 3))

@@ -16,8 +16,11 @@ WORLDS = [w for w in registry.ids("world") if not w.startswith("_")]
 
 @pytest.mark.parametrize("dimension", [3, 2])
 @pytest.mark.parametrize("world", WORLDS)
-def test_check_world(world, dimension):
-    report = check_world(world, seed=5, dimension=dimension, params=world_params(world))
+def test_check_world(world, dimension, request):
+    if dimension not in registry.resolve("world", world).dimensions:
+        pytest.skip(f"{world} has no {dimension}D version")
+    recorded = request.getfixturevalue("recorded_desk") if world == "tum_rgbd" else None
+    report = check_world(world, seed=5, dimension=dimension, params=world_params(world, recorded))
     assert report["surface_voxels"] > 0
     assert report["visible_share"] >= COVERAGE_FLOOR
     assert report["target_hit_in_surface"] > 0.98
@@ -37,7 +40,7 @@ print(json.dumps({"scene": inst.scene_fingerprint, "covered": hashlib.sha256(ins
 
 
 @pytest.mark.parametrize("world", WORLDS)
-def test_same_seed_same_instance_across_processes(world):
+def test_same_seed_same_instance_across_processes(world, request):
     import hashlib
 
     from harness.config import DatasetSpec
@@ -45,9 +48,12 @@ def test_same_seed_same_instance_across_processes(world):
     from harness.suite import resolve_dataset
     from harness.sensing.instance import render_instance
 
-    ds = resolve_dataset(DatasetSpec(name="x", world=world, test=1, dimension=2, params=world_params(world)), None)
+    dimension = 2 if 2 in registry.resolve("world", world).dimensions else 3
+    recorded = request.getfixturevalue("recorded_desk") if world == "tum_rgbd" else None
+    params = world_params(world, recorded)
+    ds = resolve_dataset(DatasetSpec(name="x", world=world, test=1, dimension=dimension, params=params), None)
     here = render_instance(ds, 11)
-    out = subprocess.run([sys.executable, "-c", _CHILD, world, "2", json.dumps(world_params(world))], capture_output=True, text=True, cwd=ROOT,
+    out = subprocess.run([sys.executable, "-c", _CHILD, world, str(dimension), json.dumps(params)], capture_output=True, text=True, cwd=ROOT,
                          check=True)
     there = json.loads(out.stdout.strip().splitlines()[-1])
     assert there["scene"] == here.scene_fingerprint

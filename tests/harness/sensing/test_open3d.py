@@ -15,12 +15,15 @@ from harness.sensing.instance import render_instance  # noqa: E402
 from harness.sensing.voxels import unpack_bits  # noqa: E402
 from tests.conftest import world_params  # noqa: E402
 
-WORLDS = [w for w in registry.ids("world") if not w.startswith("_")]
+# a recorded world is read, not rendered: no backend to compare
+WORLDS = [w for w in registry.ids("world") if not w.startswith("_") and registry.resolve("world", w).record is None]
 
 
 @pytest.mark.parametrize("dimension", [3, 2])
 @pytest.mark.parametrize("world", WORLDS)
 def test_open3d_matches_pybullet(world, dimension):
+    if dimension not in registry.resolve("world", world).dimensions:
+        pytest.skip(f"{world} has no {dimension}D version")
     kind = "depth_camera" if dimension == 3 else "planar_laser"
     built = {}
     for backend in ("pybullet", "open3d"):
