@@ -184,39 +184,11 @@ def cmd_preview(args) -> int:
 
 
 def cmd_export_tum(args) -> int:
-    from .config import DatasetSpec
-    from .errors import ConfigError
-    from .sensing import tum
-    from .sensing.export import export_tum
-    from .suite import resolve_dataset
+    from .sensing.export import export_command
 
-    params = _json_params(args.params)
     _import_cli_plugins(args.plugins)
-    if args.seed < 0:
-        raise ConfigError("--seed", "must be a non-negative integer", args.seed)
-    if not 2 <= args.poses <= 5000:
-        raise ConfigError("--poses", "must be between 2 and 5000", args.poses)
-    if args.intrinsics in tum.INTRINSICS:
-        intrinsics = tum.INTRINSICS[args.intrinsics]
-    else:
-        try:
-            intrinsics = tuple(float(v) for v in args.intrinsics.split(","))
-        except ValueError:
-            intrinsics = ()
-        if len(intrinsics) != 4 or min(intrinsics[:2]) <= 0:
-            raise ConfigError("--intrinsics", "must be fr1, fr2, fr3 or 'fx,fy,cx,cy' with positive focal lengths",
-                              args.intrinsics)
-    output = Path(args.output)
-    if output.exists():
-        raise ConfigError("-o", "already exists (give a new folder)", str(output))
-    dataset = resolve_dataset(DatasetSpec(name="export", world=args.world, params=params, dimension=3, test=1),
-                              None, where="export")
-    from . import registry
-
-    if getattr(registry.resolve("world", dataset.world), "record", None) is not None:
-        raise ConfigError("world", "is a recorded world already (nothing to render)", args.world)
-    export_tum(dataset, args.seed, args.poses, output, intrinsics, noise=args.noise)
-    print(output)
+    print(export_command(args.world, _json_params(args.params), args.seed, args.poses, args.intrinsics,
+                         args.noise, Path(args.output)))
     return 0
 
 
@@ -253,8 +225,6 @@ def _preview_suite(args) -> int:
 
 def _json_params(text: str) -> dict:
     """`--params` as a JSON object."""
-    import json
-
     from .errors import ConfigError
 
     try:

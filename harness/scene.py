@@ -31,7 +31,7 @@ def mesh_path(mesh_file: str) -> Path:
 @functools.lru_cache(maxsize=64)
 def _load_raw(mesh_file: str, up: str, mtime: float):
     """The mesh of a file, z up, centred on its bounding box (cached per file version)."""
-    from .sensing.meshes import load_mesh
+    from .meshes import load_mesh
 
     mesh = load_mesh(mesh_path(mesh_file))
     if up != "z":

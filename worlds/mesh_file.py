@@ -18,7 +18,7 @@ from harness.errors import DataError
 from harness.params import InputPath
 from harness.params import Params as StrictParams
 from harness.scene import Body, Scene, mesh_extents
-from harness.sensing.meshes import MESH_SUFFIXES, load_mesh, mesh_files
+from harness.meshes import MESH_SUFFIXES, load_mesh, mesh_files
 from harness.world import WorldGenerator
 
 from ._common import SUPPORT_COLOUR, TARGET_COLOURS

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..config import ResolvedDataset
+from ..errors import ConfigError
 from ..files import atomic_path
 from ..seeding import derive_seed, generator
 from . import tum
@@ -79,3 +80,36 @@ def export_tum(dataset: ResolvedDataset, seed: int, poses: int, out: Path, intri
     with atomic_path(out, directory=True) as tmp:
         tum.write_sequence(tmp, stamps, graph.positions[order], graph.rotations[order], depths, rgbs, intrinsics)
     return out
+
+
+def parse_intrinsics(text: str) -> tuple[float, float, float, float]:
+    """`--intrinsics`: fr1, fr2, fr3 or 'fx,fy,cx,cy'."""
+    if text in tum.INTRINSICS:
+        return tum.INTRINSICS[text]
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 4 or min(values[:2]) <= 0:
+        raise ConfigError("--intrinsics", "must be fr1, fr2, fr3 or 'fx,fy,cx,cy' with positive focal lengths", text)
+    return values
+
+
+def export_command(world: str, params: dict, seed: int, poses: int, intrinsics: str, noise: str, output: Path) -> Path:
+    """`harness export-tum`: arguments checked (one-line errors), then `export_tum`."""
+    from .. import registry
+    from ..config import DatasetSpec
+    from ..suite import resolve_dataset
+
+    if seed < 0:
+        raise ConfigError("--seed", "must be a non-negative integer", seed)
+    if not 2 <= poses <= 5000:
+        raise ConfigError("--poses", "must be between 2 and 5000", poses)
+    camera = parse_intrinsics(intrinsics)
+    if output.exists():
+        raise ConfigError("-o", "already exists (give a new folder)", str(output))
+    dataset = resolve_dataset(DatasetSpec(name="export", world=world, params=params, dimension=3, test=1),
+                              None, where="export")
+    if registry.resolve("world", dataset.world).record is not None:
+        raise ConfigError("world", "is a recorded world already (nothing to render)", world)
+    return export_tum(dataset, seed, poses, output, camera, noise=noise)

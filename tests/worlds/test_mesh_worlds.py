@@ -122,7 +122,7 @@ def test_monastery_region_is_inside_the_building_and_varies():
 
 
 def test_mesh_loader_repairs_duplicates_and_degenerate_faces(tmp_path):
-    from harness.sensing.meshes import load_mesh
+    from harness.meshes import load_mesh
 
     (tmp_path / "m.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 2 2\nf 1 2 3\nf 1 2 3\nf 1 1 2\n")
     mesh = load_mesh(tmp_path / "m.obj")
