@@ -25,9 +25,14 @@
 # How the settings were chosen, on the train split only (office_desk's last quarter, the
 # validation worlds): each heuristic's lambda from {0.25, 0.5, 1.0}; qval_agg at its
 # defaults (m = 60, k = 16, chosen on validation worlds, README "Learner defaults").
+# The budget: a first run at the paper's B = 12 m was saturated on all three datasets
+# (oracle minus random below 0.03 on the test worlds, as in suites/paper/desk_3d.yaml), so
+# B was chosen again by the train-worlds-only rule of desk_3d_b4.yaml, "the budget with
+# the largest headroom" (scripts/headroom.py suites/desk_recorded.yaml office_desk
+# budget=3,4,5,8,12 --worlds 20: 0.187, 0.181, 0.145, 0.063, 0.025): B = 3 m.
 name: desk_recorded
 seed: 2017
-problem: {kind: hidden_con, T: 10, budget: 12.0}
+problem: {kind: hidden_con, T: 10, budget: 3.0}
 datasets:
   - name: office_desk
     world: office_desk
