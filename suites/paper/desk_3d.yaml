@@ -1,8 +1,8 @@
 # The paper's 3D office desk (section "Experimental Results") at the paper's setting:
 # Hidden-Con, T = 10, travel budget B = 12 m, a dome of |A| = 50 camera poses of radius
 # 1.3 m, 100 train / 50 test worlds; qval_agg against the motion-penalised heuristics,
-# the random floor and the clairvoyant GCB oracle. (The recorded TUM desk of the paper
-# needs the real-data loader, not built yet: this suite is the synthetic half.)
+# the random floor and the clairvoyant GCB oracle. (The recorded half, train on synthetic
+# desks and test on a recorded one, is suites/desk_recorded.yaml.)
 # How the settings were chosen, on the train split only (the Tuner: every candidate is
 # trained or run on the train worlds and scored on their last quarter, the validation
 # worlds; the best is the one evaluated on the test worlds):
