@@ -33,11 +33,13 @@ datasets:
     dimension: 2
     sensor: {{kind: planar_laser, n_rays: 91, max_range: 6.0}}
     pose_graph: {{kind: uniform, n: 12, look: random}}
+    problem: {{kind: hidden_con, T: 3, budget: 30.0}}   # 12 poses over 8 x 8 m
     train: 2
     test: 1
   - name: monastery
     world: monastery
     pose_graph: {{kind: uniform, n: 10, look: random}}
+    problem: {{kind: hidden_con, T: 3, budget: 30.0}}
     train: 2
     test: 1
   - name: recorded
@@ -59,7 +61,8 @@ def test_every_policy_on_every_new_world(tmp_path, recorded_desk, monkeypatch):
     import shutil
 
     shutil.copy(ROOT / "examples" / "gym_agents.py", tmp_path / "gym_agents.py")
-    ids = registry.ids("policy")
+    # the built-in policies (other tests register plug-ins in this process)
+    ids = sorted({id for kind, id, *_ in registry._BUILTINS if kind in ("policy", "metric")})
     policies = "\n".join(f"  - id: {p}" + (f"\n    params: {SMALL[p]}" if p in SMALL else "") for p in ids)
     suite = tmp_path / "suite.yaml"
     suite.write_text(SUITE.format(bunny=bunny_path(), recorded=recorded_desk, policies=policies))
