@@ -14,6 +14,13 @@ from .node_rays import NodeRays, shared_node_rays
 from ..sensing.voxels import Grid
 
 
+
+# The inverted index (incremental IG) is built for pose graphs with at least this many
+# rays. Measured on the office desk (learned episodes, bench/learners.py settings): 50
+# nodes x 432 rays, T = 10: 0.30 s with the index, 0.23 s without; 100 x 432, T = 20 and
+# 150 x 432, T = 30: equal; 300 x 432, T = 30: 1.52 s with, 1.87 s without.
+INDEX_MIN_RAYS = 64_000
+
 def logit(p: float) -> float:
     return float(np.log(p / (1.0 - p)))
 
@@ -133,8 +140,9 @@ class OccupancyBelief:
             self._dirty = np.ones(rays.n_rays, np.bool_)
         self._ig_calls += 1
         if self.version > self._checked:
-            # a belief asked once (a labelled roll-in state) does not pay for the index
-            if rays.indexed or self._ig_calls > 1:
+            # a belief asked once (a labelled roll-in state) does not pay for the index, nor
+            # does a small pose graph (walking all its rays again is as fast: bench/learners.py)
+            if rays.indexed or (self._ig_calls > 1 and rays.n_rays >= INDEX_MIN_RAYS):
                 offsets, ray_ids = rays.index()
                 changed = np.flatnonzero(self.stamps > self._checked)
                 if self._reach:  # a plug-in reads around its voxel: a change reaches the rays nearby

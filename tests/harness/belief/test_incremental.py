@@ -4,7 +4,7 @@ exactly those of a fresh evaluation, step after step, for all nodes or a subset.
 import numpy as np
 import pytest
 
-from harness.belief import belief_factory
+from harness.belief import belief_factory, occupancy
 from harness.sensing.instance import HIT_NONE
 from tests.conftest import instance_2d
 
@@ -12,6 +12,12 @@ from tests.conftest import instance_2d
 @pytest.fixture(scope="module")
 def lines():
     return instance_2d("parallel_lines", 40, seed=2, n_rays=91)
+
+
+@pytest.fixture(autouse=True)
+def index_small_graphs(monkeypatch):
+    """These tests exercise the index on a small graph, which by default is not indexed."""
+    monkeypatch.setattr(occupancy, "INDEX_MIN_RAYS", 0)
 
 
 def _scan(belief, instance, node):
@@ -58,3 +64,14 @@ def test_a_belief_asked_once_builds_no_index(lines):
     _scan(belief, lines, 2)
     belief.ig_nodes(np.array([2, 5]))
     assert rays.indexed
+
+
+def test_a_small_pose_graph_builds_no_index(lines, monkeypatch):
+    monkeypatch.setattr(occupancy, "INDEX_MIN_RAYS", 64_000)
+    belief = belief_factory(None)(lines)
+    belief.node_rays._index = None
+    for node in (1, 2, 3):
+        _scan(belief, lines, node)
+        incremental = belief.ig_nodes(np.arange(lines.n_nodes))
+        np.testing.assert_array_equal(incremental, belief.ig(lines.positions, lines.rotations))
+    assert not belief.node_rays.indexed

@@ -44,8 +44,12 @@ TEST_METRICS = {"t_unobserved_entropy": "AS_UNOBSERVED_ENTROPY", "t_average_entr
 
 
 @pytest.fixture
-def metrics():
-    """Register the test metrics (and the proximity example) for one test only."""
+def metrics(monkeypatch):
+    """Register the test metrics (and the proximity example) for one test only; small pose
+    graphs use the incremental index here too (by default they walk every ray again)."""
+    from harness.belief import occupancy
+
+    monkeypatch.setattr(occupancy, "INDEX_MIN_RAYS", 0)
     sys.path.insert(0, str(ROOT / "examples"))
     before = {kind: dict(entries) for kind, entries in registry._REGISTRY.items()}
     for name, attr in TEST_METRICS.items():
