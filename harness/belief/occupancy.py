@@ -15,10 +15,12 @@ from ..sensing.voxels import Grid
 
 
 
-# The inverted index (incremental IG) is built for pose graphs with at least this many
-# rays. Measured on the office desk (learned episodes, bench/learners.py settings): 50
-# nodes x 432 rays, T = 10: 0.30 s with the index, 0.23 s without; 100 x 432, T = 20 and
-# 150 x 432, T = 30: equal; 300 x 432, T = 30: 1.52 s with, 1.87 s without.
+# The inverted index (incremental IG) is built for 2D grids (a planar scan changes a few
+# voxels, so few rays need walking again) and for 3D pose graphs with at least this many
+# rays (a depth scan changes thousands of voxels, which most rays of a small graph cross).
+# Measured on the office desk, learned episodes (bench/learners.py settings): 50 nodes x
+# 432 rays, T = 10: 0.30 s with the index, 0.23 s without; 100 x 432, T = 20 and 150 x
+# 432, T = 30: equal; 300 x 432, T = 30: 1.52 s with, 1.87 s without.
 INDEX_MIN_RAYS = 64_000
 
 def logit(p: float) -> float:
@@ -141,8 +143,8 @@ class OccupancyBelief:
         self._ig_calls += 1
         if self.version > self._checked:
             # a belief asked once (a labelled roll-in state) does not pay for the index, nor
-            # does a small pose graph (walking all its rays again is as fast: bench/learners.py)
-            if rays.indexed or (self._ig_calls > 1 and rays.n_rays >= INDEX_MIN_RAYS):
+            # does a small 3D pose graph (walking all its rays again is as fast)
+            if rays.indexed or (self._ig_calls > 1 and (rays.n_rays >= INDEX_MIN_RAYS or self.grid.shape[2] == 1)):
                 offsets, ray_ids = rays.index()
                 changed = np.flatnonzero(self.stamps > self._checked)
                 if self._reach:  # a plug-in reads around its voxel: a change reaches the rays nearby

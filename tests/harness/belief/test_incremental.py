@@ -66,12 +66,23 @@ def test_a_belief_asked_once_builds_no_index(lines):
     assert rays.indexed
 
 
-def test_a_small_pose_graph_builds_no_index(lines, monkeypatch):
+def test_which_pose_graphs_are_indexed(lines, monkeypatch):
+    """By default: every 2D graph (a planar scan changes few voxels), and 3D graphs of at
+    least INDEX_MIN_RAYS rays; the values are the same either way."""
+    from harness.config import DatasetSpec, PoseGraphSpec
+    from harness.sensing.instance import render_instance
+    from harness.suite import resolve_dataset
+
     monkeypatch.setattr(occupancy, "INDEX_MIN_RAYS", 64_000)
-    belief = belief_factory(None)(lines)
-    belief.node_rays._index = None
-    for node in (1, 2, 3):
-        _scan(belief, lines, node)
-        incremental = belief.ig_nodes(np.arange(lines.n_nodes))
-        np.testing.assert_array_equal(incremental, belief.ig(lines.positions, lines.rotations))
-    assert not belief.node_rays.indexed
+    desk = render_instance(resolve_dataset(DatasetSpec(name="d", world="office_desk", test=1,
+                                                       pose_graph=PoseGraphSpec(kind="dome", n=8, radius=1.3),
+                                                       sensor={"kind": "depth_camera", "width": 40, "height": 30}),
+                                           None), 0)
+    for instance, indexed in ((desk, False), (lines, True)):
+        belief = belief_factory(None)(instance)
+        belief.node_rays._index = None
+        for node in (1, 2, 3):
+            _scan(belief, instance, node)
+            incremental = belief.ig_nodes(np.arange(instance.n_nodes))
+            np.testing.assert_array_equal(incremental, belief.ig(instance.positions, instance.rotations))
+        assert belief.node_rays.indexed == indexed
