@@ -15,13 +15,13 @@ def bunny_path() -> str:
     return str(Path(pybullet_data.getDataPath()) / "bunny.obj")
 
 
-def exported_desk(folder: Path, poses: int = 40, seed: int = 3, noise: str = "none") -> Path:
-    """An office desk rendered along its dome as a TUM sequence (export-tum), in `folder`."""
+def exported_desk(folder: Path, poses: int = 40, seed: int = 3, noise: str = "none", world: str = "office_desk") -> Path:
+    """A desk rendered along its dome as a TUM sequence (export-tum), in `folder`."""
     from harness.config import DatasetSpec
     from harness.sensing.export import export_tum
     from harness.suite import resolve_dataset
 
-    dataset = resolve_dataset(DatasetSpec(name="export", world="office_desk", test=1), None)
+    dataset = resolve_dataset(DatasetSpec(name="export", world=world, test=1), None)
     return export_tum(dataset, seed, poses, Path(folder), noise=noise)
 
 

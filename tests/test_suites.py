@@ -18,8 +18,20 @@ def test_there_are_suites():
     assert {"quickstart.yaml", "paper/fig3_2d.yaml", "paper/desk_3d.yaml", "paper/spectrum.yaml"} <= names
 
 
+RECORDED = "../data/recorded_desk"  # made by the export-tum command in the suite file
+
+
 @pytest.mark.parametrize("path", SUITES, ids=lambda p: Path(p).relative_to(ROOT / "suites").as_posix())
-def test_suite_loads_and_plans(path):
+def test_suite_loads_and_plans(path, tmp_path):
+    if RECORDED in path.read_text():
+        # a suite that reads a recorded sequence: run where the sequence exists (a short
+        # export of the same world, next to a copy of the suite)
+        from tests.conftest import exported_desk
+
+        (tmp_path / "suites").mkdir()
+        exported_desk(tmp_path / "data" / "recorded_desk", poses=60, seed=2017, noise="kinect", world="desk_objects")
+        path = tmp_path / "suites" / path.name
+        path.write_text((ROOT / "suites" / path.name).read_text())
     resolved = load_suite(path)
     units = plan(resolved)
     assert units and all(u.split == "test" for u in units)
