@@ -43,7 +43,8 @@ from .seeding import derive_seed
 from .sensing.instance import build_instance
 from .suite import load_suite, resolve_dataset
 
-BUILTIN = {"OfficeDesk": "office_desk", "Forest": "forest", "Blocks": "blocks", "ParallelLines": "parallel_lines"}
+BUILTIN = {"OfficeDesk": "office_desk", "Forest": "forest", "Blocks": "blocks", "ParallelLines": "parallel_lines",
+           "DeskObjects": "desk_objects", "Monastery": "monastery", "MeshFile": "mesh_file", "TumRgbd": "tum_rgbd"}
 KEPT_INSTANCES = 16
 
 

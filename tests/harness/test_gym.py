@@ -42,6 +42,19 @@ def test_check_env_2d_and_3d():
     assert desk.action_space.n == 12
 
 
+def test_check_env_on_mesh_and_recorded_worlds(recorded_desk):
+    from tests.conftest import bunny_path
+
+    bunny = gymnasium.make("infogather/MeshFile-v0", worlds=2, params={"path": bunny_path()},
+                           pose_graph={"kind": "dome", "n": 10})
+    _check(bunny)
+    recorded = gymnasium.make("infogather/TumRgbd-v0", worlds=2, params={"path": str(recorded_desk), "poses": 12})
+    _check(recorded)
+    first, _ = recorded.reset(seed=0, options={"world": 0})
+    second, _ = recorded.reset(seed=0, options={"world": 1})  # another draw of frames from the recording
+    assert recorded.action_space.n == 12 and not np.array_equal(first["features"], second["features"])
+
+
 def test_random_agent_matches_the_harness_random_policy(tiny_suite):
     resolved = load_suite(tiny_suite)
     env = gymnasium.make("infogather/Suite-v0", suite=str(tiny_suite), dataset="lines", split="test")
