@@ -17,6 +17,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from harness.errors import DataError
+from harness.files import files_fingerprint
 from harness.params import InputPath
 from harness.params import Params as StrictParams
 from harness.scene import Scene
@@ -59,8 +60,9 @@ def _intrinsics_key(params: Params):
 
 
 def _surface(params: Params, sensor: dict, voxel: float) -> np.ndarray:
+    contents = files_fingerprint(inputs({"path": params.path}))  # a changed file is fused again
     return tum.fused_surface(params.path, _intrinsics_key(params), params.max_difference, params.fusion_frames,
-                             voxel, float(sensor.get("far", 4.0)), float(sensor.get("near", 0.05)))
+                             voxel, float(sensor.get("far", 4.0)), float(sensor.get("near", 0.05)), contents)
 
 
 def _workspace(params: Params, points: np.ndarray, positions: np.ndarray):

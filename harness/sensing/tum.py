@@ -209,10 +209,11 @@ def subsample(rng: np.random.Generator, positions: np.ndarray, rotations: np.nda
 
 @functools.lru_cache(maxsize=8)
 def fused_surface(folder: str, intrinsics, max_difference: float, frames: int, voxel: float,
-                  far: float, near: float) -> np.ndarray:
+                  far: float, near: float, contents: str = "") -> np.ndarray:
     """Points (m, 3) of the surface fused (Open3D's TSDF voxel block grid, voxel `voxel`,
     truncation 4 voxels) from `frames` depth frames spread evenly over the sequence, depth
-    clipped to [near, far]."""
+    clipped to [near, far]. Cached per process; `contents` (a fingerprint of the files)
+    keys the cache, so files changed on disk are fused again."""
     import open3d as o3d
 
     seq = open_sequence(Path(folder), intrinsics, max_difference)

@@ -135,3 +135,19 @@ def test_invalid_pixels_carry_no_information(tmp_path):
     instance = render_instance(recorded(folder, poses=6), 0)
     none = instance.hit_kind < 0
     assert none.any() and np.all(instance.ranges[none] == 0.0)
+
+
+def test_a_changed_recording_is_fused_again(tmp_path):
+    """The per-process cache of fused clouds is keyed by the files' contents."""
+    folder = exported_desk(tmp_path / "seq", poses=8)
+    before = render_instance(recorded(folder, poses=8), 0)
+    _, rows = tum.read_list(folder / "depth.txt", 2)
+    for name in rows:  # every depth image 10 cm further: the fused surface moves
+        path = folder / name[0]
+        depth = tum.read_depth(path).astype(np.int64)
+        depth[depth > 0] += 500
+        import open3d as o3d
+
+        o3d.t.io.write_image(str(path), o3d.t.geometry.Image(o3d.core.Tensor(depth.astype(np.uint16)[:, :, None])))
+    after = render_instance(recorded(folder, poses=8), 0)
+    assert after.key != before.key and not np.array_equal(after.surface, before.surface)
