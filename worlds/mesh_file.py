@@ -18,7 +18,7 @@ from harness.errors import DataError
 from harness.params import InputPath
 from harness.params import Params as StrictParams
 from harness.scene import Body, Scene, mesh_extents
-from harness.meshes import MESH_SUFFIXES, load_mesh, mesh_files
+from harness.meshes import MESH_SUFFIXES, mesh_files
 from harness.world import WorldGenerator
 
 from ._common import SUPPORT_COLOUR, TARGET_COLOURS
@@ -37,8 +37,8 @@ class Params(StrictParams):
     @model_validator(mode="after")
     def _readable(self):
         for file in files(self.path):
-            try:
-                load_mesh(file)
+            try:  # the cached loader generate() uses: a worker validating params reads each file once
+                mesh_extents(str(file), self.up)
             except DataError as exc:  # a one-line error naming the file, at the params' place
                 raise ValueError(str(exc)) from None
         return self

@@ -97,7 +97,7 @@ def folder_intrinsics(folder: Path, intrinsics) -> tuple[float, float, float, fl
         return INTRINSICS[intrinsics]
     path = folder / INTRINSICS_FILE
     if path.is_file():
-        _, rows = None, [ln.split() for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+        rows = [ln.split() for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
         try:
             values = tuple(float(v) for v in rows[0])
         except (IndexError, ValueError):

@@ -103,7 +103,9 @@ def test_timestamps_that_do_not_associate(sequence, tmp_path, capsys):
 def test_depth_png_of_the_wrong_type(sequence, tmp_path, capsys):
     import open3d as o3d
 
-    _, rows = __import__("harness.sensing.tum", fromlist=["read_list"]).read_list(sequence / "depth.txt", 2)
+    from harness.sensing.tum import read_list
+
+    _, rows = read_list(sequence / "depth.txt", 2)
     last = sequence / rows[-1][0]
     o3d.t.io.write_image(str(last), o3d.t.geometry.Image(o3d.core.Tensor(np.zeros((480, 640, 3), np.uint8))))
     err = run(tmp_path, capsys, TUM_SUITE, "seq")

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pybullet_data
+import pytest
 
 from harness.config import DatasetSpec
 from harness.scene import PYBULLET_DATA, Body, Scene
@@ -58,15 +59,9 @@ def test_mesh_file_is_scaled_to_size_on_the_ground():
     scene = make_scene(dataset("mesh_file", path=bunny_path(), size=0.5), 0)
     (target,) = scene.targets
     lo, hi = target.mesh().bounds
-    assert max(hi - lo) == pytest_approx(0.5)
+    assert max(hi - lo) == pytest.approx(0.5, abs=1e-9)
     assert abs(lo[2]) < 1e-9
     assert any(b.role == "support" for b in scene.bodies)
-
-
-def pytest_approx(value):
-    import pytest
-
-    return pytest.approx(value, abs=1e-9)
 
 
 def test_mesh_folder_draws_one_file_per_seed(tmp_path):
