@@ -34,6 +34,46 @@ def _ray_start(v, k, origins, rotations, directions, max_range, lo, size, shape)
     return segment_start(origins[v, 0], origins[v, 1], origins[v, 2], dx, dy, dz, max_range, lo, size, shape)
 
 
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FAST)
+def _read(p, h, rpg_ig):
+    """(P_o, H, unknown) of a voxel's table entry (P_o negated while never observed)."""
+    unknown = p < 0.0
+    if unknown:
+        p = -p
+    if rpg_ig:
+        unknown = 0.2 <= p <= 0.8
+    return p, h, unknown
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FAST)
+def _voxel(p, h, unknown, rpg_ig, occupied_above, visibility_stop, visibility, run, previous_unknown,
+           entropy_sum, occlusion, unobserved, unobserved_entropy, rear_voxel, rear_entropy):
+    """One voxel of a ray's walk: the running sums after it, and whether the walk stops
+    there (an occupied voxel, included; or visibility below the stop). `run` is P_v H
+    summed over the current contiguous unknown run. Shared by every IG kernel, so each
+    sums the same operations in the same order."""
+    entropy_sum += h
+    vh = visibility * h
+    occlusion += vh
+    if unknown:
+        unobserved += 1.0
+        unobserved_entropy += vh
+        run += vh
+    if p > occupied_above:
+        if previous_unknown:
+            rear_voxel += 1.0
+            rear_entropy += run
+        if rpg_ig:
+            rear_entropy += vh
+        return (True, rpg_ig, visibility, run, previous_unknown, entropy_sum, occlusion, unobserved,
+                unobserved_entropy, rear_voxel, rear_entropy)
+    if not unknown:
+        run = 0.0
+    visibility *= 1.0 - p
+    return (visibility < visibility_stop, False, visibility, run, unknown, entropy_sum, occlusion, unobserved,
+            unobserved_entropy, rear_voxel, rear_entropy)
+
+
 @njit(cache=True, parallel=True, nogil=True, error_model="numpy", fastmath=_FAST)
 def ig_rays(table, origins, rotations, directions, max_range, lo, size, shape, occupied_above,
             visibility_stop, rpg_ig, rays, dirty, sums):
@@ -64,35 +104,14 @@ def ig_rays(table, origins, rotations, directions, max_range, lo, size, shape, o
         ny, nz = shape[1], shape[2]
         while inside:
             c = (i * ny + j) * nz + k
-            p = table[c, 0]
-            h = table[c, 1]
-            unknown = p < 0.0
-            if unknown:
-                p = -p
-            if rpg_ig:
-                unknown = 0.2 <= p <= 0.8
+            p, h, unknown = _read(table[c, 0], table[c, 1], rpg_ig)
             count += 1
-            entropy_sum += h
-            vh = visibility * h
-            occlusion += vh
-            if unknown:
-                unobserved += 1.0
-                unobserved_entropy += vh
-                run += vh
             # metric hooks: voxel
-            if p > occupied_above:
-                if previous_unknown:
-                    rear_voxel += 1.0
-                    rear_entropy += run
-                if rpg_ig:
-                    ended_occupied = True
-                    rear_entropy += vh
-                break
-            if not unknown:
-                run = 0.0
-            previous_unknown = unknown
-            visibility *= 1.0 - p
-            if visibility < visibility_stop:
+            (stop, ended_occupied, visibility, run, previous_unknown, entropy_sum, occlusion, unobserved,
+             unobserved_entropy, rear_voxel, rear_entropy) = _voxel(
+                p, h, unknown, rpg_ig, occupied_above, visibility_stop, visibility, run, previous_unknown,
+                entropy_sum, occlusion, unobserved, unobserved_entropy, rear_voxel, rear_entropy)
+            if stop:
                 break
             inside, i, j, k, ti, tj, tk = segment_next(i, j, k, si, sj, sk, ti, tj, tk, di, dj, dk, t_end,
                                                        shape)
@@ -108,6 +127,92 @@ def ig_rays(table, origins, rotations, directions, max_range, lo, size, shape, o
         sums[r, 6] = count
         # metric hooks: store
     return evaluated
+
+
+@njit(cache=True, parallel=True, nogil=True, error_model="numpy", fastmath=_FAST)
+def ig_sequences(codes, palette, offsets, first, steps, strides, occupied_above, visibility_stop, rpg_ig, rays,
+                 dirty, sums):
+    """`ig_rays` over rays whose voxels are known in advance (`ray_sequences`), reading the
+    belief through its palette (`codes[c]` indexes `palette`'s (P_o, H) rows, the exact
+    entries of the IG table): the same voxels, operations and order, so the same sums, bit
+    for bit, without the per-voxel stepping decisions and from a table a quarter the size."""
+    evaluated = 0
+    for q in prange(rays.shape[0]):
+        r = rays[q]
+        if not dirty[r]:
+            continue
+        dirty[r] = False
+        evaluated += 1
+        visibility = 1.0
+        entropy_sum = occlusion = unobserved = unobserved_entropy = rear_voxel = rear_entropy = 0.0
+        run = 0.0
+        previous_unknown = False
+        ended_occupied = False
+        count = 0
+        c = first[r]
+        for s in range(offsets[r], offsets[r + 1]):
+            c += strides[steps[s]]
+            e = codes[c]
+            p, h, unknown = _read(palette[e, 0], palette[e, 1], rpg_ig)
+            count += 1
+            (stop, ended_occupied, visibility, run, previous_unknown, entropy_sum, occlusion, unobserved,
+             unobserved_entropy, rear_voxel, rear_entropy) = _voxel(
+                p, h, unknown, rpg_ig, occupied_above, visibility_stop, visibility, run, previous_unknown,
+                entropy_sum, occlusion, unobserved, unobserved_entropy, rear_voxel, rear_entropy)
+            if stop:
+                break
+        if rpg_ig and not ended_occupied:
+            entropy_sum = 0.0
+            count = 0
+        sums[r, 0] = entropy_sum
+        sums[r, 1] = occlusion
+        sums[r, 2] = unobserved
+        sums[r, 3] = unobserved_entropy
+        sums[r, 4] = rear_voxel
+        sums[r, 5] = rear_entropy
+        sums[r, 6] = count
+    return evaluated
+
+
+@njit(cache=True, parallel=True, nogil=True, error_model="numpy", fastmath=_FAST)
+def ray_sequences(origins, rotations, directions, max_range, lo, size, shape, offsets, first, steps):
+    """The voxels of every ray of every view, as `ig_rays` walks them to max range or the
+    grid's edge, one byte per voxel: with `steps` empty, counts each ray's voxels into
+    `offsets[r + 1]`; otherwise (offsets then cumulative) writes ray r's first voxel into
+    `first[r]` and, from `steps[offsets[r]]` on, the step to each voxel as an index into
+    `sequence_strides(shape)` (6: no step, for the first)."""
+    n_dirs = directions.shape[0]
+    fill = steps.shape[0] > 0
+    ny, nz = shape[1], shape[2]
+    for r in prange(origins.shape[0] * n_dirs):
+        v = r // n_dirs
+        inside, i, j, k, si, sj, sk, ti, tj, tk, di, dj, dk, t_end = _ray_start(
+            v, r - v * n_dirs, origins, rotations, directions, max_range, lo, size, shape)
+        n = offsets[r] if fill else 0
+        if fill:
+            first[r] = (i * ny + j) * nz + k
+        code = 6
+        while inside:
+            if fill:
+                steps[n] = code
+            n += 1
+            pi, pj = i, j
+            inside, i, j, k, ti, tj, tk = segment_next(i, j, k, si, sj, sk, ti, tj, tk, di, dj, dk, t_end,
+                                                       shape)
+            if i != pi:
+                code = 0 if i > pi else 1
+            elif j != pj:
+                code = 2 if j > pj else 3
+            else:
+                code = 4 if sk > 0 else 5
+        if not fill:
+            offsets[r + 1] = n
+
+
+def sequence_strides(shape) -> np.ndarray:
+    """The linear-index change of each step code of `ray_sequences`."""
+    ny, nz = int(shape[1]), int(shape[2])
+    return np.array([ny * nz, -ny * nz, nz, -nz, 1, -1, 0], np.int64)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=_FAST)

@@ -18,6 +18,8 @@ import numpy as np  # noqa: E402
 from numba import njit, prange  # noqa: E402
 
 INF = np.inf
+_UPDATE_BLOCK = 8192  # voxels per block of the update pass of `integrate_scan`
+_CACHE_SLOTS = 64  # its per-block cache of log-odds -> (p, H)
 N_METRICS = 6
 METRICS = ("average_entropy", "occlusion_aware", "unobserved_voxel", "unobserved_entropy",
            "rear_side_voxel", "rear_side_entropy")
@@ -144,22 +146,38 @@ def integrate_scan(log_odds, prob, table, known, scan_mark, stamps, version, ori
                 scan_mark[c] = 1
             inside, i, j, k, ti, tj, tk = segment_next(i, j, k, si, sj, sk, ti, tj, tk, di, dj, dk, t_end,
                                                        shape)
-    touched = 0
-    for c in prange(scan_mark.shape[0]):
-        mark = scan_mark[c]
-        if mark == 0:
-            continue
-        scan_mark[c] = 0
-        touched += 1
-        value = log_odds[c] + (l_hit if mark == 2 else l_miss)
-        value = min(max(value, l_min), l_max)
-        if value == log_odds[c] and known[c]:
-            continue  # at the clamp: p and H are what this kernel computed from this value before
-        log_odds[c] = value
-        p = 1.0 / (1.0 + np.exp(-value))
-        prob[c] = p
-        table[c, 0] = p
-        table[c, 1] = -p * np.log(p) - (1.0 - p) * np.log(1.0 - p)
-        known[c] = True
-        stamps[c] = version
+    # the voxels in blocks, each with a small cache value -> (p, H): a scan moves most voxels
+    # to a handful of log-odds values, and the same value always gives the same p and H
+    n = scan_mark.shape[0]
+    n_blocks = (n + _UPDATE_BLOCK - 1) // _UPDATE_BLOCK
+    counts = np.zeros(n_blocks, np.int64)
+    scale = (_CACHE_SLOTS - 1) / (l_max - l_min)
+    for b in prange(n_blocks):
+        cached_value = np.full(_CACHE_SLOTS, np.nan)
+        cached_p = np.empty(_CACHE_SLOTS)
+        cached_h = np.empty(_CACHE_SLOTS)
+        for c in range(b * _UPDATE_BLOCK, min(n, (b + 1) * _UPDATE_BLOCK)):
+            mark = scan_mark[c]
+            if mark == 0:
+                continue
+            scan_mark[c] = 0
+            counts[b] += 1
+            value = log_odds[c] + (l_hit if mark == 2 else l_miss)
+            value = min(max(value, l_min), l_max)
+            if value == log_odds[c] and known[c]:
+                continue  # at the clamp: p and H are what this kernel computed from this value before
+            log_odds[c] = value
+            slot = int((value - l_min) * scale)
+            if cached_value[slot] != value:
+                p = 1.0 / (1.0 + np.exp(-value))
+                cached_value[slot] = value
+                cached_p[slot] = p
+                cached_h[slot] = -p * np.log(p) - (1.0 - p) * np.log(1.0 - p)
+            p = cached_p[slot]
+            prob[c] = p
+            table[c, 0] = p
+            table[c, 1] = cached_h[slot]
+            known[c] = True
+            stamps[c] = version
+    touched = counts.sum()
     return touched

@@ -11,7 +11,7 @@ from collections import OrderedDict
 
 import numpy as np
 
-from .ig_kernels import index_rays
+from .ig_kernels import index_rays, ray_sequences, sequence_strides
 
 _NO_IDS = np.zeros(0, np.int32)
 _SHARED: "OrderedDict[tuple, NodeRays]" = OrderedDict()
@@ -21,8 +21,10 @@ _SHARED_BYTES = 512 * 2**20  # ... while their inverted indexes fit in this many
 
 class NodeRays:
     """Ray r = node * R + k. `index()` gives (offsets (n_voxels + 1,) int64, ray_ids int32):
-    the rays crossing voxel c are `ray_ids[offsets[c]:offsets[c + 1]]`. Memory: 4 bytes per
-    ray-voxel crossing (`nbytes`), built on the first call."""
+    the rays crossing voxel c are `ray_ids[offsets[c]:offsets[c + 1]]`. `sequences()` gives
+    every ray's voxels in walking order (`ig_kernels.ray_sequences`). Memory (`nbytes`):
+    4 bytes per ray-voxel crossing for the index, 1 for the sequences (plus 16 per ray),
+    each built on its first call."""
 
     def __init__(self, positions, rotations, directions, max_range: float, grid):
         self.positions = np.ascontiguousarray(positions, dtype=float)
@@ -34,6 +36,7 @@ class NodeRays:
         self.shape = np.asarray(grid.shape, np.int64)
         self.n_dirs = len(self.directions)
         self._index = None
+        self._sequences = None
 
     @property
     def n_nodes(self) -> int:
@@ -49,7 +52,8 @@ class NodeRays:
 
     @property
     def nbytes(self) -> int:
-        return 0 if self._index is None else self._index[0].nbytes + self._index[1].nbytes
+        parts = (self._index or ()) + (self._sequences or ())
+        return sum(part.nbytes for part in parts)
 
     def geometry(self) -> tuple:
         """The kernels' leading arguments: origins, rotations, directions, max range, grid."""
@@ -71,6 +75,20 @@ class NodeRays:
                 index_rays(*self.geometry(), offsets, ray_ids)
             self._index = (offsets, ray_ids)
         return self._index
+
+
+    def sequences(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(offsets (n_rays + 1,) int64, first voxel (n_rays,) int64, step codes uint8,
+        strides): `ig_kernels.ig_sequences`'s ray arguments."""
+        if self._sequences is None:
+            offsets = np.zeros(self.n_rays + 1, np.int64)
+            first = np.zeros(self.n_rays, np.int64)
+            ray_sequences(*self.geometry(), offsets, first, np.zeros(0, np.uint8))
+            np.cumsum(offsets, out=offsets)
+            steps = np.zeros(max(int(offsets[-1]), 1), np.uint8)  # never empty: empty means "count"
+            ray_sequences(*self.geometry(), offsets, first, steps)
+            self._sequences = (offsets, first, steps, sequence_strides(self.shape))
+        return self._sequences
 
 
 def shared_node_rays(key, positions, rotations, directions, max_range: float, grid) -> NodeRays:

@@ -7,10 +7,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..config import BeliefSpec
-from .ig_kernels import N_SUMS, ig_rays, mark_dirty, reduce_views
+from .ig_kernels import N_SUMS, ig_rays, ig_sequences, mark_dirty, reduce_views
 from .metrics import dilate, metric, plugin_names, ray_kernel, reduce_extras
 from .kernels import METRICS, integrate_scan
 from .node_rays import NodeRays, shared_node_rays
+from .palette import Palette
 from ..sensing.voxels import Grid
 
 
@@ -64,6 +65,8 @@ class OccupancyBelief:
         self.known = np.zeros(size, bool)
         self.ig_table = np.empty((size, 2), np.float32)  # (signed P_o, H) for the IG kernel
         self._refresh_table(slice(None))
+        self.palette = Palette(size)  # the table as codes, for the pose-graph kernel
+        self.palette.encode(self.ig_table)
         self._scan_mark = np.zeros(size, np.int8)
         self._lo = np.asarray(grid.lo, float)
         self._shape = np.asarray(grid.shape, np.int64)
@@ -90,10 +93,12 @@ class OccupancyBelief:
     def integrate_points(self, origin, ends: np.ndarray, hit: np.ndarray) -> int:
         """Integrate rays from `origin` to world points `ends` (R, 3); `hit` marks returns."""
         self.version += 1
-        return integrate_scan(self.log_odds, self.prob, self.ig_table, self.known, self._scan_mark, self.stamps,
-                              self.version, np.asarray(origin, float), np.ascontiguousarray(ends, dtype=float),
-                              np.ascontiguousarray(hit, dtype=np.bool_), self._lo, self.grid.voxel_size,
-                              self._shape, self.l_hit, self.l_miss, self.l_min, self.l_max)
+        touched = integrate_scan(self.log_odds, self.prob, self.ig_table, self.known, self._scan_mark, self.stamps,
+                                 self.version, np.asarray(origin, float), np.ascontiguousarray(ends, dtype=float),
+                                 np.ascontiguousarray(hit, dtype=np.bool_), self._lo, self.grid.voxel_size,
+                                 self._shape, self.l_hit, self.l_miss, self.l_min, self.l_max)
+        self.palette.encode(self.ig_table, self.stamps, self.version)
+        return touched
 
     @property
     def entropy(self) -> np.ndarray:
@@ -110,6 +115,8 @@ class OccupancyBelief:
         self.known[:] = known
         self.log_odds[:] = np.log(self.prob / (1.0 - self.prob))
         self._refresh_table(slice(None))
+        self.palette = Palette(self.grid.size)
+        self.palette.encode(self.ig_table)
         self.version += 1
         self.stamps[:] = self.version
 
@@ -156,7 +163,7 @@ class OccupancyBelief:
             else:
                 self._dirty[:] = True
             self._checked = self.version
-        return self._evaluate(rays, np.asarray(nodes, np.int64), self._sums, self._dirty)
+        return self._evaluate(rays, np.asarray(nodes, np.int64), self._sums, self._dirty, sequences=True)
 
     def metric_values(self, nodes: np.ndarray, names) -> np.ndarray:
         """(V, len(names)) values of the metrics `names` (built-in or plug-in ids) for the
@@ -176,10 +183,18 @@ class OccupancyBelief:
                    for n in names]
         return np.column_stack(columns) if columns else np.zeros((len(nodes), 0))
 
-    def _evaluate(self, views: NodeRays, nodes: np.ndarray, sums: np.ndarray, dirty: np.ndarray):
-        kernel = ray_kernel(self._extras) if sums.shape[1] > N_SUMS else ig_rays
-        kernel(self.ig_table, *views.geometry(), self.spec.occupied_above, self.spec.visibility_stop,
-               self.spec.rpg_ig, views.ray_ids(nodes), dirty, sums)
+    def _evaluate(self, views: NodeRays, nodes: np.ndarray, sums: np.ndarray, dirty: np.ndarray,
+                  sequences: bool = False):
+        """Walk the dirty rays of `nodes` into `sums`: along the pose graph's stored voxel
+        sequences through the palette (`sequences`), else voxel by voxel through the
+        table (fresh views, plug-in metrics, a belief without a palette). Same sums."""
+        settings = (self.spec.occupied_above, self.spec.visibility_stop, self.spec.rpg_ig, views.ray_ids(nodes))
+        if sums.shape[1] > N_SUMS:
+            ray_kernel(self._extras)(self.ig_table, *views.geometry(), *settings, dirty, sums)
+        elif sequences and self.palette.valid:
+            ig_sequences(self.palette.codes, self.palette.rows, *views.sequences(), *settings, dirty, sums)
+        else:
+            ig_rays(self.ig_table, *views.geometry(), *settings, dirty, sums)
         return reduce_views(sums, nodes, views.n_dirs)
 
 

@@ -1,0 +1,136 @@
+"""The pose-graph IG kernel walks stored voxel sequences through the belief's palette: the
+palette holds the table's rows bit for bit, the sequences are the voxels the stepping
+kernel walks, and the sums are bit for bit those of `ig_rays`."""
+
+import math
+
+import numpy as np
+import pytest
+
+from harness.belief import belief_factory, palette
+from harness.belief.ig_kernels import N_SUMS, ig_rays, ig_sequences, ray_sequences, sequence_strides
+from harness.belief.kernels import traverse
+from harness.config import BeliefSpec, DatasetSpec, PoseGraphSpec
+from harness.sensing.instance import HIT_NONE, render_instance
+from harness.suite import resolve_dataset
+from tests.conftest import instance_2d
+
+
+@pytest.fixture(scope="module")
+def desk():
+    spec = DatasetSpec(name="d", world="office_desk", test=1, pose_graph=PoseGraphSpec(kind="dome", n=12, radius=1.3),
+                       sensor={"kind": "depth_camera", "width": 40, "height": 30})
+    return render_instance(resolve_dataset(spec, None), 0)
+
+
+def _scan(belief, instance, node):
+    belief.update(instance.positions[node], instance.rotations[node], instance.directions, instance.ranges[node],
+                  instance.hit_kind[node] != HIT_NONE)
+
+
+def test_palette_rows_are_the_table_rows(desk):
+    belief = belief_factory(None)(desk)
+    assert belief.palette.size == 1  # the prior
+    for node in (0, 1, 1, 1, 1, 5, 7):
+        _scan(belief, desk, node)
+        assert belief.palette.valid
+        np.testing.assert_array_equal(belief.palette.rows[belief.palette.codes].view(np.uint32),
+                                      belief.ig_table.view(np.uint32))
+    assert 3 < belief.palette.size < 200
+    rows = belief.palette.rows[: belief.palette.size].view(np.uint64)
+    assert len(np.unique(rows)) == len(rows)  # each row coded once
+
+
+def test_a_crowded_palette_still_codes_every_row(desk, monkeypatch):
+    monkeypatch.setattr(palette, "CAPACITY", 16)  # 32 hash slots: rows collide
+    belief = belief_factory(None)(desk)
+    values = np.linspace(0.1, 0.9, 15)
+    rng = np.random.default_rng(2)
+    belief.set_probabilities(rng.choice(values, belief.grid.size), np.ones(belief.grid.size, bool))
+    assert belief.palette.valid and belief.palette.size == 15
+    np.testing.assert_array_equal(belief.palette.rows[belief.palette.codes].view(np.uint32),
+                                  belief.ig_table.view(np.uint32))
+
+
+def test_the_update_computes_p_and_h_from_each_voxel_own_value(desk):
+    """The update caches p and H per log-odds value: each voxel still gets its own value's."""
+    belief = belief_factory(None)(desk)
+    for node in (0, 1, 2, 1, 4, 4, 4, 4, 4, 9, 11, 3):
+        _scan(belief, desk, node)
+    known = belief.known
+    assert len(np.unique(belief.log_odds[known])) > 20
+    values, where = np.unique(belief.log_odds[known], return_inverse=True)
+    p = np.array([1.0 / (1.0 + math.exp(-v)) for v in values])  # the C library's exp, as the kernel's
+    h = np.array([-q * math.log(q) - (1.0 - q) * math.log(1.0 - q) for q in p])
+    np.testing.assert_array_equal(belief.prob[known], p[where])
+    np.testing.assert_array_equal(belief.ig_table[known, 0], p[where].astype(np.float32))
+    np.testing.assert_array_equal(belief.ig_table[known, 1], h[where].astype(np.float32))
+
+
+def test_too_many_distinct_rows_fall_back_to_the_table(desk, monkeypatch):
+    monkeypatch.setattr(palette, "CAPACITY", 16)
+    belief = belief_factory(None)(desk)
+    rng = np.random.default_rng(1)
+    belief.set_probabilities(rng.uniform(0.05, 0.95, belief.grid.size), rng.random(belief.grid.size) < 0.5)
+    assert not belief.palette.valid
+    _scan(belief, desk, 2)
+    np.testing.assert_array_equal(belief.ig_nodes(np.arange(desk.n_nodes)), belief.ig(desk.positions, desk.rotations))
+    belief.set_probabilities(np.full(belief.grid.size, 0.3), np.ones(belief.grid.size, bool))
+    assert belief.palette.valid and belief.palette.size == 1  # a fresh palette for the new values
+
+
+def test_sequences_are_the_walked_voxels(desk):
+    rays = belief_factory(None)(desk).node_rays
+    offsets, first, steps, strides = rays.sequences()
+    out = np.empty((1000, 3), np.int64)
+    rng = np.random.default_rng(0)
+    for r in rng.choice(rays.n_rays, 200, replace=False):
+        v, k = divmod(int(r), rays.n_dirs)
+        n = traverse(rays.positions[v], rays.rotations[v] @ rays.directions[k], rays.max_range, rays.lo,
+                     rays.grid.voxel_size, rays.shape, out)
+        walked = np.ravel_multi_index(out[:n].T, tuple(rays.shape)) if n else np.zeros(0, np.int64)
+        stored = first[r] + np.cumsum(strides[steps[offsets[r]:offsets[r + 1]]])
+        np.testing.assert_array_equal(stored, walked)
+    assert offsets[-1] == len(steps) and rays.nbytes >= steps.nbytes + offsets.nbytes
+
+
+@pytest.mark.parametrize("belief_spec", [BeliefSpec(), BeliefSpec(semantics="rpg_ig"),
+                                         BeliefSpec(visibility_stop=0.05), BeliefSpec(occupied_margin=0.2)])
+def test_the_sequence_kernel_sums_what_the_stepping_kernel_sums(desk, belief_spec):
+    belief = belief_factory(belief_spec)(desk)
+    rays = belief.node_rays
+    for node in (0, 3, 3, 8):
+        _scan(belief, desk, node)
+    every = np.arange(rays.n_rays)
+    settings = (belief.spec.occupied_above, belief.spec.visibility_stop, belief.spec.rpg_ig, every)
+    stepped, stored = np.empty((rays.n_rays, N_SUMS)), np.empty((rays.n_rays, N_SUMS))
+    ig_rays(belief.ig_table, *rays.geometry(), *settings, np.ones(rays.n_rays, np.bool_), stepped)
+    dirty = np.ones(rays.n_rays, np.bool_)
+    assert ig_sequences(belief.palette.codes, belief.palette.rows, *rays.sequences(), *settings, dirty,
+                        stored) == rays.n_rays
+    np.testing.assert_array_equal(stored, stepped)
+    assert not dirty.any() and stepped[:, 1].sum() > 0 and stepped[:, 2].sum() > 0
+    if not belief.spec.visibility_stop:  # rays reach occupied voxels behind unknown ones
+        assert stepped[:, 4].sum() > 0
+
+
+def test_a_planar_pose_graph_uses_sequences_too():
+    lines = instance_2d("parallel_lines", 30, seed=4, n_rays=61)
+    belief = belief_factory(None)(lines)
+    for node in (0, 9, 17):
+        _scan(belief, lines, node)
+        np.testing.assert_array_equal(belief.ig_nodes(np.arange(lines.n_nodes)),
+                                      belief.ig(lines.positions, lines.rotations))
+    offsets, first, steps, strides = belief.node_rays.sequences()
+    assert set(np.unique(steps)) <= {0, 1, 2, 3, 6}  # a one-voxel-thick grid never steps in z
+    np.testing.assert_array_equal(strides, sequence_strides(belief.grid.shape))
+
+
+def test_a_ray_outside_the_grid_has_no_voxels(desk):
+    rays = belief_factory(None)(desk).node_rays
+    origins = np.array([[100.0, 100.0, 100.0]])
+    rotations = np.eye(3)[None]
+    offsets, first = np.zeros(rays.n_dirs + 1, np.int64), np.zeros(rays.n_dirs, np.int64)
+    ray_sequences(origins, rotations, rays.directions, rays.max_range, rays.lo, rays.grid.voxel_size, rays.shape,
+                  offsets, first, np.zeros(0, np.uint8))
+    assert not offsets.any()
