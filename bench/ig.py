@@ -150,12 +150,15 @@ def episode_figures():
         import harness.belief.occupancy as occupancy
 
         factory = occupancy.belief_factory(occupancy.BeliefSpec(ig_rays=n_rays))
-        occupancy_belief = factory(instance)
-        occupancy_belief.node_rays.index()
+        rays = factory(instance).node_rays
+        start = time.perf_counter()
+        sequences = sum(part.nbytes for part in rays.sequences())
+        built = time.perf_counter() - start
+        index = sum(part.nbytes for part in rays.index())
         incremental, fresh = _episode_with(factory, instance)
         print(f"IG inside an episode, office desk {instance.grid.shape} grid, 300 nodes x {name} rays, 30 steps: "
               f"{incremental * 1e3:.1f} ms/step incremental, {fresh * 1e3:.1f} ms/step fresh "
-              f"(index {occupancy_belief.node_rays.nbytes / 1e6:.0f} MB)")
+              f"(voxel sequences {sequences / 1e6:.0f} MB, built in {built * 1e3:.0f} ms; index {index / 1e6:.0f} MB)")
 
 
 def _episode_with(factory, instance, steps: int = 30, seed: int = 0):

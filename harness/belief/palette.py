@@ -58,15 +58,15 @@ class Palette:
     def __init__(self, n_voxels: int):
         capacity = min(CAPACITY, 2**16)
         self.codes = np.zeros(n_voxels, np.uint16)
-        self._entries = np.zeros(capacity, np.uint64)
-        self.rows = self._entries.view(np.float32).reshape(capacity, 2)
+        self._bits = np.zeros((capacity, 2), np.uint32)  # the rows' bits (64-bit keys only while coding)
+        self.rows = self._bits.view(np.float32)
         self._slots = np.zeros(2 * capacity, np.int32)
         self.size = 0
         self.valid = True
 
     @property
     def nbytes(self) -> int:
-        return self.codes.nbytes + self._entries.nbytes + self._slots.nbytes
+        return self.codes.nbytes + self._bits.nbytes + self._slots.nbytes
 
     def encode(self, table: np.ndarray, stamps: np.ndarray | None = None, version: int = -1) -> None:
         """Code the voxels of `table` (n_voxels, 2) float32 stamped `version` (all: -1)."""
@@ -77,6 +77,7 @@ class Palette:
             self.size = 0
         rows = table.view(np.uint64).reshape(-1)
         stamps = np.zeros(0, np.int32) if stamps is None else stamps
-        size = _encode(rows, stamps, version, self.codes, self._entries, self._slots, self.size)
+        size = _encode(rows, stamps, version, self.codes, self._bits.view(np.uint64).reshape(-1), self._slots,
+                       self.size)
         self.valid = size >= 0
         self.size = max(size, 0)
