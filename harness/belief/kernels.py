@@ -17,9 +17,12 @@ os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")
 import numpy as np  # noqa: E402
 from numba import njit, prange  # noqa: E402
 
+from .palette import SENTINEL, insert, probe  # noqa: E402
+
 INF = np.inf
 _UPDATE_BLOCK = 8192  # voxels per block of the update pass of `integrate_scan`
 _CACHE_SLOTS = 64  # its per-block cache of log-odds -> (p, H)
+_PENDING = 32  # voxels with rows new to the palette listed per block (more: the block is scanned)
 N_METRICS = 6
 METRICS = ("average_entropy", "occlusion_aware", "unobserved_voxel", "unobserved_entropy",
            "rear_side_voxel", "rear_side_entropy")
@@ -106,14 +109,17 @@ def traverse(o, d, length, lo, size, shape, out):
 
 @njit(cache=True, parallel=True, nogil=True)
 def integrate_scan(log_odds, prob, table, known, scan_mark, stamps, version, origin, ends, hit, lo, size,
-                   shape, l_hit, l_miss, l_min, l_max):
+                   shape, l_hit, l_miss, l_min, l_max, rows, codes, keys, slots, palette_state):
     """Update the belief from one scan, OctoMap style: the voxel of each hit end point is
     occupied, the voxels a ray crosses before its end voxel are free; each voxel is
     updated at most once per scan and occupied wins over free. `ends` (R, 3) world end
     points, `hit` (R,) bool. Updates log-odds, probability, the IG table (P, H) and the
     known flags, and sets `stamps` to `version` where a voxel's value changed (a clamped
     voxel marked again keeps its value and stamp); `scan_mark` (all zero) is scratch.
-    Returns the number of voxels updated.
+    Returns the number of voxels updated. While `palette_state[1]`, also codes each changed
+    voxel's table row (`rows`: the table's rows as 64-bit keys) into the palette (`codes`,
+    `keys`, `slots`, `palette_state[0]` entries; `harness.belief.palette`): rows already
+    in it in the parallel pass, new ones in a serial pass after it, in voxel order.
 
     Rays are traversed in parallel: they only ever raise a voxel's mark from 0 (untouched)
     to 1 (free), after the occupied marks (2) are set, so the result does not depend on
@@ -151,17 +157,24 @@ def integrate_scan(log_odds, prob, table, known, scan_mark, stamps, version, ori
     n = scan_mark.shape[0]
     n_blocks = (n + _UPDATE_BLOCK - 1) // _UPDATE_BLOCK
     counts = np.zeros(n_blocks, np.int64)
+    pending = np.zeros(n_blocks, np.int64)  # per block: voxels left to code, the first _PENDING listed
+    listed = np.empty((n_blocks, _PENDING), np.int64)
+    coded = palette_state[1] != 0
     scale = (_CACHE_SLOTS - 1) / (l_max - l_min)
     for b in prange(n_blocks):
         cached_value = np.full(_CACHE_SLOTS, np.nan)
         cached_p = np.empty(_CACHE_SLOTS)
         cached_h = np.empty(_CACHE_SLOTS)
+        cached_code = np.empty(_CACHE_SLOTS, np.int64)
+        row = np.empty(2, np.float32)
+        row_bits = row.view(np.uint64)
+        updated = new = 0
         for c in range(b * _UPDATE_BLOCK, min(n, (b + 1) * _UPDATE_BLOCK)):
             mark = scan_mark[c]
             if mark == 0:
                 continue
             scan_mark[c] = 0
-            counts[b] += 1
+            updated += 1
             value = log_odds[c] + (l_hit if mark == 2 else l_miss)
             value = min(max(value, l_min), l_max)
             if value == log_odds[c] and known[c]:
@@ -173,11 +186,41 @@ def integrate_scan(log_odds, prob, table, known, scan_mark, stamps, version, ori
                 cached_value[slot] = value
                 cached_p[slot] = p
                 cached_h[slot] = -p * np.log(p) - (1.0 - p) * np.log(1.0 - p)
+                if coded:  # only read the palette here: threads run this loop at once
+                    row[0] = p
+                    row[1] = cached_h[slot]
+                    code, _ = probe(keys, slots, row_bits[0])
+                    cached_code[slot] = code if code >= 0 else SENTINEL
             p = cached_p[slot]
             prob[c] = p
             table[c, 0] = p
             table[c, 1] = cached_h[slot]
             known[c] = True
             stamps[c] = version
+            if coded:
+                codes[c] = cached_code[slot]
+                if cached_code[slot] == SENTINEL:
+                    if new < _PENDING:
+                        listed[b, new] = c
+                    new += 1
+        counts[b] = updated
+        pending[b] = new
     touched = counts.sum()
+    if coded:  # the rows new to the palette, in voxel order (so the codes do not depend on threads)
+        entries = palette_state[0]
+        for b in range(n_blocks):
+            if not pending[b]:
+                continue
+            cells = listed[b, :pending[b]] if pending[b] <= _PENDING else np.arange(
+                b * _UPDATE_BLOCK, min(n, (b + 1) * _UPDATE_BLOCK))
+            for c in cells:
+                if codes[c] == SENTINEL and stamps[c] == version:
+                    code, entries = insert(keys, slots, rows[c], entries)
+                    if code < 0:
+                        palette_state[1] = 0  # more rows than codes: the belief is read from the table
+                        break
+                    codes[c] = code
+            if palette_state[1] == 0:
+                break
+        palette_state[0] = entries
     return touched

@@ -96,8 +96,8 @@ class OccupancyBelief:
         touched = integrate_scan(self.log_odds, self.prob, self.ig_table, self.known, self._scan_mark, self.stamps,
                                  self.version, np.asarray(origin, float), np.ascontiguousarray(ends, dtype=float),
                                  np.ascontiguousarray(hit, dtype=np.bool_), self._lo, self.grid.voxel_size,
-                                 self._shape, self.l_hit, self.l_miss, self.l_min, self.l_max)
-        self.palette.encode(self.ig_table, self.stamps, self.version)
+                                 self._shape, self.l_hit, self.l_miss, self.l_min, self.l_max,
+                                 self.ig_table.view(np.uint64).reshape(-1), *self.palette.kernel_arguments())
         return touched
 
     @property

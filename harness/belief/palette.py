@@ -15,37 +15,49 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, uint64
 
-CAPACITY = 2**16  # codes are uint16
+CAPACITY = 2**16 - 1  # codes are uint16, and SENTINEL is never one
+SENTINEL = 2**16 - 1  # "not coded yet" (the update's parallel pass leaves new rows to a serial one)
 _GOLDEN = 0x9E3779B97F4A7C15
 
 
-@njit(cache=True, nogil=True)
-def _encode(rows, stamps, version, codes, entries, slots, n):
-    """Code every voxel c (every one if `version` < 0, else those with `stamps[c] ==
-    version`) by its table row `rows[c]` (the row's 64 bits), adding new rows to
-    `entries` (capacity: its length); `slots[h]` holds code + 1 of the row hashed to h (0:
-    empty; a power of two slots, twice the capacity). Returns the number of entries, or -1
-    when they would exceed the capacity."""
-    capacity = entries.shape[0]
+@njit(cache=True, inline="always")
+def probe(keys, slots, key):
+    """(code of the row `key` or -1, its hash slot): `slots[h]` holds code + 1 of the row
+    hashed to h (0: empty), a power of two slots, open addressing."""
     mask = uint64(slots.shape[0] - 1)
+    h = ((key * uint64(_GOLDEN)) >> uint64(32)) & mask
+    while True:
+        code = slots[h] - 1
+        if code < 0 or keys[code] == key:
+            return code, h
+        h = (h + uint64(1)) & mask
+
+
+@njit(cache=True, inline="always")
+def insert(keys, slots, key, n):
+    """(code of `key`, entries now) with `n` entries, adding `key` if new; code -1 when
+    the `keys` (capacity: its length) are full."""
+    code, h = probe(keys, slots, key)
+    if code >= 0:
+        return code, n
+    if n == keys.shape[0]:
+        return -1, n
+    keys[n] = key
+    slots[h] = n + 1
+    return n, n + 1
+
+
+@njit(cache=True, nogil=True)
+def _encode(rows, stamps, version, codes, keys, slots, n):
+    """Code every voxel c (every one if `version` < 0, else those with `stamps[c] ==
+    version`) by its table row `rows[c]` (the row's 64 bits), adding new rows to `keys`.
+    Returns the number of entries, or -1 when they would exceed the capacity."""
     for c in range(rows.shape[0]):
         if version >= 0 and stamps[c] != version:
             continue
-        key = rows[c]
-        h = ((key * uint64(_GOLDEN)) >> uint64(32)) & mask
-        while True:
-            code = slots[h] - 1
-            if code < 0:
-                if n == capacity:
-                    return -1
-                entries[n] = key
-                slots[h] = n + 1
-                code = n
-                n += 1
-                break
-            if entries[code] == key:
-                break
-            h = (h + uint64(1)) & mask
+        code, n = insert(keys, slots, rows[c], n)
+        if code < 0:
+            return -1
         codes[c] = code
     return n
 
@@ -56,13 +68,24 @@ class Palette:
     entry of the capacity (1 MB)."""
 
     def __init__(self, n_voxels: int):
-        capacity = min(CAPACITY, 2**16)
+        capacity = min(CAPACITY, SENTINEL)
         self.codes = np.zeros(n_voxels, np.uint16)
         self._bits = np.zeros((capacity, 2), np.uint32)  # the rows' bits (64-bit keys only while coding)
         self.rows = self._bits.view(np.float32)
-        self._slots = np.zeros(2 * capacity, np.int32)
-        self.size = 0
-        self.valid = True
+        self._slots = np.zeros(1 << (2 * capacity - 1).bit_length(), np.int32)
+        self.state = np.array([0, 1], np.int64)  # entries, valid: updated by `integrate_scan` too
+
+    @property
+    def size(self) -> int:
+        return int(self.state[0])
+
+    @property
+    def valid(self) -> bool:
+        return bool(self.state[1])
+
+    def kernel_arguments(self) -> tuple:
+        """`integrate_scan`'s palette arguments: codes, 64-bit keys, hash slots, state."""
+        return self.codes, self._bits.view(np.uint64).reshape(-1), self._slots, self.state
 
     @property
     def nbytes(self) -> int:
@@ -74,10 +97,9 @@ class Palette:
             return
         if version < 0:  # every voxel again: start from an empty palette
             self._slots[:] = 0
-            self.size = 0
+            self.state[0] = 0
         rows = table.view(np.uint64).reshape(-1)
         stamps = np.zeros(0, np.int32) if stamps is None else stamps
         size = _encode(rows, stamps, version, self.codes, self._bits.view(np.uint64).reshape(-1), self._slots,
-                       self.size)
-        self.valid = size >= 0
-        self.size = max(size, 0)
+                       self.state[0])
+        self.state[:] = (max(size, 0), size >= 0)

@@ -67,6 +67,18 @@ def test_the_update_computes_p_and_h_from_each_voxel_own_value(desk):
     np.testing.assert_array_equal(belief.ig_table[known, 1], h[where].astype(np.float32))
 
 
+def test_scans_that_overflow_the_palette_fall_back_to_the_table(desk, monkeypatch):
+    monkeypatch.setattr(palette, "CAPACITY", 6)
+    belief = belief_factory(None)(desk)
+    for node in (0, 1, 2, 3):
+        _scan(belief, desk, node)
+        if belief.palette.valid:
+            np.testing.assert_array_equal(belief.palette.rows[belief.palette.codes].view(np.uint32),
+                                          belief.ig_table.view(np.uint32))
+    assert not belief.palette.valid
+    np.testing.assert_array_equal(belief.ig_nodes(np.arange(desk.n_nodes)), belief.ig(desk.positions, desk.rotations))
+
+
 def test_too_many_distinct_rows_fall_back_to_the_table(desk, monkeypatch):
     monkeypatch.setattr(palette, "CAPACITY", 16)
     belief = belief_factory(None)(desk)
