@@ -211,9 +211,10 @@ def integrate_scan(log_odds, prob, table, known, scan_mark, stamps, version, ori
         for b in range(n_blocks):
             if not pending[b]:
                 continue
-            cells = listed[b, :pending[b]] if pending[b] <= _PENDING else np.arange(
-                b * _UPDATE_BLOCK, min(n, (b + 1) * _UPDATE_BLOCK))
-            for c in cells:
+            listed_only = pending[b] <= _PENDING
+            first, last = b * _UPDATE_BLOCK, min(n, (b + 1) * _UPDATE_BLOCK)
+            for q in range(pending[b] if listed_only else last - first):
+                c = listed[b, q] if listed_only else first + q
                 if codes[c] == SENTINEL and stamps[c] == version:
                     code, entries = insert(keys, slots, rows[c], entries)
                     if code < 0:
