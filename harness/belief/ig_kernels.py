@@ -3,7 +3,7 @@
 `ig_rays` walks candidate rays voxel by voxel (exact Amanatides-Woo, ties step x, then y,
 then z) through the belief's (P_o, H) table and sums the six metrics of DESIGN §3, until
 the first occupied voxel (included), max range, the grid's edge, or visibility below the
-stop. It evaluates only the rays flagged dirty. `index_rays` builds, for a fixed set of
+stop. It evaluates only the rays flagged dirty. `index_sequences` builds, for a fixed set of
 poses (a pose graph's nodes), the inverted index voxel -> rays crossing it, and
 `mark_dirty` uses it to flag exactly the rays that cross a voxel whose value changed: a
 ray not flagged keeps sums identical to a fresh evaluation.
@@ -215,27 +215,28 @@ def sequence_strides(shape) -> np.ndarray:
     return np.array([ny * nz, -ny * nz, nz, -nz, 1, -1, 0], np.int64)
 
 
-@njit(cache=True, nogil=True, error_model="numpy", fastmath=_FAST)
-def index_rays(origins, rotations, directions, max_range, lo, size, shape, offsets, ray_ids):
-    """The inverted index of every ray of every view: with `ray_ids` empty, counts the
+@njit(cache=True, parallel=True, nogil=True)
+def index_sequences(ray_offsets, first, steps, strides, parts, offsets, ray_ids):
+    """The inverted index of the rays of `ray_sequences`: with `ray_ids` empty, counts the
     rays crossing each voxel into `offsets[c + 1]`; otherwise (offsets then holding the
-    cumulative starts) writes ray ids voxel by voxel into `ray_ids`."""
-    n_dirs = directions.shape[0]
+    cumulative starts) writes ray ids voxel by voxel, in ray order, into `ray_ids`. The
+    voxels are split into `parts` ranges, each filled by one thread reading every ray."""
+    n_voxels = offsets.shape[0] - 1
     fill = ray_ids.shape[0] > 0
-    cursor = offsets[:-1].copy() if fill else offsets[:0]
-    for r in range(origins.shape[0] * n_dirs):
-        v = r // n_dirs
-        inside, i, j, k, si, sj, sk, ti, tj, tk, di, dj, dk, t_end = _ray_start(
-            v, r - v * n_dirs, origins, rotations, directions, max_range, lo, size, shape)
-        while inside:
-            c = (i * shape[1] + j) * shape[2] + k
-            if fill:
-                ray_ids[cursor[c]] = r
-                cursor[c] += 1
-            else:
-                offsets[c + 1] += 1
-            inside, i, j, k, ti, tj, tk = segment_next(i, j, k, si, sj, sk, ti, tj, tk, di, dj, dk, t_end,
-                                                       shape)
+    span = (n_voxels + parts - 1) // parts
+    for part in prange(parts):
+        lo, hi = part * span, min(n_voxels, (part + 1) * span)
+        cursor = offsets[lo:hi].copy() if fill else offsets[:0]
+        for r in range(first.shape[0]):
+            c = first[r]
+            for s in range(ray_offsets[r], ray_offsets[r + 1]):
+                c += strides[steps[s]]
+                if lo <= c < hi:
+                    if fill:
+                        ray_ids[cursor[c - lo]] = r
+                        cursor[c - lo] += 1
+                    else:
+                        offsets[c + 1] += 1
 
 
 @njit(cache=True, nogil=True)

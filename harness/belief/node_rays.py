@@ -11,7 +11,9 @@ from collections import OrderedDict
 
 import numpy as np
 
-from .ig_kernels import index_rays, ray_sequences, sequence_strides
+import numba
+
+from .ig_kernels import index_sequences, ray_sequences, sequence_strides
 
 _NO_IDS = np.zeros(0, np.int32)
 _SHARED: "OrderedDict[tuple, NodeRays]" = OrderedDict()
@@ -67,15 +69,16 @@ class NodeRays:
 
     def index(self) -> tuple[np.ndarray, np.ndarray]:
         if self._index is None:
+            sequences = self.sequences()
             offsets = np.zeros(self.grid.size + 1, np.int64)
-            index_rays(*self.geometry(), offsets, _NO_IDS)
+            parts = numba.get_num_threads()
+            index_sequences(*sequences, parts, offsets, _NO_IDS)
             np.cumsum(offsets, out=offsets)
             ray_ids = np.empty(int(offsets[-1]), np.int32)
             if len(ray_ids):
-                index_rays(*self.geometry(), offsets, ray_ids)
+                index_sequences(*sequences, parts, offsets, ray_ids)
             self._index = (offsets, ray_ids)
         return self._index
-
 
     def sequences(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(offsets (n_rays + 1,) int64, first voxel (n_rays,) int64, step codes uint8,

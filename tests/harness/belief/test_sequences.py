@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from harness.belief import belief_factory, palette
-from harness.belief.ig_kernels import N_SUMS, ig_rays, ig_sequences, ray_sequences, sequence_strides
+from harness.belief.ig_kernels import (N_SUMS, ig_rays, ig_sequences, index_sequences, ray_sequences,
+                                       sequence_strides)
 from harness.belief.kernels import traverse
 from harness.config import BeliefSpec, DatasetSpec, PoseGraphSpec
 from harness.sensing.instance import HIT_NONE, render_instance
@@ -146,3 +147,29 @@ def test_a_ray_outside_the_grid_has_no_voxels(desk):
     ray_sequences(origins, rotations, rays.directions, rays.max_range, rays.lo, rays.grid.voxel_size, rays.shape,
                   offsets, first, np.zeros(0, np.uint8))
     assert not offsets.any()
+
+
+@pytest.mark.parametrize("parts", [None, 1, 3, 50])
+def test_the_index_lists_exactly_the_rays_that_cross_each_voxel(desk, parts):
+    """Built by `parts` threads, each over a range of voxels (None: as NodeRays builds it)."""
+    rays = belief_factory(None)(desk).node_rays
+    ray_offsets, first, steps, strides = rays.sequences()
+    if parts is None:
+        rays._index = None
+        offsets, ray_ids = rays.index()
+    else:
+        offsets = np.zeros(rays.grid.size + 1, np.int64)
+        index_sequences(ray_offsets, first, steps, strides, parts, offsets, np.zeros(0, np.int32))
+        np.cumsum(offsets, out=offsets)
+        ray_ids = np.empty(int(offsets[-1]), np.int32)
+        index_sequences(ray_offsets, first, steps, strides, parts, offsets, ray_ids)
+    lengths = np.diff(ray_offsets)
+    ray_of_step = np.repeat(np.arange(rays.n_rays), lengths)
+    total = np.cumsum(strides[steps[: ray_offsets[-1]]])
+    before = np.concatenate([[0], total])[ray_offsets[:-1]]  # the sum up to each ray's first step
+    voxels = np.repeat(first, lengths) + total - np.repeat(before, lengths)
+    expected = np.zeros(rays.grid.size + 1, np.int64)
+    np.add.at(expected, voxels + 1, 1)
+    np.testing.assert_array_equal(offsets, np.cumsum(expected))
+    order = np.lexsort((ray_of_step, voxels))  # by voxel, then ray
+    np.testing.assert_array_equal(ray_ids, ray_of_step[order])
