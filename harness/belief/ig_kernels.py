@@ -3,10 +3,12 @@
 `ig_rays` walks candidate rays voxel by voxel (exact Amanatides-Woo, ties step x, then y,
 then z) through the belief's (P_o, H) table and sums the six metrics of DESIGN §3, until
 the first occupied voxel (included), max range, the grid's edge, or visibility below the
-stop. It evaluates only the rays flagged dirty. `index_sequences` builds, for a fixed set of
-poses (a pose graph's nodes), the inverted index voxel -> rays crossing it, and
-`mark_dirty` uses it to flag exactly the rays that cross a voxel whose value changed: a
-ray not flagged keeps sums identical to a fresh evaluation.
+stop. It evaluates only the rays flagged dirty. For a fixed set of poses (a pose graph's
+nodes), `ray_sequences` stores every ray's voxels in walking order, `ig_sequences` sums
+along them through the belief's palette (the same sums, bit for bit: both kernels share
+`_read` and `_voxel`), `index_sequences` builds the inverted index voxel -> rays crossing
+it, and `mark_dirty` uses it to flag exactly the rays that cross a voxel whose value
+changed: a ray not flagged keeps sums identical to a fresh evaluation.
 
 Ray r = v * R + k is direction k of view v. Columns of a ray's sums: the six `METRICS`,
 then the number of voxels read, then any plug-in metrics: `harness.belief.metrics`
