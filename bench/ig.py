@@ -164,6 +164,10 @@ def episode_figures():
 def _episode_with(factory, instance, steps: int = 30, seed: int = 0):
     order = np.random.default_rng(seed).permutation(instance.n_nodes)[: steps + 1]
     nodes = np.arange(instance.n_nodes)
+    warm = factory(instance)  # compile or load every kernel before timing
+    warm.update(instance.positions[0], instance.rotations[0], instance.directions, instance.ranges[0],
+                instance.hit_kind[0] != HIT_NONE)
+    warm.ig_nodes(nodes[:1])
     out = []
     for incremental in (True, False):
         belief = factory(instance)
