@@ -82,7 +82,7 @@ def test_ctrl_c_stops_cleanly_and_resumes(write_suite, tmp_path):
         "from heuristics.random_policy import RandomPolicy\n"
         "class Slow(RandomPolicy):\n"
         "    def act(self, obs, world=None):\n"
-        "        time.sleep(0.05)\n"
+        "        time.sleep(0.3)\n"
         "        return super().act(obs)\n"
         "registry.register('policy', 'slow', 'slow_policy:Slow', 'a random policy that thinks slowly')\n")
     suite = write_suite(FAULT_SUITE.replace("  - id: random\n", "  - id: slow\n") + "plugins: [slow_policy]\n")
