@@ -22,7 +22,7 @@ from .palette import SENTINEL, insert, probe  # noqa: E402
 INF = np.inf
 _UPDATE_BLOCK = 8192  # voxels per block of the update pass of `integrate_scan`
 _CACHE_SLOTS = 64  # its per-block cache of log-odds -> (p, H)
-_PENDING = 32  # voxels with rows new to the palette listed per block (more: the block is scanned)
+_PENDING = 32  # per block: voxels (and rows) new to the palette listed (more: the block is scanned)
 N_METRICS = 6
 METRICS = ("average_entropy", "occlusion_aware", "unobserved_voxel", "unobserved_entropy",
            "rear_side_voxel", "rear_side_entropy")
@@ -159,6 +159,8 @@ def integrate_scan(log_odds, prob, table, known, scan_mark, stamps, version, ori
     counts = np.zeros(n_blocks, np.int64)
     pending = np.zeros(n_blocks, np.int64)  # per block: voxels left to code, the first _PENDING listed
     listed = np.empty((n_blocks, _PENDING), np.int64)
+    fresh = np.zeros(n_blocks, np.int64)  # per block: rows new to the palette, the first _PENDING listed
+    fresh_rows = np.empty((n_blocks, _PENDING), np.uint64)
     coded = palette_state[1] != 0
     scale = (_CACHE_SLOTS - 1) / (l_max - l_min)
     for b in prange(n_blocks):
@@ -168,7 +170,7 @@ def integrate_scan(log_odds, prob, table, known, scan_mark, stamps, version, ori
         cached_code = np.empty(_CACHE_SLOTS, np.int64)
         row = np.empty(2, np.float32)
         row_bits = row.view(np.uint64)
-        updated = new = 0
+        updated = new = new_rows = 0
         for c in range(b * _UPDATE_BLOCK, min(n, (b + 1) * _UPDATE_BLOCK)):
             mark = scan_mark[c]
             if mark == 0:
@@ -191,6 +193,10 @@ def integrate_scan(log_odds, prob, table, known, scan_mark, stamps, version, ori
                     row[1] = cached_h[slot]
                     code, _ = probe(keys, slots, row_bits[0])
                     cached_code[slot] = code if code >= 0 else SENTINEL
+                    if code < 0:
+                        if new_rows < _PENDING:
+                            fresh_rows[b, new_rows] = row_bits[0]
+                        new_rows += 1
             p = cached_p[slot]
             prob[c] = p
             table[c, 0] = p
@@ -205,10 +211,29 @@ def integrate_scan(log_odds, prob, table, known, scan_mark, stamps, version, ori
                     new += 1
         counts[b] = updated
         pending[b] = new
+        fresh[b] = new_rows
     touched = counts.sum()
-    if coded:  # the rows new to the palette, in voxel order (so the codes do not depend on threads)
+    if coded and pending.any():
+        # the rows new to the palette, serially in block order and first-seen order within
+        # a block (so the codes do not depend on threads); a block that met more new rows
+        # than it listed adds its voxels' rows in voxel order
         entries = palette_state[0]
         for b in range(n_blocks):
+            if fresh[b] <= _PENDING:
+                cells = fresh_rows[b, :fresh[b]]
+            else:
+                first, last = b * _UPDATE_BLOCK, min(n, (b + 1) * _UPDATE_BLOCK)
+                cells = rows[first:last]
+            for q in range(cells.shape[0]):
+                if fresh[b] > _PENDING and not (codes[b * _UPDATE_BLOCK + q] == SENTINEL
+                                                and stamps[b * _UPDATE_BLOCK + q] == version):
+                    continue
+                code, entries = insert(keys, slots, cells[q], entries)
+                if code < 0:
+                    palette_state[1] = 0  # more rows than codes: the belief is read from the table
+                    return touched
+        palette_state[0] = entries
+        for b in prange(n_blocks):  # every voxel left uncoded now finds its row
             if not pending[b]:
                 continue
             listed_only = pending[b] <= _PENDING
@@ -216,12 +241,5 @@ def integrate_scan(log_odds, prob, table, known, scan_mark, stamps, version, ori
             for q in range(pending[b] if listed_only else last - first):
                 c = listed[b, q] if listed_only else first + q
                 if codes[c] == SENTINEL and stamps[c] == version:
-                    code, entries = insert(keys, slots, rows[c], entries)
-                    if code < 0:
-                        palette_state[1] = 0  # more rows than codes: the belief is read from the table
-                        break
-                    codes[c] = code
-            if palette_state[1] == 0:
-                break
-        palette_state[0] = entries
+                    codes[c], _ = probe(keys, slots, rows[c])
     return touched

@@ -68,6 +68,19 @@ def test_the_update_computes_p_and_h_from_each_voxel_own_value(desk):
     np.testing.assert_array_equal(belief.ig_table[known, 1], h[where].astype(np.float32))
 
 
+def test_a_scan_of_many_new_values_codes_them_all(desk):
+    """Hand-set probabilities of 3000 values: a scan moves each voxel it crosses to a value
+    of its own, far more new rows per block of the update than it lists."""
+    belief = belief_factory(None)(desk)
+    rng = np.random.default_rng(3)
+    belief.set_probabilities(rng.choice(np.linspace(0.2, 0.8, 3000), belief.grid.size), np.ones(belief.grid.size, bool))
+    size = belief.palette.size
+    _scan(belief, desk, 4)
+    assert belief.palette.valid and belief.palette.size > size + 1000
+    np.testing.assert_array_equal(belief.palette.rows[belief.palette.codes].view(np.uint32),
+                                  belief.ig_table.view(np.uint32))
+
+
 def test_scans_that_overflow_the_palette_fall_back_to_the_table(desk, monkeypatch):
     monkeypatch.setattr(palette, "CAPACITY", 6)
     belief = belief_factory(None)(desk)
