@@ -163,12 +163,14 @@ def integrate_scan(log_odds, prob, table, known, scan_mark, stamps, version, ori
     fresh_rows = np.empty((n_blocks, _PENDING), np.uint64)
     coded = palette_state[1] != 0
     scale = (_CACHE_SLOTS - 1) / (l_max - l_min)
+    caches_value = np.full((n_blocks, _CACHE_SLOTS), np.nan)  # one allocation each, not one per block
+    caches_p = np.empty((n_blocks, _CACHE_SLOTS))
+    caches_h = np.empty((n_blocks, _CACHE_SLOTS))
+    caches_code = np.empty((n_blocks, _CACHE_SLOTS), np.int64)
+    scratch_rows = np.empty((n_blocks, 2), np.float32)
     for b in prange(n_blocks):
-        cached_value = np.full(_CACHE_SLOTS, np.nan)
-        cached_p = np.empty(_CACHE_SLOTS)
-        cached_h = np.empty(_CACHE_SLOTS)
-        cached_code = np.empty(_CACHE_SLOTS, np.int64)
-        row = np.empty(2, np.float32)
+        cached_value, cached_p, cached_h, cached_code = caches_value[b], caches_p[b], caches_h[b], caches_code[b]
+        row = scratch_rows[b]
         row_bits = row.view(np.uint64)
         updated = new = new_rows = 0
         for c in range(b * _UPDATE_BLOCK, min(n, (b + 1) * _UPDATE_BLOCK)):
