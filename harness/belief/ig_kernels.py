@@ -76,6 +76,29 @@ def _voxel(p, h, unknown, rpg_ig, occupied_above, visibility_stop, visibility, r
             unobserved_entropy, rear_voxel, rear_entropy)
 
 
+# a ray's walk before its first voxel: visibility, run (P_v H summed over the current
+# contiguous unknown run), previous voxel unknown, ended on an occupied voxel, voxels read,
+# then the six sums
+_START = (1.0, 0.0, False, False, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FAST)
+def _store(sums, r, rpg_ig, ended_occupied, count, entropy_sum, occlusion, unobserved, unobserved_entropy,
+           rear_voxel, rear_entropy):
+    """Row r of the sums: the six metrics' sums, then the voxels read. With `rpg_ig`, the
+    average entropy counts only the rays that end on an occupied voxel."""
+    if rpg_ig and not ended_occupied:
+        entropy_sum = 0.0
+        count = 0
+    sums[r, 0] = entropy_sum
+    sums[r, 1] = occlusion
+    sums[r, 2] = unobserved
+    sums[r, 3] = unobserved_entropy
+    sums[r, 4] = rear_voxel
+    sums[r, 5] = rear_entropy
+    sums[r, 6] = count
+
+
 @njit(cache=True, parallel=True, nogil=True, error_model="numpy", fastmath=_FAST)
 def ig_rays(table, origins, rotations, directions, max_range, lo, size, shape, occupied_above,
             visibility_stop, rpg_ig, rays, dirty, sums):
@@ -96,12 +119,8 @@ def ig_rays(table, origins, rotations, directions, max_range, lo, size, shape, o
         v = r // n_dirs
         inside, i, j, k, si, sj, sk, ti, tj, tk, di, dj, dk, t_end = _ray_start(
             v, r - v * n_dirs, origins, rotations, directions, max_range, lo, size, shape)
-        visibility = 1.0
-        entropy_sum = occlusion = unobserved = unobserved_entropy = rear_voxel = rear_entropy = 0.0
-        run = 0.0            # P_v H summed over the current contiguous unknown run
-        previous_unknown = False
-        ended_occupied = False
-        count = 0
+        (visibility, run, previous_unknown, ended_occupied, count, entropy_sum, occlusion, unobserved,
+         unobserved_entropy, rear_voxel, rear_entropy) = _START
         # metric hooks: start
         ny, nz = shape[1], shape[2]
         while inside:
@@ -117,16 +136,8 @@ def ig_rays(table, origins, rotations, directions, max_range, lo, size, shape, o
                 break
             inside, i, j, k, ti, tj, tk = segment_next(i, j, k, si, sj, sk, ti, tj, tk, di, dj, dk, t_end,
                                                        shape)
-        if rpg_ig and not ended_occupied:  # average entropy over the rays that end on an occupied voxel
-            entropy_sum = 0.0
-            count = 0
-        sums[r, 0] = entropy_sum
-        sums[r, 1] = occlusion
-        sums[r, 2] = unobserved
-        sums[r, 3] = unobserved_entropy
-        sums[r, 4] = rear_voxel
-        sums[r, 5] = rear_entropy
-        sums[r, 6] = count
+        _store(sums, r, rpg_ig, ended_occupied, count, entropy_sum, occlusion, unobserved, unobserved_entropy,
+               rear_voxel, rear_entropy)
         # metric hooks: store
     return evaluated
 
@@ -145,12 +156,8 @@ def ig_sequences(codes, palette, offsets, first, steps, strides, occupied_above,
             continue
         dirty[r] = False
         evaluated += 1
-        visibility = 1.0
-        entropy_sum = occlusion = unobserved = unobserved_entropy = rear_voxel = rear_entropy = 0.0
-        run = 0.0
-        previous_unknown = False
-        ended_occupied = False
-        count = 0
+        (visibility, run, previous_unknown, ended_occupied, count, entropy_sum, occlusion, unobserved,
+         unobserved_entropy, rear_voxel, rear_entropy) = _START
         c = first[r]
         for s in range(offsets[r], offsets[r + 1]):
             c += strides[steps[s]]
@@ -163,16 +170,8 @@ def ig_sequences(codes, palette, offsets, first, steps, strides, occupied_above,
                 entropy_sum, occlusion, unobserved, unobserved_entropy, rear_voxel, rear_entropy)
             if stop:
                 break
-        if rpg_ig and not ended_occupied:
-            entropy_sum = 0.0
-            count = 0
-        sums[r, 0] = entropy_sum
-        sums[r, 1] = occlusion
-        sums[r, 2] = unobserved
-        sums[r, 3] = unobserved_entropy
-        sums[r, 4] = rear_voxel
-        sums[r, 5] = rear_entropy
-        sums[r, 6] = count
+        _store(sums, r, rpg_ig, ended_occupied, count, entropy_sum, occlusion, unobserved, unobserved_entropy,
+               rear_voxel, rear_entropy)
     return evaluated
 
 
