@@ -73,35 +73,51 @@ def test_kill_and_resume_gives_the_uninterrupted_table(write_suite, tmp_path):
     assert f"{total - stored_before} run now" in out.decode()
 
 
+def _units(db_path) -> set:
+    db = sqlite3.connect(db_path)
+    try:
+        return {row[0] for row in db.execute("SELECT unit_id FROM episodes")}
+    finally:
+        db.close()
+
+
 @pytest.mark.slow
 def test_ctrl_c_stops_cleanly_and_resumes(write_suite, tmp_path):
-    # a policy that takes its time, so that the run is surely still going when Ctrl-C comes
+    # a policy that waits while a hold file exists: when Ctrl-C comes, the run is surely
+    # still going (its units cannot finish), while the other policies' episodes get stored
+    hold = tmp_path / "hold"
+    hold.write_text("")
     (tmp_path / "slow_policy.py").write_text(
-        "import time\n"
+        "import os, time\n"
         "from harness import registry\n"
         "from heuristics.random_policy import RandomPolicy\n"
+        f"HOLD = {str(hold)!r}\n"
         "class Slow(RandomPolicy):\n"
         "    def act(self, obs, world=None):\n"
-        "        time.sleep(0.3)\n"
+        "        while os.path.exists(HOLD):\n"
+        "            time.sleep(0.02)\n"
         "        return super().act(obs)\n"
-        "registry.register('policy', 'slow', 'slow_policy:Slow', 'a random policy that thinks slowly')\n")
-    suite = write_suite(FAULT_SUITE.replace("  - id: random\n", "  - id: slow\n") + "plugins: [slow_policy]\n")
+        "registry.register('policy', 'slow', 'slow_policy:Slow', 'a random policy that waits for a file')\n")
+    suite = write_suite(FAULT_SUITE.replace("  - id: random\n", "") + "  - id: slow\nplugins: [slow_policy]\n")
     run = start(suite, tmp_path / "r", tmp_path / "cache", extra_path=tmp_path)
     db = tmp_path / "r" / "tiny" / "episodes.sqlite"
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + 180
     while run.poll() is None and time.monotonic() < deadline:  # interrupt once episodes are being stored
         if db.exists() and _stored(db) > 0:
             break
         time.sleep(0.02)
+    assert run.poll() is None, "the run ended while its slow policy was held"
     os.killpg(run.pid, signal.SIGINT)
     out, err = run.communicate(timeout=60)
     text = err.decode()
-    if run.returncode == 0:  # finished before the signal arrived: nothing to check
-        pytest.skip("the run finished before Ctrl-C")
     assert run.returncode == 130, text
     assert "Traceback" not in text
     assert "interrupted" in text
-    if db.exists():
-        integrity(db)
+    stored = integrity(db)
+    kept = _units(db)
+    assert 0 < stored == len(kept)
+    hold.unlink()
     again = start(suite, tmp_path / "r", tmp_path / "cache", extra_path=tmp_path)
     assert again.wait(timeout=300) == 0
+    assert kept < _units(db)  # nothing finished before Ctrl-C was lost, and the rest ran
+    assert integrity(db) == len(_units(db))
