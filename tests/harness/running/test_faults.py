@@ -17,12 +17,18 @@ FAULT_SUITE = TINY_SUITE.replace("    test: 3\n", "    test: 6\n").replace(
     "  - id: oracle_greedy\n", "  - id: oracle_greedy\n  - id: rear_side_voxel\n  - id: average_entropy\n")
 
 
+def _default_sigint():
+    """Ctrl-C as in a terminal: a test run started in the background by a shell without job
+    control inherits SIGINT ignored, and Python then never raises KeyboardInterrupt."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start(suite, results, cache, extra_path=None):
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(ROOT), extra_path and str(extra_path)])))
     return subprocess.Popen([sys.executable, "-m", "harness", "run", str(suite), "--results", str(results),
                              "--cache", str(cache), "--workers", "2", "--quiet"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, cwd=ROOT,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=_default_sigint)
 
 
 def _stored(db_path) -> int:
