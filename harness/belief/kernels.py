@@ -222,15 +222,12 @@ def integrate_scan(log_odds, prob, table, known, scan_mark, stamps, version, ori
         entries = palette_state[0]
         for b in range(n_blocks):
             if fresh[b] <= _PENDING:
-                cells = fresh_rows[b, :fresh[b]]
+                new_rows = fresh_rows[b, :fresh[b]]
             else:
                 first, last = b * _UPDATE_BLOCK, min(n, (b + 1) * _UPDATE_BLOCK)
-                cells = rows[first:last]
-            for q in range(cells.shape[0]):
-                if fresh[b] > _PENDING and not (codes[b * _UPDATE_BLOCK + q] == SENTINEL
-                                                and stamps[b * _UPDATE_BLOCK + q] == version):
-                    continue
-                code, entries = insert(keys, slots, cells[q], entries)
+                new_rows = rows[first:last][(codes[first:last] == SENTINEL) & (stamps[first:last] == version)]
+            for key in new_rows:
+                code, entries = insert(keys, slots, key, entries)
                 if code < 0:
                     palette_state[1] = 0  # more rows than codes: the belief is read from the table
                     return touched

@@ -9,9 +9,8 @@ from __future__ import annotations
 
 from collections import OrderedDict
 
-import numpy as np
-
 import numba
+import numpy as np
 
 from .ig_kernels import index_sequences, ray_sequences, sequence_strides
 

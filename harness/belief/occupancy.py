@@ -65,8 +65,7 @@ class OccupancyBelief:
         self.known = np.zeros(size, bool)
         self.ig_table = np.empty((size, 2), np.float32)  # (signed P_o, H) for the IG kernel
         self._refresh_table(slice(None))
-        self.palette = Palette(size)  # the table as codes, for the pose-graph kernel
-        self.palette.encode(self.ig_table)
+        self.palette = Palette(self.ig_table)  # the table as codes, for the pose-graph kernel
         self._scan_mark = np.zeros(size, np.int8)
         self._lo = np.asarray(grid.lo, float)
         self._shape = np.asarray(grid.shape, np.int64)
@@ -93,12 +92,11 @@ class OccupancyBelief:
     def integrate_points(self, origin, ends: np.ndarray, hit: np.ndarray) -> int:
         """Integrate rays from `origin` to world points `ends` (R, 3); `hit` marks returns."""
         self.version += 1
-        touched = integrate_scan(self.log_odds, self.prob, self.ig_table, self.known, self._scan_mark, self.stamps,
-                                 self.version, np.asarray(origin, float), np.ascontiguousarray(ends, dtype=float),
-                                 np.ascontiguousarray(hit, dtype=np.bool_), self._lo, self.grid.voxel_size,
-                                 self._shape, self.l_hit, self.l_miss, self.l_min, self.l_max,
-                                 self.ig_table.view(np.uint64).reshape(-1), *self.palette.kernel_arguments())
-        return touched
+        return integrate_scan(self.log_odds, self.prob, self.ig_table, self.known, self._scan_mark, self.stamps,
+                              self.version, np.asarray(origin, float), np.ascontiguousarray(ends, dtype=float),
+                              np.ascontiguousarray(hit, dtype=np.bool_), self._lo, self.grid.voxel_size,
+                              self._shape, self.l_hit, self.l_miss, self.l_min, self.l_max,
+                              *self.palette.kernel_arguments(self.ig_table))
 
     @property
     def entropy(self) -> np.ndarray:
@@ -115,8 +113,7 @@ class OccupancyBelief:
         self.known[:] = known
         self.log_odds[:] = np.log(self.prob / (1.0 - self.prob))
         self._refresh_table(slice(None))
-        self.palette = Palette(self.grid.size)
-        self.palette.encode(self.ig_table)
+        self.palette = Palette(self.ig_table)
         self.version += 1
         self.stamps[:] = self.version
 

@@ -5,8 +5,9 @@ scans), so the codes of a 96 x 92 x 58 grid (1 MB) stay in a core's cache where 
 float32 table (4 MB) does not; the rows are the table's own bits, so a kernel reading
 through the palette reads exactly the table's values.
 
-Codes are assigned in first-seen order by a serial pass over the changed voxels (an
-open-addressing hash of each row's 64 bits), so they depend only on the belief's history.
+Codes (an open-addressing hash of each row's 64 bits) are assigned in voxel order when
+the palette is made, then by `integrate_scan`, which adds each scan's new rows serially
+in block and first-seen order: they depend only on the belief's history, not on threads.
 A belief with more than `CAPACITY` distinct rows (hand-set probabilities) has no palette
 (`valid` False) and is read from the table."""
 
@@ -48,13 +49,11 @@ def insert(keys, slots, key, n):
 
 
 @njit(cache=True, nogil=True)
-def _encode(rows, stamps, version, codes, keys, slots, n):
-    """Code every voxel c (every one if `version` < 0, else those with `stamps[c] ==
-    version`) by its table row `rows[c]` (the row's 64 bits), adding new rows to `keys`.
-    Returns the number of entries, or -1 when they would exceed the capacity."""
+def _encode(rows, codes, keys, slots):
+    """Code every voxel c by its table row `rows[c]` (the row's 64 bits) into an empty
+    palette. Returns the number of entries, or -1 when they would exceed the capacity."""
+    n = 0
     for c in range(rows.shape[0]):
-        if version >= 0 and stamps[c] != version:
-            continue
         code, n = insert(keys, slots, rows[c], n)
         if code < 0:
             return -1
@@ -63,17 +62,19 @@ def _encode(rows, stamps, version, codes, keys, slots, n):
 
 
 class Palette:
-    """`codes` (n_voxels,) uint16 and `rows` (CAPACITY, 2) float32: voxel c's table row
-    is `rows[codes[c]]`, bit for bit, while `valid`. Memory: 2 bytes per voxel and 16 per
-    entry of the capacity (1 MB)."""
+    """The palette of `table` (n_voxels, 2) float32: `codes` (n_voxels,) uint16 and `rows`
+    (CAPACITY, 2) float32, voxel c's table row is `rows[codes[c]]`, bit for bit, while
+    `valid`; `integrate_scan` keeps it so as it changes the table. Memory: 2 bytes per
+    voxel and 16 per entry of the capacity (1 MB)."""
 
-    def __init__(self, n_voxels: int):
+    def __init__(self, table: np.ndarray):
         capacity = min(CAPACITY, SENTINEL)
-        self.codes = np.zeros(n_voxels, np.uint16)
+        self.codes = np.zeros(len(table), np.uint16)
         self._bits = np.zeros((capacity, 2), np.uint32)  # the rows' bits (64-bit keys only while coding)
         self.rows = self._bits.view(np.float32)
         self._slots = np.zeros(1 << (2 * capacity - 1).bit_length(), np.int32)
-        self.state = np.array([0, 1], np.int64)  # entries, valid: updated by `integrate_scan` too
+        size = _encode(_row_keys(table), self.codes, _row_keys(self._bits), self._slots)
+        self.state = np.array([max(size, 0), size >= 0], np.int64)  # entries, valid (integrate_scan updates it)
 
     @property
     def size(self) -> int:
@@ -83,23 +84,16 @@ class Palette:
     def valid(self) -> bool:
         return bool(self.state[1])
 
-    def kernel_arguments(self) -> tuple:
-        """`integrate_scan`'s palette arguments: codes, 64-bit keys, hash slots, state."""
-        return self.codes, self._bits.view(np.uint64).reshape(-1), self._slots, self.state
+    def kernel_arguments(self, table: np.ndarray) -> tuple:
+        """`integrate_scan`'s palette arguments for the belief's `table`: its rows as 64-bit
+        keys, the codes, the palette's keys, hash slots and state."""
+        return _row_keys(table), self.codes, _row_keys(self._bits), self._slots, self.state
 
     @property
     def nbytes(self) -> int:
         return self.codes.nbytes + self._bits.nbytes + self._slots.nbytes
 
-    def encode(self, table: np.ndarray, stamps: np.ndarray | None = None, version: int = -1) -> None:
-        """Code the voxels of `table` (n_voxels, 2) float32 stamped `version` (all: -1)."""
-        if not self.valid:
-            return
-        if version < 0:  # every voxel again: start from an empty palette
-            self._slots[:] = 0
-            self.state[0] = 0
-        rows = table.view(np.uint64).reshape(-1)
-        stamps = np.zeros(0, np.int32) if stamps is None else stamps
-        size = _encode(rows, stamps, version, self.codes, self._bits.view(np.uint64).reshape(-1), self._slots,
-                       self.state[0])
-        self.state[:] = (max(size, 0), size >= 0)
+
+def _row_keys(pairs: np.ndarray) -> np.ndarray:
+    """(n, 2) 4-byte values viewed as n 64-bit keys (no copy)."""
+    return pairs.view(np.uint64).reshape(-1)
