@@ -2,11 +2,13 @@
 depend on the nodes' poses, the ray directions and the grid (all known to the robot
 before it moves), never on the world or the belief: the inverted index voxel -> rays is
 built once per pose graph and kept for every later step and episode
-(`shared_node_rays`), so a belief re-evaluates only the rays that cross a voxel whose
+(`shared_node_rays`, keyed by that geometry, so the worlds of a dataset whose pose graph
+is the same share it), and a belief re-evaluates only the rays that cross a voxel whose
 value changed."""
 
 from __future__ import annotations
 
+import hashlib
 from collections import OrderedDict
 
 import numba
@@ -93,9 +95,22 @@ class NodeRays:
         return self._sequences
 
 
-def shared_node_rays(key, positions, rotations, directions, max_range: float, grid) -> NodeRays:
-    """The `NodeRays` of a pose graph (identified by `key`: the instance key plus the ray
-    settings) from this process's small LRU, made if absent."""
+def geometry_key(positions, rotations, directions, max_range: float, grid) -> tuple:
+    """What a pose graph's `NodeRays` depend on, as a dictionary key: the grid, the max
+    range, and a digest of the poses' and directions' float64 bytes (equal bits, equal key)."""
+    digest = hashlib.blake2b(digest_size=16)
+    for part in (positions, rotations, directions):
+        part = np.ascontiguousarray(part, dtype=float)
+        digest.update(str(part.shape).encode())
+        digest.update(part.tobytes())
+    return (tuple(grid.lo), float(grid.voxel_size), tuple(grid.shape), float(max_range), digest.hexdigest())
+
+
+def shared_node_rays(positions, rotations, directions, max_range: float, grid) -> NodeRays:
+    """The `NodeRays` of a pose graph from this process's small LRU, made if absent. It is
+    found by its geometry (`geometry_key`), so every world with the same pose graph, grid
+    and rays (the worlds of one dataset, usually) uses one, built once."""
+    key = geometry_key(positions, rotations, directions, max_range, grid)
     if key in _SHARED:
         _SHARED.move_to_end(key)
         return _SHARED[key]

@@ -203,8 +203,7 @@ def belief_factory(spec: BeliefSpec | None):
     def make(instance) -> OccupancyBelief:
         directions = subsample_directions(np.array(instance.directions), tuple(instance.image_shape), spec.ig_rays)
         max_range = float(spec.ig_max_range or instance.max_range)
-        rays = shared_node_rays((instance.key, spec.ig_rays, max_range), instance.positions, instance.rotations,
-                                directions, max_range, instance.grid)
+        rays = shared_node_rays(instance.positions, instance.rotations, directions, max_range, instance.grid)
         return OccupancyBelief(instance.grid, spec, directions, instance.max_range, rays)
 
     return make

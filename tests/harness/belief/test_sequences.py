@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from harness.belief import belief_factory, palette
+from harness.belief import belief_factory, node_rays, palette
 from harness.belief.ig_kernels import (N_SUMS, ig_rays, ig_sequences, index_sequences, ray_sequences,
                                        sequence_strides)
 from harness.belief.kernels import traverse
@@ -186,3 +186,32 @@ def test_the_index_lists_exactly_the_rays_that_cross_each_voxel(desk, parts):
     np.testing.assert_array_equal(offsets, np.cumsum(expected))
     order = np.lexsort((ray_of_step, voxels))  # by voxel, then ray
     np.testing.assert_array_equal(ray_ids, ray_of_step[order])
+
+
+def test_worlds_with_one_pose_graph_share_its_rays(desk):
+    """The rays are keyed by their geometry: another world of the dataset (same dome, same
+    grid) gets the same `NodeRays`, and its beliefs' values are still a fresh evaluation's."""
+    other = render_instance(resolve_dataset(DatasetSpec(
+        name="d", world="office_desk", test=1, pose_graph=PoseGraphSpec(kind="dome", n=12, radius=1.3),
+        sensor={"kind": "depth_camera", "width": 40, "height": 30}), None), 1)
+    assert other.key != desk.key
+    first, second = belief_factory(None)(desk), belief_factory(None)(other)
+    assert second.node_rays is first.node_rays
+    for node in (2, 9, 4):
+        _scan(second, other, node)
+        np.testing.assert_array_equal(second.ig_nodes(np.arange(12)),
+                                      second.ig(other.positions, other.rotations))
+    # a smaller dome, or other ray settings, is another geometry
+    assert belief_factory(BeliefSpec(ig_rays=(12, 9)))(desk).node_rays is not first.node_rays
+    assert belief_factory(BeliefSpec(ig_max_range=2.0))(desk).node_rays is not first.node_rays
+
+
+def test_the_geometry_key_sees_every_bit(desk):
+    args = (desk.positions, desk.rotations, desk.directions, 4.0, desk.grid)
+    key = node_rays.geometry_key(*args)
+    assert node_rays.geometry_key(*(np.array(a, copy=True) if isinstance(a, np.ndarray) else a for a in args)) == key
+    moved = np.array(desk.positions, copy=True)
+    moved[5, 2] = np.nextafter(moved[5, 2], np.inf)
+    assert node_rays.geometry_key(moved, *args[1:]) != key
+    assert node_rays.geometry_key(desk.positions[:6], desk.rotations[:6], *args[2:]) != key
+    assert node_rays.geometry_key(*args[:3], 4.5, desk.grid) != key
