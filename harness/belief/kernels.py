@@ -20,7 +20,7 @@ from numba import njit, prange  # noqa: E402
 from .palette import SENTINEL, insert, probe  # noqa: E402
 
 INF = np.inf
-_UPDATE_BLOCK = 8192  # voxels per block of the update pass of `integrate_scan`
+_UPDATE_BLOCK = 8192  # voxels per block of the update pass of `integrate_marks`
 _CACHE_SLOTS = 64  # its per-block cache of log-odds -> (p, H)
 _PENDING = 32  # per block: voxels (and rows) new to the palette listed (more: the block is scanned)
 N_METRICS = 6
@@ -108,18 +108,11 @@ def traverse(o, d, length, lo, size, shape, out):
 
 
 @njit(cache=True, parallel=True, nogil=True)
-def integrate_scan(log_odds, prob, table, known, scan_mark, stamps, version, origin, ends, hit, lo, size,
-                   shape, l_hit, l_miss, l_min, l_max, rows, codes, keys, slots, palette_state):
-    """Update the belief from one scan, OctoMap style: the voxel of each hit end point is
-    occupied, the voxels a ray crosses before its end voxel are free; each voxel is
-    updated at most once per scan and occupied wins over free. `ends` (R, 3) world end
-    points, `hit` (R,) bool. Updates log-odds, probability, the IG table (P, H) and the
-    known flags, and sets `stamps` to `version` where a voxel's value changed (a clamped
-    voxel marked again keeps its value and stamp); `scan_mark` (all zero) is scratch.
-    Returns the number of voxels updated. While `palette_state[1]`, also codes each changed
-    voxel's table row (`rows`: the table's rows as 64-bit keys) into the palette (`codes`,
-    `keys`, `slots`, `palette_state[0]` entries; `harness.belief.palette`): rows already
-    in it in the parallel pass, new ones in a serial pass after it, in voxel order.
+def mark_scan(scan_mark, origin, ends, hit, lo, size, shape):
+    """Mark the voxels of one scan, OctoMap style, in `scan_mark` (all zero before): 2 at
+    the voxel of each hit end point (occupied), 1 at the voxels a ray crosses before its
+    end voxel (free) unless marked 2 (occupied wins over free). `ends` (R, 3) world end
+    points, `hit` (R,) bool. Depends on the measurement and the grid only, not the belief.
 
     Rays are traversed in parallel: they only ever raise a voxel's mark from 0 (untouched)
     to 1 (free), after the occupied marks (2) are set, so the result does not depend on
@@ -152,6 +145,45 @@ def integrate_scan(log_odds, prob, table, known, scan_mark, stamps, version, ori
                 scan_mark[c] = 1
             inside, i, j, k, ti, tj, tk = segment_next(i, j, k, si, sj, sk, ti, tj, tk, di, dj, dk, t_end,
                                                        shape)
+
+
+@njit(cache=True, parallel=True, nogil=True)
+def pack_marks(scan_mark, packed):
+    """`scan_mark`'s marks (0, 1, 2) at 2 bits per voxel into `packed` (ceil(n / 4),) uint8."""
+    n = scan_mark.shape[0]
+    for q in prange(packed.shape[0]):
+        byte = 0
+        for s in range(4):
+            c = 4 * q + s
+            if c < n:
+                byte |= scan_mark[c] << (2 * s)
+        packed[q] = byte
+
+
+@njit(cache=True, parallel=True, nogil=True)
+def unpack_marks(packed, scan_mark):
+    """The inverse of `pack_marks`: `scan_mark` from `packed`."""
+    n = scan_mark.shape[0]
+    for q in prange(packed.shape[0]):
+        byte = packed[q]
+        for s in range(4):
+            c = 4 * q + s
+            if c < n:
+                scan_mark[c] = (byte >> (2 * s)) & 3
+
+
+@njit(cache=True, parallel=True, nogil=True)
+def integrate_marks(log_odds, prob, table, known, scan_mark, stamps, version, l_hit, l_miss, l_min, l_max, rows,
+                    codes, keys, slots, palette_state):
+    """Update the belief from one scan's marks (`mark_scan`): each marked voxel once, by
+    `l_hit` where marked occupied, `l_miss` where free, clamped to [l_min, l_max]. Updates
+    log-odds, probability, the IG table (P, H) and the known flags, sets `stamps` to
+    `version` where a voxel's value changed (a clamped voxel marked again keeps its value
+    and stamp) and clears `scan_mark`. Returns the number of voxels updated. While
+    `palette_state[1]`, also codes each changed voxel's table row (`rows`: the table's rows
+    as 64-bit keys) into the palette (`codes`, `keys`, `slots`, `palette_state[0]`
+    entries; `harness.belief.palette`): rows already in it in the parallel pass, new ones
+    in a serial pass after it, in voxel order."""
     # the voxels in blocks, each with a small cache value -> (p, H): a scan moves most voxels
     # to a handful of log-odds values, and the same value always gives the same p and H
     n = scan_mark.shape[0]

@@ -9,9 +9,10 @@ import numpy as np
 from ..config import BeliefSpec
 from .ig_kernels import N_SUMS, ig_rays, ig_sequences, mark_dirty, reduce_views
 from .metrics import dilate, metric, plugin_names, ray_kernel, reduce_extras
-from .kernels import METRICS, integrate_scan
+from .kernels import METRICS, integrate_marks
 from .node_rays import NodeRays, shared_node_rays
 from .palette import Palette
+from . import scans
 from ..sensing.voxels import Grid
 
 
@@ -92,11 +93,12 @@ class OccupancyBelief:
     def integrate_points(self, origin, ends: np.ndarray, hit: np.ndarray) -> int:
         """Integrate rays from `origin` to world points `ends` (R, 3); `hit` marks returns."""
         self.version += 1
-        return integrate_scan(self.log_odds, self.prob, self.ig_table, self.known, self._scan_mark, self.stamps,
-                              self.version, np.asarray(origin, float), np.ascontiguousarray(ends, dtype=float),
-                              np.ascontiguousarray(hit, dtype=np.bool_), self._lo, self.grid.voxel_size,
-                              self._shape, self.l_hit, self.l_miss, self.l_min, self.l_max,
-                              *self.palette.kernel_arguments(self.ig_table))
+        ends = np.ascontiguousarray(ends, dtype=float)
+        scans.mark(self._scan_mark, np.asarray(origin, float), ends, np.ascontiguousarray(hit, dtype=np.bool_),
+                   self._lo, self.grid.voxel_size, self._shape)
+        return integrate_marks(self.log_odds, self.prob, self.ig_table, self.known, self._scan_mark, self.stamps,
+                               self.version, self.l_hit, self.l_miss, self.l_min, self.l_max,
+                               *self.palette.kernel_arguments(self.ig_table))
 
     @property
     def entropy(self) -> np.ndarray:

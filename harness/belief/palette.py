@@ -6,7 +6,7 @@ float32 table (4 MB) does not; the rows are the table's own bits, so a kernel re
 through the palette reads exactly the table's values.
 
 Codes (an open-addressing hash of each row's 64 bits) are assigned in voxel order when
-the palette is made, then by `integrate_scan`, which adds each scan's new rows serially
+the palette is made, then by `integrate_marks`, which adds each scan's new rows serially
 in block and first-seen order: they depend only on the belief's history, not on threads.
 A belief with more than `CAPACITY` distinct rows (hand-set probabilities) has no palette
 (`valid` False) and is read from the table."""
@@ -64,7 +64,7 @@ def _encode(rows, codes, keys, slots):
 class Palette:
     """The palette of `table` (n_voxels, 2) float32: `codes` (n_voxels,) uint16 and `rows`
     (CAPACITY, 2) float32, voxel c's table row is `rows[codes[c]]`, bit for bit, while
-    `valid`; `integrate_scan` keeps it so as it changes the table. Memory: 2 bytes per
+    `valid`; `integrate_marks` keeps it so as it changes the table. Memory: 2 bytes per
     voxel and 16 per entry of the capacity (1 MB)."""
 
     def __init__(self, table: np.ndarray):
@@ -74,7 +74,7 @@ class Palette:
         self.rows = self._bits.view(np.float32)
         self._slots = np.zeros(1 << (2 * capacity - 1).bit_length(), np.int32)
         size = _encode(_row_keys(table), self.codes, _row_keys(self._bits), self._slots)
-        self.state = np.array([max(size, 0), size >= 0], np.int64)  # entries, valid (integrate_scan updates it)
+        self.state = np.array([max(size, 0), size >= 0], np.int64)  # entries, valid (integrate_marks updates it)
 
     @property
     def size(self) -> int:
@@ -85,7 +85,7 @@ class Palette:
         return bool(self.state[1])
 
     def kernel_arguments(self, table: np.ndarray) -> tuple:
-        """`integrate_scan`'s palette arguments for the belief's `table`: its rows as 64-bit
+        """`integrate_marks`'s palette arguments for the belief's `table`: its rows as 64-bit
         keys, the codes, the palette's keys, hash slots and state."""
         return _row_keys(table), self.codes, _row_keys(self._bits), self._slots, self.state
 

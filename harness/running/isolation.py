@@ -32,7 +32,6 @@ _ENV_DROP = ("INFOGATHER_CACHE", "PYTEST_CURRENT_TEST")
 class SensorGeometry:
     """What a belief needs besides measurements: known to the robot before it moves."""
 
-    key: str              # the instance key: names the pose graph's shared ray index, nothing more
     grid: object
     directions: np.ndarray
     image_shape: tuple
@@ -133,10 +132,11 @@ class _Session:
     """The server side of one episode: the policy, its graph, problem and own belief."""
 
     def __init__(self, spec, model_path, geometry, belief_spec, rng, start, problem_spec, distances):
-        from ..belief import belief_factory
+        from ..belief import belief_factory, scans
         from ..problem import Problem
         from .policies import make_policy
 
+        scans.clear()  # no marks of another episode's measurements (perhaps another policy's) stay here
         self.policy = make_policy(spec, model_path)
         self.graph = GraphView(geometry.positions, geometry.rotations, distances, int(start))
         self.problem = Problem(problem_spec, distances)

@@ -74,9 +74,9 @@ def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, be
         if isolation == "process" and not clairvoyant:
             from .isolation import IsolatedPolicy, SensorGeometry
 
-            geometry = SensorGeometry(instance.key, instance.grid, np.array(instance.directions),
-                                      tuple(instance.image_shape), float(instance.max_range),
-                                      np.array(instance.positions), np.array(instance.rotations))
+            geometry = SensorGeometry(instance.grid, np.array(instance.directions), tuple(instance.image_shape),
+                                      float(instance.max_range), np.array(instance.positions),
+                                      np.array(instance.rotations))
             policy = IsolatedPolicy(policy_spec, model_path, geometry, belief_spec, list(plugins))
         else:
             policy = make_policy(policy_spec, model_path)

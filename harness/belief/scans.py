@@ -1,0 +1,69 @@
+"""The voxels a measurement marks (free along its rays, occupied at its returns), kept per
+process by the measurement's content, so integrating the same measurement again skips the
+ray traversal: every policy run on a world scans its start node, and a learner's roll-ins
+revisit the nodes of its training worlds (half the scans of `bench/learners.py`'s
+training repeat one made before). The marks depend only on the ray origin, the end points,
+which rays returned, and the grid, never on the belief, so a reused measurement updates
+the belief exactly as a fresh traversal does (the same update pass reads the same marks).
+
+Memory: 2 bits per voxel per measurement (128 KB on the 96 x 92 x 58 desk grid), in an LRU
+of at most `CACHE_BYTES`. The marks are world content, so a process that runs policies
+in isolation (`harness.running.isolation`) calls `clear` at each episode's start: an
+isolated policy's process then holds marks of its own measurements only."""
+
+from __future__ import annotations
+
+import hashlib
+from collections import OrderedDict
+
+import numpy as np
+
+from .kernels import mark_scan, pack_marks, unpack_marks
+
+CACHE_BYTES = 128 * 2**20
+_CACHE: "OrderedDict[bytes, np.ndarray]" = OrderedDict()
+_stored = 0
+
+
+def measurement_key(origin: np.ndarray, ends: np.ndarray, hit: np.ndarray, lo: np.ndarray, size: float,
+                    shape: np.ndarray) -> bytes:
+    """A digest of everything the marks depend on (equal bits, equal key)."""
+    digest = hashlib.blake2b(digest_size=20)
+    for part in (origin, ends, hit, lo, np.float64(size), shape):
+        part = np.ascontiguousarray(part)
+        digest.update(f"{part.dtype.str}{part.shape}".encode())
+        digest.update(part.tobytes())
+    return digest.digest()
+
+
+def mark(scan_mark: np.ndarray, origin, ends, hit, lo, size, shape) -> None:
+    """`kernels.mark_scan` into `scan_mark` (all zero), from the cache when this
+    measurement was marked before on this grid."""
+    global _stored
+    key = measurement_key(origin, ends, hit, lo, size, shape)
+    packed = _CACHE.get(key)
+    if packed is not None:
+        _CACHE.move_to_end(key)
+        unpack_marks(packed, scan_mark)
+        return
+    mark_scan(scan_mark, origin, ends, hit, lo, size, shape)
+    packed = np.empty((len(scan_mark) + 3) // 4, np.uint8)
+    if packed.nbytes > CACHE_BYTES:
+        return
+    pack_marks(scan_mark, packed)
+    _CACHE[key] = packed
+    _stored += packed.nbytes
+    while _stored > CACHE_BYTES:
+        _stored -= _CACHE.popitem(last=False)[1].nbytes
+
+
+def clear() -> None:
+    """Forget every measurement's marks."""
+    global _stored
+    _CACHE.clear()
+    _stored = 0
+
+
+def cached() -> int:
+    """How many measurements' marks are kept."""
+    return len(_CACHE)
