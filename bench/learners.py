@@ -43,7 +43,7 @@ def main() -> None:
         dataset = resolve_dataset(spec, None)
         start = time.perf_counter()
         train = [render_instance(dataset, seed) for seed in range(4)]
-        test = [render_instance(dataset, 100 + seed) for seed in range(3)]
+        test = [render_instance(dataset, 100 + seed) for seed in range(4)]
         render_seconds = time.perf_counter() - start
         problem = ProblemSpec(kind="hidden_unc", T=horizon)
         stamps = []
@@ -53,12 +53,14 @@ def main() -> None:
         per_iteration = np.diff([start, *stamps])
         rows = learner.history_[-1]["rows"]
         factory = belief_factory(None)
-        run_episode(learner.policy_, test[0], Problem(problem, test[0].distances), 0, factory)  # warm
+        # warm (kernels loaded) on a world of its own: each timed episode is the first on its
+        # world, so none of its measurements is in the scan cache (`harness.belief.scans`)
+        run_episode(learner.policy_, test[3], Problem(problem, test[3].distances), 3, factory)
         times = []
-        for index, instance in enumerate(test):
+        for index, instance in enumerate(test[:3]):
             result = run_episode(learner.policy_, instance, Problem(problem, instance.distances), index, factory)
             times.append(result.wall_time)
-        print(f"{name}: render {render_seconds / 7:.2f} s/world; training per iteration (8 roll-ins, incl. "
+        print(f"{name}: render {render_seconds / 8:.2f} s/world; training per iteration (8 roll-ins, incl. "
               f"validation) {', '.join(f'{t:.1f}' for t in per_iteration)} s, {rows} rows at the end; "
               f"evaluation {np.mean(times):.2f} s/episode ({np.mean(times) / horizon * 1e3:.0f} ms/step)")
 

@@ -240,10 +240,20 @@ def index_sequences(ray_offsets, first, steps, strides, parts, offsets, ray_ids)
                         offsets[c + 1] += 1
 
 
-@njit(cache=True, nogil=True)
-def mark_dirty(changed, offsets, ray_ids, dirty):
-    """Flag every ray that crosses one of the `changed` voxels."""
-    for c in changed:
+@njit(cache=True, parallel=True, nogil=True)
+def mark_dirty(changed, offsets, ray_ids, dirty, most):
+    """Flag every ray that crosses one of the `changed` voxels, or every ray when the
+    changed voxels have more than `most` crossings (flagging them would cost more than
+    walking the few rays left). Threads only ever set flags to True, so the flags do not
+    depend on their order."""
+    crossings = 0
+    for q in prange(changed.shape[0]):
+        crossings += offsets[changed[q] + 1] - offsets[changed[q]]
+    if crossings > most:
+        dirty[:] = True
+        return
+    for q in prange(changed.shape[0]):
+        c = changed[q]
         for i in range(offsets[c], offsets[c + 1]):
             dirty[ray_ids[i]] = True
 

@@ -155,10 +155,7 @@ class OccupancyBelief:
                 changed = np.flatnonzero(self.stamps > self._checked)
                 if self._reach:  # a plug-in reads around its voxel: a change reaches the rays nearby
                     changed = dilate(changed, self.grid.shape, self._reach)
-                if offsets[changed + 1].sum() - offsets[changed].sum() > len(ray_ids) // 4:
-                    self._dirty[:] = True  # most rays would be flagged: flagging costs more
-                else:
-                    mark_dirty(changed, offsets, ray_ids, self._dirty)
+                mark_dirty(changed, offsets, ray_ids, self._dirty, len(ray_ids) // 4)
             else:
                 self._dirty[:] = True
             self._checked = self.version
