@@ -84,7 +84,8 @@ def main():
             seconds = best_of(lambda: belief.ig(positions, rotations, directions, 4.0))
             rays = NodeRays(positions, rotations, directions, 4.0, belief.grid)
             per_ray = np.empty((rays.n_rays, N_SUMS))
-            ig_rays(belief.ig_table, *rays.geometry(), 0.5, 0.0, False, np.arange(rays.n_rays),
+            ig_rays(belief.ig_table, belief.palette.codes, belief.palette.rows, *rays.geometry(), 0.5, 0.0, False,
+                    np.arange(rays.n_rays),
                     np.ones(rays.n_rays, np.bool_), per_ray)
             visits = per_ray[:, 6].sum()
             print(f"IG {n}^3, 300 views x {len(directions)} rays: {seconds * 1e3:7.1f} ms, "

@@ -3,7 +3,8 @@
 `ig_rays` walks candidate rays voxel by voxel (exact Amanatides-Woo, ties step x, then y,
 then z) through the belief's (P_o, H) table and sums the six metrics of DESIGN §3, until
 the first occupied voxel (included), max range, the grid's edge, or visibility below the
-stop. It evaluates only the rays flagged dirty. For a fixed set of poses (a pose graph's
+stop, reading the table through the belief's palette while it has one. It evaluates
+only the rays flagged dirty. For a fixed set of poses (a pose graph's
 nodes), `ray_sequences` stores every ray's voxels in walking order, `ig_sequences` sums
 along them through the belief's palette (the same sums, bit for bit: both kernels share
 `_read` and `_voxel`), `index_sequences` builds the inverted index voxel -> rays crossing
@@ -100,11 +101,13 @@ def _store(sums, r, rpg_ig, ended_occupied, count, entropy_sum, occlusion, unobs
 
 
 @njit(cache=True, parallel=True, nogil=True, error_model="numpy", fastmath=_FAST)
-def ig_rays(table, origins, rotations, directions, max_range, lo, size, shape, occupied_above,
+def ig_rays(table, codes, palette, origins, rotations, directions, max_range, lo, size, shape, occupied_above,
             visibility_stop, rpg_ig, rays, dirty, sums):
     """Sums (`N_SUMS` columns) into `sums[r]` of each ray r of `rays` with `dirty[r]`, which
     is then cleared. `table` (n_voxels, 2) float32 holds per voxel (P_o, H(P_o)), P_o
-    negated for voxels never observed. With `rpg_ig`, the semantics of Isler et al.'s code:
+    negated for voxels never observed; the walk reads it through the belief's palette
+    (`codes[c]` indexes `palette`'s rows, the same bits in a quarter of the memory), or
+    directly when `codes` is empty (no palette). With `rpg_ig`, the semantics of Isler et al.'s code:
     a voxel is unknown while 0.2 <= P_o <= 0.8 (observed or not); average entropy counts
     only the rays that end on an occupied voxel; the rear-side entropy adds the occupied end
     voxel's own term. Returns how many rays were evaluated."""
@@ -123,9 +126,14 @@ def ig_rays(table, origins, rotations, directions, max_range, lo, size, shape, o
          unobserved_entropy, rear_voxel, rear_entropy) = _START
         # metric hooks: start
         ny, nz = shape[1], shape[2]
+        coded = codes.shape[0] > 0
         while inside:
             c = (i * ny + j) * nz + k
-            p, h, unknown = _read(table[c, 0], table[c, 1], rpg_ig)
+            if coded:
+                e = codes[c]
+                p, h, unknown = _read(palette[e, 0], palette[e, 1], rpg_ig)
+            else:
+                p, h, unknown = _read(table[c, 0], table[c, 1], rpg_ig)
             count += 1
             # metric hooks: voxel
             (stop, ended_occupied, visibility, run, previous_unknown, entropy_sum, occlusion, unobserved,
@@ -148,7 +156,7 @@ def ig_sequences(codes, palette, offsets, first, steps, strides, occupied_above,
     """`ig_rays` over rays whose voxels are known in advance (`ray_sequences`), reading the
     belief through its palette (`codes[c]` indexes `palette`'s (P_o, H) rows, the exact
     entries of the IG table): the same voxels, operations and order, so the same sums, bit
-    for bit, without the per-voxel stepping decisions and from a table a quarter the size."""
+    for bit, without the per-voxel stepping decisions."""
     evaluated = 0
     for q in prange(rays.shape[0]):
         r = rays[q]

@@ -24,6 +24,7 @@ from ..sensing.voxels import Grid
 # 432 rays, T = 10: 0.30 s with the index, 0.23 s without; 100 x 432, T = 20 and 150 x
 # 432, T = 30: equal; 300 x 432, T = 30: 1.52 s with, 1.87 s without.
 INDEX_MIN_RAYS = 64_000
+_NO_CODES = np.zeros(0, np.uint16)  # `ig_rays` reads the table
 
 def logit(p: float) -> float:
     return float(np.log(p / (1.0 - p)))
@@ -182,15 +183,18 @@ class OccupancyBelief:
     def _evaluate(self, views: NodeRays, nodes: np.ndarray, sums: np.ndarray, dirty: np.ndarray,
                   sequences: bool = False):
         """Walk the dirty rays of `nodes` into `sums`: along the pose graph's stored voxel
-        sequences through the palette (`sequences`), else voxel by voxel through the
-        table (fresh views, plug-in metrics, a belief without a palette). Same sums."""
+        sequences through the palette (`sequences`), else voxel by voxel (fresh views,
+        plug-in metrics), through the palette or, for a belief without one, the table.
+        Same sums."""
         settings = (self.spec.occupied_above, self.spec.visibility_stop, self.spec.rpg_ig, views.ray_ids(nodes))
+        codes = self.palette.codes if self.palette.valid else _NO_CODES
         if sums.shape[1] > N_SUMS:
-            ray_kernel(self._extras)(self.ig_table, *views.geometry(), *settings, dirty, sums)
+            ray_kernel(self._extras)(self.ig_table, codes, self.palette.rows, *views.geometry(), *settings, dirty,
+                                     sums)
         elif sequences and self.palette.valid:
             ig_sequences(self.palette.codes, self.palette.rows, *views.sequences(), *settings, dirty, sums)
         else:
-            ig_rays(self.ig_table, *views.geometry(), *settings, dirty, sums)
+            ig_rays(self.ig_table, codes, self.palette.rows, *views.geometry(), *settings, dirty, sums)
         return reduce_views(sums, nodes, views.n_dirs)
 
 

@@ -82,15 +82,18 @@ def test_a_scan_of_many_new_values_codes_them_all(desk):
 
 
 def test_scans_that_overflow_the_palette_fall_back_to_the_table(desk, monkeypatch):
+    coded = belief_factory(None)(desk)  # a palette of the usual capacity
     monkeypatch.setattr(palette, "CAPACITY", 6)
     belief = belief_factory(None)(desk)
     for node in (0, 1, 2, 3):
         _scan(belief, desk, node)
+        _scan(coded, desk, node)
         if belief.palette.valid:
             np.testing.assert_array_equal(belief.palette.rows[belief.palette.codes].view(np.uint32),
                                           belief.ig_table.view(np.uint32))
-    assert not belief.palette.valid
+    assert not belief.palette.valid and coded.palette.valid
     np.testing.assert_array_equal(belief.ig_nodes(np.arange(desk.n_nodes)), belief.ig(desk.positions, desk.rotations))
+    np.testing.assert_array_equal(belief.ig(desk.positions, desk.rotations), coded.ig(desk.positions, desk.rotations))
 
 
 def test_too_many_distinct_rows_fall_back_to_the_table(desk, monkeypatch):
@@ -129,8 +132,13 @@ def test_the_sequence_kernel_sums_what_the_stepping_kernel_sums(desk, belief_spe
         _scan(belief, desk, node)
     every = np.arange(rays.n_rays)
     settings = (belief.spec.occupied_above, belief.spec.visibility_stop, belief.spec.rpg_ig, every)
-    stepped, stored = np.empty((rays.n_rays, N_SUMS)), np.empty((rays.n_rays, N_SUMS))
-    ig_rays(belief.ig_table, *rays.geometry(), *settings, np.ones(rays.n_rays, np.bool_), stepped)
+    stepped, coded, stored = (np.empty((rays.n_rays, N_SUMS)) for _ in range(3))
+    palette = belief.palette
+    ig_rays(belief.ig_table, np.zeros(0, np.uint16), palette.rows, *rays.geometry(), *settings,
+            np.ones(rays.n_rays, np.bool_), stepped)
+    ig_rays(belief.ig_table, palette.codes, palette.rows, *rays.geometry(), *settings,
+            np.ones(rays.n_rays, np.bool_), coded)
+    np.testing.assert_array_equal(coded, stepped)  # through the palette or the table: the same sums
     dirty = np.ones(rays.n_rays, np.bool_)
     assert ig_sequences(belief.palette.codes, belief.palette.rows, *rays.sequences(), *settings, dirty,
                         stored) == rays.n_rays
