@@ -2,7 +2,8 @@
 
 - information-gain evaluation (all six metrics) for 300 candidate views x 432 and x 768
   rays on 64^3 and 128^3 grids, and the voxel visits per second per core;
-- belief update per 160x120 depth measurement, against OctoMap's `insertPointCloud`;
+- belief update per 160x120 depth measurement, against OctoMap's `insertPointCloud` (each
+  measurement integrated once), and with all rays, first time and from the scan cache;
 - the compiled kernel against the pure-numpy reference of `occlusion_aware`.
 
     .venv/bin/python bench/ig.py
@@ -24,7 +25,7 @@ from harness.belief import OccupancyBelief, subsample_directions  # noqa: E402
 from harness.config import DatasetSpec  # noqa: E402
 from harness.suite import resolve_dataset  # noqa: E402
 from harness.sensing.instance import render_instance  # noqa: E402
-from harness.belief import belief_factory  # noqa: E402
+from harness.belief import belief_factory, scans  # noqa: E402
 from harness.belief.ig_kernels import N_SUMS, ig_rays  # noqa: E402
 from harness.belief.node_rays import NodeRays  # noqa: E402
 from harness.sensing.instance import HIT_NONE  # noqa: E402
@@ -85,8 +86,7 @@ def main():
             rays = NodeRays(positions, rotations, directions, 4.0, belief.grid)
             per_ray = np.empty((rays.n_rays, N_SUMS))
             ig_rays(belief.ig_table, belief.palette.codes, belief.palette.rows, *rays.geometry(), 0.5, 0.0, False,
-                    np.arange(rays.n_rays),
-                    np.ones(rays.n_rays, np.bool_), per_ray)
+                    np.arange(rays.n_rays), np.ones(rays.n_rays, np.bool_), per_ray)
             visits = per_ray[:, 6].sum()
             print(f"IG {n}^3, 300 views x {len(directions)} rays: {seconds * 1e3:7.1f} ms, "
                   f"{visits / 1e6:5.1f} M voxel visits, {visits / seconds / threads / 1e6:6.1f} M visits/s/core")
@@ -95,7 +95,7 @@ def main():
             belief.spec = belief.spec.model_copy(update={"visibility_stop": 1e-3})
             stopped = best_of(lambda: belief.ig(positions, rotations, directions, 4.0))
             belief.spec = belief.spec.model_copy(update={"visibility_stop": 0.0})
-            print(f"IG 64^3, 300 views x 768 rays, visibility_stop 1e-3 (DESIGN §9 setting): {stopped * 1e3:7.1f} ms")
+            print(f"IG 64^3, 300 views x 768 rays, visibility_stop 1e-3 (not the default 0): {stopped * 1e3:7.1f} ms")
             world = np.ascontiguousarray(np.einsum("vij,rj->vri", rotations, directions).reshape(-1, 3))
             view_of_ray = np.repeat(np.arange(len(positions)), len(directions))
             args = (belief.prob, belief.known, positions, world, view_of_ray, 4.0, belief.grid.lo,
@@ -136,11 +136,20 @@ def main():
         print(f", OctoMap insertPointCloud {np.mean(theirs) * 1e3:.2f} ms ({np.mean(theirs) / np.mean(ours):.1f}x)")
     else:
         print(" (octomap-python not installed)")
-    fresh = [OccupancyBelief(grid) for _ in range(5)]
-    scans = iter(fresh)
-    full = best_of(repeats=5, fn=lambda: next(scans).update(instance.positions[3], instance.rotations[3], instance.directions,
-                                              instance.ranges[3], instance.hit_kind[3] >= 0))
-    print(f"belief update with all 19200 rays (no-return rays free up to max range): {full * 1e3:.2f} ms")
+    figures = []
+    for cached in (False, True):  # a measurement made for the first time, then one integrated before
+        beliefs = iter([OccupancyBelief(grid) for _ in range(5)])
+
+        def update():
+            if not cached:
+                scans.clear()
+            next(beliefs).update(instance.positions[3], instance.rotations[3], instance.directions,
+                                 instance.ranges[3], instance.hit_kind[3] >= 0)
+
+        figures.append(best_of(repeats=5, fn=update))
+    print(f"belief update with all 19200 rays (no-return rays free up to max range): {figures[0] * 1e3:.2f} ms; "
+          f"the same measurement again (marks from the scan cache): {figures[1] * 1e3:.2f} ms")
+
 
 def episode_figures():
     for name, n_rays in (("24x18", (24, 18)), ("32x24", (32, 24))):
