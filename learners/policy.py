@@ -17,14 +17,16 @@ def predict(regressor, features: np.ndarray) -> np.ndarray:
     """`regressor.predict(features)`. For a single-output scikit-learn forest predicting in
     one thread, the same sum of its trees' predictions in the same order, then the same
     division (so the same numbers), without joblib's per-call dispatch (about 5 ms for 40
-    trees, paid at every step)."""
+    trees, paid at every step) or each tree's fitted-state and tag checks (about 0.5 ms):
+    a tree's prediction is its `tree_.predict`'s single column, as `DecisionTreeRegressor.predict`
+    returns it."""
     if type(regressor).__name__ in FORESTS and getattr(regressor, "n_outputs_", 0) == 1 \
             and regressor.n_jobs in (None, 1) and len(features):
         x = np.ascontiguousarray(features, dtype=np.float32)
         if np.isfinite(x).all() and x.shape[1] == regressor.n_features_in_:
             total = np.zeros(len(x))
             for tree in regressor.estimators_:
-                total += tree.predict(x, check_input=False)
+                total += tree.tree_.predict(x)[:, 0]
             total /= len(regressor.estimators_)
             return total
     return regressor.predict(features)
