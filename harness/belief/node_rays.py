@@ -9,6 +9,7 @@ value changed."""
 from __future__ import annotations
 
 import hashlib
+import threading
 from collections import OrderedDict
 
 import numba
@@ -18,6 +19,7 @@ from .ig_kernels import index_sequences, ray_sequences, sequence_strides
 
 _NO_IDS = np.zeros(0, np.int32)
 _SHARED: "OrderedDict[tuple, NodeRays]" = OrderedDict()
+_LOCK = threading.Lock()  # a worker may run episodes in threads (a Dask worker with several)
 _SHARED_SIZE = 64  # pose graphs kept per process ...
 _SHARED_BYTES = 512 * 2**20  # ... while their inverted indexes fit in this many bytes
 
@@ -111,12 +113,13 @@ def shared_node_rays(positions, rotations, directions, max_range: float, grid) -
     found by its geometry (`geometry_key`), so every world with the same pose graph, grid
     and rays (the worlds of one dataset, usually) uses one, built once."""
     key = geometry_key(positions, rotations, directions, max_range, grid)
-    if key in _SHARED:
-        _SHARED.move_to_end(key)
-        return _SHARED[key]
-    rays = NodeRays(positions, rotations, directions, max_range, grid)
-    _SHARED[key] = rays
-    while len(_SHARED) > 1 and (len(_SHARED) > _SHARED_SIZE
-                                or sum(r.nbytes for r in _SHARED.values()) > _SHARED_BYTES):
-        _SHARED.popitem(last=False)  # a roll-in over many train worlds keeps their indexes
+    with _LOCK:
+        if key in _SHARED:
+            _SHARED.move_to_end(key)
+            return _SHARED[key]
+        rays = NodeRays(positions, rotations, directions, max_range, grid)  # cheap: nothing is built yet
+        _SHARED[key] = rays
+        while len(_SHARED) > 1 and (len(_SHARED) > _SHARED_SIZE
+                                    or sum(r.nbytes for r in _SHARED.values()) > _SHARED_BYTES):
+            _SHARED.popitem(last=False)  # a roll-in over many train worlds keeps their indexes
     return rays

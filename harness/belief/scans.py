@@ -14,6 +14,7 @@ isolated policy's process then holds marks of its own measurements only."""
 from __future__ import annotations
 
 import hashlib
+import threading
 from collections import OrderedDict
 
 import numpy as np
@@ -22,6 +23,7 @@ from .kernels import mark_scan, pack_marks, unpack_marks
 
 CACHE_BYTES = 128 * 2**20
 _CACHE: "OrderedDict[bytes, np.ndarray]" = OrderedDict()
+_LOCK = threading.Lock()  # a worker may run episodes in threads (a Dask worker with several)
 _stored = 0
 
 
@@ -41,9 +43,11 @@ def mark(scan_mark: np.ndarray, origin, ends, hit, lo, size, shape) -> None:
     measurement was marked before on this grid."""
     global _stored
     key = measurement_key(origin, ends, hit, lo, size, shape)
-    packed = _CACHE.get(key)
+    with _LOCK:
+        packed = _CACHE.get(key)
+        if packed is not None:
+            _CACHE.move_to_end(key)
     if packed is not None:
-        _CACHE.move_to_end(key)
         unpack_marks(packed, scan_mark)
         return
     mark_scan(scan_mark, origin, ends, hit, lo, size, shape)
@@ -51,17 +55,20 @@ def mark(scan_mark: np.ndarray, origin, ends, hit, lo, size, shape) -> None:
     if packed.nbytes > CACHE_BYTES:
         return
     pack_marks(scan_mark, packed)
-    _CACHE[key] = packed
-    _stored += packed.nbytes
-    while _stored > CACHE_BYTES:
-        _stored -= _CACHE.popitem(last=False)[1].nbytes
+    with _LOCK:
+        if key not in _CACHE:
+            _CACHE[key] = packed
+            _stored += packed.nbytes
+        while _stored > CACHE_BYTES:
+            _stored -= _CACHE.popitem(last=False)[1].nbytes
 
 
 def clear() -> None:
     """Forget every measurement's marks."""
     global _stored
-    _CACHE.clear()
-    _stored = 0
+    with _LOCK:
+        _CACHE.clear()
+        _stored = 0
 
 
 def cached() -> int:
