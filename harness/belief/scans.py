@@ -7,9 +7,11 @@ which rays returned, and the grid, never on the belief, so a reused measurement 
 the belief exactly as a fresh traversal does (the same update pass reads the same marks).
 
 Memory: 2 bits per voxel per measurement (128 KB on the 96 x 92 x 58 desk grid), in an LRU
-of at most `CACHE_BYTES`. The marks are world content, so a process that runs policies
-in isolation (`harness.running.isolation`) calls `clear` at each episode's start: an
-isolated policy's process then holds marks of its own measurements only."""
+of at most `CACHE_BYTES`. A measurement whose traversal costs less than keying and
+packing it (fewer than `MIN_CROSSINGS` voxel crossings: planar scans, small images) is
+not kept. The marks are world content, so a process that runs policies in isolation
+(`harness.running.isolation`) calls `clear` at each episode's start: an isolated
+policy's process then holds marks of its own measurements only."""
 
 from __future__ import annotations
 
@@ -22,6 +24,12 @@ import numpy as np
 from .kernels import mark_scan, pack_marks, unpack_marks
 
 CACHE_BYTES = 128 * 2**20
+# A measurement whose rays cross fewer voxel boundaries than this (counted as the rays' L1
+# lengths in voxels, an upper bound) is traversed every time: keying and packing it (0.3-0.4
+# ms on the desk grid) would cost about as much as its traversal. By that count a 160 x 120
+# desk scan with every ray (no-return rays to max range) crosses 3.6-4.1 million, its 4,880
+# returns alone 0.3-0.5 million (`bench/ig.py`'s two update figures).
+MIN_CROSSINGS = 500_000
 _CACHE: "OrderedDict[bytes, np.ndarray]" = OrderedDict()
 _LOCK = threading.Lock()  # a worker may run episodes in threads (a Dask worker with several)
 _stored = 0
@@ -40,8 +48,12 @@ def measurement_key(origin: np.ndarray, ends: np.ndarray, hit: np.ndarray, lo: n
 
 def mark(scan_mark: np.ndarray, origin, ends, hit, lo, size, shape) -> None:
     """`kernels.mark_scan` into `scan_mark` (all zero), from the cache when this
-    measurement was marked before on this grid."""
+    measurement was marked before on this grid (measurements of at least `MIN_CROSSINGS`
+    voxel boundaries, as the rays' L1 lengths count them, are kept)."""
     global _stored
+    if np.abs(ends - origin).sum() < MIN_CROSSINGS * size:
+        mark_scan(scan_mark, origin, ends, hit, lo, size, shape)
+        return
     key = measurement_key(origin, ends, hit, lo, size, shape)
     with _LOCK:
         packed = _CACHE.get(key)

@@ -20,7 +20,9 @@ def desk():
 
 
 @pytest.fixture(autouse=True)
-def empty_cache():
+def empty_cache(monkeypatch):
+    """An empty cache that keeps every measurement (these desk scans are small)."""
+    monkeypatch.setattr(scans, "MIN_CROSSINGS", 0)
     scans.clear()
     yield
     scans.clear()
@@ -109,3 +111,17 @@ def test_an_isolated_episode_starts_without_other_marks(desk):
     assert scans.cached() == 0
     session.act([(2, desk.ranges[2], desk.hit_kind[2] != HIT_NONE)], 1, (0, 2), 0.0, np.ones(12, np.bool_))
     assert scans.cached() == 1  # its own measurement only
+
+
+def test_a_cheap_measurement_is_traversed_every_time(desk, monkeypatch):
+    monkeypatch.setattr(scans, "MIN_CROSSINGS", 10**9)
+    kept, traversed = belief_factory(None)(desk), belief_factory(None)(desk)
+    for node in (1, 1, 6):
+        _scan(traversed, desk, node)
+    assert scans.cached() == 0
+    monkeypatch.setattr(scans, "MIN_CROSSINGS", 0)
+    for node in (1, 1, 6):
+        _scan(kept, desk, node)
+    assert scans.cached() == 2
+    for a, b in zip(_state(kept), _state(traversed)):
+        np.testing.assert_array_equal(a, b)
