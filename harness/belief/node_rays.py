@@ -42,6 +42,18 @@ class NodeRays:
         self.n_dirs = len(self.directions)
         self._index = None
         self._sequences = None
+        self._building = threading.Lock()  # threads sharing this pose graph build each part once
+
+    def __deepcopy__(self, memo) -> "NodeRays":
+        return self  # fixed by the geometry once built: a copied belief shares it, as beliefs do
+
+    def __getstate__(self) -> dict:
+        """The geometry only: the sequences and index are rebuilt on first use (a pickled
+        belief stays small), and a lock does not pickle."""
+        return {k: v for k, v in self.__dict__.items() if k not in ("_building", "_index", "_sequences")}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state, _index=None, _sequences=None, _building=threading.Lock())
 
     @property
     def n_nodes(self) -> int:
@@ -73,27 +85,31 @@ class NodeRays:
     def index(self) -> tuple[np.ndarray, np.ndarray]:
         if self._index is None:
             sequences = self.sequences()
-            offsets = np.zeros(self.grid.size + 1, np.int64)
-            parts = numba.get_num_threads()
-            index_sequences(*sequences, parts, offsets, _NO_IDS)
-            np.cumsum(offsets, out=offsets)
-            ray_ids = np.empty(int(offsets[-1]), np.int32)
-            if len(ray_ids):
-                index_sequences(*sequences, parts, offsets, ray_ids)
-            self._index = (offsets, ray_ids)
+            with self._building:
+                if self._index is None:
+                    offsets = np.zeros(self.grid.size + 1, np.int64)
+                    parts = numba.get_num_threads()
+                    index_sequences(*sequences, parts, offsets, _NO_IDS)
+                    np.cumsum(offsets, out=offsets)
+                    ray_ids = np.empty(int(offsets[-1]), np.int32)
+                    if len(ray_ids):
+                        index_sequences(*sequences, parts, offsets, ray_ids)
+                    self._index = (offsets, ray_ids)
         return self._index
 
     def sequences(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(offsets (n_rays + 1,) int64, first voxel (n_rays,) int64, step codes uint8,
         strides): `ig_kernels.ig_sequences`'s ray arguments."""
         if self._sequences is None:
-            offsets = np.zeros(self.n_rays + 1, np.int64)
-            first = np.zeros(self.n_rays, np.int64)
-            ray_sequences(*self.geometry(), offsets, first, np.zeros(0, np.uint8))
-            np.cumsum(offsets, out=offsets)
-            steps = np.zeros(max(int(offsets[-1]), 1), np.uint8)  # never empty: empty means "count"
-            ray_sequences(*self.geometry(), offsets, first, steps)
-            self._sequences = (offsets, first, steps, sequence_strides(self.shape))
+            with self._building:
+                if self._sequences is None:
+                    offsets = np.zeros(self.n_rays + 1, np.int64)
+                    first = np.zeros(self.n_rays, np.int64)
+                    ray_sequences(*self.geometry(), offsets, first, np.zeros(0, np.uint8))
+                    np.cumsum(offsets, out=offsets)
+                    steps = np.zeros(max(int(offsets[-1]), 1), np.uint8)  # never empty: empty means "count"
+                    ray_sequences(*self.geometry(), offsets, first, steps)
+                    self._sequences = (offsets, first, steps, sequence_strides(self.shape))
         return self._sequences
 
 

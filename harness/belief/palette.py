@@ -71,10 +71,15 @@ class Palette:
         capacity = min(CAPACITY, SENTINEL)
         self.codes = np.zeros(len(table), np.uint16)
         self._bits = np.zeros((capacity, 2), np.uint32)  # the rows' bits (64-bit keys only while coding)
-        self.rows = self._bits.view(np.float32)
         self._slots = np.zeros(1 << (2 * capacity - 1).bit_length(), np.int32)
         size = _encode(_row_keys(table), self.codes, _row_keys(self._bits), self._slots)
         self.state = np.array([max(size, 0), size >= 0], np.int64)  # entries, valid (integrate_marks updates it)
+
+    @property
+    def rows(self) -> np.ndarray:
+        """The (P_o, H) rows, float32: a view of the bits the update writes (made on each
+        access, so a copied or unpickled palette never reads a stale copy of them)."""
+        return self._bits.view(np.float32)
 
     @property
     def size(self) -> int:

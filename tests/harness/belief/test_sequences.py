@@ -223,3 +223,23 @@ def test_the_geometry_key_sees_every_bit(desk):
     assert node_rays.geometry_key(moved, *args[1:]) != key
     assert node_rays.geometry_key(desk.positions[:6], desk.rotations[:6], *args[2:]) != key
     assert node_rays.geometry_key(*args[:3], 4.5, desk.grid) != key
+
+
+@pytest.mark.parametrize("how", ["pickle", "deepcopy"])
+def test_a_copied_belief_goes_on_as_the_original(desk, how):
+    """A policy that keeps or copies its belief (the harness pickles trained policies; a
+    look-ahead plug-in may copy one) gets a belief that updates and evaluates as the original."""
+    import copy
+    import pickle
+
+    belief = belief_factory(None)(desk)
+    _scan(belief, desk, 3)
+    before = belief.ig_nodes(np.arange(12))
+    twin = pickle.loads(pickle.dumps(belief)) if how == "pickle" else copy.deepcopy(belief)
+    assert (twin.node_rays is belief.node_rays) == (how == "deepcopy")  # pickled: the geometry, rebuilt on use
+    np.testing.assert_array_equal(twin.ig_nodes(np.arange(12)), before)
+    for node in (5, 8):
+        _scan(twin, desk, node)
+        _scan(belief, desk, node)
+        np.testing.assert_array_equal(twin.ig_nodes(np.arange(12)), belief.ig_nodes(np.arange(12)))
+    np.testing.assert_array_equal(twin.palette.rows, belief.palette.rows)
