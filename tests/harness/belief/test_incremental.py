@@ -86,3 +86,20 @@ def test_which_pose_graphs_are_indexed(lines, monkeypatch):
             incremental = belief.ig_nodes(np.arange(instance.n_nodes))
             np.testing.assert_array_equal(incremental, belief.ig(instance.positions, instance.rotations))
         assert belief.node_rays.indexed == indexed
+
+
+def test_mark_dirty_flags_exactly_the_crossing_rays_unless_most_would_be(lines):
+    from harness.belief.ig_kernels import mark_dirty
+
+    belief = belief_factory(None)(lines)
+    offsets, ray_ids = belief.node_rays.index()
+    changed = np.flatnonzero(np.diff(offsets) > 0)[::97][:5]
+    crossing = np.unique(np.concatenate([ray_ids[offsets[c]:offsets[c + 1]] for c in changed]))
+    crossings = int(sum(offsets[c + 1] - offsets[c] for c in changed))
+    dirty = np.zeros(belief.node_rays.n_rays, np.bool_)
+    mark_dirty(changed, offsets, ray_ids, dirty, crossings)  # at the threshold: each ray flagged on its own
+    np.testing.assert_array_equal(np.flatnonzero(dirty), crossing)
+    assert len(crossing) < len(dirty)
+    dirty[:] = False
+    mark_dirty(changed, offsets, ray_ids, dirty, crossings - 1)  # over it: every ray
+    assert dirty.all()
