@@ -113,15 +113,22 @@ class NodeRays:
         return self._sequences
 
 
+def array_digest(*parts) -> bytes:
+    """SHA-256 of arrays' dtypes, shapes and bytes (equal bits, equal digest): the fastest of
+    hashlib's where the CPU has SHA instructions (0.3 ms for a 160 x 120 scan's end points)."""
+    digest = hashlib.sha256()
+    for part in parts:
+        part = np.ascontiguousarray(part)
+        digest.update(f"{part.dtype.str}{part.shape}".encode())
+        digest.update(part.view(np.uint8).reshape(-1))
+    return digest.digest()
+
+
 def geometry_key(positions, rotations, directions, max_range: float, grid) -> tuple:
     """What a pose graph's `NodeRays` depend on, as a dictionary key: the grid, the max
-    range, and a digest of the poses' and directions' float64 bytes (equal bits, equal key)."""
-    digest = hashlib.blake2b(digest_size=16)
-    for part in (positions, rotations, directions):
-        part = np.ascontiguousarray(part, dtype=float)
-        digest.update(str(part.shape).encode())
-        digest.update(part.tobytes())
-    return (tuple(grid.lo), float(grid.voxel_size), tuple(grid.shape), float(max_range), digest.hexdigest())
+    range, and a digest of the poses' and directions' float64 values."""
+    poses = (np.asarray(part, dtype=float) for part in (positions, rotations, directions))
+    return (tuple(grid.lo), float(grid.voxel_size), tuple(grid.shape), float(max_range), array_digest(*poses))
 
 
 def shared_node_rays(positions, rotations, directions, max_range: float, grid) -> NodeRays:

@@ -15,13 +15,13 @@ policy's process then holds marks of its own measurements only."""
 
 from __future__ import annotations
 
-import hashlib
 import threading
 from collections import OrderedDict
 
 import numpy as np
 
 from .kernels import mark_scan, pack_marks, unpack_marks
+from .node_rays import array_digest
 
 CACHE_BYTES = 128 * 2**20
 # A measurement whose rays cross fewer voxel boundaries than this (counted as the rays' L1
@@ -38,12 +38,7 @@ _stored = 0
 def measurement_key(origin: np.ndarray, ends: np.ndarray, hit: np.ndarray, lo: np.ndarray, size: float,
                     shape: np.ndarray) -> bytes:
     """A digest of everything the marks depend on (equal bits, equal key)."""
-    digest = hashlib.sha256()  # the fastest of hashlib's where the CPU has SHA instructions (0.3 ms a 160 x 120 scan)
-    for part in (origin, ends, hit, lo, np.float64(size), shape):
-        part = np.ascontiguousarray(part)
-        digest.update(f"{part.dtype.str}{part.shape}".encode())
-        digest.update(part.view(np.uint8).reshape(-1))
-    return digest.digest()
+    return array_digest(origin, ends, hit, lo, np.float64(size), shape)
 
 
 def mark(scan_mark: np.ndarray, origin, ends, hit, lo, size, shape) -> None:
@@ -63,9 +58,9 @@ def mark(scan_mark: np.ndarray, origin, ends, hit, lo, size, shape) -> None:
         unpack_marks(packed, scan_mark)
         return
     mark_scan(scan_mark, origin, ends, hit, lo, size, shape)
-    packed = np.empty((len(scan_mark) + 3) // 4, np.uint8)
-    if packed.nbytes > CACHE_BYTES:
+    if (len(scan_mark) + 3) // 4 > CACHE_BYTES:
         return
+    packed = np.empty((len(scan_mark) + 3) // 4, np.uint8)
     pack_marks(scan_mark, packed)
     with _LOCK:
         if key not in _CACHE:
