@@ -9,6 +9,7 @@ from pathlib import Path
 
 from . import registry
 from .config import ResolvedSuite
+from .errors import StoreError
 from .reporting.report import write_report
 from .running.executors import make_executor
 from .running.planning import plan, skip_done
@@ -20,13 +21,35 @@ def default_cache(results_root: Path) -> Path:
     return Path(results_root) / ".cache" / "instances"
 
 
+def labelled_rows(rows: list[dict], resolved: ResolvedSuite, units: list, where: Path) -> list[dict]:
+    """The stored `rows` of the planned `units`, each labelled by the unit it is the
+    episode of: a unit id is a hash of what ran (policy id and parameters, world, problem,
+    seeds, model), so the label and dataset name a row gets are those of the suite entry
+    that ran it, whatever names the suite gave them when it was stored. A row whose own
+    stored policy spec is not that entry's is refused: it would put one policy's numbers
+    under another's name."""
+    by_id = {u.unit_id: u for u in units}
+    out = []
+    for row in rows:
+        unit = by_id[row["unit_id"]]
+        spec = resolved.policies[unit.policy_index]
+        stored = row["policy_spec"]
+        if stored.get("id") != spec.id or stored.get("params") != spec.model_dump(mode="json")["params"]:
+            raise StoreError(f"{where}: stored episode {row['unit_id']} was run by policy {stored.get('id')!r} "
+                             f"{stored.get('params')}, not by {spec.label!r} ({spec.id!r} {spec.params}); "
+                             "the store is damaged: move it away and run again")
+        out.append(dict(row, policy=unit.policy, dataset=unit.dataset, policy_spec=spec.model_dump(mode="json")))
+    return out
+
+
 def report(resolved: ResolvedSuite, units: list, store: Store, out_dir: Path, cache_dir: Path,
            force: bool = True, strict: bool = True) -> list[dict]:
     """Write the report of the planned `units` from the store (with `force` off, only if
     what it is made from changed); returns the summary records. With `strict` off, a named
     comparison whose policies did not run on the same worlds is marked incomplete instead
     of refused (a run whose units failed still reports, then lists the failures)."""
-    return write_report(out_dir, store.rows({u.unit_id for u in units}), resolved, units, cache_dir, force, strict)
+    rows = labelled_rows(store.rows({u.unit_id for u in units}), resolved, units, store.path)
+    return write_report(out_dir, rows, resolved, units, cache_dir, force, strict)
 
 
 def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = None, workers: int | None = None,

@@ -94,6 +94,21 @@ class Store:
         except sqlite3.DatabaseError as exc:
             raise StoreError(f"{self.path}: not a usable results store ({exc})") from None
         self.suite_name = meta.get("suite", suite_name)
+        self._identity = self._file_identity()
+
+    def _file_identity(self):
+        try:
+            stat = self.path.stat()
+        except OSError:
+            return None
+        return stat.st_dev, stat.st_ino
+
+    def check_present(self) -> None:
+        """Refuse to go on when the database file this store opened was deleted or replaced
+        (the results folder removed mid-run): what it would store or report would be lost."""
+        if self._file_identity() != self._identity:
+            raise StoreError(f"{self.path}: the results store was deleted or replaced while the run was using it; "
+                             "episodes stored since are lost: run the suite again")
 
     def _when_free(self, statement: str, patience: float = 30.0) -> None:
         """Run `statement`, retrying while another process holds the database: switching to
@@ -139,12 +154,14 @@ class Store:
 
     def put(self, row: dict) -> None:
         values = [json.dumps(row[c]) if c in JSON_COLUMNS else row[c] for c in COLUMNS]
+        self.check_present()
         with self._guard("store an episode"), self.db:  # one transaction per episode
             self.db.execute(f"INSERT OR REPLACE INTO episodes VALUES ({', '.join('?' * len(COLUMNS))})", values)
 
     def rows(self, unit_ids=None) -> list[dict]:
         out = []
         wanted = set(unit_ids) if unit_ids is not None else None
+        self.check_present()
         with self._guard("read the episodes"):
             for values in self.db.execute(f"SELECT {', '.join(COLUMNS)} FROM episodes ORDER BY unit_id"):
                 row = dict(zip(COLUMNS, values))

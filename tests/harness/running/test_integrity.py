@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from harness.cli import main
+from harness.errors import StoreError
 from harness.running.store import Store
 from tests.conftest import TINY_SUITE
 
@@ -194,3 +195,41 @@ def test_a_store_on_a_full_disk_is_one_line_and_resumes(reference, small_disk, t
     code, out = _run(suite, small_disk / "r", capsys, cache)
     assert code == 0, out.err
     assert (small_disk / "r" / "tiny" / "table.csv").read_bytes() == table
+
+
+VANISHING = '''
+import shutil
+
+from harness import registry
+from harness.policy import Policy
+
+
+class RemovesTheResults(Policy):
+    def act(self, obs, world=None):
+        shutil.rmtree(RESULTS, ignore_errors=True)
+        return int(obs.feasible.nonzero()[0][0])
+
+
+registry.register("policy", "removes_results", "vanishing:RemovesTheResults", "deletes the results folder")
+'''
+
+
+def test_a_store_deleted_mid_run_is_an_error_not_a_table(tmp_path, capsys):
+    results = tmp_path / "r"
+    (tmp_path / "vanishing.py").write_text(VANISHING.replace("RESULTS", repr(str(results / "tiny"))))
+    suite = tmp_path / "suite.yaml"
+    suite.write_text(TINY_SUITE.replace("  - id: oracle_greedy\n", "  - id: oracle_greedy\n  - id: removes_results\n")
+                     + "plugins: [vanishing]\nisolation: none\n")
+    code, out = _run(suite, results, capsys)
+    assert code == 2, out
+    assert "deleted or replaced" in out.err and len(out.err.strip().splitlines()) == 1
+    assert not (results / "tiny" / "table.csv").exists()
+
+
+def test_the_store_notices_its_file_replaced(tmp_path):
+    store = Store(tmp_path / "s", "x")
+    store.check_present()
+    (tmp_path / "s" / "episodes.sqlite").rename(tmp_path / "elsewhere.sqlite")
+    with pytest.raises(StoreError, match="deleted or replaced"):
+        store.rows()
+    store.close()
