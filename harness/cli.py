@@ -12,6 +12,11 @@ from .errors import HarnessError
 QUICKSTART = Path(__file__).resolve().parents[1] / "suites" / "quickstart.yaml"
 
 
+def _plugins_option(command) -> None:
+    command.add_argument("--plugins", action="append", default=[], metavar="MODULE",
+                         help="import a plug-in module first (repeatable; looked for in the current folder)")
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m harness", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -23,12 +28,10 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--cache", default=None, help="instance cache (default: <results>/.cache/instances)")
     run.add_argument("--quiet", action="store_true", help="no progress bars")
     listing = sub.add_parser("list", help="registered worlds, policies and sensors")
-    listing.add_argument("--plugins", action="append", default=[], metavar="MODULE",
-                         help="import a plug-in module first (repeatable; looked for in the current folder)")
+    _plugins_option(listing)
     preview = sub.add_parser("preview", help="picture of one world and its pose graph (or of each dataset of a "
                                              "suite file)")
-    preview.add_argument("--plugins", action="append", default=[], metavar="MODULE",
-                         help="import a plug-in module first (repeatable; looked for in the current folder)")
+    _plugins_option(preview)
     preview.add_argument("world", help="a world id, or a suite file (one picture per dataset: its test world "
                                        "--seed, into the folder -o)")
     preview.add_argument("--seed", type=int, default=0, help="world seed (with a suite file: test world index)")
@@ -37,13 +40,11 @@ def _parser() -> argparse.ArgumentParser:
     preview.add_argument("-o", "--output", default=None, help="PNG path (default: preview_<world>_<seed>.png)")
     check = sub.add_parser("check", help="run a world or policy plug-in through its contract")
     check.add_argument("id", help="a registered world or policy id, or module:attr")
-    check.add_argument("--plugins", action="append", default=[], metavar="MODULE",
-                       help="import a plug-in module first (repeatable; looked for in the current folder)")
+    _plugins_option(check)
     check.add_argument("--params", default="{}", help="world parameters as JSON (e.g. a mesh_file's path)")
     export = sub.add_parser("export-tum", help="render a world along its pose graph as a TUM RGB-D sequence")
     export.add_argument("world", help="a 3D world id")
-    export.add_argument("--plugins", action="append", default=[], metavar="MODULE",
-                        help="import a plug-in module first (repeatable; looked for in the current folder)")
+    _plugins_option(export)
     export.add_argument("--seed", type=int, default=0, help="world seed")
     export.add_argument("--poses", type=int, default=60, help="frames: nodes of the pose graph, in path order")
     export.add_argument("--params", default="{}", help="world parameters as JSON")
@@ -58,7 +59,18 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    import signal
+    import threading
+
+    from .running import workers
+
     args = _parser().parse_args(argv)
+    workers.INTERRUPTED = False
+    previous = signal.getsignal(signal.SIGINT)
+    if threading.current_thread() is not threading.main_thread():
+        previous = None
+    if previous is signal.default_int_handler:  # a Ctrl-C is the user's; a policy's KeyboardInterrupt is not
+        signal.signal(signal.SIGINT, workers.note_interrupt)
     try:
         return {"run": cmd_run, "list": cmd_list, "preview": cmd_preview, "report": cmd_report,
                 "check": cmd_check, "export-tum": cmd_export_tum}[args.command](args)
@@ -68,6 +80,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted: finished episodes are stored; run again to resume", file=sys.stderr)
         return 130
+    finally:
+        if previous is signal.default_int_handler:
+            signal.signal(signal.SIGINT, previous)
+
+
+MAX_WORKERS = 1024  # as a suite's executor.workers
 
 
 def _console(quiet: bool):
@@ -108,8 +126,8 @@ def cmd_run(args) -> int:
     from .pipeline import run
     from .suite import load_suite
 
-    if args.workers is not None and args.workers < 1:
-        raise HarnessError(f"--workers: must be at least 1 (got {args.workers})")
+    if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
+        raise HarnessError(f"--workers: must be from 1 to {MAX_WORKERS} (got {args.workers})")
     resolved = load_suite(args.suite)
     console = _console(args.quiet)
     outcome = run(resolved, Path(args.results), args.cache, args.workers, None if args.quiet else console)
@@ -121,7 +139,7 @@ def cmd_run(args) -> int:
     if outcome.failures:
         print(f"{len(outcome.failures)} unit(s) failed:", file=sys.stderr)
         for failure in outcome.failures:
-            print(f"  {failure.unit_id}: {failure.error}", file=sys.stderr)
+            print(f"  {failure.unit}: {failure.error}", file=sys.stderr)
         return 1
     return 0
 
@@ -164,7 +182,11 @@ def cmd_preview(args) -> int:
     if args.seed < 0:
         raise ConfigError("--seed", "must be a non-negative integer", args.seed)
     if args.world.endswith((".yaml", ".yml")):
-        return _preview_suite(args)
+        from .reporting.preview import preview_suite
+
+        for path in preview_suite(args.world, args.seed, args.output):
+            print(path)
+        return 0
     output = Path(args.output or f"preview_{args.world}_{args.seed}.png")
     if output.is_dir():
         raise ConfigError("-o", "is a directory; give a PNG file path", str(output))
@@ -189,37 +211,6 @@ def cmd_export_tum(args) -> int:
     _import_cli_plugins(args.plugins)
     print(export_command(args.world, _json_params(args.params), args.seed, args.poses, args.intrinsics,
                          args.noise, Path(args.output)))
-    return 0
-
-
-def _preview_suite(args) -> int:
-    """One picture per dataset of a suite file: its test world `--seed` (the world the suite
-    evaluates), into the folder `-o` (default preview_<suite>/)."""
-    from .errors import ConfigError
-    from .reporting.figures import save_figure
-    from .reporting.preview import preview_figure
-    from .running.planning import worlds
-    from .sensing.instance import build_instance
-    from .suite import load_suite
-
-    resolved = load_suite(args.world)
-    folder = Path(args.output or f"preview_{resolved.suite.name}")
-    if folder.exists() and not folder.is_dir():
-        raise ConfigError("-o", "is a file; with a suite file give a folder", str(folder))
-    for d_index, dataset in enumerate(resolved.datasets):
-        if args.seed >= dataset.test:
-            raise ConfigError("--seed", f"dataset {dataset.name!r} has {dataset.test} test worlds", args.seed)
-    folder.mkdir(parents=True, exist_ok=True)
-    test = worlds(resolved, "test")
-    for d_index, dataset in enumerate(resolved.datasets):
-        slot = next(w for w in test if w.dataset_index == d_index and w.index == args.seed)
-        instance = build_instance(dataset, slot.seed)
-        fig = preview_figure(instance, f"{resolved.suite.name} / {dataset.name}: test world {args.seed} "
-                                       f"({dataset.world}, {dataset.dimension}D), {instance.n_nodes} nodes, "
-                                       f"{instance.n_surface} target surface voxels")
-        path = folder / f"{dataset.name}.png"
-        save_figure(fig, path)  # atomic
-        print(path)
     return 0
 
 
@@ -273,6 +264,8 @@ def cmd_report(args) -> int:
     from .pipeline import default_cache, report
     from .running.planning import plan
     from .running.store import STORE_NAME, Store
+    from .plugin_probe import load_plugins
+    from .suite import plugin_set
 
     folder = Path(args.folder).absolute()
     if not (folder / STORE_NAME).exists():
@@ -288,7 +281,7 @@ def cmd_report(args) -> int:
             raise StoreError(f"{folder}: the stored suite configuration is not readable by this version "
                              f"({type(exc).__name__}); run the suite again to re-create the report") from None
         registry.add_plugin_dirs(json.loads(store.get_meta("plugin_dirs") or "[]"))  # where the suite found them
-        registry.import_plugins(resolved.suite.plugins)
+        load_plugins(plugin_set(resolved.suite))
         if args.ci is not None:
             suite = resolved.suite.model_copy(update={"report": resolved.suite.report.model_copy(update={"ci": args.ci})})
             resolved = resolved.model_copy(update={"suite": suite})

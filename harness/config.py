@@ -204,6 +204,17 @@ class BeliefSpec(Strict):
         return self
 
 
+class LimitsSpec(Strict):
+    """Time limits of an isolated policy (a policy past one fails its unit; the run goes on;
+    in-process, with `isolation: none`, a policy cannot be stopped and they are not
+    enforced), and whether the suite's memory needs are checked before it runs."""
+
+    step_seconds: float = Field(600.0, gt=0, le=86_400, description="one step's decision, the belief update included")
+    episode_seconds: float = Field(7_200.0, gt=0, le=604_800, description="a whole episode's decisions")
+    check_memory: bool = Field(True, description="refuse a suite whose worlds or training would need more memory "
+                                                 "than this machine has (harness.memory)")
+
+
 class Suite(Strict):
     name: str = Field(pattern=NAME_PATTERN, max_length=64)
     seed: StrictInt = Field(0, ge=0, le=2**63 - 1)
@@ -215,9 +226,19 @@ class Suite(Strict):
     report: ReportSpec = ReportSpec()
     belief: BeliefSpec = BeliefSpec()
     plugins: list[str] = Field(default_factory=list, max_length=100)
-    isolation: Literal["none", "process"] = Field(
+    isolation: Literal["none", "process", "sandbox"] = Field(
         "process", description="process: every non-clairvoyant policy runs in a process of its own that receives "
-                            "only the observation")
+                               "only the observation, sandboxed by bubblewrap where it can run (else said so); "
+                               "sandbox: the same, and refused where bubblewrap cannot run; none: in-process")
+    limits: LimitsSpec = LimitsSpec()
+
+    @model_serializer(mode="wrap")
+    def _default_limits_unsaid(self, handler):
+        """The default limits leave no trace in dumps, so hashes of suites that do not set them stay."""
+        data = handler(self)
+        if isinstance(data, dict) and data.get("limits") == LimitsSpec().model_dump():
+            data.pop("limits", None)
+        return data
 
     _name = field_validator("name")(_not_reserved)
 

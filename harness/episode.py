@@ -34,22 +34,23 @@ class EpisodeResult:
         return self.cumulative[-1]
 
 
+def frozen(array, dtype=None) -> np.ndarray:
+    """A copy of `array` that cannot be made writeable again: its memory is an immutable
+    bytes object, so `setflags(write=True)` raises (a policy cannot change what it is shown,
+    nor what the harness computes from)."""
+    array = np.ascontiguousarray(array, dtype=dtype)
+    return np.frombuffer(array.tobytes(), dtype=array.dtype).reshape(array.shape)
+
+
 def graph_view(instance: Instance) -> GraphView:
-    """Pose graph geometry as fresh read-only copies (nothing points back to the instance)."""
-    positions = np.array(instance.positions, copy=True)
-    rotations = np.array(instance.rotations, copy=True)
-    graph = GraphView(positions, rotations, instance.pose_graph().distances, int(instance.start))
-    for array in (graph.positions, graph.rotations, graph.distances):
-        array.setflags(write=False)
-    return graph
+    """Pose graph geometry as fresh frozen copies (nothing points back to the instance)."""
+    return GraphView(frozen(instance.positions), frozen(instance.rotations), frozen(instance.pose_graph().distances),
+                     int(instance.start))
 
 
 def measurement(instance: Instance, node: int) -> Measurement:
-    ranges = np.array(instance.ranges[node], dtype=np.float32, copy=True)
-    hit = np.asarray(instance.hit_kind[node]) != HIT_NONE
-    ranges.setflags(write=False)
-    hit.setflags(write=False)
-    return Measurement(int(node), ranges, hit)
+    return Measurement(int(node), frozen(instance.ranges[node], np.float32),
+                       frozen(np.asarray(instance.hit_kind[node]) != HIT_NONE))
 
 
 class Episode:
@@ -107,7 +108,7 @@ class Episode:
                               f"{self.state.t}")
         gain = int(popcount(self.instance.covered[action] & ~self.covered))
         self.covered |= self.instance.covered[action]
-        self.state.travel += float(self.graph.distances[self.state.current, action])
+        self.state.travel += float(self.problem.distances[self.state.current, action])
         self.state.visited.append(action)
         self.state.t += 1
         self.rewards.append(gain / self.norm)
@@ -128,22 +129,27 @@ class Episode:
 
     policy_name = "?"
 
-    def act(self, policy: Policy) -> int:
-        """Ask `policy` for an action: the world goes only to clairvoyant policies."""
+    def act(self, policy: Policy, clairvoyant: bool | None = None) -> int:
+        """Ask `policy` for an action: the world goes only to clairvoyant policies, as the
+        caller (from the registered class) or else the policy's class says; an attribute
+        a policy object sets on itself counts for nothing."""
         self.policy_name = getattr(policy, "display_name", None) or type(policy).__name__
+        if clairvoyant is None:
+            clairvoyant = getattr(type(policy), "clairvoyant", False) is True
         obs = self.observation()
-        return policy.act(obs, self.ground_truth()) if policy.clairvoyant else policy.act(obs)
+        return policy.act(obs, self.ground_truth()) if clairvoyant else policy.act(obs)
 
 
 def run_episode(policy: Policy, instance: Instance, problem: Problem, seed: int,
-                belief_factory=None) -> EpisodeResult:
+                belief_factory=None, clairvoyant: bool | None = None) -> EpisodeResult:
     """Run one episode; `belief_factory(instance)` makes the belief for policies that need
-    one (it is updated here from each measurement, never from the world)."""
+    one (it is updated here from each measurement, never from the world). `clairvoyant`:
+    whether the registered policy class is (default: the policy's class)."""
     started = time.perf_counter()
     episode = Episode(instance, problem, policy.needs_belief, belief_factory)
-    policy.reset(generator(seed), episode.graph, problem)
+    policy.reset(generator(seed), episode.graph, Problem(problem.spec, episode.graph.distances))
     while not episode.done:
-        episode.step(episode.act(policy))
+        episode.step(episode.act(policy, clairvoyant))
     rewards, cumulative = list(episode.rewards), list(episode.cumulative)
     while len(rewards) < problem.horizon:  # ended early: pad so curves align
         rewards.append(0.0)

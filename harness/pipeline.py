@@ -9,12 +9,13 @@ from pathlib import Path
 
 from . import registry
 from .config import ResolvedSuite
-from .errors import StoreError
+from .errors import HarnessError, StoreError
 from .reporting.report import write_report
 from .running.executors import make_executor
 from .running.planning import plan, skip_done
 from .running.runner import RunOutcome, run_units
-from .running.store import Store, check_writable
+from .running.store import STORE_NAME, Store, check_writable, remove_store
+from .suite import plugin_set
 
 
 def default_cache(results_root: Path) -> Path:
@@ -62,7 +63,8 @@ def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = No
     check_writable(results_root)
     check_writable(cache_dir)
     # the executor first: an unreachable cluster is refused before anything is written
-    with make_executor(resolved.suite.executor, workers, resolved.suite.plugins) as executor:
+    with make_executor(resolved.suite.executor, workers, plugin_set(resolved.suite)) as executor:
+        new_store = not (out_dir / STORE_NAME).exists()
         store = Store(out_dir, resolved.suite.name)
         try:
             units = plan(resolved)
@@ -75,6 +77,11 @@ def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = No
             store.set_meta("plugin_dirs", json.dumps(registry.plugin_dirs()))  # the suite's folder, for `report`
             outcome.records = report(resolved, units, store, out_dir, cache_dir, force=False,
                                      strict=not outcome.failures)
+        except HarnessError:
+            if new_store and store.count() == 0:  # refused before any episode: leave nothing behind
+                store.close()
+                remove_store(out_dir)
+            raise
         finally:
             store.close()
     return outcome

@@ -72,6 +72,8 @@ def load_entry_point(entry_point: str, where: str | None = None):
 
 def resolve(kind: str, id: str, where: str | None = None):
     """The object registered as `id` (or named by a ``"module:attr"`` id)."""
+    if kind == "policy" and id in _REMOTE:
+        return _REMOTE[id]
     entry = _REGISTRY[kind].get(id)
     if entry is not None:
         return load_entry_point(entry.entry_point, where)
@@ -80,11 +82,11 @@ def resolve(kind: str, id: str, where: str | None = None):
     raise UnknownId(kind, id, ids(kind), where)
 
 
-PLUGIN_PATH_VAR = "INFOGATHER_PLUGIN_PATH"  # folders searched first for plug-ins, inherited by workers
+PLUGIN_PATH_VAR = "INFOGATHER_PLUGIN_PATH"  # folders searched for plug-ins, inherited by workers
 
 
 def add_plugin_dirs(folders) -> None:
-    """Search `folders` first for plug-in modules, in this process and (through the
+    """Search `folders` for plug-in modules, in this process and (through the
     environment) in every worker and policy process it starts."""
     known = [f for f in os.environ.get(PLUGIN_PATH_VAR, "").split(os.pathsep) if f]
     merged = list(dict.fromkeys([*map(str, folders), *known]))
@@ -93,29 +95,66 @@ def add_plugin_dirs(folders) -> None:
 
 
 def plugin_dirs() -> list[str]:
-    """The folders searched first for plug-in modules (see `add_plugin_dirs`)."""
+    """The folders searched for plug-in modules (see `add_plugin_dirs`)."""
     return [f for f in os.environ.get(PLUGIN_PATH_VAR, "").split(os.pathsep) if f]
 
 
 def _use_plugin_dirs() -> None:
-    for folder in reversed([f for f in os.environ.get(PLUGIN_PATH_VAR, "").split(os.pathsep) if f]):
+    for folder in [f for f in os.environ.get(PLUGIN_PATH_VAR, "").split(os.pathsep) if f]:
         if folder not in sys.path:
-            sys.path.insert(0, folder)
+            sys.path.append(folder)  # after the standard library and the installed packages
 
 
-def import_plugins(modules: list[str], where: str = "plugins") -> None:
-    """Import third-party plug-in modules; they call `register` on import. The folders of
-    `add_plugin_dirs` (the suite file's folder) are searched first."""
+def import_plugins(modules, where: str = "plugins", first: int = 0) -> None:
+    """Import third-party plug-in modules here; they call `register` on import. The folders
+    of `add_plugin_dirs` (the suite file's folder) are searched after the standard library
+    and the installed packages (a plug-in cannot shadow them). Under isolation the harness
+    imports them through `harness.plugin_probe.load_plugins` instead."""
+    modules = list(modules)
+    check_plugin_names(modules, where, first)
     _use_plugin_dirs()
-    for index, name in enumerate(modules):
-        try:
-            importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            raise PluginError(f"{where}[{index}]: cannot import module {name!r}: {exc}") from None
-        except Exception as exc:
-            raise PluginError(
-                f"{where}[{index}]: module {name!r} fails on import: {type(exc).__name__}: {exc}"
-            ) from None
+    for index, name in enumerate(modules, first):
+        _import_one(name, f"{where}[{index}]")
+
+
+def check_plugin_names(modules, where: str = "plugins", first: int = 0) -> None:
+    """Refuse a plug-in module named as a standard library module (it could not be imported
+    without shadowing that module, or would silently be that module)."""
+    for index, name in enumerate(modules, first):
+        if name.split(".")[0] in sys.stdlib_module_names:
+            raise PluginError(f"{where}[{index}]: module {name!r} has the name of a standard library module "
+                              "(rename the plug-in)")
+
+
+def _import_one(name: str, where: str) -> None:
+    try:
+        importlib.import_module(name)
+    except ModuleNotFoundError as exc:
+        raise PluginError(f"{where}: cannot import module {name!r}: {exc}") from None
+    except Exception as exc:
+        raise PluginError(f"{where}: module {name!r} fails on import: {type(exc).__name__}: {exc}") from None
+
+
+_REMOTE: dict[str, type] = {}  # policy id -> its stand-in here (`register_remote`)
+
+
+def register_remote(entry: dict, probe) -> None:
+    """Register a policy whose module runs only in its own process (`harness.plugin_probe`):
+    here it is a stand-in class with the flags `entry` describes; making one is refused."""
+    from .errors import FairnessError
+    from .policy import Policy
+
+    def refuse(self, **params):
+        raise FairnessError(f"policy {entry['id']!r} runs only in its own process (its module is not imported by "
+                            "the harness)")
+
+    _REMOTE[entry["id"]] = type(f"Remote[{entry['id']}]", (Policy,), {
+        "clairvoyant": False, "needs_belief": entry["needs_belief"], "remote": probe, "__init__": refuse})
+    _REGISTRY["policy"][entry["id"]] = Entry("policy", entry["id"], entry["entry_point"], entry["description"])
+
+
+def entry(kind: str, id: str) -> Entry:
+    return _REGISTRY[kind][id]
 
 
 # Built-ins (strings only: importing them is deferred to `resolve`).

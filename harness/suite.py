@@ -9,70 +9,23 @@ import sys
 from pathlib import Path
 
 import yaml
-from pydantic import BaseModel, ValidationError
+from pydantic import ValidationError
 
 from . import registry
 from .config import (MAX_GRID_VOXELS, DatasetSpec, PolicySpec, PoseGraphSpec, ProblemSpec, ResolvedDataset,
                      ResolvedSuite, SensorSpec, Suite)
-from .candidates import MAX_CANDIDATES, TUNE_KEY, candidate_grid
+from .candidates import TUNE_KEY
 from .config import stable_hash
 from .files import files_fingerprint
-from .errors import MAX_ECHO, ConfigError, HarnessError, UnknownId, shorten
-from .learner import Learner, is_learner
-from .policy import Policy
+from .errors import ConfigError, HarnessError, UnknownId, shorten
+from .learner import is_learner
+from .memory import check_memory
+from .plugin_probe import PluginSet, load_plugins
+from .sandbox import check_sandbox
+from .validation import LOOSE_PARAMS, format_validation_error, is_loose, policy_params, validate_params, warn_if_loose
 
-
-def _location(loc: tuple) -> str:
-    out = ""
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        else:
-            name = str(part)
-            out += ("." if out else "") + (name if len(name) <= 60 else name[:57] + "...")
-    return out or "<top level>"
-
-
-def format_validation_error(exc: ValidationError, prefix: str = "") -> str:
-    errors = exc.errors(include_url=False)
-    first = errors[0]
-    loc = tuple(p for p in first["loc"] if not str(p).startswith("function-after"))
-    where = prefix + _location(loc) if loc else (prefix.rstrip(".") or "<top level>")
-    message = first["msg"].removeprefix("Value error, ")[:MAX_ECHO]
-    text = f"{where}: {message}"
-    if first["type"] not in ("missing", "extra_forbidden") and "input" in first and not isinstance(first["input"], dict):
-        text += f" (got {shorten(first['input'])})"
-    if first["type"] == "extra_forbidden":
-        text = f"{where}: unknown key"
-    if len(errors) > 1:
-        text += f" (and {len(errors) - 1} more problem{'s' if len(errors) > 2 else ''})"
-    return text
-
-
-_WARNED: set = set()
-LOOSE_PARAMS = "Params does not refuse unknown keys (a typo would be ignored): subclass harness.params.Params"
-
-
-def is_loose(model) -> bool:
-    """Whether a plug-in's Params class accepts unknown keys."""
-    return model is not None and model.model_config.get("extra") != "forbid"
-
-
-def warn_if_loose(model, kind: str, id: str) -> None:
-    """One line on stderr (once per class) when a plug-in's Params accepts unknown keys:
-    a typo in the suite would then be ignored silently."""
-    if is_loose(model) and model not in _WARNED:
-        _WARNED.add(model)
-        print(f"warning: {kind} {id!r}: its {LOOSE_PARAMS}", file=sys.stderr)
-
-
-def _validate_params(model: type[BaseModel], params: dict, where: str, base_dir: str | None = None) -> dict:
-    try:
-        return model.model_validate(dict(params), context={"base_dir": base_dir}).model_dump(mode="json")
-    except ValidationError as exc:
-        raise ConfigError(format_validation_error(exc, where + ".")) from None
-    except TypeError as exc:
-        raise ConfigError(where, str(exc)) from None
+__all__ = ["LOOSE_PARAMS", "format_validation_error", "is_loose", "load_suite", "policy_params", "resolve_dataset",
+           "resolve_suite", "warn_if_loose"]
 
 
 def _sensor_params(spec: SensorSpec | None, dimension: int, where: str) -> dict:
@@ -84,7 +37,7 @@ def _sensor_params(spec: SensorSpec | None, dimension: int, where: str) -> dict:
     if getattr(sensor_cls, "dimension", dimension) != dimension:
         raise ConfigError(f"{where}.kind", f"sensor {kind!r} is for {sensor_cls.dimension}D worlds, "
                                             f"the dataset is {dimension}D", None)
-    params = _validate_params(sensor_cls.Params, spec.params if spec else {}, where)
+    params = validate_params(sensor_cls.Params, spec.params if spec else {}, where)
     return {"kind": kind, **params}
 
 
@@ -109,7 +62,7 @@ def resolve_dataset(ds: DatasetSpec, suite: Suite | None, where: str = "datasets
                                                 f"for {ds.dimension}D (it has {list(world.dimensions)}); give "
                                                 "pose_graph and voxel_size", ds.dimension)
     warn_if_loose(world.Params, "world", ds.world)
-    params = _validate_params(world.Params, ds.params, f"{where}.params", base_dir)
+    params = validate_params(world.Params, ds.params, f"{where}.params", base_dir)
     data = None
     if world.inputs is not None:
         try:
@@ -137,7 +90,31 @@ def resolve_suite(suite: Suite, plugin_dirs=(), base_dir: str | None = None) -> 
     world params are taken from `base_dir` (the suite file's folder)."""
     if suite.plugins and plugin_dirs:
         registry.add_plugin_dirs(plugin_dirs)
-    registry.import_plugins(suite.plugins)
+    probe = load_plugins(plugin_set(suite), keep_probe=True)
+    try:
+        return _resolve(suite, base_dir)
+    finally:
+        if probe is not None:
+            probe.close()
+
+
+_SAID: set = set()
+
+
+def plugin_set(suite: Suite) -> PluginSet:
+    """The suite's plug-ins and how they are imported: in-process without isolation, else
+    described in a contained child first (sandboxed where bubblewrap runs; `isolation:
+    sandbox` is refused where it cannot, and `process` says once that it runs unsandboxed)."""
+    if suite.isolation == "none":
+        return PluginSet(tuple(suite.plugins), None)
+    why = check_sandbox(required=suite.isolation == "sandbox")
+    if why is not None and why not in _SAID:
+        _SAID.add(why)
+        print(f"warning: isolation: policies run in plain processes, not sandboxed: {why}", file=sys.stderr)
+    return PluginSet(tuple(suite.plugins), why is None)
+
+
+def _resolve(suite: Suite, base_dir: str | None) -> ResolvedSuite:
     names = [d.name for d in suite.datasets]
     for i, name in enumerate(names):
         if names.index(name) != i:
@@ -164,21 +141,8 @@ def resolve_suite(suite: Suite, plugin_dirs=(), base_dir: str | None = None) -> 
         where = f"policies[{i}]"
         registry.check_known("policy", spec.id, f"{where}.id")
         policy_cls = registry.resolve("policy", spec.id, f"{where}.id")
-        if not (isinstance(policy_cls, type) and issubclass(policy_cls, (Policy, Learner))):
-            raise ConfigError(f"{where}.id", "is not a Policy or Learner class", spec.id)
-        params_model = getattr(policy_cls, "Params", None)
-        warn_if_loose(params_model, "policy", spec.id)
-        if params_model is None and spec.params:
-            raise ConfigError(f"{where}.params", f"policy {spec.id!r} takes no parameters", sorted(spec.params))
-        grid = candidate_grid(params_model, spec.params)
-        if grid is None:
-            params = _validate_params(params_model, spec.params, f"{where}.params") if params_model else {}
-        elif not grid or len(grid) > MAX_CANDIDATES:
-            got = len(grid) if len(grid) <= MAX_CANDIDATES else f"more than {MAX_CANDIDATES}"
-            raise ConfigError(f"{where}.params", f"a candidate grid needs 1 to {MAX_CANDIDATES} combinations "
-                                                 f"(got {got})")
-        else:
-            params = {TUNE_KEY: [_validate_params(params_model, c, f"{where}.params") for c in grid]}
+        params = policy_params(policy_cls, spec.id, spec.params, where)
+        grid = params.get(TUNE_KEY)
         if spec.label in labels:
             raise ConfigError(f"{where}", "duplicate policy name (give it a distinct 'name')", spec.label)
         same = stable_hash({"id": spec.id, "params": params})
@@ -205,7 +169,15 @@ def resolve_suite(suite: Suite, plugin_dirs=(), base_dir: str | None = None) -> 
         for name in pair:
             if name not in labels:
                 raise UnknownId("policy name", name, labels, f"report.compare[{i}]")
-    return ResolvedSuite(suite=suite, datasets=datasets, policies=policies)
+    resolved = ResolvedSuite(suite=suite, datasets=datasets, policies=policies)
+    if suite.limits.check_memory:
+        extents = {}
+        for ds in datasets:
+            extent = getattr(registry.resolve("world", ds.world), "extent", None)
+            if extent is not None:
+                extents[ds.name] = extent(ds.params, ds.dimension)
+        check_memory(resolved, extents)
+    return resolved
 
 
 def _check_grid_size(ds: ResolvedDataset, where: str) -> None:

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Set up infogather-bench in ./.venv: system library for Open3D (as root, via apt-get),
+# Set up infogather-bench in ./.venv: system library for Open3D and bubblewrap (as root, via apt-get),
 # then the package with its test extras. Safe to re-run: a no-op when nothing changed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -13,6 +13,14 @@ if ! ldconfig -p 2>/dev/null | grep -q 'libusb-1.0.so.0'; then
 fi
 if ! "$PYTHON" -c 'import venv, ensurepip' >/dev/null 2>&1; then
   need_apt+=(python3-venv)
+fi
+# bubblewrap: the sandbox of isolated policies (without it they run in plain processes, and say so)
+if ! command -v bwrap >/dev/null 2>&1; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    need_apt+=(bubblewrap)
+  else
+    echo "setup: recommended: 'sudo apt-get install bubblewrap' sandboxes isolated policies" >&2
+  fi
 fi
 # optional: headless Chromium, for the test that opens report.html in a real browser
 if ! command -v chromium >/dev/null 2>&1; then

@@ -102,4 +102,4 @@ def run_cli(*args, cwd=None, timeout=600):
     """Run `python -m harness ...` in a subprocess; returns CompletedProcess."""
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     return subprocess.run([sys.executable, "-m", "harness", *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd or ROOT, env=env, timeout=timeout)
+                          errors="replace", cwd=cwd or ROOT, env=env, timeout=timeout)

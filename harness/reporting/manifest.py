@@ -1,5 +1,5 @@
 """`manifest.json`: what produced a report — package versions, the resolved configuration,
-every seed and unit, the git revision."""
+every seed and unit, the git revision, how policies were isolated."""
 
 from __future__ import annotations
 
@@ -64,5 +64,19 @@ def manifest(resolved: ResolvedSuite, units: list, out_dir: Path | None = None) 
         "versions": {"python": platform.python_version(), "cache_format": CACHE_VERSION,
                      "episode_format": EPISODE_VERSION, **package_versions()},
         "git_revision": git_revision(),
+        "isolation": isolation_record(resolved.suite.isolation),
         "units": [asdict(u) for u in units],
     }
+
+
+def isolation_record(level: str) -> dict:
+    """How non-clairvoyant policies ran: in-process, in plain processes, or sandboxed (and
+    why not, where bubblewrap could not run)."""
+    from ..sandbox import bwrap_status
+
+    if level == "none":
+        return {"level": level, "policies": "in the harness's processes"}
+    usable, why = bwrap_status()
+    if usable:
+        return {"level": level, "policies": "one bubblewrap sandbox per policy and worker"}
+    return {"level": level, "policies": "one plain process per policy and worker (not sandboxed)", "why": why}

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 
@@ -147,3 +149,32 @@ def preview_figure(instance, title: str = ""):
     fig.suptitle(title)
     fig.tight_layout()
     return fig
+
+
+def preview_suite(suite_file: str, seed: int, output: str | None) -> list[Path]:
+    """One picture per dataset of a suite file: its test world `seed` (the world the suite
+    evaluates), into the folder `output` (default preview_<suite>/); returns the paths."""
+    from ..errors import ConfigError
+    from ..running.planning import worlds
+    from ..sensing.instance import build_instance
+    from ..suite import load_suite
+    from .figures import save_figure
+
+    resolved = load_suite(suite_file)
+    folder = Path(output or f"preview_{resolved.suite.name}")
+    if folder.exists() and not folder.is_dir():
+        raise ConfigError("-o", "is a file; with a suite file give a folder", str(folder))
+    for dataset in resolved.datasets:
+        if seed >= dataset.test:
+            raise ConfigError("--seed", f"dataset {dataset.name!r} has {dataset.test} test worlds", seed)
+    folder.mkdir(parents=True, exist_ok=True)
+    test, paths = worlds(resolved, "test"), []
+    for d_index, dataset in enumerate(resolved.datasets):
+        slot = next(w for w in test if w.dataset_index == d_index and w.index == seed)
+        instance = build_instance(dataset, slot.seed)
+        fig = preview_figure(instance, f"{resolved.suite.name} / {dataset.name}: test world {seed} "
+                                       f"({dataset.world}, {dataset.dimension}D), {instance.n_nodes} nodes, "
+                                       f"{instance.n_surface} target surface voxels")
+        paths.append(folder / f"{dataset.name}.png")
+        save_figure(fig, paths[-1])  # atomic
+    return paths

@@ -23,7 +23,7 @@ class _ImportPlugins(WorkerPlugin):
     name = "infogather-plugins"
 
     def __init__(self, plugins, threads):
-        self.plugins = list(plugins)
+        self.plugins = plugins
         self.threads = threads
 
     def setup(self, worker):
@@ -35,7 +35,7 @@ class DaskExecutor:
                  retries: int = 2):
         self.address = address
         self.workers = workers or default_workers()
-        self.plugins = list(plugins or [])
+        self.plugins = plugins or ()
         self.retries = retries
         self.cluster = None
         self.client = None

@@ -17,7 +17,7 @@ def _noop() -> None:
 class LocalExecutor:
     def __init__(self, workers: int | None = None, plugins: list[str] | None = None):
         self.workers = workers or default_workers()
-        self.plugins = list(plugins or [])
+        self.plugins = plugins or ()
         self._pool = None
 
     def __enter__(self):
@@ -27,9 +27,9 @@ class LocalExecutor:
                                              initializer=prepare_worker, initargs=(self.plugins, threads))
             self._start_workers()
         else:
-            from .. import registry
+            from ..plugin_probe import load_plugins
 
-            registry.import_plugins(self.plugins)
+            load_plugins(self.plugins)
         return self
 
     def _start_workers(self) -> None:

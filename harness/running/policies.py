@@ -16,5 +16,10 @@ def make_policy(policy_spec, model_path: str | None = None):
 
         if model_path not in _MODELS:
             _MODELS[model_path] = joblib.load(model_path)
-        return copy.copy(_MODELS[model_path])
+        model = _MODELS[model_path]
+        from .tuning import Chosen
+
+        if isinstance(model, Chosen):  # a tuned choice of a policy the harness does not import
+            return registry.resolve("policy", model.policy_id)(**model.params)
+        return copy.copy(model)
     return registry.resolve("policy", policy_spec.id)(**policy_spec.params)

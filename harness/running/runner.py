@@ -12,6 +12,7 @@ from ..config import ResolvedSuite
 from .planning import InstanceSlot, Unit, needs_model, trainings, worlds, worlds_to_render
 from .store import Store
 from .tasks import TaskFailure, episode_task, render_task
+from .isolation import containment
 from .training import train
 
 
@@ -38,7 +39,7 @@ def render(missing: list[InstanceSlot], resolved: ResolvedSuite, executor, cache
     names = {w.key: slot_unit_id(w) for w in missing}
     for result in executor.run(render_task, args):
         if isinstance(result, TaskFailure):
-            failures[result.unit_id] = TaskFailure(names[result.unit_id], result.error, result.detail)
+            failures[result.unit] = TaskFailure(names[result.unit], result.error, result.detail)
         if progress:
             progress()
     return failures
@@ -53,8 +54,9 @@ def execute(units: list[Unit], resolved: ResolvedSuite, executor, store: Store, 
     belief = resolved.suite.belief
     runnable = [u for u in units if u.instance_key not in broken_worlds
                 and ((u.dataset_index, u.policy_index) in models or not needs_model(resolved, u))]
+    how = containment(resolved)
     args = [(u, resolved.datasets[u.dataset_index], resolved.policies[u.policy_index], str(cache_dir), belief,
-             models.get((u.dataset_index, u.policy_index)), resolved.suite.isolation, tuple(resolved.suite.plugins))
+             models.get((u.dataset_index, u.policy_index)), how)
             for u in sorted(runnable, key=lambda u: (u.instance_key, u.policy_index))]
     for result in executor.run(episode_task, args):
         if isinstance(result, TaskFailure):
@@ -87,7 +89,12 @@ def run_units(todo: list[Unit], resolved: ResolvedSuite, executor, store: Store,
                                        executor, outcome.training_seconds)
         outcome.failures += train_failures
         outcome.seconds["training"], clock = time.perf_counter() - clock, time.perf_counter()
-        outcome.failures += execute(todo, resolved, executor, store, cache_dir, bar.task("episodes", len(todo)),
-                                    frozenset(broken), models)
+        try:
+            outcome.failures += execute(todo, resolved, executor, store, cache_dir, bar.task("episodes", len(todo)),
+                                        frozenset(broken), models)
+        finally:
+            from .isolation import close_policy_processes
+
+            close_policy_processes()  # those an in-process executor started
         outcome.seconds["episodes"] = time.perf_counter() - clock
     outcome.stored = store.count() - stored_before

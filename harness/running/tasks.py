@@ -8,7 +8,6 @@ from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 
 from .. import registry
 from ..config import ResolvedDataset
@@ -23,11 +22,25 @@ _LRU_SIZE = 6
 
 @dataclass(frozen=True)
 class TaskFailure:
-    """A unit whose plug-in code raised: reported with the unit's id, the run goes on."""
+    """A unit whose plug-in code raised: reported under its name, the run goes on."""
 
-    unit_id: str
+    unit: str  # a reader's name of the unit (dataset, policy and world, or the world's key while rendering)
     error: str
     detail: str
+
+
+def one_line(exc: BaseException, limit: int = 300) -> str:
+    """An exception as one line of at most `limit` characters (a plug-in's message may be long)."""
+    text = " ".join(f"{type(exc).__name__}: {exc}".split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _user_interrupt() -> bool:
+    """Whether a KeyboardInterrupt here is the user's Ctrl-C (see `workers.note_interrupt`),
+    not one a policy raised."""
+    from . import workers
+
+    return workers.INTERRUPTED
 
 
 def cached_instance(dataset: ResolvedDataset, seed: int, key: str, cache_dir: Path) -> Instance:
@@ -57,27 +70,25 @@ def render_task(unit_id: str, dataset: ResolvedDataset, seed: int, cache_dir: st
     except HarnessError:
         raise  # a full disk or an unusable cache: the run stops with one line
     except Exception as exc:
-        return TaskFailure(unit_id, f"{type(exc).__name__}: {exc}", traceback.format_exc())
+        return TaskFailure(unit_id, one_line(exc), traceback.format_exc())
 
 
 def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, belief_spec=None,
-                 model_path: str | None = None, isolation: str = "none", plugins: tuple = ()):
-    """Run one episode. Returns a store row (dict) or a `TaskFailure`. With `isolation`
-    "process", a non-clairvoyant policy is built and run in this worker's policy server."""
+                 model_path: str | None = None, containment=None):
+    """Run one episode. Returns a store row (dict) or a `TaskFailure`. With a `containment`
+    (`isolation: process` or `sandbox`), a non-clairvoyant policy is built and run in a
+    policy process of its own. Clairvoyance is the registered class's, never an instance's."""
     from ..episode import run_episode
     from ..problem import Problem
 
     try:
         apply_thread_budget()
         instance = cached_instance(dataset, unit.world_seed, unit.instance_key, Path(cache_dir))
-        clairvoyant = bool(getattr(registry.resolve("policy", policy_spec.id), "clairvoyant", False))
-        if isolation == "process" and not clairvoyant:
-            from .isolation import IsolatedPolicy, SensorGeometry
+        clairvoyant = getattr(registry.resolve("policy", policy_spec.id), "clairvoyant", False) is True
+        if containment is not None and not clairvoyant:
+            from .isolation import IsolatedPolicy, sensor_geometry
 
-            geometry = SensorGeometry(instance.grid, np.array(instance.directions), tuple(instance.image_shape),
-                                      float(instance.max_range), np.array(instance.positions),
-                                      np.array(instance.rotations))
-            policy = IsolatedPolicy(policy_spec, model_path, geometry, belief_spec, list(plugins))
+            policy = IsolatedPolicy(policy_spec, model_path, sensor_geometry(instance), belief_spec, containment)
         else:
             policy = make_policy(policy_spec, model_path)
         problem = Problem(dataset.problem, instance.distances)
@@ -86,9 +97,12 @@ def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, be
             from ..belief import belief_factory
 
             factory = belief_factory(belief_spec)
-        result = run_episode(policy, instance, problem, unit.episode_seed, factory)
-    except Exception as exc:
-        return TaskFailure(unit.unit_id, f"{type(exc).__name__}: {exc}", traceback.format_exc())
+        result = run_episode(policy, instance, problem, unit.episode_seed, factory, clairvoyant=clairvoyant)
+    except BaseException as exc:  # noqa: BLE001: a policy's SystemExit or KeyboardInterrupt is its unit's failure
+        if isinstance(exc, KeyboardInterrupt) and _user_interrupt():
+            raise
+        where = f"{unit.dataset}/{unit.policy} on {unit.split} world {unit.world_index} (unit {unit.unit_id})"
+        return TaskFailure(where, one_line(exc), traceback.format_exc())
     return {
         "unit_id": unit.unit_id, "dataset": unit.dataset, "split": unit.split,
         "world_index": unit.world_index, "world_seed": unit.world_seed, "instance_key": unit.instance_key,

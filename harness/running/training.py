@@ -20,7 +20,8 @@ from ..errors import FairnessError
 from ..files import atomic_path, atomic_write
 from ..candidates import TUNE_KEY, is_tuned
 from ..learner import TrainSplit
-from .tasks import TaskFailure, budgeted, cached_instance
+from .isolation import containment
+from .tasks import TaskFailure, budgeted, cached_instance, one_line
 from .tuning import Tuner
 
 LEARNER_VERSION = 1
@@ -116,7 +117,8 @@ def train(todo, resolved, trainings: dict, test_keys: set, out_dir: Path, cache_
                                              for w in training.train_worlds),
                                map=_executor_map(executor))
             if is_tuned(spec):
-                learner = Tuner(spec.id, spec.params[TUNE_KEY], random_state=training.seed)
+                learner = Tuner(spec.id, spec.params[TUNE_KEY], random_state=training.seed,
+                                containment=containment(resolved))
             else:
                 learner = registry.resolve("policy", spec.id)(**{**spec.params, "random_state": training.seed})
             say(f"training {name} on {len(split)} train worlds")
@@ -130,5 +132,5 @@ def train(todo, resolved, trainings: dict, test_keys: set, out_dir: Path, cache_
         except FairnessError:
             raise
         except Exception as exc:
-            failures.append(TaskFailure(name, f"{type(exc).__name__}: {exc}", traceback.format_exc()))
+            failures.append(TaskFailure(name, one_line(exc), traceback.format_exc()))
     return models, failures

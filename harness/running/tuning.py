@@ -20,10 +20,12 @@ VALIDATION_FRACTION = 0.25
 class Tuner(Learner):
     """Picks the best of a policy's candidates on the train split (see the module text)."""
 
-    def __init__(self, policy_id: str, candidates: list[dict], random_state: int | None = None):
+    def __init__(self, policy_id: str, candidates: list[dict], random_state: int | None = None,
+                 containment=None):
         self.policy_id = policy_id
         self.candidates = list(candidates)
         self.random_state = random_state
+        self.containment = containment  # how a policy whose module the harness does not import is run
 
     def fit(self, train: TrainSplit, problem, oracle=None, belief_spec=None, progress=None) -> "Tuner":
         say = progress or (lambda message: None)
@@ -37,6 +39,10 @@ class Tuner(Learner):
                 learner.fit(train, problem, oracle=oracle, belief_spec=belief_spec, progress=progress)
                 policy = learner.policy_
                 score = float(max(h["validation"] for h in learner.history_))
+            elif getattr(cls, "remote", None) is not None:  # it runs only in its own process
+                policy = Chosen(self.policy_id, candidate)
+                score = self._score(policy, [train[i] for i in validation], problem, belief_spec, seed, index,
+                                    self.containment)
             else:
                 policy = cls(**candidate)
                 score = self._score(policy, [train[i] for i in validation], problem, belief_spec, seed, index)
@@ -53,14 +59,31 @@ class Tuner(Learner):
         return {k: v for k, v in candidate.items() if any(c.get(k) != v for c in self.candidates)}
 
     @staticmethod
-    def _score(policy, worlds, problem_spec, belief_spec, seed: int, index: int) -> float:
-        """Mean final reward of `policy` on the validation worlds (train split)."""
+    def _score(policy, worlds, problem_spec, belief_spec, seed: int, index: int, containment=None) -> float:
+        """Mean final reward of `policy` on the validation worlds (train split); a `Chosen`
+        candidate plays in its own process (`containment`)."""
         from ..belief import belief_factory
+        from ..config import PolicySpec
         from ..episode import run_episode
         from ..problem import Problem
+        from .isolation import IsolatedPolicy, sensor_geometry
 
-        factory = belief_factory(belief_spec) if policy.needs_belief else None
-        scores = [run_episode(policy, instance, Problem(problem_spec, instance.distances),
-                              derive_seed(seed, "tune", index, k), factory).final_reward
-                  for k, instance in enumerate(worlds)]
+        scores = []
+        for k, instance in enumerate(worlds):
+            player = policy
+            if isinstance(policy, Chosen):
+                spec = PolicySpec(id=policy.policy_id, params=policy.params)
+                player = IsolatedPolicy(spec, None, sensor_geometry(instance), belief_spec, containment)
+            factory = belief_factory(belief_spec) if player.needs_belief else None
+            scores.append(run_episode(player, instance, Problem(problem_spec, instance.distances),
+                                      derive_seed(seed, "tune", index, k), factory).final_reward)
         return float(np.mean(scores))
+
+
+class Chosen:
+    """The stored choice of a tuned policy that the harness does not import: its id and
+    parameters, made into the policy where it runs (`policies.make_policy`)."""
+
+    def __init__(self, policy_id: str, params: dict):
+        self.policy_id = policy_id
+        self.params = dict(params)

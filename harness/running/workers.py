@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import os
 
-from .. import registry
+from ..plugin_probe import load_plugins
 
+INTERRUPTED = False  # set by a real Ctrl-C in this process (`note_interrupt`)
 _KERNEL_THREADS: int | None = None  # set by prepare_worker; applied in the thread running a task
 
 
@@ -21,7 +22,7 @@ def prepare_worker(plugins: list[str], threads: int | None = None) -> None:
     import signal
 
     global _KERNEL_THREADS
-    registry.import_plugins(plugins)
+    load_plugins(plugins)
     _KERNEL_THREADS = threads
     apply_thread_budget()
     try:
@@ -37,3 +38,12 @@ def apply_thread_budget() -> None:
         import numba
 
         numba.set_num_threads(max(1, min(_KERNEL_THREADS, numba.config.NUMBA_NUM_THREADS)))
+
+
+def note_interrupt(signum, frame) -> None:
+    """The main process's SIGINT handler: remembers that the user pressed Ctrl-C, so a
+    KeyboardInterrupt a policy raises in-process is told apart from it (workers ignore
+    SIGINT: there, one can only come from a policy)."""
+    global INTERRUPTED
+    INTERRUPTED = True
+    raise KeyboardInterrupt

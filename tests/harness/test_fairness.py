@@ -91,3 +91,40 @@ def test_belief_observation_has_no_path_to_the_world(instance):
             if isinstance(obj, np.ndarray):
                 assert not any(np.shares_memory(obj, a) for a in forbidden)
                 assert obj.dtype != np.uint64
+
+
+def test_what_a_policy_is_shown_cannot_be_made_writeable(instance):
+    """In-process, a policy that re-enables writing to its distances (to travel for free)
+    or to its measurements cannot: the arrays live in immutable memory."""
+
+    class FreeTravel(Spy):
+        def reset(self, rng, graph, problem):
+            super().reset(rng, graph, problem)
+            for array in (graph.distances, graph.positions, problem.distances):
+                with pytest.raises(ValueError):
+                    array.setflags(write=True)
+
+        def act(self, obs, *extra):
+            for array in (obs.graph.distances, obs.measurements[-1].ranges, obs.measurements[-1].hit):
+                with pytest.raises(ValueError):
+                    array.setflags(write=True)
+            return super().act(obs, *extra)
+
+    spy = FreeTravel()
+    problem = Problem(ProblemSpec(kind="hidden_con", T=6, budget=4.0), instance.distances)
+    result = run_episode(spy, instance, problem, 0)
+    path = result.nodes
+    assert result.travel == pytest.approx(sum(instance.distances[a, b] for a, b in zip(path, path[1:])))
+    assert result.travel <= 4.0 + 1e-9
+
+
+def test_an_instance_attribute_does_not_make_a_policy_clairvoyant(instance):
+    """Clairvoyance is the registered class's: a (learned) policy object that declares
+    itself clairvoyant is not handed the world."""
+    spy = Spy()
+    spy.clairvoyant = True
+    run_episode(spy, instance, Problem(ProblemSpec(T=2), instance.distances), 0)
+    assert all(extra == () for _, extra in spy.calls)
+    spy = Spy()
+    run_episode(spy, instance, Problem(ProblemSpec(T=2), instance.distances), 0, clairvoyant=False)
+    assert all(extra == () for _, extra in spy.calls)

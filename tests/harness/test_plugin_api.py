@@ -218,9 +218,9 @@ def test_the_policy_check_finds_a_policy_that_ignores_its_rng(tmp_path, monkeypa
 
 
 def test_a_loose_params_class_is_warned_about_once(tmp_path, capsys, monkeypatch):
-    import harness.suite
+    import harness.validation
 
-    monkeypatch.setattr(harness.suite, "_WARNED", set())  # other tests may have warned already
+    monkeypatch.setattr(harness.validation, "_WARNED", set())  # other tests may have warned already
     (tmp_path / "broken_world.py").write_text(textwrap.dedent(BROKEN))
     suite = tmp_path / "suite.yaml"
     suite.write_text(textwrap.dedent("""

@@ -100,7 +100,8 @@ def test_the_cache_stays_within_its_bytes(desk, monkeypatch):
 
 
 def test_an_isolated_episode_starts_without_other_marks(desk):
-    from harness.running.isolation import SensorGeometry, _Session
+    from harness.running.isolation import SensorGeometry
+    from harness.running.policy_process import _Session
 
     _scan(belief_factory(None)(desk), desk, 2)  # another episode's measurement in this process
     assert scans.cached() == 1

@@ -1,0 +1,137 @@
+"""Plug-in modules described before they are trusted. Under isolation the suite's plug-in
+modules are first imported in a contained child (`harness.sandbox`), which says what each
+registered; the harness then imports only the modules it must run itself (those that
+register worlds, sensors or metrics, learners, or clairvoyant policies: code that sees
+worlds by design). A module that registers only belief-only policies is never imported in
+the harness: its policies are known here by their description (`registry.RemotePolicy`)
+and run in their own processes, so its import-time code cannot touch the harness."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+from . import registry
+from .errors import ConfigError, PluginError
+
+STARTUP_SECONDS = 300.0
+
+
+class PluginSet(NamedTuple):
+    """The suite's plug-in modules and how to import them: `contained` None imports them
+    here; True or False first describes them in a contained child (sandboxed or a plain
+    process) and imports here only those the harness must run."""
+
+    modules: tuple
+    contained: bool | None = None
+
+
+def load_plugins(plugins, where: str = "plugins", keep_probe: bool = False):
+    """Import a `PluginSet` (or a list of module names, imported here) as its `contained`
+    says; with `keep_probe`, returns the probe (the caller closes it), else None."""
+    if not isinstance(plugins, PluginSet):
+        plugins = PluginSet(tuple(plugins), None)
+    modules = list(plugins.modules)
+    if plugins.contained is None or not modules:
+        registry.import_plugins(modules, where)
+        return None
+    registry.check_plugin_names(modules, where)
+    probe = Probe(modules, registry.plugin_dirs(), plugins.contained)
+    try:
+        for index, item in enumerate(probe.described):
+            if harness_side(item["entries"]):
+                registry.import_plugins([item["module"]], where, index)
+            else:
+                for entry in item["entries"]:
+                    registry.register_remote(entry, probe)
+    finally:
+        if not keep_probe:
+            probe.close()
+    return probe if keep_probe else None
+
+
+def _flags(cls) -> dict:
+    from .learner import is_learner
+
+    return {"clairvoyant": getattr(cls, "clairvoyant", False) is True, "learner": bool(is_learner(cls)),
+            "needs_belief": getattr(cls, "needs_belief", False) is True,
+            "policy_class": isinstance(cls, type)}
+
+
+class Describer:
+    """The child's side. Requests: ("describe", modules) -> per module the entries it added
+    (kind, id, entry point, description, and a policy's flags); ("validate", id, params,
+    where) -> {"params": ...} or {"error": message}."""
+
+    def __call__(self, request):
+        if request[0] == "describe":
+            out = []
+            for index, name in enumerate(request[1]):
+                before = {kind: set(registry.ids(kind)) for kind in registry.KINDS}
+                try:
+                    registry.import_plugins([name], where="plugins", first=index)
+                except PluginError as exc:
+                    return {"error": str(exc)}
+                added = []
+                for kind in registry.KINDS:
+                    for id in sorted(set(registry.ids(kind)) - before[kind]):
+                        entry = registry.entry(kind, id)
+                        item = {"kind": kind, "id": id, "entry_point": entry.entry_point,
+                                "description": entry.description}
+                        if kind == "policy":
+                            try:
+                                item.update(_flags(registry.resolve("policy", id)))
+                            except Exception as exc:  # noqa: BLE001: reported where the suite names the id
+                                item["error"] = f"{type(exc).__name__}: {exc}"
+                        added.append(item)
+                out.append({"module": name, "entries": added})
+            return {"modules": out}
+        if request[0] == "validate":
+            from .validation import policy_params
+
+            _, policy_id, params, where = request
+            try:
+                return {"params": policy_params(registry.resolve("policy", policy_id), policy_id, params, where)}
+            except (ConfigError, PluginError) as exc:
+                return {"error": str(exc)}
+        raise ValueError(f"unexpected request {request[0]!r}")
+
+
+def harness_side(entries: list[dict]) -> bool:
+    """Whether the harness must import the module that registered `entries` itself."""
+    return any(e["kind"] != "policy" or e.get("clairvoyant") or e.get("learner") or e.get("error")
+               or not e.get("policy_class", True) for e in entries)
+
+
+class Probe:
+    """The harness's side: one contained child that describes the modules and later
+    validates parameters of the policies it described; closed with `close`."""
+
+    def __init__(self, modules, folders, sandbox: bool):
+        from .sandbox import Child, ChildError
+
+        self._child = Child(modules, folders, (), sandbox)
+        try:
+            self._child.call("harness.plugin_probe:Describer", STARTUP_SECONDS, "start")
+            answer = self._child.call(("describe", list(modules)), STARTUP_SECONDS, "import the plug-ins")
+        except ChildError as exc:
+            self._child.kill()
+            raise PluginError(f"plugins: describing them in a contained process failed: {exc}") from None
+        if "error" in answer:
+            self._child.close()
+            raise PluginError(answer["error"])
+        self.described = answer["modules"]
+
+    def validate(self, policy_id: str, params: dict, where: str) -> dict:
+        from .sandbox import ChildError
+
+        try:
+            answer = self._child.call(("validate", policy_id, params, where), STARTUP_SECONDS,
+                                      f"validate the parameters of {policy_id!r}")
+        except ChildError as exc:
+            raise PluginError(f"{where}: policy {policy_id!r}: {exc}") from None
+        if "error" in answer:
+            raise ConfigError(answer["error"])
+        return answer["params"]
+
+    def close(self) -> None:
+        self._child.close()

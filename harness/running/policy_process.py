@@ -1,0 +1,69 @@
+"""The policy process's side of isolation: started by `harness.sandbox.Child` with
+`"harness.running.policy_process:PolicyServer"`, it imports the suite's plug-in modules
+itself, builds the policy (or loads the trained one) and its own belief from the
+measurements it is sent, and answers each step with a node index."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..policy import GraphView, Measurement, Observation
+
+
+class _Session:
+    """One episode: the policy, its graph, problem and own belief."""
+
+    def __init__(self, spec, model_path, geometry, belief_spec, rng, start, problem_spec, distances):
+        from ..belief import belief_factory, scans
+        from ..problem import Problem
+        from .policies import make_policy
+
+        scans.clear()  # no marks of an earlier episode's measurements stay here
+        self.policy = make_policy(spec, model_path)
+        distances = np.array(distances, dtype=np.float64)
+        distances.setflags(write=False)
+        self.graph = GraphView(geometry.positions, geometry.rotations, distances, int(start))
+        self.problem = Problem(problem_spec, distances)
+        self.geometry = geometry
+        self.belief = belief_factory(belief_spec)(geometry) if self.policy.needs_belief else None
+        self.measurements = []
+        self.policy.reset(rng, self.graph, self.problem)
+
+    def act(self, fresh, t, visited, travel, feasible) -> int:
+        for node, ranges, hit in fresh:
+            self.measurements.append(Measurement(int(node), ranges, hit))
+            if self.belief is not None:
+                self.belief.update(self.graph.positions[node], self.graph.rotations[node], self.geometry.directions,
+                                   ranges, hit)
+        obs = Observation(t=t, horizon=self.problem.horizon, budget=self.problem.budget, visited=tuple(visited),
+                          travel=travel, feasible=feasible, graph=self.graph, directions=self.geometry.directions,
+                          max_range=self.geometry.max_range, measurements=tuple(self.measurements),
+                          belief=self.belief)
+        action = self.policy.act(obs)
+        if isinstance(action, bool) or not isinstance(action, (int, np.integer)):
+            raise TypeError(f"policy {type(self.policy).__name__} returned {action!r:.80} ({type(action).__name__}) "
+                            f"at step {t}, not a node index (int)")
+        return int(action)
+
+
+class PolicyServer:
+    """Requests: ("plugins", modules) once, then ("reset", ...) per episode and ("act", ...)
+    per step."""
+
+    def __init__(self):
+        self.session = None
+
+    def __call__(self, request):
+        kind, args = request[0], request[1:]
+        if kind == "plugins":
+            from .. import registry
+
+            registry.import_plugins(args[0])
+            return None
+        if kind == "reset":
+            self.session = None
+            self.session = _Session(*args)
+            return None
+        if kind == "act" and self.session is not None:
+            return self.session.act(*args)
+        raise ValueError(f"unexpected request {kind!r}")

@@ -1,0 +1,296 @@
+"""A contained child process for code the harness does not trust (a policy, a plug-in
+module being described): `Child` starts it, sends it requests (pickled: the harness is
+trusted) and reads its replies in a fixed, non-executable format (length-prefixed JSON:
+numbers, strings, lists; never a pickle), with a time limit on every reply.
+
+Where Debian's `bwrap` (bubblewrap) can run, the child lives in its own PID, mount, IPC,
+UTS and network namespaces as an unprivileged user with no capabilities; it sees read-only
+binds of the interpreter, the installed packages, this project's policy-side packages and
+the named plug-in modules (and a model file when it loads one), a private /tmp, and
+nothing else: no results folder, no instance cache, no suite file, no harness /proc, no
+network. Elsewhere it is a plain child process (the run says so). Either way it starts in
+isolated mode (`python -I`: no PYTHONPATH, no user site, no script folder) with the
+standard library first and plug-in folders last on its path, in an emptied environment."""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+import select
+import shutil
+import struct
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from .errors import HarnessError
+
+MAX_REPLY = 1 << 20  # bytes: a reply is a node index or a short description
+POLICY_PACKAGES = ("harness", "heuristics", "learners", "oracles")  # what a policy process may import of ours
+_KEPT_ENV = ("LANG", "LC_ALL", "OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE", "NUMBA_THREADING_LAYER", "NUMBA_NUM_THREADS",
+             "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+class ChildError(RuntimeError):
+    """The child failed: it raised (`remote` True, its message), ended, hung or broke the
+    protocol. `fatal` means the process is gone or unusable and was killed."""
+
+    def __init__(self, message: str, fatal: bool, detail: str = ""):
+        super().__init__(message)
+        self.fatal = fatal
+        self.detail = detail
+
+
+@functools.lru_cache(maxsize=1)
+def bwrap_status() -> tuple[bool, str]:
+    """(usable, why not): whether bubblewrap can start a contained process here."""
+    path = shutil.which("bwrap")
+    if path is None:
+        return False, "bubblewrap (bwrap) is not installed (Debian: apt-get install bubblewrap)"
+    try:
+        done = subprocess.run([path, *_namespace_args(), "--ro-bind", "/", "/", "true"], capture_output=True,
+                              text=True, timeout=20)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return False, f"bwrap cannot run ({exc})"
+    if done.returncode != 0:
+        return False, f"bwrap cannot create namespaces here ({done.stderr.strip()[:200] or done.returncode})"
+    return True, ""
+
+
+def check_sandbox(required: bool) -> str | None:
+    """None when the sandbox can run; else the one-line reason (an error if `required`)."""
+    usable, why = bwrap_status()
+    if usable:
+        return None
+    if required:
+        raise HarnessError(f"isolation: sandbox: {why}; use 'isolation: process' to run without it")
+    return why
+
+
+def _namespace_args() -> list[str]:
+    return ["--unshare-all", "--uid", "65534", "--gid", "65534", "--cap-drop", "ALL", "--die-with-parent",
+            "--new-session"]
+
+
+def _package_dir(name: str) -> Path:
+    import importlib.util
+
+    spec = importlib.util.find_spec(name)
+    return Path(spec.origin).parent if spec is not None and spec.origin else Path()
+
+
+def plugin_files(modules, folders) -> list[Path]:
+    """The file or package folder of each plug-in module, looked for in `folders` (the
+    suite's folder), then on this process's path, without importing it: what a contained
+    child is shown of them. Installed packages are visible there already and are left out."""
+    import importlib.machinery
+
+    installed = {Path(p).resolve() for p in (sys.prefix, sys.base_prefix, sys.exec_prefix)}
+    found = []
+    for name in modules:
+        top = name.split(".")[0]
+        spec = importlib.machinery.PathFinder.find_spec(top, [*map(str, folders), *sys.path])
+        if spec is None or not spec.origin or spec.origin in ("built-in", "frozen"):
+            continue
+        path = Path(spec.origin).parent if spec.submodule_search_locations else Path(spec.origin)
+        if any(parent in installed for parent in path.resolve().parents):
+            continue
+        if path not in found:
+            found.append(path)
+    return found
+
+
+def _bwrap_args(plugins: list[Path], files: list[Path]) -> tuple[list[str], list[tuple[str, str]]]:
+    """bwrap's arguments, and the (source, destination) copies the child makes at start:
+    each package's compiled caches (Python's and numba's) are copied into a private tmpfs
+    at their own path, so the child loads them without being able to write the host's."""
+    args = [shutil.which("bwrap"), *_namespace_args(), "--proc", "/proc", "--dev", "/dev", "--tmpfs", "/tmp"]
+    for system in ("/usr", "/lib", "/lib32", "/lib64", "/bin", "/sbin", "/etc"):
+        if os.path.islink(system):
+            args += ["--symlink", os.readlink(system), system]
+        elif os.path.isdir(system):
+            args += ["--ro-bind", system, system]
+    for prefix in dict.fromkeys([sys.base_prefix, sys.prefix, sys.exec_prefix]):
+        if not prefix.startswith("/usr/"):
+            args += ["--ro-bind", prefix, prefix]
+    copies = []
+    for name in POLICY_PACKAGES:
+        folder = _package_dir(name)
+        if not folder.name:
+            continue
+        args += ["--ro-bind", str(folder), str(folder)]
+        for index, cache in enumerate(sorted(folder.rglob("__pycache__"))):
+            hidden = f"/.host-caches/{name}/{index}"
+            args += ["--ro-bind", str(cache), hidden, "--tmpfs", str(cache)]
+            copies.append((hidden, str(cache)))
+    for path in plugins:
+        args += ["--ro-bind", str(path), f"/plugins/{path.name}"]
+    for path in files:
+        args += ["--ro-bind", str(path), str(path)]
+    return args + ["--chdir", "/tmp", "--clearenv"], copies
+
+
+_BOOTSTRAP = """
+import os, shutil, sys
+for src, dst in {copies!r}:
+    for name in os.listdir(src):
+        shutil.copy2(os.path.join(src, name), dst)
+sys.path += {extra!r}
+from harness.sandbox import child_main
+child_main()
+"""
+
+
+class Child:
+    """One contained child process. `call(request, timeout)` returns its reply (a JSON
+    value) or raises `ChildError`."""
+
+    def __init__(self, plugins=(), folders=(), files=(), sandbox: bool = True):
+        self.sandboxed = sandbox
+        env = {k: os.environ[k] for k in _KEPT_ENV if k in os.environ}
+        env.update(HOME="/tmp", PATH="/usr/bin:/bin", PYTHONHASHSEED="0")
+        shown = plugin_files(plugins, folders)
+        if sandbox:
+            args, copies = _bwrap_args(shown, [Path(f) for f in files])
+            args += [arg for k, v in env.items() for arg in ("--setenv", k, v)]
+            extra, cwd = ["/plugins"], "/"
+        else:
+            args, copies = [], []
+            extra = list(dict.fromkeys([*map(str, folders), *(str(p.parent) for p in shown)]))
+            import tempfile
+
+            cwd = tempfile.mkdtemp(prefix="infogather-policy-")
+        command = [sys.executable, "-I", "-c", _BOOTSTRAP.format(copies=copies, extra=extra)]
+        passed = ()
+        if sandbox:  # bwrap reads its options from a pipe: its /proc/1/cmdline names no host path
+            read, write = os.pipe()
+            os.write(write, b"".join(arg.encode() + b"\0" for arg in args[1:]))
+            os.close(write)
+            command, passed, env = [args[0], "--args", str(read), *command], (read,), {}
+        try:
+            self.process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env,
+                                            cwd=cwd, start_new_session=True, pass_fds=passed)
+        finally:
+            for fd in passed:
+                os.close(fd)
+        self._out = self.process.stdout.fileno()
+
+    def alive(self) -> bool:
+        return self.process.poll() is None
+
+    def call(self, request, timeout: float | None = None, doing: str = "reply"):
+        import pickle
+
+        data = pickle.dumps(request, protocol=pickle.HIGHEST_PROTOCOL)
+        try:
+            self.process.stdin.write(struct.pack("<Q", len(data)) + data)
+            self.process.stdin.flush()
+        except OSError:
+            raise self._gone(doing) from None
+        deadline = None if timeout is None else time.monotonic() + timeout
+        header = self._read(8, deadline, doing, timeout)
+        (size,) = struct.unpack("<Q", header)
+        if size > MAX_REPLY:
+            self.kill()
+            raise ChildError(f"sent a reply of {size} bytes (at most {MAX_REPLY}) when asked to {doing}", True)
+        try:
+            reply = json.loads(self._read(size, deadline, doing, timeout).decode("utf-8"))
+        except (UnicodeDecodeError, ValueError):
+            self.kill()
+            raise ChildError(f"sent a malformed reply when asked to {doing}", True) from None
+        if not (isinstance(reply, list) and len(reply) == 3 and reply[0] in ("ok", "error")):
+            self.kill()
+            raise ChildError(f"sent a malformed reply when asked to {doing}", True)
+        if reply[0] == "error":
+            raise ChildError(str(reply[1]), False, str(reply[2]))
+        return reply[1]
+
+    def _read(self, size: int, deadline, doing: str, timeout) -> bytes:
+        chunks, got = [], 0
+        while got < size:
+            wait = None if deadline is None else max(0.0, deadline - time.monotonic())
+            ready, _, _ = select.select([self._out], [], [], wait)
+            if not ready:
+                self.kill()
+                raise ChildError(f"took longer than its time limit ({timeout:g} s) to {doing}", True)
+            chunk = os.read(self._out, min(size - got, 1 << 16))
+            if not chunk:
+                raise self._gone(doing)
+            chunks.append(chunk)
+            got += len(chunk)
+        return b"".join(chunks)
+
+    def _gone(self, doing: str) -> ChildError:
+        self.kill()
+        code = self.process.returncode
+        return ChildError(f"its process ended (exit code {code}) when asked to {doing}", True)
+
+    def kill(self) -> None:
+        if self.process.poll() is None:
+            self.process.kill()
+        self.process.wait()
+        for stream in (self.process.stdin, self.process.stdout):
+            try:
+                stream.close()
+            except OSError:
+                pass
+
+    def close(self) -> None:
+        if self.process.poll() is None:
+            try:
+                self.process.stdin.close()
+                self.process.wait(timeout=5)
+            except (OSError, subprocess.TimeoutExpired):
+                pass
+        self.kill()
+
+
+def child_main() -> None:
+    """The child's loop: the first request names the server (`"module:function"`), which
+    then takes each request and returns a JSON value. The pipes move to private
+    descriptors first, so a plug-in's prints and raw writes to fd 1 go to stderr, and
+    whatever it raises, exits with or interrupts is an error reply, not a dead pipe."""
+    import pickle
+    import signal
+    import traceback
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the harness's to handle
+    requests = os.fdopen(os.dup(0), "rb")
+    replies = os.fdopen(os.dup(1), "wb")
+    null = os.open(os.devnull, os.O_RDONLY)
+    os.dup2(null, 0)
+    os.dup2(2, 1)
+    sys.stdout = sys.stderr
+
+    def send(tag, value, detail=""):
+        data = json.dumps([tag, value, detail]).encode()
+        replies.write(struct.pack("<Q", len(data)) + data)
+        replies.flush()
+
+    handler = None
+    while True:
+        header = requests.read(8)
+        if len(header) < 8:
+            return
+        (size,) = struct.unpack("<Q", header)
+        request = pickle.loads(requests.read(size))
+        try:
+            if handler is None:  # "module:factory", named by the harness
+                import importlib
+
+                module, _, factory = request.partition(":")
+                handler = getattr(importlib.import_module(module), factory)()
+                reply = None
+            else:
+                reply = handler(request)
+            send("ok", reply)
+        except OSError:
+            return
+        except BaseException as exc:  # noqa: BLE001: a plug-in's SystemExit or KeyboardInterrupt is its failure
+            message = " ".join(f"{type(exc).__name__}: {exc}".split())[:500]
+            try:
+                send("error", message, traceback.format_exc()[-4000:])
+            except OSError:
+                return
