@@ -76,8 +76,10 @@ class LearnerParams(BaseModel):
             return value
         regressor = load_entry_point(info.data["regressor"])
         try:
-            regressor(**value)
-        except (TypeError, ValueError) as exc:
+            made = regressor(**value)
+            if hasattr(made, "_validate_params"):  # scikit-learn checks types and ranges only when fitting
+                made._validate_params()
+        except (TypeError, ValueError) as exc:  # InvalidParameterError is a ValueError
             raise ValueError(f"{regressor.__name__} does not take these parameters: {str(exc)[:200]}") from None
         return value
 

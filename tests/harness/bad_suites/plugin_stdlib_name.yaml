@@ -1,0 +1,9 @@
+# expect: plugins[0]: module 'json' has the name of a standard library module
+name: bad
+seed: 1
+problem: {kind: hidden_unc, T: 3}
+datasets:
+  - {name: lines, world: parallel_lines, dimension: 2, test: 1}
+policies:
+  - id: random
+plugins: [json]
