@@ -8,7 +8,8 @@ import numpy as np
 from . import registry
 from .config import DatasetSpec
 from .errors import HarnessError
-from .sensing.instance import build_instance
+from .scene import DegenerateWorld, check_scene
+from .sensing.instance import build_instance, make_scene
 from .suite import LOOSE_PARAMS, is_loose, resolve_dataset
 from .world import WorldGenerator
 
@@ -41,7 +42,12 @@ def world_problems(world_id: str, dimension: int = 3, seed: int = 0, other_seed:
     try:
         dataset = resolve_dataset(DatasetSpec(name="check", world=world_id, dimension=dimension, test=1,
                                               params=dict(params or {})), None)
-        first, second, other = (build_instance(dataset, s) for s in (seed, seed, other_seed))
+        first, second, other = (build_instance(dataset, s, checked=False) for s in (seed, seed, other_seed))
+        try:
+            if world.record is None:
+                check_scene(make_scene(dataset, seed, checked=False), "its scene")
+        except DegenerateWorld as exc:
+            problems.append(str(exc))
     except Exception as exc:  # the plug-in's own failure is one of the findings
         return problems + [f"building a {dimension}D instance fails: {type(exc).__name__}: {exc}"], figures
     if first.scene_fingerprint != second.scene_fingerprint:

@@ -68,6 +68,9 @@ class InfoGatherEnv(gymnasium.Env):
                  belief_grid: bool = False, relative_features: bool = False):
         if split not in ("train", "test"):
             raise ValueError(f"split must be 'train' or 'test' (got {split!r})")
+        if isinstance(root_seed, bool) or not isinstance(root_seed, (int, np.integer)) or \
+                not 0 <= int(root_seed) < 2**63:
+            raise ValueError(f"root_seed must be an integer in 0..2**63-1 (got {root_seed!r})")
         self.data, self.split, self.root_seed = data, split, int(root_seed)
         self.n_worlds = int(worlds if worlds is not None else getattr(data, split))
         if self.n_worlds < 1:
@@ -115,7 +118,7 @@ class InfoGatherEnv(gymnasium.Env):
         index = options.get("world")
         if index is None:
             index = int(self.np_random.integers(self.n_worlds))
-        if not (isinstance(index, (int, np.integer)) and 0 <= index < self.n_worlds):
+        if isinstance(index, bool) or not (isinstance(index, (int, np.integer)) and 0 <= index < self.n_worlds):
             raise ValueError(f"options['world'] must be a world index in 0..{self.n_worlds - 1} (got {index!r})")
         self.world_index = int(index)
         instance = self._instance(self.world_index)
@@ -128,6 +131,8 @@ class InfoGatherEnv(gymnasium.Env):
         if self.episode.done:
             raise RuntimeError("the episode has ended: call reset()")
         feasible = self.episode.problem.feasible(self.episode.state)
+        if isinstance(action, np.ndarray) and action.shape == () and np.issubdtype(action.dtype, np.integer):
+            action = action.item()  # a 0-d integer array is in the action space (Discrete.contains says so)
         valid = isinstance(action, (int, np.integer)) and not isinstance(action, bool) and \
             0 <= int(action) < len(feasible) and bool(feasible[int(action)])
         reward = self.episode.step(int(action)) if valid else self.episode.skip()

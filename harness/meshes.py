@@ -37,17 +37,19 @@ def load_mesh(path: Path):
         raise DataError(f"{path}: no such mesh file")
     if not path.is_file():
         raise DataError(f"{path}: is not a file")
-    try:
-        loaded = trimesh.load(str(path), force="mesh", process=True)
-    except Exception as exc:  # trimesh raises many kinds for a damaged or foreign file
-        raise DataError(f"{path}: cannot read it as a mesh ({type(exc).__name__}: {str(exc)[:120]})") from None
-    if isinstance(loaded, list) or not isinstance(loaded, trimesh.Trimesh):
-        raise DataError(f"{path}: holds no triangle mesh (got {type(loaded).__name__})")
-    if len(loaded.faces) == 0 or len(loaded.vertices) < 3:
-        raise DataError(f"{path}: holds no triangles")
-    vertices = np.asarray(loaded.vertices, float)
-    if not np.all(np.isfinite(vertices)):
-        raise DataError(f"{path}: has vertices that are not finite numbers")
+    for process in (False, True):  # unprocessed first: processing drops non-finite vertices silently
+        try:
+            loaded = trimesh.load(str(path), force="mesh", process=process)
+        except Exception as exc:  # trimesh raises many kinds for a damaged or foreign file
+            raise DataError(f"{path}: cannot read it as a mesh ({type(exc).__name__}: {str(exc)[:120]})") from None
+        if isinstance(loaded, list) or not isinstance(loaded, trimesh.Trimesh):
+            raise DataError(f"{path}: holds no triangle mesh (got {type(loaded).__name__})")
+        if len(loaded.faces) == 0 or len(loaded.vertices) < 3:
+            raise DataError(f"{path}: holds no triangles")
+        vertices = np.asarray(loaded.vertices, float)
+        bad = int((~np.isfinite(vertices).all(axis=1)).sum())
+        if bad:
+            raise DataError(f"{path}: {bad} of its {len(vertices)} vertices are not finite numbers (nan or inf)")
     loaded.update_faces(loaded.nondegenerate_faces())
     loaded.update_faces(loaded.unique_faces())
     loaded.remove_unreferenced_vertices()

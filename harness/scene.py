@@ -158,7 +158,7 @@ def _body_mesh(body: Body):
 
 @functools.lru_cache(maxsize=64)
 def _distance_scene(body: Body):
-    import open3d as o3d
+    o3d = open3d_module()
 
     mesh = body.mesh()
     scene = o3d.t.geometry.RaycastingScene()
@@ -168,7 +168,7 @@ def _distance_scene(body: Body):
 
 
 def _mesh_contains(body: Body, points: np.ndarray, margin: float) -> np.ndarray:
-    import open3d as o3d
+    o3d = open3d_module()
 
     if len(points) == 0:
         return np.zeros(0, bool)
@@ -241,3 +241,39 @@ class Scene:
 
     def meshes(self) -> list:
         return [b.mesh() for b in self.bodies]
+
+
+class DegenerateWorld(ValueError):
+    """A generated or recorded world on which no episode can mean anything (its unit fails
+    with this message, naming the world)."""
+
+
+def check_scene(scene: Scene, where: str) -> None:
+    """Refuse a scene whose numbers are not finite, whose workspace is empty, or that has no
+    target of positive size: every reward on it would be 0 or undefined."""
+    lo, hi = np.asarray(scene.workspace_lo, float), np.asarray(scene.workspace_hi, float)
+    if lo.shape != (3,) or hi.shape != (3,) or not (np.isfinite(lo).all() and np.isfinite(hi).all()):
+        raise DegenerateWorld(f"{where}: its workspace {tuple(lo)} .. {tuple(hi)} is not two finite 3D points")
+    if not (hi > lo).all():
+        raise DegenerateWorld(f"{where}: its workspace {tuple(lo)} .. {tuple(hi)} is empty (hi must exceed lo)")
+    for index, body in enumerate(scene.bodies):
+        numbers = np.asarray([*body.position, *body.size, body.yaw], float)
+        if not np.isfinite(numbers).all():
+            raise DegenerateWorld(f"{where}: body {index} ({body.shape}, {body.role}) has a position, size or yaw "
+                                  f"that is not finite ({body.position}, {body.size}, {body.yaw})")
+        if not (np.asarray(body.size, float) > 0).all():
+            raise DegenerateWorld(f"{where}: body {index} ({body.shape}, {body.role}) has a size that is not "
+                                  f"positive {body.size}")
+    if not scene.targets:
+        raise DegenerateWorld(f"{where}: has no target body (nothing to gather information about)")
+
+
+def open3d_module():
+    """Open3D, imported with its log at the error level: its warnings (printed by its C++
+    core on standard output) would otherwise mix into the harness's output."""
+    import open3d as o3d
+
+    if not getattr(open3d_module, "quiet", False):
+        o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)
+        open3d_module.quiet = True
+    return o3d

@@ -56,6 +56,18 @@ def check_writable(folder: Path) -> None:
         raise StoreError(f"{probe}: results directory is not writable")
 
 
+def remove_store(folder: Path) -> None:
+    """Delete an empty store this run created (its database and journal files), and the
+    folder if nothing else is in it."""
+    folder = Path(folder)
+    for suffix in ("", "-wal", "-shm", "-journal"):
+        (folder / (STORE_NAME + suffix)).unlink(missing_ok=True)
+    try:
+        folder.rmdir()
+    except OSError:  # not empty: something else lives there
+        pass
+
+
 class Store:
     """Episodes of one suite. Opening checks that the database belongs to `suite_name`
     and has this format version."""

@@ -4,6 +4,8 @@ exercised and compared against known geometry."""
 
 from __future__ import annotations
 
+import math
+
 from pathlib import Path
 
 import numpy as np
@@ -90,8 +92,9 @@ def parse_intrinsics(text: str) -> tuple[float, float, float, float]:
         values = tuple(float(v) for v in text.split(","))
     except ValueError:
         values = ()
-    if len(values) != 4 or min(values[:2]) <= 0:
-        raise ConfigError("--intrinsics", "must be fr1, fr2, fr3 or 'fx,fy,cx,cy' with positive focal lengths", text)
+    if len(values) != 4 or not all(math.isfinite(v) for v in values) or min(values[:2]) <= 0:
+        raise ConfigError("--intrinsics", "must be fr1, fr2, fr3 or 'fx,fy,cx,cy': finite numbers, positive focal "
+                                          "lengths", text)
     return values
 
 

@@ -17,7 +17,7 @@ from . import posegraph as pg
 from .. import registry
 from ..config import ResolvedDataset, stable_hash
 from ..errors import PluginError, StoreError, shorten
-from ..scene import Scene
+from ..scene import DegenerateWorld, Scene, check_scene
 from ..files import atomic_path
 from ..seeding import derive_seed, generator
 from .voxels import Grid, hit_points_inset, pack_bits, popcount, surface_voxels
@@ -89,8 +89,9 @@ def instance_key(dataset: ResolvedDataset, seed: int) -> str:
     return stable_hash({"spec": dataset.instance_spec(), "seed": int(seed), "version": CACHE_VERSION})
 
 
-def make_scene(dataset: ResolvedDataset, seed: int):
-    """The world generator's scene for `seed`, checked: a Scene of the dataset's dimension."""
+def make_scene(dataset: ResolvedDataset, seed: int, checked: bool = True):
+    """The world generator's scene for `seed`: a Scene of the dataset's dimension, and (with
+    `checked`) one an episode can mean something on (`check_scene`)."""
     world = registry.resolve("world", dataset.world)
     params = world.Params(**dataset.params)
     scene = world.generate(generator(derive_seed(seed, "scene")), params, dataset.dimension)
@@ -99,6 +100,8 @@ def make_scene(dataset: ResolvedDataset, seed: int):
     if scene.dimension != dataset.dimension:
         raise PluginError(f"world {dataset.world!r}: generate(..., dimension={dataset.dimension}) returned a "
                           f"{scene.dimension}D scene (use Scene.to_2d() for dimension 2)")
+    if checked:
+        check_scene(scene, f"world {dataset.world!r} (seed {seed})")
     return scene
 
 
@@ -128,14 +131,15 @@ def make_sensor(sensor_spec: dict):
     return registry.resolve("sensor", kind)(**params)
 
 
-def render_instance(dataset: ResolvedDataset, seed: int, graph: pg.PoseGraph | None = None) -> Instance:
+def render_instance(dataset: ResolvedDataset, seed: int, graph: pg.PoseGraph | None = None,
+                    checked: bool = True) -> Instance:
     """Generate the world for `seed`, render every node (of `graph`, else of the dataset's
     pose graph), compute the covered sets. A recorded world's measurements are read, not
     rendered (`WorldGenerator.record`)."""
     world = registry.resolve("world", dataset.world)
     if getattr(world, "record", None) is not None and graph is None:
         return _recorded_instance(world, dataset, seed)
-    scene = make_scene(dataset, seed)
+    scene = make_scene(dataset, seed, checked)
     graph = graph if graph is not None else make_pose_graph(dataset.pose_graph, scene, seed)
     sensor = make_sensor(dataset.sensor)
     grid = Grid.for_scene(scene, dataset.voxel_size)
@@ -261,13 +265,18 @@ def load_instance(key: str, cache_dir: Path, quiet: bool = False) -> Instance | 
         return None
 
 
-def build_instance(dataset: ResolvedDataset, seed: int, cache_dir: Path | None = None) -> Instance:
-    """The instance for (dataset, seed), from the cache if present (rendered otherwise)."""
+def build_instance(dataset: ResolvedDataset, seed: int, cache_dir: Path | None = None,
+                   checked: bool = True) -> Instance:
+    """The instance for (dataset, seed), from the cache if present (rendered otherwise);
+    `checked`: refuse a degenerate world (`check_scene`, or no target seen from any node)."""
     if cache_dir is not None:
         cached = load_instance(instance_key(dataset, seed), cache_dir)
         if cached is not None:
             return cached
-    instance = render_instance(dataset, seed)
+    instance = render_instance(dataset, seed, checked=checked)
+    if checked and instance.visible_count == 0:
+        raise DegenerateWorld(f"world {dataset.world!r} (seed {seed}): no node sees any target surface voxel "
+                              f"({instance.n_surface} surface voxels): every reward would be 0")
     if cache_dir is not None:
         save_instance(instance, cache_dir)
     return instance

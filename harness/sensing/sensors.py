@@ -11,6 +11,7 @@ import numpy as np
 from pydantic import BaseModel, Field, model_validator
 
 from ..params import Params
+from ..scene import open3d_module
 from .bullet import BulletScene, pybullet
 
 MAX_RAYS_PER_BATCH = 16_383  # rayTestBatch limit (DESIGN §9)
@@ -22,7 +23,7 @@ class Open3DScene:
     body indices."""
 
     def __init__(self, scene):
-        import open3d as o3d
+        o3d = open3d_module()
 
         self._o3d = o3d
         self.raycaster = o3d.t.geometry.RaycastingScene()

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DataError
+from ..scene import open3d_module
 
 DEPTH_FACTOR = 5000.0  # TUM: depth PNG value per metre
 INTRINSICS = {  # fx, fy, cx, cy of the TUM cameras (the "ROS default" ones for fr3)
@@ -52,6 +53,8 @@ def read_list(path: Path, columns: int) -> tuple[np.ndarray, list[list[str]]]:
             stamps.append(float(parts[0]))
         except ValueError:
             raise DataError(f"{path}:{number}: the timestamp {parts[0][:40]!r} is not a number") from None
+        if not np.isfinite(stamps[-1]):
+            raise DataError(f"{path}:{number}: the timestamp {parts[0][:40]!r} is not a finite number")
         rows.append(parts[1:])
     if not stamps:
         raise DataError(f"{path}: holds no entries")
@@ -92,7 +95,10 @@ def folder_intrinsics(folder: Path, intrinsics) -> tuple[float, float, float, fl
     folder's intrinsics.txt, else the freiburg number in the folder's name."""
     folder = Path(folder)
     if isinstance(intrinsics, (list, tuple)):
-        return tuple(float(v) for v in intrinsics)
+        values = tuple(float(v) for v in intrinsics)
+        if len(values) != 4 or not np.isfinite(values).all() or min(values[:2]) <= 0:
+            raise DataError(f"intrinsics {values}: expected four finite numbers fx, fy, cx, cy, focal lengths positive")
+        return values
     if intrinsics != "auto":
         return INTRINSICS[intrinsics]
     path = folder / INTRINSICS_FILE
@@ -102,8 +108,8 @@ def folder_intrinsics(folder: Path, intrinsics) -> tuple[float, float, float, fl
             values = tuple(float(v) for v in rows[0])
         except (IndexError, ValueError):
             raise DataError(f"{path}: expected one line 'fx fy cx cy'") from None
-        if len(values) != 4 or min(values[:2]) <= 0:
-            raise DataError(f"{path}: expected one line 'fx fy cx cy' with positive focal lengths")
+        if len(values) != 4 or not np.isfinite(values).all() or min(values[:2]) <= 0:
+            raise DataError(f"{path}: expected one line 'fx fy cx cy' of finite numbers with positive focal lengths")
         return values
     for number in ("1", "2", "3"):
         if f"freiburg{number}" in folder.name:
@@ -115,7 +121,7 @@ def folder_intrinsics(folder: Path, intrinsics) -> tuple[float, float, float, fl
 def read_depth(path: Path) -> np.ndarray:
     """A depth PNG as (h, w) uint16; `DataError` naming the file when it is missing,
     unreadable or not 16-bit single-channel."""
-    import open3d as o3d
+    o3d = open3d_module()
 
     path = Path(path)
     if not path.is_file():
@@ -154,6 +160,12 @@ def open_sequence(folder: Path, intrinsics="auto", max_difference: float = 0.02,
         raise DataError(f"{folder}: no such folder")
     depth_stamps, rows = read_list(folder / "depth.txt", 2)
     gt_stamps, positions, rotations = read_groundtruth(folder)
+    for name, stamps in (("depth.txt", depth_stamps), ("groundtruth.txt", gt_stamps)):
+        steps = np.diff(stamps)
+        if (steps <= 0).any():  # association by time needs each frame and pose at a time of its own
+            at = int(np.argmax(steps <= 0)) + 1
+            raise DataError(f"{folder / name}: timestamps must increase from entry to entry (entry {at + 1}, "
+                            f"{stamps[at]:.6f}, follows {stamps[at - 1]:.6f})")
     match = associate(depth_stamps, gt_stamps, max_difference)
     kept = np.flatnonzero(match >= 0)
     if len(kept) < min_frames:
@@ -214,7 +226,7 @@ def fused_surface(folder: str, intrinsics, max_difference: float, frames: int, v
     truncation 4 voxels) from `frames` depth frames spread evenly over the sequence, depth
     clipped to [near, far]. Cached per process; `contents` (a fingerprint of the files)
     keys the cache, so files changed on disk are fused again."""
-    import open3d as o3d
+    o3d = open3d_module()
 
     seq = open_sequence(Path(folder), intrinsics, max_difference)
     picks = np.unique(np.linspace(0, len(seq.files) - 1, min(frames, len(seq.files))).astype(int))
@@ -245,7 +257,7 @@ def fused_surface(folder: str, intrinsics, max_difference: float, frames: int, v
 def write_sequence(folder: Path, stamps, positions, rotations_gl, depth_images, rgb_images, intrinsics) -> None:
     """A TUM folder: rgb/ and depth/ PNGs, rgb.txt, depth.txt, groundtruth.txt and
     intrinsics.txt. `depth_images` are metres (h, w) float (0: nothing measured)."""
-    import open3d as o3d
+    o3d = open3d_module()
     from scipy.spatial.transform import Rotation
 
     folder = Path(folder)

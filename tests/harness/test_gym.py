@@ -116,6 +116,22 @@ def test_bad_world_option():
     env = gymnasium.make("infogather/ParallelLines-v0", dimension=2, worlds=2)
     with pytest.raises(ValueError, match="world index in 0..1"):
         env.reset(options={"world": 5})
+    with pytest.raises(ValueError, match="world index in 0..1"):
+        env.reset(options={"world": True})  # not world 1
+
+
+def test_a_bad_root_seed_is_named():
+    with pytest.raises(ValueError, match="root_seed must be an integer"):
+        gymnasium.make("infogather/ParallelLines-v0", dimension=2, worlds=2, root_seed=-1)
+
+
+def test_a_0d_integer_array_is_a_step_not_a_wasted_one():
+    env = gymnasium.make("infogather/ParallelLines-v0", dimension=2, worlds=2)
+    obs, info = env.reset(seed=1)
+    action = np.array(int(np.flatnonzero(obs["action_mask"])[0]))
+    assert env.action_space.contains(action)
+    _, _, _, _, info = env.step(action)
+    assert not info["invalid_action"] and info["node"] == int(action)
 
 
 def test_a_suite_without_the_dataset_is_refused(tiny_suite):
