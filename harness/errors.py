@@ -61,6 +61,13 @@ class StoreError(HarnessError):
     """A results store that cannot be used (other suite, other format, not writable)."""
 
 
+class RunAborted(HarnessError):
+    """The run could not go on (a worker process died under it): the finished episodes are
+    stored; exit code 1, as for failed units."""
+
+    exit_code = 1
+
+
 class FairnessError(RuntimeError):
     """Internal guard: a non-clairvoyant component was about to see the true world or a
     training component the test split. This is a bug, not a user error."""

@@ -243,6 +243,9 @@ class Scene:
         return [b.mesh() for b in self.bodies]
 
 
+MAX_BODIES = 20_000
+
+
 class DegenerateWorld(ValueError):
     """A generated or recorded world on which no episode can mean anything (its unit fails
     with this message, naming the world)."""
@@ -266,6 +269,8 @@ def check_scene(scene: Scene, where: str) -> None:
                                   f"positive {body.size}")
     if not scene.targets:
         raise DegenerateWorld(f"{where}: has no target body (nothing to gather information about)")
+    if len(scene.bodies) > MAX_BODIES:  # rendering it would take minutes a node
+        raise DegenerateWorld(f"{where}: has {len(scene.bodies):,} bodies (at most {MAX_BODIES:,})")
 
 
 def open3d_module():

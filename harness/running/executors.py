@@ -6,7 +6,9 @@ from __future__ import annotations
 import multiprocessing
 import signal
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 
+from ..errors import RunAborted
 from .workers import default_workers, prepare_worker
 
 
@@ -69,7 +71,13 @@ class LocalExecutor:
                 return
             finished, pending = wait(pending, return_when=FIRST_COMPLETED)
             for future in finished:
-                yield future.result()
+                try:
+                    result = future.result()
+                except BrokenProcessPool:
+                    raise RunAborted("a worker process ended abruptly (plug-in code that exits its process, such "
+                                     "as a policy calling os._exit with isolation: none?); finished episodes are "
+                                     "stored: run again to resume, with isolation: process to contain it") from None
+                yield result
 
 
 def make_executor(spec, workers_override: int | None = None, plugins=None):

@@ -29,6 +29,8 @@ CASES = {
     "zero_target": lambda: _scene(size=(0.0, 0.4, 0.4)),
     "no_target": lambda: _scene(role="clutter"),
     "unseen_target": lambda: _scene(position=(1.9, 1.9, 0.2), size=(0.01, 0.01, 0.01)),
+    "many_bodies": lambda: Scene(tuple(Body("box", (0.01, 0.01, 0.01), (0.0, 0.0, 0.1 + 1e-5 * i), role="target")
+                                       for i in range(20_001)), (-2.0, -2.0, 0.0), (2.0, 2.0, 1.5)),
 }
 
 for name, make in CASES.items():
@@ -60,7 +62,7 @@ policies:
 @pytest.mark.parametrize("world, expect", [
     ("nan_workspace", "workspace"), ("empty_workspace", "is empty"), ("nan_position", "not finite"),
     ("zero_target", "size that is not positive"), ("no_target", "has no target body"),
-    ("unseen_target", "no node sees any target surface voxel")])
+    ("unseen_target", "no node sees any target surface voxel"), ("many_bodies", "20,001 bodies (at most 20,000)")])
 def test_a_degenerate_world_fails_its_units_by_name(world, expect, tmp_path, capsys):
     (tmp_path / "degenerate_worlds.py").write_text(textwrap.dedent(WORLDS))
     (tmp_path / "suite.yaml").write_text(SUITE.replace("WORLD", world))

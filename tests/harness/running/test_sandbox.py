@@ -127,3 +127,13 @@ def test_the_episode_time_limit_counts_every_step(tmp_path):
     assert done.returncode == 1, done.stderr
     failed = [line for line in done.stderr.splitlines() if "lines/sleeps" in line]
     assert len(failed) == 3 and all("episode's time limit, 1.5 s" in line for line in failed), done.stderr
+
+
+def test_a_policy_that_ends_its_worker_in_process_aborts_the_run_in_one_line(tmp_path):
+    (tmp_path / "broken.py").write_text(textwrap.dedent(BROKEN))
+    suite = LINES_ONLY.replace("  - id: random\n", "  - id: random\n  - id: exits\n", 1)
+    (tmp_path / "suite.yaml").write_text(suite + "plugins: [broken]\nisolation: none\n")
+    done = run_cli("run", "suite.yaml", "--results", tmp_path / "r", "--workers", "2", "--quiet", cwd=tmp_path)
+    assert done.returncode == 1, done.stderr
+    assert done.stderr.strip().splitlines()[-1].startswith("error: a worker process ended abruptly"), done.stderr
+    assert "Traceback" not in done.stderr
