@@ -52,6 +52,14 @@ def _parser() -> argparse.ArgumentParser:
     export.add_argument("--noise", choices=("none", "kinect"), default="none",
                         help="kinect: axial depth noise 0.0012 + 0.0019 (z - 0.4)^2 m and 1%% dropped pixels")
     export.add_argument("-o", "--output", required=True, help="the sequence folder to write (must not exist)")
+    aggregate = sub.add_parser("aggregate", help="verdicts across the datasets of one or more results folders")
+    aggregate.add_argument("folders", nargs="+", metavar="RESULTS_DIR", help="results/<suite> folders")
+    aggregate.add_argument("-o", "--output", required=True, help="folder for aggregate.md/csv/tex and the profiles")
+    aggregate.add_argument("--measure", choices=("final", "auc"), default="final",
+                           help="final reward, or coverage AUC (mean cumulative reward over the steps)")
+    export = sub.add_parser("export", help="a results folder's episodes and steps as Parquet tables")
+    export.add_argument("folder")
+    export.add_argument("-o", "--output", required=True, help="the episodes' .parquet file (steps go beside it)")
     report = sub.add_parser("report", help="re-render tables and plots from a results folder")
     report.add_argument("folder")
     report.add_argument("--ci", choices=("t", "bootstrap"), default=None)
@@ -73,7 +81,8 @@ def main(argv: list[str] | None = None) -> int:
         signal.signal(signal.SIGINT, workers.note_interrupt)
     try:
         return {"run": cmd_run, "list": cmd_list, "preview": cmd_preview, "report": cmd_report,
-                "check": cmd_check, "export-tum": cmd_export_tum}[args.command](args)
+                "check": cmd_check, "export-tum": cmd_export_tum, "aggregate": cmd_aggregate,
+                "export": cmd_export}[args.command](args)
     except HarnessError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return exc.exit_code
@@ -205,6 +214,23 @@ def cmd_preview(args) -> int:
     return 0
 
 
+def cmd_aggregate(args) -> int:
+    from .results import aggregate
+
+    result = aggregate(args.folders, args.output, args.measure)
+    print(f"{len(result['datasets'])} datasets, {len(result['policies'])} policies: "
+          f"{Path(args.output) / 'aggregate.md'}")
+    return 0
+
+
+def cmd_export(args) -> int:
+    from .results import export
+
+    for path in export(args.folder, args.output):
+        print(path)
+    return 0
+
+
 def cmd_export_tum(args) -> int:
     from .sensing.export import export_command
 
@@ -258,35 +284,14 @@ def cmd_check(args) -> int:
 def cmd_report(args) -> int:
     from rich.console import Console
 
-    from . import registry
-    from .config import ResolvedSuite
-    from .errors import StoreError
     from .pipeline import default_cache, report
+    from .results import opened
     from .running.planning import plan
-    from .running.store import STORE_NAME, Store
-    from .plugin_probe import load_plugins
-    from .suite import plugin_set
 
-    folder = Path(args.folder).absolute()
-    if not (folder / STORE_NAME).exists():
-        raise StoreError(f"{folder}: no results store ({STORE_NAME}) here")
-    store = Store(folder, None, create=False)
-    try:
-        text = store.get_meta("resolved_suite")
-        if text is None:
-            raise StoreError(f"{folder}: the store holds no suite configuration yet (run the suite first)")
-        try:
-            resolved = ResolvedSuite.model_validate(json.loads(text))
-        except ValueError as exc:  # pydantic's ValidationError included: another version wrote it
-            raise StoreError(f"{folder}: the stored suite configuration is not readable by this version "
-                             f"({type(exc).__name__}); run the suite again to re-create the report") from None
-        registry.add_plugin_dirs(json.loads(store.get_meta("plugin_dirs") or "[]"))  # where the suite found them
-        load_plugins(plugin_set(resolved.suite))
+    with opened(args.folder) as (store, resolved):
         if args.ci is not None:
             suite = resolved.suite.model_copy(update={"report": resolved.suite.report.model_copy(update={"ci": args.ci})})
             resolved = resolved.model_copy(update={"suite": suite})
-        records = report(resolved, plan(resolved), store, folder, default_cache(folder.parent))
-    finally:
-        store.close()
+        records = report(resolved, plan(resolved), store, store.folder, default_cache(store.folder.parent))
     print_summary(records, Console())
     return 0

@@ -31,10 +31,43 @@ def paired(scores: dict, other: dict, confidence: float = 0.95, method: str = "t
         means = differences[bootstrap_indices(len(differences), seed=seed)].mean(axis=1)
         alpha = (1 - confidence) / 2
         lo, hi = float(np.quantile(means, alpha)), float(np.quantile(means, 1 - alpha))
+        p = float(min(1.0, 2 * min((means <= 0).mean(), (means >= 0).mean())))  # two-sided, percentile
     else:
         lo, hi = t_interval(differences, confidence)
+        p = _t_p_value(differences)
     verdict = "better" if lo > 0 else ("worse" if hi < 0 else "inconclusive")
-    return {"n": len(worlds), "mean": float(differences.mean()), "ci_lo": lo, "ci_hi": hi, "verdict": verdict}
+    return {"n": len(worlds), "mean": float(differences.mean()), "ci_lo": lo, "ci_hi": hi, "verdict": verdict,
+            "p": p}
+
+
+def _t_p_value(differences: np.ndarray) -> float:
+    """Two-sided one-sample t-test p-value of mean 0 (0 or 1 where the differences do not vary)."""
+    if len(differences) < 2:
+        return 1.0
+    if float(differences.std(ddof=1)) == 0.0:
+        return 1.0 if float(differences.mean()) == 0.0 else 0.0
+    from scipy import stats as sps
+
+    return float(sps.ttest_1samp(differences, 0.0).pvalue)
+
+
+def holm_verdicts(records: list[dict], confidence: float) -> list[dict]:
+    """Each record with `p_holm` (Holm's adjustment over the table's comparisons: its family)
+    and `verdict_holm` (better / worse where the adjusted p is below 1 - confidence)."""
+    from .aggregate import holm
+
+    p_values = [r.get("p", float("nan")) if r["n"] else float("nan") for r in records]
+    adjusted = holm(p_values)
+    out = []
+    for r, q in zip(records, adjusted):
+        if not np.isfinite(q):
+            verdict = "-"
+        elif str(r["verdict"]).startswith("saturated"):
+            verdict = "saturated: no verdict"
+        else:
+            verdict = ("better" if r["mean"] > 0 else "worse") if q < 1 - confidence else "inconclusive"
+        out.append(dict(r, p=r.get("p", float("nan")), p_holm=float(q), verdict_holm=verdict))
+    return out
 
 
 def best_by_mean(scores: dict, members) -> str | None:
@@ -78,14 +111,14 @@ def comparisons(rows, datasets: list[str], styles: dict, named=(), confidence=0.
                     raise ComparisonError(f"report.compare: cannot pair {a!r} with {b!r} on {dataset!r}: {exc}") \
                         from None
                 record.update({"n": 0, "mean": float("nan"), "ci_lo": float("nan"), "ci_hi": float("nan"),
-                               "verdict": f"incomplete ({exc})"})
+                               "verdict": f"incomplete ({exc})", "p": float("nan")})
             out.append(record)
         room = next((r for r in out if r["dataset"] == dataset and r["what"] == "headroom" and r["n"]), None)
         if room is not None and room["mean"] < SATURATED:  # random is within a few points of the oracle
             for r in out:
                 if r["dataset"] == dataset and r["what"] != "headroom" and r["n"]:
                     r["verdict"] = f"saturated: no verdict ({r['verdict']})"
-    return out
+    return holm_verdicts(out, confidence)
 
 
 def headroom(records: list[dict]) -> dict:
@@ -94,22 +127,26 @@ def headroom(records: list[dict]) -> dict:
 
 
 def compare_csv(records) -> str:
-    lines = ["dataset,comparison,a,b,n,mean_difference,ci_lo,ci_hi,verdict"]
+    lines = ["dataset,comparison,a,b,n,mean_difference,ci_lo,ci_hi,verdict,p,p_holm,verdict_holm"]
     for r in records:
         lines.append(f"{r['dataset']},{r['what']},{r['a']},{r['b']},{r['n']},{r['mean']:.6f},{r['ci_lo']:.6f},"
-                     f"{r['ci_hi']:.6f},{r['verdict']}")
+                     f"{r['ci_hi']:.6f},{r['verdict']},{r['p']:.6f},{r['p_holm']:.6f},{r['verdict_holm']}")
     return "\n".join(lines) + "\n"
 
 
 def compare_md(records, confidence) -> str:
     lines = [f"Paired differences of final reward (a minus b) over the test worlds both ran, paired by world id; "
-             f"{confidence:.0%} CI. better / worse: the interval excludes 0.", "",
-             "| dataset | comparison | a | b | n | a - b | CI | verdict |", "|---|---|---|---|---|---|---|---|"]
+             f"{confidence:.0%} CI. better / worse: the interval excludes 0. Holm: the verdict after Holm's "
+             f"adjustment for the {sum(1 for r in records if r['n'])} comparisons of this table (the family), at "
+             f"level {1 - confidence:.2g}.", "",
+             "| dataset | comparison | a | b | n | a - b | CI | verdict | Holm p | Holm verdict |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in records:
         cell = f"[{r['ci_lo']:+.3f}, {r['ci_hi']:+.3f}]" if r["n"] else "-"
         mean = f"{r['mean']:+.3f}" if r["n"] else "-"
+        holm_p = f"{r['p_holm']:.3g}" if r["n"] else "-"
         lines.append(f"| {r['dataset']} | {r['what']} | {r['a']} | {r['b']} | {r['n']} | {mean} | {cell} | "
-                     f"{r['verdict']} |")
+                     f"{r['verdict']} | {holm_p} | {r['verdict_holm']} |")
     return "\n".join(lines) + "\n"
 
 

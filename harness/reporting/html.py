@@ -32,7 +32,7 @@ def training_histories(resolved: ResolvedSuite, out_dir: Path) -> list[dict]:
 
 
 def render_html(resolved: ResolvedSuite, records: list[dict], rows: list[dict], styles: dict, figures: dict,
-                git_revision: str | None, out_dir: Path, compared: list[dict] = ()) -> str:
+                git_revision: str | None, out_dir: Path, compared: list[dict] = (), across: dict | None = None) -> str:
     """The page's text. `figures` maps a dataset name to [(file name, caption)]."""
     import jinja2
 
@@ -54,4 +54,5 @@ def render_html(resolved: ResolvedSuite, records: list[dict], rows: list[dict], 
         suite=resolved.suite, datasets=resolved.datasets, sections=sections,
         histories=training_histories(resolved, out_dir), git_revision=git_revision,
         n_episodes=len(rows), episode_seconds=sum(r["wall_time"] for r in rows),
-        confidence_text=f"{spec.confidence:.0%}", ci_method="Student t" if spec.ci == "t" else "bootstrap")
+        confidence_text=f"{spec.confidence:.0%}", ci_method="Student t" if spec.ci == "t" else "bootstrap",
+        across=across, aggregate_image=(Path(out_dir) / "aggregate_profiles.png").exists())

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from ..config import ResolvedSuite, stable_hash
 from ..files import atomic_write
+from ..seeding import derive_seed
 from .compare import compare_csv, compare_md, compare_tex, comparisons, headroom
 from .figures import plot_curves, plot_differences, plot_scores, reference_policy, save_figure
 from .html import render_html
@@ -19,12 +20,13 @@ from .manifest import manifest
 from .snapshots import write_snapshots
 from .styles import policy_styles
 from .tables import summary_table, table_csv, table_md, table_tex
+from .verdicts import aggregate_csv, aggregate_md, aggregate_tex, plot_profiles, verdicts
 
 
 def report_files(resolved: ResolvedSuite) -> list[str]:
     """The files a report of `resolved` consists of (snapshots where enabled)."""
-    names = ["table.csv", "table.md", "table.tex", "compare.csv", "compare.md", "compare.tex", "report.html",
-             "manifest.json"]
+    names = ["table.csv", "table.md", "table.tex", "compare.csv", "compare.md", "compare.tex", "aggregate.csv",
+             "aggregate.md", "aggregate.tex", "aggregate_profiles.png", "report.html", "manifest.json"]
     for dataset in resolved.datasets:
         names += [f"curves_{dataset.name}.png", f"differences_{dataset.name}.png", f"scores_{dataset.name}.png"]
         if resolved.suite.report.snapshots != []:
@@ -74,6 +76,15 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, units
     atomic_write(out_dir / "compare.csv", compare_csv(compared))
     atomic_write(out_dir / "compare.md", compare_md(compared, spec.confidence))
     atomic_write(out_dir / "compare.tex", compare_tex(compared, spec.confidence))
+    across = verdicts([dict(r, stratum=r["dataset"]) for r in rows],
+                      [(d.name, d.name, d.problem.kind) for d in resolved.datasets], spec.confidence,
+                      derive_seed(resolved.suite.seed, "aggregate"))
+    atomic_write(out_dir / "aggregate.csv", aggregate_csv(across))
+    atomic_write(out_dir / "aggregate.md", aggregate_md(across))
+    atomic_write(out_dir / "aggregate.tex", aggregate_tex(across))
+    ax = plot_profiles(across, styles)
+    save_figure(ax.figure, out_dir / "aggregate_profiles.png")
+    plt.close(ax.figure)
     figures = {}
     for dataset in datasets:
         fig, ax = plt.subplots(figsize=(7.6, 4.2))
@@ -94,7 +105,8 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, units
                              (f"snapshots_{dataset}.png", "what each policy covered on test world 0")]
     write_snapshots(resolved, units, rows, out_dir, cache_dir, styles)
     atomic_write(out_dir / "report.html",
-                 render_html(resolved, records, rows, styles, figures, contents["git_revision"], out_dir, compared))
+                 render_html(resolved, records, rows, styles, figures, contents["git_revision"], out_dir, compared,
+                             across))
     # last: a report interrupted before this point is written again on the next run
     atomic_write(out_dir / "manifest.json", json.dumps(contents, indent=2, sort_keys=True, default=str) + "\n")
     return records

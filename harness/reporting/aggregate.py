@@ -1,0 +1,186 @@
+"""Verdicts across datasets (Agarwal et al., NeurIPS 2021, "Deep RL at the edge of the
+statistical precipice"), as small pure functions on one array shape: a dataset's scores
+are a (n_policies, n_worlds) matrix, its columns the test worlds every policy ran (paired
+by world id), and a benchmark is a list of such matrices, one per dataset (the strata).
+
+- normalised score of a world: (policy - random) / (oracle - random), the share of the
+  headroom closed (0 = `random`, 1 = the clairvoyant oracle); undefined (NaN, left out)
+  where the headroom of that world is not positive;
+- mean, interquartile mean (the mean of the middle 50% of all worlds' scores, pooled over
+  datasets) and optimality gap (the mean shortfall below 1) of normalised scores;
+- probability of improvement P(A > B): per dataset the share of its worlds on which A
+  scores more than B (a tie counts one half; paired, as every policy runs on the same
+  worlds), averaged over datasets with equal weight;
+- performance profile: for each threshold tau, the share of (world, dataset) normalised
+  scores above tau, averaged over datasets with equal weight.
+
+Every interval is a stratified percentile bootstrap: each draw resamples the worlds of
+each dataset within that dataset (a dataset keeps its number of worlds), with the same
+draw for every policy, from a generator seeded by the caller (the suite's root seed)."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import stats as sps
+
+N_BOOT = 2000
+
+
+def normalized(scores: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """(scores - low) / (high - low) per world; NaN where high - low <= 0."""
+    scores, low, high = (np.asarray(a, float) for a in (scores, low, high))
+    room = high - low
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(room > 0, (scores - low) / np.where(room > 0, room, 1.0), np.nan)
+
+
+def iqm(values: np.ndarray) -> float:
+    """Interquartile mean: the mean of the middle 50% (25% cut at each end) of the finite values."""
+    values = np.asarray(values, float).ravel()
+    values = values[np.isfinite(values)]
+    return float(sps.trim_mean(values, 0.25)) if len(values) else float("nan")
+
+
+def mean(values: np.ndarray) -> float:
+    values = np.asarray(values, float).ravel()
+    values = values[np.isfinite(values)]
+    return float(values.mean()) if len(values) else float("nan")
+
+
+def optimality_gap(values: np.ndarray, gamma: float = 1.0) -> float:
+    """Mean of max(gamma - x, 0) over the finite values: how far below the oracle on average."""
+    values = np.asarray(values, float).ravel()
+    values = values[np.isfinite(values)]
+    return float(np.maximum(gamma - values, 0.0).mean()) if len(values) else float("nan")
+
+
+def _shares(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Share of the last axis's worlds with a > b (ties one half), over the worlds both hold."""
+    valid = np.isfinite(a) & np.isfinite(b)
+    wins = (valid & (a > b)) + 0.5 * (valid & (a == b))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return wins.sum(axis=-1) / valid.sum(axis=-1)
+
+
+def improvement(a: list[np.ndarray], b: list[np.ndarray]) -> float:
+    """P(A > B): per dataset the share of worlds where a > b (ties one half), averaged
+    over the datasets both ran; `a`, `b` are per-dataset (n_worlds,) arrays over the same
+    worlds (NaN: not run there)."""
+    shares = [float(_shares(np.asarray(x, float), np.asarray(y, float))) for x, y in zip(a, b)]
+    shares = [v for v in shares if np.isfinite(v)]
+    return float(np.mean(shares)) if shares else float("nan")
+
+
+def profile(per_dataset: list[np.ndarray], taus: np.ndarray) -> np.ndarray:
+    """(len(taus),) share of normalised scores above each tau, datasets weighted equally."""
+    rows = []
+    for values in per_dataset:
+        values = np.asarray(values, float)
+        values = values[np.isfinite(values)]
+        if len(values):
+            rows.append((values[None, :] > np.asarray(taus, float)[:, None]).mean(axis=1))
+    return np.mean(rows, axis=0) if rows else np.full(len(taus), np.nan)
+
+
+def stratified_draws(sizes: list[int], n_boot: int = N_BOOT, seed: int = 0) -> list[np.ndarray]:
+    """Per dataset, (n_boot, n_worlds) indices resampled within that dataset."""
+    rng = np.random.default_rng(seed)
+    return [rng.integers(0, n, size=(n_boot, n)) if n else np.zeros((n_boot, 0), int) for n in sizes]
+
+
+def _rows_stat(rows: np.ndarray, name: str) -> np.ndarray:
+    """The statistic `name` of each row of `rows` (n_boot, N), NaNs left out: the
+    vectorised form of `mean`, `iqm` and `optimality_gap`."""
+    finite = np.isfinite(rows)
+    count = finite.sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        if name == "mean":
+            return np.where(finite, rows, 0.0).sum(axis=1) / count
+        if name == "optimality_gap":
+            return np.where(finite, np.maximum(1.0 - rows, 0.0), 0.0).sum(axis=1) / count
+        ordered = np.sort(np.where(finite, rows, np.inf), axis=1)  # the undefined last
+        cumulative = np.concatenate([np.zeros((len(rows), 1)), np.cumsum(np.where(np.isfinite(ordered), ordered, 0.0),
+                                                                         axis=1)], axis=1)
+        lower = (0.25 * count).astype(int)  # as scipy.stats.trim_mean cuts
+        upper = count - lower
+        picked = np.arange(len(rows))
+        return (cumulative[picked, upper] - cumulative[picked, lower]) / (upper - lower)
+
+
+def _interval(point: float, draws: np.ndarray, confidence: float) -> tuple[float, float, float]:
+    draws = draws[np.isfinite(draws)]
+    if not len(draws):
+        return point, float("nan"), float("nan")
+    alpha = (1 - confidence) / 2
+    return point, float(np.quantile(draws, alpha)), float(np.quantile(draws, 1 - alpha))
+
+
+def aggregates(normalised: list[np.ndarray], policies: list[str], confidence: float = 0.95,
+               n_boot: int = N_BOOT, seed: int = 0) -> list[dict]:
+    """Per policy: mean, IQM and optimality gap of normalised scores, each (point, lo, hi).
+    `normalised[d]` is dataset d's (n_policies, n_worlds) matrix."""
+    draws = stratified_draws([m.shape[1] for m in normalised], n_boot, seed)
+    out = []
+    for p, policy in enumerate(policies):
+        pooled = np.concatenate([m[p] for m in normalised])
+        resampled = np.concatenate([m[p][idx] for m, idx in zip(normalised, draws)], axis=1)
+        record = {"policy": policy, "n": int(np.isfinite(pooled).sum())}
+        for name, fn in (("mean", mean), ("iqm", iqm), ("optimality_gap", optimality_gap)):
+            record[name] = _interval(fn(pooled), _rows_stat(resampled, name), confidence)
+        out.append(record)
+    return out
+
+
+def improvements(raw: list[np.ndarray], policies: list[str], confidence: float = 0.95, n_boot: int = N_BOOT,
+                 seed: int = 0) -> list[dict]:
+    """P(A > B) with its interval for every ordered pair of distinct policies, from the
+    raw (not normalised) per-dataset (n_policies, n_worlds) score matrices."""
+    draws = stratified_draws([m.shape[1] for m in raw], n_boot, seed)
+    out = []
+    for i, a in enumerate(policies):
+        for j, b in enumerate(policies):
+            if i == j:
+                continue
+            point = improvement([m[i] for m in raw], [m[j] for m in raw])
+            shares = np.array([_shares(m[i][idx], m[j][idx]) for m, idx in zip(raw, draws) if m.shape[1]])
+            with np.errstate(invalid="ignore"):
+                boot = np.nanmean(shares, axis=0) if len(shares) else np.full(n_boot, np.nan)
+            value, lo, hi = _interval(point, boot, confidence)
+            out.append({"a": a, "b": b, "probability": value, "ci_lo": lo, "ci_hi": hi})
+    return out
+
+
+def profiles(normalised: list[np.ndarray], policies: list[str], taus: np.ndarray, confidence: float = 0.95,
+             n_boot: int = N_BOOT, seed: int = 0) -> dict:
+    """{policy: (curve, lo, hi)}: each a (len(taus),) array; the band is the bootstrap interval."""
+    draws = stratified_draws([m.shape[1] for m in normalised], n_boot, seed)
+    taus = np.asarray(taus, float)
+    alpha = (1 - confidence) / 2
+    out = {}
+    for p, policy in enumerate(policies):
+        curve = profile([m[p] for m in normalised], taus)
+        per_dataset = []
+        for m, idx in zip(normalised, draws):
+            values = m[p][idx]  # (n_boot, n_worlds)
+            finite = np.isfinite(values).sum(axis=1)
+            if not finite.any():
+                continue
+            above = (values[:, :, None] > taus[None, None, :]).sum(axis=1)  # NaN compares False
+            with np.errstate(invalid="ignore", divide="ignore"):
+                per_dataset.append(above / finite[:, None])
+        boot = np.nanmean(per_dataset, axis=0) if per_dataset else np.full((n_boot, len(taus)), np.nan)
+        out[policy] = (curve, np.nanquantile(boot, alpha, axis=0), np.nanquantile(boot, 1 - alpha, axis=0))
+    return out
+
+
+def holm(p_values) -> np.ndarray:
+    """Holm's step-down adjusted p-values (the family: all of `p_values`; NaN stays NaN)."""
+    p = np.asarray(p_values, float)
+    adjusted = np.full(len(p), np.nan)
+    finite = np.flatnonzero(np.isfinite(p))
+    order = finite[np.argsort(p[finite], kind="stable")]
+    m, running = len(order), 0.0
+    for rank, index in enumerate(order):
+        running = max(running, min(1.0, (m - rank) * p[index]))
+        adjusted[index] = running
+    return adjusted

@@ -1,0 +1,145 @@
+"""The aggregate section of a report (`aggregate.md`, `.csv`, `.tex`, `aggregate_profiles.png`):
+verdicts across a suite's datasets, or across several suites' (`harness aggregate`), from
+the stored episodes. The statistics are `harness.reporting.aggregate`'s; this module builds
+their score matrices (policies x test worlds, paired by world id) and writes the results.
+
+The normalising oracle of a dataset is `oracle_gcb` for the budgeted problem kinds and
+`oracle_greedy` for the others (the other one where the preferred did not run); a dataset
+without an oracle or `random` is left out of the aggregates and named. The oracles
+themselves are not aggregated (their normalised score is 1 by definition)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from . import aggregate as agg
+
+ORACLES = ("oracle_gcb", "oracle_greedy")
+TAUS = np.linspace(0.0, 1.0, 51)
+
+
+def measure_of(row: dict, measure: str) -> float:
+    """A stored episode's score: its final reward, or ("auc") the mean of its cumulative
+    reward over steps 1..T (coverage AUC: it rewards gathering early)."""
+    if measure == "auc":
+        return float(np.mean(row["cumulative"][1:])) if len(row["cumulative"]) > 1 else float(row["final_reward"])
+    return float(row["final_reward"])
+
+
+def matrices(rows: list[dict], strata: list[tuple[str, str, str]], measure: str = "final") -> dict:
+    """{stratum: (policies, world ids, (n_policies, n_worlds) raw scores, the oracle)} for
+    each (stratum name, dataset name, problem kind); a policy that did not run a world is NaN."""
+    out = {}
+    for name, dataset, kind in strata:
+        scores: dict = {}
+        for r in rows:
+            if r["dataset"] == dataset and r["split"] == "test" and r.get("stratum", name) == name:
+                scores.setdefault(r["policy"], {})[r["world_index"]] = measure_of(r, measure)
+        preferred = ORACLES if kind.endswith("_con") else ORACLES[::-1]
+        oracle = next((o for o in preferred if o in scores), None)
+        worlds = sorted(set(scores.get(oracle, {})) & set(scores.get("random", {}))) if oracle else []
+        policies = sorted(scores)
+        matrix = np.array([[scores[p].get(w, np.nan) for w in worlds] for p in policies], float).reshape(
+            len(policies), len(worlds))
+        out[name] = (policies, worlds, matrix, oracle)
+    return out
+
+
+def verdicts(rows: list[dict], strata: list[tuple[str, str, str]], confidence: float = 0.95, seed: int = 0,
+             measure: str = "final", n_boot: int = agg.N_BOOT) -> dict:
+    """Everything the aggregate section shows: per-policy aggregates, P(A > B), profiles,
+    and notes (left-out datasets, policies absent from some)."""
+    built = matrices(rows, strata, measure)
+    used = {k: v for k, v in built.items() if v[3] is not None and v[1]}
+    notes = [f"{k}: left out (no {'random' if v[3] else 'oracle'} episodes to normalise by)"
+             for k, v in built.items() if k not in used]
+    policies = sorted({p for v in used.values() for p in v[0]} - set(ORACLES))
+    raw, normal = [], []
+    for name, (present, worlds, matrix, oracle) in used.items():
+        full = np.full((len(policies), len(worlds)), np.nan)
+        for i, policy in enumerate(policies):
+            if policy in present:
+                full[i] = matrix[present.index(policy)]
+        low, high = matrix[present.index("random")], matrix[present.index(oracle)]
+        raw.append(full)
+        normal.append(agg.normalized(full, low[None, :], high[None, :]))
+        missing = [p for p in policies if p not in present]
+        if missing:
+            notes.append(f"{name}: {', '.join(missing)} did not run there (their aggregates leave it out)")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # a policy absent from a whole dataset
+        return {"policies": policies, "datasets": list(used), "notes": notes, "measure": measure,
+                "confidence": confidence, "n_boot": n_boot,
+                "aggregates": agg.aggregates(normal, policies, confidence, n_boot, seed),
+                "improvements": agg.improvements(raw, policies, confidence, n_boot, seed),
+                "profiles": agg.profiles(normal, policies, TAUS, confidence, n_boot, seed)}
+
+
+def _cell(value: tuple) -> str:
+    point, lo, hi = value
+    return "-" if not np.isfinite(point) else f"{point:.3f} [{lo:.3f}, {hi:.3f}]"
+
+
+def aggregate_md(result: dict) -> str:
+    what = "final reward" if result["measure"] == "final" else "coverage AUC (mean cumulative reward over steps)"
+    lines = [f"Normalised {what} over {len(result['datasets'])} dataset(s): (policy - random) / (oracle - random) "
+             f"per test world; {result['confidence']:.0%} stratified bootstrap intervals ({result['n_boot']} draws, "
+             "worlds resampled within datasets).", "",
+             "| policy | worlds | mean | IQM | optimality gap |", "|---|---|---|---|---|"]
+    for r in sorted(result["aggregates"], key=lambda r: -np.nan_to_num(r["iqm"][0], nan=-9)):
+        lines.append(f"| {r['policy']} | {r['n']} | {_cell(r['mean'])} | {_cell(r['iqm'])} | "
+                     f"{_cell(r['optimality_gap'])} |")
+    lines += ["", "Probability of improvement P(row > column): per dataset the share of test worlds on which "
+              "the row scores more (ties one half), averaged over datasets.", "",
+              "| P(row > column) | " + " | ".join(result["policies"]) + " |",
+              "|---|" + "---|" * len(result["policies"])]
+    table = {(r["a"], r["b"]): r for r in result["improvements"]}
+    for a in result["policies"]:
+        cells = ["-" if a == b else f"{table[(a, b)]['probability']:.2f} [{table[(a, b)]['ci_lo']:.2f}, "
+                                    f"{table[(a, b)]['ci_hi']:.2f}]" for b in result["policies"]]
+        lines.append(f"| {a} | " + " | ".join(cells) + " |")
+    lines += [""] + [f"- {n}" for n in result["notes"]]
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def aggregate_csv(result: dict) -> str:
+    lines = ["kind,policy,other,n,value,ci_lo,ci_hi"]
+    for r in result["aggregates"]:
+        for name in ("mean", "iqm", "optimality_gap"):
+            lines.append(f"{name},{r['policy']},,{r['n']},{r[name][0]:.6f},{r[name][1]:.6f},{r[name][2]:.6f}")
+    for r in result["improvements"]:
+        lines.append(f"probability_of_improvement,{r['a']},{r['b']},,{r['probability']:.6f},{r['ci_lo']:.6f},"
+                     f"{r['ci_hi']:.6f}")
+    return "\n".join(lines) + "\n"
+
+
+def aggregate_tex(result: dict) -> str:
+    from .tables import _tex_escape
+
+    lines = [r"\begin{tabular}{lrccc}", r"\toprule", r"Policy & Worlds & Mean & IQM & Optimality gap \\", r"\midrule"]
+    for r in result["aggregates"]:
+        lines.append(f"{_tex_escape(r['policy'])} & {r['n']} & " + " & ".join(
+            _cell(r[k]).replace("[", "{[}").replace("]", "{]}") for k in ("mean", "iqm", "optimality_gap")) + r" \\")
+    lines += [r"\bottomrule", r"\end{tabular}",
+              f"% normalised scores; {result['confidence']:.0%} stratified bootstrap intervals"]
+    return "\n".join(lines) + "\n"
+
+
+def plot_profiles(result: dict, styles: dict | None = None, ax=None):
+    """Performance profiles with their bootstrap bands; returns the axes."""
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6.4, 4.0))
+    for policy, (curve, lo, hi) in result["profiles"].items():
+        style = styles.get(policy) if styles else None
+        color = getattr(style, "color", None)
+        ax.plot(TAUS, curve, label=policy, color=color, linestyle=getattr(style, "linestyle", "-"))
+        ax.fill_between(TAUS, lo, hi, alpha=0.15, color=ax.lines[-1].get_color())
+    ax.set_xlabel("normalised score threshold tau")
+    ax.set_ylabel("share of test worlds scoring above tau")
+    ax.set_ylim(-0.02, 1.02)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, frameon=False)
+    return ax

@@ -1,0 +1,146 @@
+"""Results as data: `load(folder)` reads a suite's results folder into tidy pandas
+DataFrames, one row per episode (`episodes`) and one row per step (`steps`), with the
+configuration columns a user filters by; `export` writes them as Parquet; `aggregate`
+builds the across-datasets verdicts of several results folders at once.
+
+    from harness.results import load
+    r = load("results/quickstart")
+    r.episodes.groupby(["dataset", "policy"]).final_reward.mean()
+    r.steps.query("dataset == 'lines_2d'").groupby(["policy", "t"]).cumulative.mean().unstack(0).plot()
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from .errors import ConfigError, StoreError
+
+EPISODE_COLUMNS = ("suite", "dataset", "world", "dimension", "kind", "T", "budget", "nodes_in_graph", "policy",
+                   "policy_id", "policy_params", "split", "world_index", "world_seed", "episode_seed", "final_reward",
+                   "auc", "travel", "steps", "wall_time", "unit_id")
+
+
+@dataclass(frozen=True)
+class Results:
+    """A results folder's episodes (one row each), steps (one row per t = 0..T) and suite."""
+
+    episodes: object  # pandas.DataFrame
+    steps: object     # pandas.DataFrame
+    resolved: object  # harness.config.ResolvedSuite
+
+
+@contextlib.contextmanager
+def opened(folder):
+    """(store, resolved suite) of a results folder (`results/<suite>`), the suite's plug-ins
+    imported as its run imported them; the store is closed after the block."""
+    from . import registry
+    from .config import ResolvedSuite
+    from .plugin_probe import load_plugins
+    from .running.store import STORE_NAME, Store
+    from .suite import plugin_set
+
+    folder = Path(folder).absolute()
+    if not (folder / STORE_NAME).exists():
+        raise StoreError(f"{folder}: no results store ({STORE_NAME}) here")
+    store = Store(folder, None, create=False)
+    try:
+        text = store.get_meta("resolved_suite")
+        if text is None:
+            raise StoreError(f"{folder}: the store holds no suite configuration yet (run the suite first)")
+        try:
+            resolved = ResolvedSuite.model_validate(json.loads(text))
+        except ValueError as exc:  # pydantic's ValidationError included: another version wrote it
+            raise StoreError(f"{folder}: the stored suite configuration is not readable by this version "
+                             f"({type(exc).__name__}); run the suite again to re-create the report") from None
+        registry.add_plugin_dirs(json.loads(store.get_meta("plugin_dirs") or "[]"))  # where the suite found them
+        load_plugins(plugin_set(resolved.suite))
+        yield store, resolved
+    finally:
+        store.close()
+
+
+def _stored(folder: Path):
+    """(resolved suite, the planned units' rows, labelled by the suite entries that ran them)."""
+    from .pipeline import labelled_rows
+    from .running.planning import plan
+
+    with opened(folder) as (store, resolved):
+        units = plan(resolved)
+        rows = labelled_rows(store.rows({u.unit_id for u in units}), resolved, units, store.path)
+    return resolved, rows
+
+
+def load(folder) -> Results:
+    """The tidy tables of a results folder (`results/<suite>`)."""
+    import pandas as pd
+
+    from .reporting.verdicts import measure_of
+
+    resolved, rows = _stored(Path(folder))
+    datasets = {d.name: d for d in resolved.datasets}
+    episodes, steps = [], []
+    for r in rows:
+        d = datasets[r["dataset"]]
+        episodes.append({
+            "suite": resolved.suite.name, "dataset": r["dataset"], "world": d.world, "dimension": d.dimension,
+            "kind": r["problem"]["kind"], "T": r["problem"]["T"], "budget": r["problem"].get("budget"),
+            "nodes_in_graph": d.pose_graph.node_count, "policy": r["policy"], "policy_id": r["policy_spec"]["id"],
+            "policy_params": json.dumps(r["policy_spec"]["params"], sort_keys=True), "split": r["split"],
+            "world_index": r["world_index"], "world_seed": r["world_seed"], "episode_seed": r["episode_seed"],
+            "final_reward": r["final_reward"], "auc": measure_of(r, "auc"), "travel": r["travel"],
+            "steps": r["steps"], "wall_time": r["wall_time"], "unit_id": r["unit_id"]})
+        for t, cumulative in enumerate(r["cumulative"]):
+            steps.append({"suite": resolved.suite.name, "dataset": r["dataset"], "policy": r["policy"],
+                          "world_index": r["world_index"], "t": t,
+                          "node": r["nodes"][t] if t < len(r["nodes"]) else None,
+                          "reward": r["rewards"][t - 1] if t else 0.0, "cumulative": cumulative})
+    return Results(pd.DataFrame(episodes, columns=list(EPISODE_COLUMNS)), pd.DataFrame(steps), resolved)
+
+
+def export(folder, out) -> list[Path]:
+    """Write the episodes to `out` (Parquet) and the steps beside it (`<stem>.steps.parquet`)."""
+    out = Path(out)
+    if out.suffix != ".parquet":
+        raise ConfigError("-o", "must name a .parquet file", str(out))
+    tables = load(folder)
+    from .files import atomic_path
+
+    paths = [out, out.with_name(out.stem + ".steps.parquet")]
+    for frame, path in zip((tables.episodes, tables.steps), paths):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_path(path) as tmp:
+            frame.to_parquet(tmp, index=False)
+    return paths
+
+
+def aggregate(folders, out, measure: str = "final", n_boot: int = 2000) -> dict:
+    """The aggregate section over several results folders (each dataset a stratum, named
+    `<suite>/<dataset>`; policies matched by name), written into the folder `out`."""
+    from .files import atomic_write
+    from .reporting.figures import save_figure
+    from .reporting.verdicts import aggregate_csv, aggregate_md, aggregate_tex, plot_profiles, verdicts
+    from .seeding import derive_seed
+
+    rows, strata, seeds = [], [], []
+    for folder in folders:
+        resolved, mine = _stored(Path(folder))
+        seeds.append(resolved.suite.seed)
+        for d in resolved.datasets:
+            strata.append((f"{resolved.suite.name}/{d.name}", d.name, d.problem.kind))
+        rows += [dict(r, stratum=f"{resolved.suite.name}/{r['dataset']}") for r in mine]
+    result = verdicts(rows, strata, 0.95, derive_seed(seeds[0] if seeds else 0, "aggregate", *map(str, seeds)),
+                      measure, n_boot)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write(out / "aggregate.csv", aggregate_csv(result))
+    atomic_write(out / "aggregate.md", aggregate_md(result))
+    atomic_write(out / "aggregate.tex", aggregate_tex(result))
+    import matplotlib
+
+    matplotlib.use("Agg")
+    ax = plot_profiles(result)
+    save_figure(ax.figure, out / "aggregate_profiles.png")
+    return result
