@@ -161,6 +161,9 @@ class ReportSpec(Strict):
     snapshots: list[StrictInt] | None = Field(None, description="steps to show; default 1, T/2, T; [] for none")
     compare: list[tuple[str, str]] = Field(default_factory=list, max_length=200,
                                            description="pairs of policy names to compare on paired differences")
+    measure: Literal["final", "auc"] = Field("final", description="what tables, comparisons and aggregates score: "
+                                                                  "the final cumulative reward, or coverage AUC (its "
+                                                                  "mean over steps 1..T)")
 
 
 class BeliefSpec(Strict):

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import HarnessError
 from ..seeding import derive_seed
-from .stats import SATURATED, bootstrap_indices, t_interval
+from .stats import MEASURES, SATURATED, bootstrap_indices, score, t_interval
 
 
 class ComparisonError(HarnessError):
@@ -77,7 +77,7 @@ def best_by_mean(scores: dict, members) -> str | None:
 
 
 def comparisons(rows, datasets: list[str], styles: dict, named=(), confidence=0.95, method="t", seed=0,
-                absent=None, strict: bool = True) -> list[dict]:
+                absent=None, strict: bool = True, measure: str = "final") -> list[dict]:
     """One record per (dataset, pair): what, a, b, n, mean, ci_lo, ci_hi, verdict (a vs b).
     A named pair whose test worlds differ raises `ComparisonError`; an automatic one is
     recorded as incomplete. `absent` ({dataset: policies}) names the policies a suite does
@@ -89,7 +89,7 @@ def comparisons(rows, datasets: list[str], styles: dict, named=(), confidence=0.
         scores = {}
         for r in rows:
             if r["dataset"] == dataset and r["split"] == "test":
-                scores.setdefault(r["policy"], {})[r["world_index"]] = r["final_reward"]
+                scores.setdefault(r["policy"], {})[r["world_index"]] = score(r, measure)
         of_kind = lambda kind: [p for p in styles if styles[p].kind == kind]  # noqa: E731
         pairs = []
         learner, heuristic = best_by_mean(scores, of_kind("learner")), best_by_mean(scores, of_kind("heuristic"))
@@ -134,8 +134,8 @@ def compare_csv(records) -> str:
     return "\n".join(lines) + "\n"
 
 
-def compare_md(records, confidence) -> str:
-    lines = [f"Paired differences of final reward (a minus b) over the test worlds both ran, paired by world id; "
+def compare_md(records, confidence, measure: str = "final") -> str:
+    lines = [f"Paired differences of {MEASURES[measure]} (a minus b) over the test worlds both ran, paired by world id; "
              f"{confidence:.0%} CI. better / worse: the interval excludes 0. Holm: the verdict after Holm's "
              f"adjustment for the {sum(1 for r in records if r['n'])} comparisons of this table (the family), at "
              f"level {1 - confidence:.2g}.", "",

@@ -50,7 +50,7 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, units
     spec = resolved.suite.report
     datasets = [d.name for d in resolved.datasets]
     policies = [p.label for p in resolved.policies]
-    records = summary_table(rows, datasets, policies, spec.confidence, spec.ci, resolved.suite.seed)
+    records = summary_table(rows, datasets, policies, spec.confidence, spec.ci, resolved.suite.seed, spec.measure)
     planned = {d.name: d.test for d in resolved.datasets}
     records = [dict(r, planned=planned[r["dataset"]]) for r in records]
     contents = manifest(resolved, units, out_dir)
@@ -68,17 +68,19 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, units
     ordered = [p for p in policies if p not in reference] + [p for p in policies if p in reference]
     compared = comparisons(rows, datasets, styles, [tuple(pair) for pair in spec.compare], spec.confidence, spec.ci,
                            resolved.suite.seed, absent={d: {p.label for p in resolved.policies if not p.runs_on(d)}
-                                                        for d in datasets}, strict=strict)
+                                                        for d in datasets}, strict=strict, measure=spec.measure)
     room = headroom(compared) if reference and "random" in policies else None
     atomic_write(out_dir / "table.csv", table_csv(records))
-    atomic_write(out_dir / "table.md", table_md(records, datasets, ordered, spec.confidence, reference, room))
-    atomic_write(out_dir / "table.tex", table_tex(records, datasets, ordered, spec.confidence, reference, room))
+    atomic_write(out_dir / "table.md", table_md(records, datasets, ordered, spec.confidence, reference, room,
+                                                spec.measure))
+    atomic_write(out_dir / "table.tex", table_tex(records, datasets, ordered, spec.confidence, reference, room,
+                                                  spec.measure))
     atomic_write(out_dir / "compare.csv", compare_csv(compared))
-    atomic_write(out_dir / "compare.md", compare_md(compared, spec.confidence))
+    atomic_write(out_dir / "compare.md", compare_md(compared, spec.confidence, spec.measure))
     atomic_write(out_dir / "compare.tex", compare_tex(compared, spec.confidence))
     across = verdicts([dict(r, stratum=r["dataset"]) for r in rows],
                       [(d.name, d.name, d.problem.kind) for d in resolved.datasets], spec.confidence,
-                      derive_seed(resolved.suite.seed, "aggregate"))
+                      derive_seed(resolved.suite.seed, "aggregate"), spec.measure)
     atomic_write(out_dir / "aggregate.csv", aggregate_csv(across))
     atomic_write(out_dir / "aggregate.md", aggregate_md(across))
     atomic_write(out_dir / "aggregate.tex", aggregate_tex(across))

@@ -7,6 +7,16 @@ import numpy as np
 from scipy import stats as sps
 
 SATURATED = 0.10  # headroom (best oracle minus random) below which a dataset compares nothing
+MEASURES = {"final": "final cumulative reward", "auc": "coverage AUC (mean cumulative reward over steps 1..T)"}
+
+
+def score(row: dict, measure: str = "final") -> float:
+    """A stored episode's score: its final cumulative reward, or ("auc") the mean of its
+    cumulative reward over steps 1..T (what next-best-view papers report as coverage AUC:
+    it rewards gathering early)."""
+    if measure == "auc" and len(row.get("cumulative", ())) > 1:
+        return float(np.mean(row["cumulative"][1:]))
+    return float(row["final_reward"])
 
 
 def t_interval(scores: np.ndarray, confidence: float = 0.95) -> tuple[float, float]:

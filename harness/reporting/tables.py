@@ -7,11 +7,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..seeding import derive_seed
-from .stats import SATURATED, bootstrap_indices, summarize
+from .stats import MEASURES, SATURATED, bootstrap_indices, score, summarize
 
 
 def summary_table(rows: list[dict], datasets: list[str], policies: list[str], confidence: float = 0.95,
-                  method: str = "t", seed: int = 0) -> list[dict]:
+                  method: str = "t", seed: int = 0, measure: str = "final") -> list[dict]:
     """One record per (dataset, policy) over the test-split rows; intervals are clipped to
     [0, 1], the range of the cumulative reward. The bootstrap is
     stratified by dataset and paired across policies: within a dataset, every policy's
@@ -21,17 +21,19 @@ def summary_table(rows: list[dict], datasets: list[str], policies: list[str], co
     for dataset in datasets:
         by_policy = {}
         for policy in policies:
-            mine = sorted((r["world_index"], r["final_reward"]) for r in rows
+            mine = sorted((r["world_index"], score(r, measure), r["final_reward"], score(r, "auc")) for r in rows
                           if r["dataset"] == dataset and r["policy"] == policy and r["split"] == "test")
             if mine:
-                by_policy[policy] = np.array([score for _, score in mine])
+                by_policy[policy] = np.array([m[1:] for m in mine])
         if not by_policy:
             continue
         n_worlds = max(len(v) for v in by_policy.values())
         dataset_seed = derive_seed(seed, "bootstrap", dataset)
         indices = bootstrap_indices(n_worlds, seed=dataset_seed) if method == "bootstrap" else None
-        for policy, scores in by_policy.items():
-            record = summarize(scores, confidence, method, seed=derive_seed(dataset_seed, policy), indices=indices)
+        for policy, columns in by_policy.items():
+            record = summarize(columns[:, 0], confidence, method, seed=derive_seed(dataset_seed, policy),
+                               indices=indices)
+            record["final_mean"], record["auc_mean"] = float(columns[:, 1].mean()), float(columns[:, 2].mean())
             # the cumulative reward lies in [0, 1]: so does its interval
             record["ci_lo"], record["ci_hi"] = max(record["ci_lo"], 0.0), min(record["ci_hi"], 1.0)
             out.append({"dataset": dataset, "policy": policy, **record})
@@ -45,10 +47,10 @@ def _best(records, dataset, reference=()):
 
 
 def table_csv(records) -> str:
-    lines = ["dataset,policy,n,mean,median,ci_lo,ci_hi"]
+    lines = ["dataset,policy,n,mean,median,ci_lo,ci_hi,final_mean,auc_mean"]
     for r in records:
         lines.append(f"{r['dataset']},{r['policy']},{r['n']},{r['mean']:.6f},{r['median']:.6f},"
-                     f"{r['ci_lo']:.6f},{r['ci_hi']:.6f}")
+                     f"{r['ci_lo']:.6f},{r['ci_hi']:.6f},{r['final_mean']:.6f},{r['auc_mean']:.6f}")
     return "\n".join(lines) + "\n"
 
 
@@ -91,7 +93,7 @@ def _header(policies, reference, headroom):
     return names + (["headroom"] if headroom is not None else [])
 
 
-def table_md(records, datasets, policies, confidence, reference=(), headroom=None) -> str:
+def table_md(records, datasets, policies, confidence, reference=(), headroom=None, measure="final") -> str:
     names = _header(policies, reference, headroom)
     head = "| dataset | " + " | ".join(names) + " |"
     rule = "|---|" + "---|" * len(names)
@@ -99,7 +101,7 @@ def table_md(records, datasets, policies, confidence, reference=(), headroom=Non
     if headroom is not None:
         note += (f"; headroom: oracle minus random, paired by test world (saturated: mean below {SATURATED:.2f}, "
                  "where no comparison means much)")
-    lines = [f"Final cumulative reward on the test worlds, {confidence:.0%} CI `[lo, hi]`; {note}."
+    lines = [f"{MEASURES[measure].capitalize()} on the test worlds, {confidence:.0%} CI `[lo, hi]`; {note}."
              + (INCOMPLETE_NOTE if incomplete(records) else ""), "", head, rule]
     for dataset, texts in _rows_of_cells(records, datasets, policies, lambda t: f"**{t}**", "-", reference, headroom):
         lines.append(f"| {dataset} | " + " | ".join(texts) + " |")
@@ -110,7 +112,7 @@ def _tex_escape(text: str) -> str:
     return text.replace("\\", r"\textbackslash{}").replace("_", r"\_").replace("&", r"\&").replace("%", r"\%")
 
 
-def table_tex(records, datasets, policies, confidence, reference=(), headroom=None) -> str:
+def table_tex(records, datasets, policies, confidence, reference=(), headroom=None, measure="final") -> str:
     competing = [p for p in policies if p not in reference]
     oracles = [p for p in policies if p in reference]
     extra = ["headroom"] if headroom is not None else []
@@ -125,7 +127,7 @@ def table_tex(records, datasets, policies, confidence, reference=(), headroom=No
                                          headroom):
         lines.append(_tex_escape(dataset) + " & " + " & ".join(texts) + r" \\")
     lines += [r"\bottomrule", r"\end{tabular}",
-              f"% cells: {confidence:.0%} CI of the final cumulative reward on the test worlds; "
+              f"% cells: {confidence:.0%} CI of the {MEASURES[measure]} on the test worlds; "
               "bold: best median" + (" without the world" if reference else "")
               + ("; headroom: oracle minus random, paired by test world" if extra else "")]
     return "\n".join(lines) + "\n"

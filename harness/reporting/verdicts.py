@@ -15,17 +15,15 @@ import warnings
 import numpy as np
 
 from . import aggregate as agg
+from .stats import MEASURES, score
 
 ORACLES = ("oracle_gcb", "oracle_greedy")
 TAUS = np.linspace(0.0, 1.0, 51)
 
 
 def measure_of(row: dict, measure: str) -> float:
-    """A stored episode's score: its final reward, or ("auc") the mean of its cumulative
-    reward over steps 1..T (coverage AUC: it rewards gathering early)."""
-    if measure == "auc":
-        return float(np.mean(row["cumulative"][1:])) if len(row["cumulative"]) > 1 else float(row["final_reward"])
-    return float(row["final_reward"])
+    """A stored episode's score under `measure` ("final" or "auc": `stats.score`)."""
+    return score(row, measure)
 
 
 def matrices(rows: list[dict], strata: list[tuple[str, str, str]], measure: str = "final") -> dict:
@@ -83,7 +81,7 @@ def _cell(value: tuple) -> str:
 
 
 def aggregate_md(result: dict) -> str:
-    what = "final reward" if result["measure"] == "final" else "coverage AUC (mean cumulative reward over steps)"
+    what = MEASURES[result["measure"]]
     lines = [f"Normalised {what} over {len(result['datasets'])} dataset(s): (policy - random) / (oracle - random) "
              f"per test world; {result['confidence']:.0%} stratified bootstrap intervals ({result['n_boot']} draws, "
              "worlds resampled within datasets).", "",

@@ -133,3 +133,23 @@ def test_results_load_and_export_are_tidy(two_stores, tmp_path):
     assert main(["export", str(two_stores / "tiny"), "-o", str(tmp_path / "x.parquet")]) == 0
     assert pd.read_parquet(tmp_path / "x.parquet").equals(episodes)
     assert len(pd.read_parquet(tmp_path / "x.steps.parquet")) == len(steps)
+
+
+def test_the_auc_measure_scores_tables_comparisons_and_aggregates(two_stores, tmp_path, capsys):
+    from harness.cli import main
+    from harness.results import load
+
+    suite = (two_stores.parent / "tiny.yaml").read_text() + "report: {measure: auc}\n"
+    (tmp_path / "auc.yaml").write_text(suite)
+    assert main(["run", str(tmp_path / "auc.yaml"), "--results", str(tmp_path / "r"), "--workers", "1",
+                 "--quiet"]) == 0
+    table = list(csv.DictReader(open(tmp_path / "r" / "tiny" / "table.csv")))
+    episodes = load(tmp_path / "r" / "tiny").episodes
+    for row in table:
+        mine = episodes[(episodes.dataset == row["dataset"]) & (episodes.policy == row["policy"])]
+        assert float(row["mean"]) == pytest.approx(mine.auc.mean(), abs=1e-6)
+        assert float(row["auc_mean"]) == pytest.approx(mine.auc.mean(), abs=1e-6)
+        assert float(row["final_mean"]) == pytest.approx(mine.final_reward.mean(), abs=1e-6)
+    assert any(float(r["mean"]) < float(r["final_mean"]) - 1e-6 for r in table)  # a different measure, really
+    assert "coverage AUC" in (tmp_path / "r" / "tiny" / "compare.md").read_text()
+    assert "coverage AUC" in (tmp_path / "r" / "tiny" / "aggregate.md").read_text()

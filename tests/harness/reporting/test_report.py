@@ -3,9 +3,12 @@
 from harness.reporting.tables import table_csv, table_md, table_tex
 
 RECORDS = [
-    {"dataset": "d_1", "policy": "a", "n": 3, "mean": 0.5, "median": 0.4, "ci_lo": 0.3, "ci_hi": 0.7},
-    {"dataset": "d_1", "policy": "b_x", "n": 3, "mean": 0.45, "median": 0.6, "ci_lo": 0.35, "ci_hi": 0.55},
-    {"dataset": "d_2", "policy": "a", "n": 3, "mean": 0.9, "median": 0.9, "ci_lo": 0.85, "ci_hi": 0.95},
+    {"dataset": "d_1", "policy": "a", "n": 3, "mean": 0.5, "median": 0.4, "ci_lo": 0.3, "ci_hi": 0.7,
+     "final_mean": 0.5, "auc_mean": 0.25},
+    {"dataset": "d_1", "policy": "b_x", "n": 3, "mean": 0.45, "median": 0.6, "ci_lo": 0.35, "ci_hi": 0.55,
+     "final_mean": 0.45, "auc_mean": 0.3},
+    {"dataset": "d_2", "policy": "a", "n": 3, "mean": 0.9, "median": 0.9, "ci_lo": 0.85, "ci_hi": 0.95,
+     "final_mean": 0.9, "auc_mean": 0.6},
 ]
 
 
@@ -24,5 +27,5 @@ def test_tex_is_booktabs_and_escaped():
 
 def test_csv_is_long_format_with_fixed_precision():
     lines = table_csv(RECORDS).splitlines()
-    assert lines[0] == "dataset,policy,n,mean,median,ci_lo,ci_hi"
-    assert lines[1] == "d_1,a,3,0.500000,0.400000,0.300000,0.700000"
+    assert lines[0] == "dataset,policy,n,mean,median,ci_lo,ci_hi,final_mean,auc_mean"
+    assert lines[1] == "d_1,a,3,0.500000,0.400000,0.300000,0.700000,0.500000,0.250000"
