@@ -227,7 +227,39 @@ def spectrum_rows(results: Path) -> list[str]:
     lines += ["", f"With the current defaults (reward_agg; qval_agg m=60, k=16) the learner is better on {won} of "
                   f"{counted} non-saturated datasets: **{overall}** (the paper: the learnt policies outperform "
                   "all heuristics on most datasets)."]
+    lines += ["", *aggregate_headline(data)]
     return lines
+
+
+def aggregate_headline(data: dict, n_boot: int = 2000, seed: int = 2017) -> list[str]:
+    """The headline as an aggregate: the probability that the learner (at the current
+    defaults) beats the best heuristic on a test world, per non-saturated spectrum dataset,
+    averaged over those datasets, with a stratified bootstrap interval (worlds resampled
+    within datasets, one draw for both policies)."""
+    import numpy as np
+
+    from harness.reporting.aggregate import improvements
+
+    matrices, names = [], []
+    for dataset in sorted(data):
+        learner = "reward_agg" if dataset.endswith("_unc") else "qval_agg_m60_k16"
+        heuristic = best(data[dataset], HEURISTICS)
+        room = headroom(data[dataset])
+        if learner not in data[dataset] or heuristic is None or room is None or room["mean"] < 0.10:
+            continue
+        worlds = sorted(set(data[dataset][learner]) & set(data[dataset][heuristic]))
+        matrices.append(np.array([[data[dataset][p][w] for w in worlds] for p in (learner, heuristic)]))
+        names.append(dataset)
+    if not matrices:
+        return ["No non-saturated spectrum dataset is stored: no aggregate verdict."]
+    record = next(r for r in improvements(matrices, ["learner", "heuristic"], 0.95, n_boot, seed)
+                  if r["a"] == "learner")
+    verdict = ("better" if record["ci_lo"] > 0.5 else "worse" if record["ci_hi"] < 0.5 else "no better or worse")
+    return [f"As an aggregate (the probability of improvement, averaged over the {len(names)} non-saturated "
+            f"datasets, 95% stratified bootstrap interval, {n_boot} draws): P(learner > best heuristic) = "
+            f"{record['probability']:.2f} [{record['ci_lo']:.2f}, {record['ci_hi']:.2f}] on a test world: the "
+            f"learner is {verdict} than the best heuristic across the spectrum (0.5: as likely to win as to "
+            "lose; the best heuristic is chosen per dataset on the test worlds, the strictest comparison)."]
 
 
 SPECTRUM_QVAL = {"qval_agg": "m=20, k=8: the first run's defaults", "qval_agg_m60_k16": "m=60, k=16: the defaults "
