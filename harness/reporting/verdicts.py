@@ -139,5 +139,9 @@ def plot_profiles(result: dict, styles: dict | None = None, ax=None):
     ax.set_xlabel("normalised score threshold tau")
     ax.set_ylabel("share of test worlds scoring above tau")
     ax.set_ylim(-0.02, 1.02)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, frameon=False)
+    if ax.lines:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, frameon=False)
+    else:
+        ax.text(0.5, 0.5, "no dataset with an oracle and random to normalise by", ha="center", va="center",
+                transform=ax.transAxes, color="#555")
     return ax

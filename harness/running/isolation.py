@@ -126,7 +126,7 @@ class IsolatedPolicy(Policy):
         limit = self._containment.step_seconds
         if self._deadline is not None:
             left = self._deadline - time.monotonic()
-            if left <= 0 or (limit is not None and left < limit):
+            if limit is None or left < limit:
                 limit = max(left, 0.0)
                 doing += f" (the episode's time limit, {self._containment.episode_seconds:g} s, is reached then)"
         try:
