@@ -106,6 +106,32 @@ def policy_process(spec, model_path, containment: Containment) -> Child:
     return child
 
 
+_WARMED: set = set()
+
+
+def warm_belief_kernels(geometry: SensorGeometry, belief_spec) -> None:
+    """Compile (or load) here, once per process and kind of grid, the belief's kernels a
+    policy process will call: a sandboxed process cannot write the compiled-kernel cache
+    (it sees the package read-only), so without this every policy process of every run
+    would compile them anew on a machine whose cache is cold. Synthetic measurements
+    from two nodes, no world content."""
+    key = (geometry.grid.shape[2] == 1, repr(belief_spec))
+    if key in _WARMED:
+        return
+    from ..belief import belief_factory
+
+    belief = belief_factory(belief_spec)(geometry)
+    n = len(geometry.positions)
+    rays = len(geometry.directions)
+    for node in (0, min(1, n - 1)):
+        ranges = np.full(rays, 0.9 * geometry.max_range, np.float32)
+        hit = np.arange(rays) % 2 == 0
+        belief.update(geometry.positions[node], geometry.rotations[node], geometry.directions, ranges, hit)
+        belief.ig_nodes(np.arange(min(n, 4)))
+    belief.ig(geometry.positions[:1], geometry.rotations[:1])
+    _WARMED.add(key)
+
+
 class IsolatedPolicy(Policy):
     """The harness side of an isolated policy: forwards `reset` and each `act` (with the
     measurements made since the last one) to the policy's process. Needs no belief here."""
@@ -118,6 +144,8 @@ class IsolatedPolicy(Policy):
         self.display_name = f"{policy_spec.label!r} (isolated)"
         self._start = (policy_spec, model_path, geometry, belief_spec)
         self._containment = containment
+        if containment.sandbox:
+            warm_belief_kernels(geometry, belief_spec)
         self._child = policy_process(policy_spec, model_path, containment)
         self._sent = 0
         self._deadline = None
