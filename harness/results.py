@@ -120,8 +120,7 @@ def aggregate(folders, out, measure: str = "final", n_boot: int = 2000) -> dict:
     """The aggregate section over several results folders (each dataset a stratum, named
     `<suite>/<dataset>`; policies matched by name), written into the folder `out`."""
     from .files import atomic_write
-    from .reporting.figures import save_figure
-    from .reporting.verdicts import aggregate_csv, aggregate_md, aggregate_tex, plot_profiles, verdicts
+    from .reporting.verdicts import aggregate_csv, aggregate_md, aggregate_tex, save_plots, verdicts
     from .seeding import derive_seed
 
     rows, strata, seeds = [], [], []
@@ -141,6 +140,5 @@ def aggregate(folders, out, measure: str = "final", n_boot: int = 2000) -> dict:
     import matplotlib
 
     matplotlib.use("Agg")
-    ax = plot_profiles(result)
-    save_figure(ax.figure, out / "aggregate_profiles.png")
+    save_plots(result, out)
     return result

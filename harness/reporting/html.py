@@ -55,4 +55,5 @@ def render_html(resolved: ResolvedSuite, records: list[dict], rows: list[dict], 
         histories=training_histories(resolved, out_dir), git_revision=git_revision,
         n_episodes=len(rows), episode_seconds=sum(r["wall_time"] for r in rows),
         confidence_text=f"{spec.confidence:.0%}", ci_method="Student t" if spec.ci == "t" else "bootstrap",
-        across=across, aggregate_image=(Path(out_dir) / "aggregate_profiles.png").exists())
+        across=across, aggregate_images=[name for name in ("aggregate_iqm.png", "aggregate_profiles.png",
+                                                          "aggregate_improvement.png") if (Path(out_dir) / name).exists()])

@@ -20,13 +20,14 @@ from .manifest import manifest
 from .snapshots import write_snapshots
 from .styles import policy_styles
 from .tables import summary_table, table_csv, table_md, table_tex
-from .verdicts import aggregate_csv, aggregate_md, aggregate_tex, plot_profiles, verdicts
+from .verdicts import aggregate_csv, aggregate_md, aggregate_tex, save_plots, verdicts
 
 
 def report_files(resolved: ResolvedSuite) -> list[str]:
     """The files a report of `resolved` consists of (snapshots where enabled)."""
     names = ["table.csv", "table.md", "table.tex", "compare.csv", "compare.md", "compare.tex", "aggregate.csv",
-             "aggregate.md", "aggregate.tex", "aggregate_profiles.png", "report.html", "manifest.json"]
+             "aggregate.md", "aggregate.tex", "aggregate_profiles.png", "aggregate_iqm.png", "aggregate_improvement.png",
+             "report.html", "manifest.json"]
     for dataset in resolved.datasets:
         names += [f"curves_{dataset.name}.png", f"differences_{dataset.name}.png", f"scores_{dataset.name}.png"]
         if resolved.suite.report.snapshots != []:
@@ -84,9 +85,7 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, units
     atomic_write(out_dir / "aggregate.csv", aggregate_csv(across))
     atomic_write(out_dir / "aggregate.md", aggregate_md(across))
     atomic_write(out_dir / "aggregate.tex", aggregate_tex(across))
-    ax = plot_profiles(across, styles)
-    save_figure(ax.figure, out_dir / "aggregate_profiles.png")
-    plt.close(ax.figure)
+    save_plots(across, out_dir, styles)
     figures = {}
     for dataset in datasets:
         fig, ax = plt.subplots(figsize=(7.6, 4.2))

@@ -145,3 +145,58 @@ def plot_profiles(result: dict, styles: dict | None = None, ax=None):
         ax.text(0.5, 0.5, "no dataset with an oracle and random to normalise by", ha="center", va="center",
                 transform=ax.transAxes, color="#555")
     return ax
+
+
+def plot_iqm(result: dict, styles: dict | None = None, ax=None):
+    """Interval plot: each policy's IQM of normalised scores with its bootstrap interval
+    (best at the top); returns the axes."""
+    import matplotlib.pyplot as plt
+
+    records = sorted((r for r in result["aggregates"] if np.isfinite(r["iqm"][0])), key=lambda r: r["iqm"][0])
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6.0, 0.9 + 0.32 * max(len(records), 1)))
+    for y, r in enumerate(records):
+        point, lo, hi = r["iqm"]
+        color = getattr((styles or {}).get(r["policy"]), "color", "C0")
+        ax.plot([lo, hi], [y, y], color=color, linewidth=5, alpha=0.45, solid_capstyle="butt")
+        ax.plot([point], [y], marker="|", markersize=14, color=color)
+    ax.set_yticks(range(len(records)), [r["policy"] for r in records])
+    ax.axvline(0.0, color="#999", linewidth=0.8)
+    ax.axvline(1.0, color="#999", linewidth=0.8, linestyle="--")
+    ax.set_xlabel(f"IQM of normalised scores ({result['confidence']:.0%} stratified bootstrap interval)")
+    return ax
+
+
+def plot_improvements(result: dict, ax=None):
+    """The probability-of-improvement matrix P(row > column) as a heat map; returns the axes."""
+    import matplotlib.pyplot as plt
+
+    policies = result["policies"]
+    table = {(r["a"], r["b"]): r["probability"] for r in result["improvements"]}
+    matrix = np.array([[table.get((a, b), np.nan) for b in policies] for a in policies], float)
+    if ax is None:
+        size = 1.6 + 0.55 * max(len(policies), 1)
+        _, ax = plt.subplots(figsize=(size + 1.2, size))
+    image = ax.imshow(matrix, vmin=0.0, vmax=1.0, cmap="RdBu")
+    for i in range(len(policies)):
+        for j in range(len(policies)):
+            if np.isfinite(matrix[i, j]):
+                ax.text(j, i, f"{matrix[i, j]:.2f}", ha="center", va="center", fontsize=7,
+                        color="white" if abs(matrix[i, j] - 0.5) > 0.3 else "black")
+    ax.set_xticks(range(len(policies)), policies, rotation=60, ha="right", fontsize=8)
+    ax.set_yticks(range(len(policies)), policies, fontsize=8)
+    ax.set_title("P(row > column) on a test world", fontsize=9)
+    ax.figure.colorbar(image, ax=ax, fraction=0.046, pad=0.04)
+    return ax
+
+
+def save_plots(result: dict, out_dir, styles: dict | None = None) -> None:
+    """`aggregate_profiles.png`, `aggregate_iqm.png` and `aggregate_improvement.png` in `out_dir`."""
+    import matplotlib.pyplot as plt
+
+    from .figures import save_figure
+
+    for name, ax in (("profiles", plot_profiles(result, styles)), ("iqm", plot_iqm(result, styles)),
+                     ("improvement", plot_improvements(result))):
+        save_figure(ax.figure, out_dir / f"aggregate_{name}.png")
+        plt.close(ax.figure)

@@ -101,7 +101,7 @@ def test_a_report_carries_the_aggregate_section(two_stores):
     iqm = {r["policy"]: float(r["value"]) for r in rows if r["kind"] == "iqm"}
     assert iqm["random"] == 0.0 and set(iqm) == {"random", "rear_side_voxel"}  # oracles are the scale, not rows
     assert "Across datasets" in (folder / "report.html").read_text()
-    assert (folder / "aggregate_profiles.png").stat().st_size > 1000
+    assert all((folder / f"aggregate_{n}.png").stat().st_size > 1000 for n in ("profiles", "iqm", "improvement"))
     assert "Holm" in (folder / "compare.md").read_text()
 
 
