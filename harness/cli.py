@@ -109,6 +109,7 @@ def print_summary(records, console, title="final cumulative reward on test world
     from .reporting.tables import incomplete
 
     missing = incomplete(records)
+    records = [r for r in records if r["n"]]  # a planned cell with no episode is only named above
     if missing:
         cells = ", ".join(f"{r['dataset']}/{r['policy']} ({r['n']}/{r['planned']})" for r in missing[:8])
         more = f" and {len(missing) - 8} more" if len(missing) > 8 else ""

@@ -46,7 +46,8 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, units
                  cache_dir: Path, force: bool = True, strict: bool = True) -> list[dict]:
     """Write every report file into `out_dir` from the store's `rows` of the planned
     `units` (unless `force` is off and the report on disk was made from the same
-    content); returns the summary records."""
+    content); returns the summary records (and, with n = 0, the planned cells that have no
+    stored episode)."""
     out_dir = Path(out_dir)
     spec = resolved.suite.report
     datasets = [d.name for d in resolved.datasets]
@@ -54,11 +55,15 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, units
     records = summary_table(rows, datasets, policies, spec.confidence, spec.ci, resolved.suite.seed, spec.measure)
     planned = {d.name: d.test for d in resolved.datasets}
     records = [dict(r, planned=planned[r["dataset"]]) for r in records]
+    have = {(r["dataset"], r["policy"]) for r in records}
+    # planned cells without one stored episode: no table cell, but `incomplete` names them
+    absent = [{"dataset": d, "policy": p.label, "n": 0, "planned": planned[d]} for d in datasets
+              for p in resolved.policies if p.runs_on(d) and (d, p.label) not in have]
     contents = manifest(resolved, units, out_dir)
     contents["report_hash"] = stable_hash({"manifest": contents, "rows": rows}, length=32)
     if not force and _written_hash(out_dir) == contents["report_hash"] and \
             all((out_dir / name).exists() for name in report_files(resolved)):
-        return records
+        return records + absent
     import matplotlib
 
     matplotlib.use("Agg")
@@ -110,4 +115,4 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, units
                              across))
     # last: a report interrupted before this point is written again on the next run
     atomic_write(out_dir / "manifest.json", json.dumps(contents, indent=2, sort_keys=True, default=str) + "\n")
-    return records
+    return records + absent

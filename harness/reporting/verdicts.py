@@ -4,9 +4,10 @@ the stored episodes. The statistics are `harness.reporting.aggregate`'s; this mo
 their score matrices (policies x test worlds, paired by world id) and writes the results.
 
 The normalising oracle of a dataset is `oracle_gcb` for the budgeted problem kinds and
-`oracle_greedy` for the others (the other one where the preferred did not run); a dataset
-without an oracle or `random` is left out of the aggregates and named. The oracles
-themselves are not aggregated (their normalised score is 1 by definition)."""
+`oracle_greedy` for the others (the other one where the preferred did not run); it and
+`random` are found by policy id, whatever the suite names them. A dataset without an
+oracle or `random` is left out of the aggregates and named. The oracles themselves are not
+aggregated (their normalised score is 1 by definition)."""
 
 from __future__ import annotations
 
@@ -31,17 +32,20 @@ def matrices(rows: list[dict], strata: list[tuple[str, str, str]], measure: str 
     each (stratum name, dataset name, problem kind); a policy that did not run a world is NaN."""
     out = {}
     for name, dataset, kind in strata:
-        scores: dict = {}
+        scores, ids = {}, {}
         for r in rows:
             if r["dataset"] == dataset and r["split"] == "test" and r.get("stratum", name) == name:
                 scores.setdefault(r["policy"], {})[r["world_index"]] = measure_of(r, measure)
+                ids[r["policy"]] = r.get("policy_spec", {}).get("id", r["policy"])
+        by_id = {policy_id: label for label, policy_id in sorted(ids.items())}  # random and the oracles by id
         preferred = ORACLES if kind.endswith("_con") else ORACLES[::-1]
-        oracle = next((o for o in preferred if o in scores), None)
-        worlds = sorted(set(scores.get(oracle, {})) & set(scores.get("random", {}))) if oracle else []
+        oracle = next((by_id[o] for o in preferred if o in by_id), None)
+        low = by_id.get("random")
+        worlds = sorted(set(scores.get(oracle, {})) & set(scores.get(low, {}))) if oracle and low else []
         policies = sorted(scores)
         matrix = np.array([[scores[p].get(w, np.nan) for w in worlds] for p in policies], float).reshape(
             len(policies), len(worlds))
-        out[name] = (policies, worlds, matrix, oracle)
+        out[name] = (policies, worlds, matrix, oracle, low, {p for p in policies if ids[p] in ORACLES})
     return out
 
 
@@ -53,14 +57,14 @@ def verdicts(rows: list[dict], strata: list[tuple[str, str, str]], confidence: f
     used = {k: v for k, v in built.items() if v[3] is not None and v[1]}
     notes = [f"{k}: left out (no {'random' if v[3] else 'oracle'} episodes to normalise by)"
              for k, v in built.items() if k not in used]
-    policies = sorted({p for v in used.values() for p in v[0]} - set(ORACLES))
+    policies = sorted({p for v in used.values() for p in v[0]} - {p for v in built.values() for p in v[5]})
     raw, normal = [], []
-    for name, (present, worlds, matrix, oracle) in used.items():
+    for name, (present, worlds, matrix, oracle, random, _) in used.items():
         full = np.full((len(policies), len(worlds)), np.nan)
         for i, policy in enumerate(policies):
             if policy in present:
                 full[i] = matrix[present.index(policy)]
-        low, high = matrix[present.index("random")], matrix[present.index(oracle)]
+        low, high = matrix[present.index(random)], matrix[present.index(oracle)]
         raw.append(full)
         normal.append(agg.normalized(full, low[None, :], high[None, :]))
         missing = [p for p in policies if p not in present]
@@ -177,6 +181,10 @@ def plot_improvements(result: dict, ax=None):
     if ax is None:
         size = 1.6 + 0.55 * max(len(policies), 1)
         _, ax = plt.subplots(figsize=(size + 1.2, size))
+    if not policies:
+        ax.text(0.5, 0.5, "no dataset with an oracle and random to normalise by", ha="center", va="center",
+                transform=ax.transAxes, color="#555")
+        return ax
     image = ax.imshow(matrix, vmin=0.0, vmax=1.0, cmap="RdBu")
     for i in range(len(policies)):
         for j in range(len(policies)):

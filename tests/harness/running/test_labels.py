@@ -74,3 +74,16 @@ def test_a_stored_episode_run_by_another_spec_is_refused(tmp_path, capsys):
     assert code == 2
     assert unit in out.err and "oracle_greedy" in out.err and len(out.err.strip().splitlines()) == 1
     assert (results / "labels" / "table.csv").read_bytes() == before
+
+
+def test_a_policy_with_no_stored_episode_is_named_as_incomplete(tmp_path, capsys):
+    (tmp_path / "raising.py").write_text(
+        "from harness import registry\nfrom harness.policy import Policy\n\n\n"
+        "class Raises(Policy):\n    def act(self, obs, world=None):\n        raise RuntimeError('no')\n\n\n"
+        "registry.register('policy', 'raises', 'raising:Raises', 'always raises')\n")
+    path = _suite(tmp_path)
+    path.write_text(path.read_text() + "  - {id: raises}\nplugins: [raising]\n")
+    code, out = _run(path, tmp_path / "r", capsys)
+    assert code == 1
+    assert "incomplete: lines/raises (0/3)" in out.err
+    assert ("lines", "raises") not in _table(tmp_path / "r")
