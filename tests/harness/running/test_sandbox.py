@@ -125,7 +125,7 @@ def test_the_episode_time_limit_counts_every_step(tmp_path):
     (tmp_path / "suite.yaml").write_text(suite + "plugins: [broken]\nlimits: {step_seconds: 5, episode_seconds: 1.5}\n")
     done = run_cli("run", "suite.yaml", "--results", tmp_path / "r", "--workers", "2", "--quiet", cwd=tmp_path)
     assert done.returncode == 1, done.stderr
-    failed = [line for line in done.stderr.splitlines() if "lines/sleeps" in line]
+    failed = [line for line in done.stderr.splitlines() if line.startswith("  lines/sleeps")]
     assert len(failed) == 3 and all("episode's time limit, 1.5 s" in line for line in failed), done.stderr
 
 
