@@ -22,6 +22,7 @@ import shutil
 import struct
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -149,6 +150,7 @@ class Child:
 
     def __init__(self, plugins=(), folders=(), files=(), sandbox: bool = True):
         self.sandboxed = sandbox
+        self._scratch = None  # a plain child's working folder (a sandbox has its own /tmp)
         env = {k: os.environ[k] for k in _KEPT_ENV if k in os.environ}
         env.update(HOME="/tmp", PATH="/usr/bin:/bin", PYTHONHASHSEED="0")
         shown = plugin_files(plugins, folders)
@@ -159,9 +161,7 @@ class Child:
         else:
             args, copies = [], []
             extra = list(dict.fromkeys([*map(str, folders), *(str(p.parent) for p in shown)]))
-            import tempfile
-
-            cwd = tempfile.mkdtemp(prefix="infogather-policy-")
+            cwd = self._scratch = tempfile.mkdtemp(prefix="infogather-policy-")
         command = [sys.executable, "-I", "-c", _BOOTSTRAP.format(copies=copies, extra=extra)]
         passed = ()
         if sandbox:  # bwrap reads its options from a pipe: its /proc/1/cmdline names no host path
@@ -236,6 +236,9 @@ class Child:
                 stream.close()
             except OSError:
                 pass
+        if self._scratch is not None:
+            shutil.rmtree(self._scratch, ignore_errors=True)
+            self._scratch = None
 
     def close(self) -> None:
         if self.process.poll() is None:

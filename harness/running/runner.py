@@ -11,8 +11,8 @@ from pathlib import Path
 from ..config import ResolvedSuite
 from .planning import InstanceSlot, Unit, needs_model, trainings, worlds, worlds_to_render
 from .store import Store
+from .isolation import close_policy_processes, containment
 from .tasks import TaskFailure, episode_task, render_task
-from .isolation import containment
 from .training import train
 
 
@@ -93,8 +93,6 @@ def run_units(todo: list[Unit], resolved: ResolvedSuite, executor, store: Store,
             outcome.failures += execute(todo, resolved, executor, store, cache_dir, bar.task("episodes", len(todo)),
                                         frozenset(broken), models)
         finally:
-            from .isolation import close_policy_processes
-
             close_policy_processes()  # those an in-process executor started
         outcome.seconds["episodes"] = time.perf_counter() - clock
     outcome.stored = store.count() - stored_before

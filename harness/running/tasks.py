@@ -8,12 +8,12 @@ from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
 
-
 from .. import registry
 from ..config import ResolvedDataset
 from ..errors import HarnessError
 from ..sensing.instance import Instance, build_instance
 from .policies import make_policy
+from . import workers
 from .workers import apply_thread_budget
 
 _INSTANCES: "OrderedDict[str, Instance]" = OrderedDict()
@@ -33,14 +33,6 @@ def one_line(exc: BaseException, limit: int = 300) -> str:
     """An exception as one line of at most `limit` characters (a plug-in's message may be long)."""
     text = " ".join(f"{type(exc).__name__}: {exc}".split())
     return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
-def _user_interrupt() -> bool:
-    """Whether a KeyboardInterrupt here is the user's Ctrl-C (see `workers.note_interrupt`),
-    not one a policy raised."""
-    from . import workers
-
-    return workers.INTERRUPTED
 
 
 def cached_instance(dataset: ResolvedDataset, seed: int, key: str, cache_dir: Path) -> Instance:
@@ -99,7 +91,7 @@ def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, be
             factory = belief_factory(belief_spec)
         result = run_episode(policy, instance, problem, unit.episode_seed, factory, clairvoyant=clairvoyant)
     except BaseException as exc:  # noqa: BLE001: a policy's SystemExit or KeyboardInterrupt is its unit's failure
-        if isinstance(exc, KeyboardInterrupt) and _user_interrupt():
+        if isinstance(exc, KeyboardInterrupt) and workers.INTERRUPTED:  # the user's Ctrl-C, not a policy's
             raise
         where = f"{unit.dataset}/{unit.policy} on {unit.split} world {unit.world_index} (unit {unit.unit_id})"
         return TaskFailure(where, one_line(exc), traceback.format_exc())
