@@ -3,6 +3,7 @@ the horizon or no feasible action remains; record per-step normalised reward."""
 
 from __future__ import annotations
 
+import copy
 import time
 from dataclasses import dataclass
 
@@ -126,6 +127,15 @@ class Episode:
         self.rewards.append(0.0)
         self.cumulative.append(self.cumulative[-1])
         return 0.0
+
+    def snapshot(self) -> "Episode":
+        """An independent copy of the episode as it stands, to be stepped on its own: the
+        world, the problem, the pose graph, the measurements so far (immutable) and the belief's pose-graph
+        rays are shared; the state, the coverage, the rewards and the belief are copied."""
+        shared = [self.instance, self.problem, self.graph, self.directions, *self.measurements]
+        if self.belief is not None:
+            shared += [getattr(self.belief, "node_rays", None), getattr(self.belief, "grid", None)]
+        return copy.deepcopy(self, {id(item): item for item in shared if item is not None})
 
     policy_name = "?"
 

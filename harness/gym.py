@@ -8,7 +8,7 @@ infogather-bench[gym]`). Importing this module registers:
 
 Action: the node index (`Discrete(|A|)`). Observation (a dict): `features` (|A|, F)
 float32, row i the feature vector of node i (`harness.belief.features.feature_names`,
-F = 15, or 21 with `relative_features`), zero rows where node i is not feasible;
+F = 15 for `features="paper"`, 32 for `"extended"`, 6 more with `relative_features`), zero rows where node i is not feasible;
 `action_mask` (|A|,) int8 of the feasible nodes; with `belief_grid=True` also `belief`,
 the occupancy probabilities on the voxel grid. Reward: the normalised marginal coverage
 gain of the step (the harness's reward). Terminated at T or when the budget leaves no
@@ -35,7 +35,7 @@ except ImportError as exc:  # pragma: no cover - the optional extra is missing
     raise ImportError("harness.gym needs gymnasium: pip install 'infogather-bench[gym]'") from exc
 
 from .belief import belief_factory
-from .belief.features import feature_names, gym_observation
+from .belief.features import FEATURE_SETS, feature_names, gym_observation
 from .config import BeliefSpec, DatasetSpec, ProblemSpec, ResolvedDataset
 from .episode import Episode
 from .problem import Problem
@@ -65,7 +65,7 @@ class InfoGatherEnv(gymnasium.Env):
 
     def __init__(self, data: ResolvedDataset, split: str = "train", root_seed: int = 0, worlds: int | None = None,
                  cache_dir: str | Path | None = None, belief: BeliefSpec | dict | None = None,
-                 belief_grid: bool = False, relative_features: bool = False):
+                 belief_grid: bool = False, relative_features: bool = False, features: str = "paper"):
         if split not in ("train", "test"):
             raise ValueError(f"split must be 'train' or 'test' (got {split!r})")
         if isinstance(root_seed, bool) or not isinstance(root_seed, (int, np.integer)) or \
@@ -78,12 +78,15 @@ class InfoGatherEnv(gymnasium.Env):
         self.cache_dir = Path(cache_dir) if cache_dir is not None else None
         self.belief_spec = belief if isinstance(belief, BeliefSpec) else BeliefSpec(**(belief or {}))
         self.belief_grid, self.relative = bool(belief_grid), bool(relative_features)
+        if features not in FEATURE_SETS:
+            raise ValueError(f"features must be one of {', '.join(FEATURE_SETS)} (got {features!r})")
+        self.features = features
         self._factory = belief_factory(self.belief_spec)
         self._instances: OrderedDict[int, object] = OrderedDict()
         first = self._instance(0)
         n = len(first.positions)
         self.action_space = spaces.Discrete(n)
-        observation = {"features": spaces.Box(-np.inf, np.inf, (n, len(feature_names(self.relative))), np.float32),
+        observation = {"features": spaces.Box(-np.inf, np.inf, (n, len(feature_names(self.relative, features=features))), np.float32),
                        "action_mask": spaces.MultiBinary(n)}
         if self.belief_grid:
             observation["belief"] = spaces.Box(0.0, 1.0, tuple(first.grid.shape), np.float32)
@@ -105,7 +108,7 @@ class InfoGatherEnv(gymnasium.Env):
         return instance
 
     def _observation(self) -> dict:
-        return gym_observation(self.episode.observation(), self.belief_grid, self.relative)
+        return gym_observation(self.episode.observation(), self.belief_grid, self.relative, self.features)
 
     def _info(self, **extra) -> dict:
         state = self.episode.state

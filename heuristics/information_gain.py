@@ -10,10 +10,9 @@ from __future__ import annotations
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from harness.belief.features import DEFAULT_CONSTRAINED_LAMBDA, default_penalty  # noqa: F401 (public name)
 from harness.belief.kernels import METRICS
 from harness.policy import Observation, Policy
-
-DEFAULT_CONSTRAINED_LAMBDA = 0.5
 
 
 class Params(BaseModel):
@@ -30,8 +29,7 @@ class InformationGainPolicy(Policy):
     def reset(self, rng, graph, problem) -> None:
         super().reset(rng, graph, problem)
         penalty = self.params.motion_penalty
-        self.penalty_ = penalty if penalty is not None else (
-            DEFAULT_CONSTRAINED_LAMBDA if problem.budget is not None else 0.0)
+        self.penalty_ = penalty if penalty is not None else default_penalty(problem.budget)
         self.column_ = METRICS.index(self.metric) if self.metric in METRICS else None
 
     def scores(self, obs: Observation, candidates: np.ndarray) -> np.ndarray:

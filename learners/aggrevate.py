@@ -12,7 +12,7 @@ from harness.seeding import derive_seed, generator
 from harness.learner import split_indices
 
 from .base import ImitationLearner, LearnerParams, Rollin
-from .policy import LearnedPolicy
+from .diagnostics import Diagnosis
 
 
 class AggLearner(ImitationLearner):
@@ -24,16 +24,21 @@ class AggLearner(ImitationLearner):
 
     def draw_rollins(self, iteration: int, n_worlds: int, fit_worlds: list[int], horizon: int,
                      have_learner: bool) -> list[Rollin]:
-        """The roll-ins of one iteration: world, step t ~ U(1..T) and oracle-or-learner with
-        probability beta_i, each from a seed derived from (iteration, roll-in)."""
-        beta = self.beta(iteration)
+        """The roll-ins of one iteration: world, step t ~ U(1..T) (used by `rollin_step:
+        drawn`) and oracle-or-learner with probability beta_i (`mixture: rollin`; with
+        `step` the roll-in carries beta_i and draws at each step), each from a seed derived
+        from (iteration, roll-in)."""
+        beta = self.beta(iteration) if have_learner else 1.0
+        per_step = self.params.mixture == "step"
         out = []
         for j in range(self.params.rollins):
             seed = derive_seed(self._seed, "rollin", iteration, j)
             rng = generator(seed)
             use_oracle = (not have_learner) or bool(rng.random() < beta)
+            if per_step:
+                use_oracle = beta >= 1.0
             out.append(Rollin(j, fit_worlds[int(rng.integers(len(fit_worlds)))], int(rng.integers(horizon)),
-                              use_oracle, seed))
+                              use_oracle, seed, beta))
         return out
 
     def _fit(self, train, problem_spec, oracle):
@@ -41,6 +46,7 @@ class AggLearner(ImitationLearner):
         features, labels = [], []
         learned = None
         self.history_, self.policies_ = [], []
+        diagnosis = Diagnosis(self, train, val_worlds, problem_spec, oracle)
         for iteration in range(1, self.params.iterations + 1):
             rollins = self.draw_rollins(iteration, len(train), fit_worlds, problem_spec.T, learned is not None)
             x, y = self.collect(train, problem_spec, rollins, [learned] * len(rollins), oracle)
@@ -51,18 +57,19 @@ class AggLearner(ImitationLearner):
             started = time.perf_counter()
             regressor = self._fit_regressor(features, labels, derive_seed(self._seed, "regressor", iteration))
             fit_seconds = time.perf_counter() - started
-            learned = LearnedPolicy([regressor], True, self.params.relative_features, self.params.metrics)
-            score = self.validate(learned, [train[i] for i in val_worlds], problem_spec)
+            learned = self.learned_policy([regressor], True)
+            score, diagnostics = diagnosis.of(learned)
             rows = int(sum(len(v) for v in labels))
             beta = self.beta(iteration)
             self.history_.append({"iteration": iteration, "beta": beta,
                                   "oracle_rollins": [r.use_oracle for r in rollins],
-                                  "rollin_steps": [r.steps for r in rollins], "rows": rows,
-                                  "new_rows": int(sum(len(v) for v in y)), "validation": score,
-                                  "fit_seconds": fit_seconds})
+                                  "rollin_steps": [step for _, step in self._reached], "rows": rows,
+                                  "new_rows": int(sum(len(v) for v in y)), "states": len(labels),
+                                  "validation": score, "fit_seconds": fit_seconds, **diagnostics})
             self.policies_.append(learned)
             self._progress(f"it {iteration}/{self.params.iterations}: {rows} rows, val {score:.3f}, "
                            f"beta {beta:.2f}")
+        self.diagnostics_ = diagnosis.summary()
         scores = [h["validation"] for h in self.history_]
         self.best_iteration_ = int(np.argmax(scores)) + 1  # ties: the earliest
         self.policy_ = self.policies_[self.best_iteration_ - 1]

@@ -4,18 +4,20 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import replace
+from typing import Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_serializer
 
 from harness.belief import belief_factory
-from harness.belief.features import feature_matrix
-from harness.episode import Episode, run_episode
+from harness.episode import run_episode
 from harness.learner import Learner
 from harness.problem import Problem
 from harness.registry import load_entry_point
-from harness.seeding import derive_seed, generator
+from harness.seeding import derive_seed
+
+from .rollins import Labelling, Rollin, rollin_task, targets  # noqa: F401 (Rollin: public name)
 
 
 DEFAULT_REGRESSOR = "sklearn.ensemble:RandomForestRegressor"
@@ -23,7 +25,7 @@ DEFAULT_REGRESSOR_PARAMS = {"n_estimators": 40, "min_samples_leaf": 5, "max_feat
 
 
 class LearnerParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
     iterations: int = Field(5, ge=1, le=500, description="N: iterations of Alg. 2 (Agg learners)")
     rollins: int = Field(20, ge=1, le=100_000, description="m: roll-ins per iteration (per time step for FT)")
     alpha: float = Field(0.5, ge=0.0, le=1.0, description="mixture schedule beta_i = (1 - alpha)^(i - 1)")
@@ -34,6 +36,22 @@ class LearnerParams(BaseModel):
     regressor: str = Field(DEFAULT_REGRESSOR, description="'module:Class' of a scikit-learn regressor")
     regressor_params: dict = Field(default_factory=lambda: dict(DEFAULT_REGRESSOR_PARAMS))
     random_state: int | None = Field(None, ge=0)
+    # How the learner is trained (docs/policies.md, "How the learners are trained"); the
+    # values in LEGACY are the paper's protocol as first built, and leave no trace in dumps.
+    label: Literal["absolute", "advantage", "regret", "rank"] = Field(
+        "absolute", description="regression target from a state's labels: the value, minus the state's mean, "
+                                "minus its best, or the within-state rank")
+    actions: Literal["uniform", "stratified", "all"] = Field(
+        "uniform", description="which k actions a state's reward-to-go labels (the one-step reward labels all)")
+    rollin_step: Literal["drawn", "reached"] = Field(
+        "drawn", description="the labelled step: drawn before the roll-in, or among the states it reaches")
+    mixture: Literal["rollin", "step"] = Field("rollin", description="oracle-or-learner drawn per roll-in or per step")
+    features: Literal["paper", "extended"] = Field("paper", description="the named feature set")
+    motion_penalty: float | None = Field(None, alias="lambda", ge=0.0, le=100.0,
+                                         description="lambda of the extended features' heuristic scores "
+                                                     "(default: the heuristics' own)")
+    diagnostics: int = Field(8, ge=0, le=1000, description="validation states labelled with every feasible "
+                                                           "action for the training diagnostics (0: none)")
 
     @field_validator("metrics")
     @classmethod
@@ -50,12 +68,20 @@ class LearnerParams(BaseModel):
         return tuple(value)
 
     @model_serializer(mode="wrap")
-    def _no_metrics_unsaid(self, handler):
-        """No plug-in metric (the default) leaves no trace in dumps, so model hashes stay."""
+    def _legacy_unsaid(self, handler):
+        """No plug-in metric and the first protocol's values (`LEGACY`) leave no trace in dumps."""
         data = handler(self)
-        if isinstance(data, dict) and not data.get("metrics"):
-            data.pop("metrics", None)
+        if isinstance(data, dict):
+            if not data.get("metrics"):
+                data.pop("metrics", None)
+            for key, value in LEGACY.items():
+                if key in data and data[key] == value:
+                    data.pop(key)
         return data
+
+    def labelling(self, target: str, belief_spec) -> Labelling:
+        return Labelling(target, self.q_actions, self.actions, self.rollin_step, self.mixture, self.features,
+                         self.motion_penalty, self.relative_features, self.metrics, belief_spec)
 
     @field_validator("regressor")
     @classmethod
@@ -84,41 +110,8 @@ class LearnerParams(BaseModel):
         return value
 
 
-@dataclass(frozen=True)
-class Rollin:
-    """One roll-in of a training iteration, drawn up front from its own seed, so the data
-    do not depend on where or in which order roll-ins run."""
-
-    index: int
-    world: int          # index into the train split
-    steps: int          # roll in this many steps, then label
-    use_oracle: bool
-    seed: int
-
-
-def rollin_task(world, problem_spec, rollin: Rollin, policy, oracle, target: str, q_actions: int,
-                belief_spec, relative_features: bool = False, metrics: tuple[str, ...] = ()):
-    """Roll in and label one state (a distributable unit): (index, features, labels), or
-    (index, None, None) when the episode ended before the step."""
-    instance = world.load() if hasattr(world, "load") else world
-    rng = generator(rollin.seed)
-    problem = Problem(problem_spec, instance.distances)
-    episode = Episode(instance, problem, True, belief_factory(belief_spec))
-    if rollin.steps:
-        policy.reset(rng, episode.graph, problem)
-    for _ in range(rollin.steps):
-        if episode.done:
-            return rollin.index, None, None
-        episode.step(episode.act(policy))
-    if episode.done:
-        return rollin.index, None, None
-    observation = episode.observation()
-    candidates = np.flatnonzero(observation.feasible)
-    if target == "qval" and len(candidates) > q_actions:
-        candidates = candidates[np.sort(rng.choice(len(candidates), q_actions, replace=False))]
-    candidates, features = feature_matrix(observation, candidates, relative_features, metrics)
-    return rollin.index, features, oracle.q_values(episode.ground_truth(), candidates)
-
+LEGACY = {"label": "absolute", "actions": "uniform", "rollin_step": "drawn", "mixture": "rollin",
+          "features": "paper", "motion_penalty": None}
 
 
 class ImitationLearner(Learner):
@@ -150,24 +143,34 @@ class ImitationLearner(Learner):
         """Run the roll-ins (on the executor when the split has one) and return the
         features and labels of those that reached their step, in roll-in order.
         `policies[i]` is roll-in i's policy (ignored where it uses the oracle)."""
-        args = [(train.handle(r.world), problem_spec, r, oracle if r.use_oracle else policies[i], oracle,
-                 self.target, self.params.q_actions, self._belief_spec, self.params.relative_features,
-                 self.params.metrics)
+        how = self.params.labelling(self.target, self._belief_spec)
+        if not self.stationary:  # ForwardTraining labels step t of its loop, rolled in by the learner
+            how = replace(how, rollin_step="drawn", mixture="rollin")
+        args = [(train.handle(r.world), problem_spec, r, oracle if r.use_oracle else policies[i], oracle, how)
                 for i, r in enumerate(rollins)]
         results = sorted(train.run(rollin_task, args), key=lambda item: item[0])
-        features = [x for _, x, _ in results if x is not None]
-        labels = [y for _, _, y in results if y is not None]
+        features = [x for _, x, _, _ in results if x is not None]
+        labels = [y for _, _, y, _ in results if y is not None]
+        self._reached = [info for *_, info in results]  # (states reached, labelled step) per roll-in
         return features, labels
+
+    def learned_policy(self, regressors: list, stationary: bool):
+        from .policy import LearnedPolicy
+
+        p = self.params
+        return LearnedPolicy(regressors, stationary, p.relative_features, p.metrics, p.features, p.motion_penalty)
 
     def validate(self, policy, worlds, problem_spec) -> float:
         """Mean final reward of `policy` on the validation `worlds` (instances)."""
-        scores = []
+        return float(np.mean([r.final_reward for r in self.validation_episodes(policy, worlds, problem_spec)]))
+
+    def validation_episodes(self, policy, worlds, problem_spec, clairvoyant: bool = False) -> list:
+        out = []
         for index, instance in enumerate(worlds):
             problem = Problem(problem_spec, instance.distances)
-            result = run_episode(policy, instance, problem, derive_seed(self._seed, "validate", index),
-                                 self._belief_factory)
-            scores.append(result.final_reward)
-        return float(np.mean(scores))
+            out.append(run_episode(policy, instance, problem, derive_seed(self._seed, "validate", index),
+                                   self._belief_factory, clairvoyant))
+        return out
 
     # -- estimator contract -----------------------------------------------------------
     def fit(self, train, problem, oracle=None, belief_spec=None, progress=None):
@@ -186,6 +189,7 @@ class ImitationLearner(Learner):
         raise NotImplementedError
 
     def _fit_regressor(self, features: list, labels: list, seed: int):
+        """Fit on every state's rows, each state's labels turned into targets by `label`."""
         regressor = self.make_regressor(seed)
-        regressor.fit(np.vstack(features), np.concatenate(labels))
+        regressor.fit(np.vstack(features), np.concatenate([targets(y, self.params.label) for y in labels]))
         return regressor

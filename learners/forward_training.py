@@ -1,5 +1,6 @@
 """ForwardTraining (the paper's Alg. 1): one regressor per time step, each trained on the
-states that the previous steps' learned policies reach. `reward_ft` imitates the one-step
+states that the previous steps' learned policies reach (so its roll-in step is step t by
+definition: `rollin_step` and `mixture` do not apply). `reward_ft` imitates the one-step
 reward, `qval_ft` the GCB reward-to-go."""
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ from harness.seeding import derive_seed, generator
 from harness.learner import split_indices
 
 from .base import ImitationLearner, Rollin
-from .policy import LearnedPolicy
+from .diagnostics import Diagnosis
 
 
 class ForwardTraining(ImitationLearner):
@@ -20,8 +21,7 @@ class ForwardTraining(ImitationLearner):
         fit_worlds, val_worlds = split_indices(len(train), self.params.validation_fraction)
         self.regressors_, self.history_ = [], []
         for t in range(problem_spec.T):
-            rollin_policy = LearnedPolicy(self.regressors_, False, self.params.relative_features,
-                                          self.params.metrics) if t else None
+            rollin_policy = self.learned_policy(self.regressors_, False) if t else None
             rollins = []
             for j in range(self.params.rollins):
                 seed = derive_seed(self._seed, "rollin", t, j)
@@ -39,9 +39,11 @@ class ForwardTraining(ImitationLearner):
             self.regressors_.append(regressor)
             self.history_.append({"step": t + 1, "rows": rows, "fit_seconds": time.perf_counter() - started})
             self._progress(f"step {t + 1}/{problem_spec.T}: {rows} rows")
-        self.policy_ = LearnedPolicy(self.regressors_, False, self.params.relative_features, self.params.metrics)
-        score = self.validate(self.policy_, [train[i] for i in val_worlds], problem_spec)
-        self.history_.append({"validation": score})
+        self.policy_ = self.learned_policy(self.regressors_, False)
+        diagnosis = Diagnosis(self, train, val_worlds, problem_spec, oracle)
+        score, diagnostics = diagnosis.of(self.policy_)
+        self.diagnostics_ = diagnosis.summary()
+        self.history_.append({"validation": score, **diagnostics})
         self.best_iteration_ = problem_spec.T
         self._progress(f"validation {score:.3f}")
 

@@ -9,6 +9,8 @@ a class made with `agent_params` that is one of those."""
 from __future__ import annotations
 
 import numpy as np
+from typing import Literal
+
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from harness.belief.features import gym_observation
@@ -22,6 +24,7 @@ class Params(BaseModel):
     agent_params: dict = Field(default_factory=dict, description="keyword arguments when `agent` is a class")
     belief_grid: bool = Field(False, description="give the agent the belief grid too")
     relative_features: bool = Field(False, description="the six relative metric columns too (21 features)")
+    features: Literal["paper", "extended"] = Field("paper", description="the named feature set (as the environment's)")
 
     @field_validator("agent")
     @classmethod
@@ -49,7 +52,8 @@ class GymPolicy(Policy):
         self.agent_ = agent
 
     def act(self, obs: Observation, world=None) -> int:
-        observation = gym_observation(obs, self.params.belief_grid, self.params.relative_features)
+        observation = gym_observation(obs, self.params.belief_grid, self.params.relative_features,
+                                      self.params.features)
         if hasattr(self.agent_, "predict"):
             action = self.agent_.predict(observation)
             action = action[0] if isinstance(action, tuple) else action

@@ -35,20 +35,26 @@ def predict(regressor, features: np.ndarray) -> np.ndarray:
 class LearnedPolicy(Policy):
     needs_belief = True
 
-    metrics: tuple[str, ...] = ()  # plug-in metric feature columns (models stored before them have none)
+    # models stored before these options have none of them
+    metrics: tuple[str, ...] = ()  # plug-in metric feature columns
+    features = "paper"             # the named feature set
+    motion_penalty = None          # lambda of the extended set's heuristic scores (None: the heuristics')
 
     def __init__(self, regressors: list, stationary: bool = True, relative_features: bool = False,
-                 metrics: tuple[str, ...] = ()):
+                 metrics: tuple[str, ...] = (), features: str = "paper", motion_penalty: float | None = None):
         self.params = None
         self.regressors = list(regressors)
         self.stationary = stationary
         self.relative_features = relative_features
         self.metrics = tuple(metrics)
+        self.features = features
+        self.motion_penalty = motion_penalty
 
     def regressor_for(self, t: int):
         return self.regressors[0] if self.stationary else self.regressors[min(t, len(self.regressors) - 1)]
 
     def act(self, obs: Observation, world=None) -> int:
-        candidates, features = feature_matrix(obs, relative=self.relative_features, metrics=self.metrics)
+        candidates, features = feature_matrix(obs, relative=self.relative_features, metrics=self.metrics,
+                                              features=self.features, penalty=self.motion_penalty)
         predicted = predict(self.regressor_for(obs.t), features)
         return int(candidates[int(np.argmax(predicted))])

@@ -1,5 +1,11 @@
-"""The feature matrix `f = [f_IG, f_mot]` of every feasible candidate of a state: what the
-learned policies regress on, computed from the observation alone (belief + state)."""
+"""The feature matrix of every feasible candidate of a state: what the learned policies
+regress on, computed from the observation alone (belief + state). Two named sets
+(docs/policies.md, "Feature sets"): `paper`, the paper's `f = [f_IG, f_mot]` (15
+columns), and `extended`, which adds what the motion-penalised heuristics compare: the
+travel distance to the candidate, that distance against the remaining budget, the budget
+left after the move, the share of nodes still reachable after it, each metric and the
+distance normalised over the state's feasible candidates, and the heuristics' own scores
+`m/sum(m) - lambda d/sum(d)` (37 columns)."""
 
 from __future__ import annotations
 
@@ -13,6 +19,53 @@ MOTION = ("travel_used", "dx_cam", "dy_cam", "dz_cam", "rot_x", "rot_y", "rot_z"
           "budget_left_fraction")
 FEATURES = METRICS + MOTION
 RELATIVE = tuple(f"{m}_relative" for m in METRICS)
+EXTENDED = ("distance", "distance_over_budget_left", "budget_left_after", "reachable_after",
+            "distance_share") + tuple(f"{m}_share" for m in METRICS) + tuple(f"{m}_score" for m in METRICS)
+FEATURE_SETS = ("paper", "extended")
+DEFAULT_CONSTRAINED_LAMBDA = 0.5  # the heuristics' motion penalty when there is a budget
+
+
+def default_penalty(budget) -> float:
+    """The information-gain heuristics' default lambda: 0.5 with a travel budget, else 0."""
+    return DEFAULT_CONSTRAINED_LAMBDA if budget is not None else 0.0
+
+
+def shares(values: np.ndarray, total) -> np.ndarray:
+    """`values / total` column-wise, 0 where the total is 0 (the heuristics' normalisation)."""
+    total = np.asarray(total, float)
+    return np.divide(values, total, out=np.zeros(np.shape(values)), where=total > 0)
+
+
+def extended_features(obs: Observation, candidates: np.ndarray, ig: np.ndarray, ig_feasible: np.ndarray,
+                      penalty: float | None = None) -> np.ndarray:
+    """(k, 17) the `extended` columns past the paper's 15 (`EXTENDED` names them). `ig` is
+    the candidates' metrics and `ig_feasible` every feasible candidate's (the sums the
+    heuristics normalise by); `penalty` is lambda (default: the heuristics')."""
+    graph = obs.graph
+    distances = graph.distances
+    feasible = np.flatnonzero(obs.feasible)
+    distance = distances[obs.current, candidates]
+    k, n = len(candidates), len(distances)
+    unvisited = np.ones(n, bool)
+    unvisited[list(obs.visited)] = False
+    if obs.budget is None:
+        left = np.full(k, np.inf)
+        over_left = np.zeros(k)
+        left_after = np.ones(k)
+        reach = np.full(k, unvisited.sum() - 1, float)
+    else:
+        budget_left = max(obs.budget - obs.travel, 0.0)
+        left = budget_left - distance
+        over_left = distance / budget_left if budget_left > 0 else np.ones(k)
+        left_after = np.maximum(left, 0.0) / obs.budget
+        reach = ((distances[candidates][:, unvisited] <= left[:, None] + 1e-9).sum(axis=1)
+                 - unvisited[candidates]).astype(float)
+    reach /= max(n - 1, 1)
+    distance_share = shares(distance, distances[obs.current, feasible].sum())
+    metric_share = shares(ig, ig_feasible.sum(axis=0))
+    lam = default_penalty(obs.budget) if penalty is None else penalty
+    scores = metric_share - lam * distance_share[:, None]
+    return np.column_stack([distance, over_left, left_after, reach, distance_share, metric_share, scores])
 
 
 def motion_features(obs: Observation, candidates: np.ndarray) -> np.ndarray:
@@ -38,43 +91,51 @@ def ig_features(obs: Observation, candidates: np.ndarray) -> np.ndarray:
 
 
 def feature_matrix(obs: Observation, candidates: np.ndarray | None = None, relative: bool = False,
-                   metrics: tuple[str, ...] = ()):
-    """(candidates (k,), features (k, 15)) for the feasible candidates (or those given).
-    With `relative`, six more columns: each metric divided by its largest value over all
-    feasible candidates of the state (what the heuristics compare), so 21 in all. Then one
-    column per plug-in metric id in `metrics` (`feature_names` gives the order)."""
+                   metrics: tuple[str, ...] = (), features: str = "paper", penalty: float | None = None):
+    """(candidates (k,), features (k, F)) for the feasible candidates (or those given):
+    the paper's 15 columns; with `features="extended"` the 17 `EXTENDED` columns next
+    (`penalty`: their heuristic scores' lambda); with `relative`, each metric divided by its
+    largest value over the state's feasible candidates; then one column per plug-in metric
+    id in `metrics`. `feature_names` gives the order."""
+    if features not in FEATURE_SETS:
+        raise ValueError(f"unknown feature set {features!r} (known: {', '.join(FEATURE_SETS)})")
     if candidates is None:
         candidates = np.flatnonzero(obs.feasible)
     candidates = np.asarray(candidates, dtype=np.int64)
-    width = len(feature_names(relative, metrics))
+    width = len(feature_names(relative, metrics, features))
     if len(candidates) == 0:
         return candidates, np.zeros((0, width))
     ig = ig_features(obs, candidates)
     columns = [ig, motion_features(obs, candidates)]
-    if relative:
+    if relative or features == "extended":
         feasible = np.flatnonzero(obs.feasible)
-        scale = ig.max(axis=0) if np.array_equal(feasible, candidates) else ig_features(obs, feasible).max(axis=0)
+        ig_feasible = ig if np.array_equal(feasible, candidates) else ig_features(obs, feasible)
+    if features == "extended":
+        columns.append(extended_features(obs, candidates, ig, ig_feasible, penalty))
+    if relative:
+        scale = ig_feasible.max(axis=0)
         columns.append(np.divide(ig, scale, out=np.zeros_like(ig), where=scale > 0))
     if metrics:
         columns.append(obs.belief.metric_values(candidates, metrics))
     return candidates, np.hstack(columns)
 
 
-def feature_names(relative: bool = False, metrics: tuple[str, ...] = ()) -> tuple[str, ...]:
+def feature_names(relative: bool = False, metrics: tuple[str, ...] = (), features: str = "paper") -> tuple[str, ...]:
     """The columns of `feature_matrix`, in order."""
-    return FEATURES + (RELATIVE if relative else ()) + tuple(metrics)
+    return FEATURES + (EXTENDED if features == "extended" else ()) + (RELATIVE if relative else ()) + tuple(metrics)
 
 
-def gym_observation(obs: Observation, belief_grid: bool = False, relative: bool = False) -> dict:
+def gym_observation(obs: Observation, belief_grid: bool = False, relative: bool = False,
+                    features: str = "paper") -> dict:
     """The observation of the Gymnasium environment (and of `gym_policy` agents), from what
     a non-clairvoyant policy sees: `features` (|A|, F) float32, row i the features of node i
     (`feature_names`; zeros where node i is not feasible), `action_mask` (|A|,) int8 of the
     feasible nodes, and with `belief_grid` the occupancy probabilities as the grid's shape."""
     n = len(obs.feasible)
-    candidates, values = feature_matrix(obs, relative=relative)
-    features = np.zeros((n, len(feature_names(relative))), np.float32)
-    features[candidates] = values
-    out = {"features": features, "action_mask": obs.feasible.astype(np.int8)}
+    candidates, values = feature_matrix(obs, relative=relative, features=features)
+    matrix = np.zeros((n, len(feature_names(relative, features=features))), np.float32)
+    matrix[candidates] = values
+    out = {"features": matrix, "action_mask": obs.feasible.astype(np.int8)}
     if belief_grid:
         out["belief"] = obs.belief.prob.reshape(tuple(obs.belief.grid.shape)).astype(np.float32)
     return out

@@ -51,7 +51,7 @@ def training_records(resolved: ResolvedSuite, out_dir: Path | None) -> dict:
             continue
         name = f"{resolved.policies[p_index].label}@{resolved.datasets[d_index].name}"
         out[name] = {"model": training.key, "best_iteration": data.get("best_iteration"),
-                     "history": data.get("history", [])}
+                     "diagnostics": data.get("diagnostics", {}), "history": data.get("history", [])}
     return out
 
 

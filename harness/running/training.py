@@ -62,6 +62,7 @@ def save_model(learner, path: Path) -> None:
         joblib.dump(learner.policy_, tmp)
     atomic_write(path.with_suffix(".json"), json.dumps({"history": learner.history_,
                                                         "best_iteration": learner.best_iteration_,
+                                                        "diagnostics": getattr(learner, "diagnostics_", {}),
                                                         "checksum": _file_checksum(path)},
                                                        indent=1, default=float) + "\n")
 

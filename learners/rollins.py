@@ -1,0 +1,159 @@
+"""Roll-ins and labels of the imitation learners (docs/policies.md, "How the learners are
+trained"): roll in on a train world to a state, choose the actions to label there, label
+them with the oracle's value, and turn each state's labels into regression targets.
+
+A roll-in's step is either drawn before it runs (`rollin_step: drawn`, the paper's
+`t ~ U(1..T)`: a roll-in whose episode ends earlier gives no state) or drawn uniformly
+among the states the roll-in actually reaches (`reached`, by reservoir sampling over its
+states, so every roll-in gives one). Who rolls in is drawn once per roll-in (`mixture:
+rollin`, the paper's) or at every step (`step`), with the oracle's probability beta."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.stats import rankdata
+
+from harness.belief import belief_factory
+from harness.belief.features import default_penalty, feature_matrix, shares
+from harness.episode import Episode
+from harness.problem import Problem
+from harness.seeding import derive_seed, generator
+
+LABELS = ("absolute", "advantage", "regret", "rank")
+ACTIONS = ("uniform", "stratified", "all")
+
+
+@dataclass(frozen=True)
+class Rollin:
+    """One roll-in of a training iteration, drawn up front from its own seed, so the data
+    do not depend on where or in which order roll-ins run."""
+
+    index: int
+    world: int          # index into the train split
+    steps: int          # `drawn`: roll in this many steps, then label (`reached`: unused)
+    use_oracle: bool    # `mixture: rollin`: the oracle rolls in (else the learner)
+    seed: int
+    beta: float = 1.0   # `mixture: step`: the oracle's probability at each step
+
+
+@dataclass(frozen=True)
+class Labelling:
+    """What a roll-in labels and how: the learner's settings a roll-in task needs."""
+
+    target: str = "reward"              # "reward" (one-step) or "qval" (reward-to-go)
+    q_actions: int = 8                  # k
+    actions: str = "uniform"            # which actions are labelled (`ACTIONS`)
+    rollin_step: str = "drawn"          # "drawn" or "reached"
+    mixture: str = "rollin"             # "rollin" or "step"
+    features: str = "paper"
+    penalty: float | None = None        # lambda of the extended features' heuristic scores
+    relative: bool = False
+    metrics: tuple[str, ...] = ()
+    belief_spec: object = None
+
+
+def heuristic_scores(obs, feasible: np.ndarray, penalty: float | None) -> np.ndarray:
+    """Each feasible action's best score over the six information-gain heuristics,
+    `max_m m/sum(m) - lambda d/sum(d)`."""
+    ig = obs.belief.ig_nodes(feasible)
+    distance = obs.graph.distances[obs.current, feasible]
+    lam = default_penalty(obs.budget) if penalty is None else penalty
+    return (shares(ig, ig.sum(axis=0)) - lam * shares(distance, distance.sum())[:, None]).max(axis=1)
+
+
+def labelled_actions(episode: Episode, oracle, rng, how: Labelling) -> np.ndarray:
+    """The actions labelled at the episode's state, sorted. The one-step reward is cheap:
+    every feasible action. The reward-to-go labels k of them: `uniform` draws, or
+    `stratified`: the oracle's own action, then a third of the rest the best by the
+    heuristics' scores, a third the nearest, the others drawn uniformly; or `all`."""
+    observation = episode.observation()
+    feasible = np.flatnonzero(observation.feasible)
+    k = how.q_actions
+    if how.target != "qval" or how.actions == "all" or len(feasible) <= k:
+        return feasible
+    if how.actions == "uniform":
+        return feasible[np.sort(rng.choice(len(feasible), k, replace=False))]
+    chosen = [int(episode.act(oracle, clairvoyant=True))]
+    rest = k - 1
+    ranked = (feasible[np.argsort(-heuristic_scores(observation, feasible, how.penalty), kind="stable")],
+              feasible[np.argsort(observation.graph.distances[observation.current, feasible], kind="stable")])
+    for order in ranked:
+        quota, taken = -(-rest // 3), 0
+        for node in order:
+            if taken == quota:
+                break
+            if int(node) not in chosen:
+                chosen.append(int(node))
+                taken += 1
+    left = np.setdiff1d(feasible, chosen)
+    chosen += [int(a) for a in rng.choice(left, min(k - len(chosen), len(left)), replace=False)]
+    return np.sort(np.asarray(chosen, np.int64))
+
+
+def roll_in(episode: Episode, rollin: Rollin, policy, oracle, problem: Problem, rng, how: Labelling):
+    """Roll `episode` in and return the state to label (an episode), or None when a
+    `drawn` step lies past the episode's end; and the number of states the roll-in reached."""
+    per_step = how.mixture == "step" and policy is not None and rollin.beta < 1.0
+    coin = generator(derive_seed(rollin.seed, "mixture")) if per_step else None
+    if per_step:
+        policy.reset(rng, episode.graph, problem)
+        oracle.reset(rng, episode.graph, problem)
+        mover = lambda: oracle if coin.random() < rollin.beta else policy  # noqa: E731
+    else:
+        mover = lambda: policy  # noqa: E731
+    if how.rollin_step == "drawn":
+        if rollin.steps and not per_step:
+            policy.reset(rng, episode.graph, problem)
+        for _ in range(rollin.steps):
+            if episode.done:
+                return None, episode.state.t
+            episode.step(episode.act(mover()))
+        return (None if episode.done else episode), episode.state.t + (0 if episode.done else 1)
+    if not per_step:
+        policy.reset(rng, episode.graph, problem)
+    pick = generator(derive_seed(rollin.seed, "state"))
+    kept, seen = None, 0
+    while not episode.done:
+        seen += 1
+        if pick.random() * seen < 1.0:  # reservoir: each reached state kept with probability 1/seen
+            kept = episode.snapshot()
+        episode.step(episode.act(mover()))
+    return kept, seen
+
+
+def rollin_task(world, problem_spec, rollin: Rollin, policy, oracle, how: Labelling):
+    """Roll in and label one state (a distributable unit): (index, features, labels,
+    (states reached, labelled step)) with the oracle's raw values as labels, or
+    (index, None, None, (reached, None)) when the roll-in gave no state."""
+    instance = world.load() if hasattr(world, "load") else world
+    rng = generator(rollin.seed)
+    problem = Problem(problem_spec, instance.distances)
+    episode = Episode(instance, problem, True, belief_factory(how.belief_spec))
+    state, reached = roll_in(episode, rollin, policy, oracle, problem, rng, how)
+    if state is None:
+        return rollin.index, None, None, (reached, None)
+    candidates = labelled_actions(state, oracle, rng, how)
+    candidates, features = feature_matrix(state.observation(), candidates, how.relative, how.metrics,
+                                          how.features, how.penalty)
+    return rollin.index, features, oracle.q_values(state.ground_truth(), candidates), (reached, state.state.t)
+
+
+def targets(labels: np.ndarray, label: str) -> np.ndarray:
+    """A state's regression targets from its labelled actions' values: `absolute` (the
+    values), `advantage` (minus the state's mean), `regret` (minus the state's best: the
+    paper's cost-sensitive cost, negated), `rank` (the within-state rank scaled to [0, 1],
+    ties averaged; 0.5 for a single action)."""
+    labels = np.asarray(labels, float)
+    if label == "absolute":
+        return labels
+    if label == "advantage":
+        return labels - labels.mean()
+    if label == "regret":
+        return labels - labels.max()
+    if label == "rank":
+        if len(labels) < 2:
+            return np.full(len(labels), 0.5)
+        return (rankdata(labels) - 1.0) / (len(labels) - 1.0)
+    raise ValueError(f"unknown label {label!r} (known: {', '.join(LABELS)})")

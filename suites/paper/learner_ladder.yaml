@@ -1,0 +1,130 @@
+# Which training protocol gives the learners their best? A validation-only study, fixed
+# before it ran: the learners' options are added one at a time (a ladder), each rung
+# trained on the same 160 train worlds per dataset and scored on the last quarter of them
+# (40 validation worlds, the learner's own validation rule: its best iteration's mean final
+# reward). The one test world per dataset exists because a suite needs one; it is not part
+# of this study and is not read. The datasets are the spectrum's 2D settings and its 3D
+# desk, as the spectrum defines them (same names and root seed: the first 100 train worlds
+# are the spectrum's own train worlds, the validation worlds are not among them).
+#
+# Rungs (docs/policies.md, "How the learners are trained"):
+#   *_0_paper     the paper's protocol as first built (absolute labels, uniform labelled
+#                 actions, t drawn before the roll-in, the paper's 15 features)
+#   *_1_labels    + labels minus the state's mean (label: advantage)
+#   q_2_actions   + the oracle's action, the heuristics' best and the nearest among the
+#                 k labelled (actions: stratified; the one-step reward labels all already)
+#   *_3_rollins   + the labelled step drawn among the states the roll-in reaches
+#   *_4_features  + the extended feature set
+#   *_4_rank      the last rung with within-state rank labels (label: rank)
+# Selection rule: for each learner, the new default is the rung with the highest
+# validation score averaged over its datasets; a later rung must beat an earlier one by
+# more than 0.002 to be preferred (ties go to the simpler rung).
+name: paper_learner_ladder
+seed: 2017
+problem: {kind: hidden_unc, T: 20}
+datasets:
+  - name: desk_2d_unc
+    world: office_desk
+    dimension: 2
+    problem: {kind: hidden_unc, T: 20}
+    train: 160
+    test: 1
+  - name: desk_2d_con
+    world: office_desk
+    dimension: 2
+    problem: {kind: hidden_con, T: 20, budget: 5.0}
+    train: 160
+    test: 1
+  - name: forest_2d_unc
+    world: forest
+    dimension: 2
+    problem: {kind: hidden_unc, T: 20}
+    train: 160
+    test: 1
+  - name: forest_2d_con
+    world: forest
+    dimension: 2
+    problem: {kind: hidden_con, T: 20, budget: 15.0}
+    train: 160
+    test: 1
+  - name: blocks_2d_unc
+    world: blocks
+    dimension: 2
+    problem: {kind: hidden_unc, T: 20}
+    train: 160
+    test: 1
+  - name: blocks_2d_con
+    world: blocks
+    dimension: 2
+    problem: {kind: hidden_con, T: 20, budget: 20.0}
+    train: 160
+    test: 1
+  - name: lines_2d_unc
+    world: parallel_lines
+    dimension: 2
+    problem: {kind: hidden_unc, T: 20}
+    train: 160
+    test: 1
+  - name: lines_2d_con
+    world: parallel_lines
+    dimension: 2
+    problem: {kind: hidden_con, T: 20, budget: 20.0}
+    train: 160
+    test: 1
+  - name: desk_3d_unc
+    world: office_desk
+    dimension: 3
+    problem: {kind: hidden_unc, T: 10}
+    train: 160
+    test: 1
+  - name: desk_3d_con
+    world: office_desk
+    dimension: 3
+    problem: {kind: hidden_con, T: 10, budget: 5.0}
+    train: 160
+    test: 1
+policies:
+  - id: qval_agg
+    name: q_0_paper
+    datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con]
+    params: {label: absolute, actions: uniform, rollin_step: drawn, features: paper}
+  - id: qval_agg
+    name: q_1_labels
+    datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con]
+    params: {label: advantage, actions: uniform, rollin_step: drawn, features: paper}
+  - id: qval_agg
+    name: q_2_actions
+    datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con]
+    params: {label: advantage, actions: stratified, rollin_step: drawn, features: paper}
+  - id: qval_agg
+    name: q_3_rollins
+    datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con]
+    params: {label: advantage, actions: stratified, rollin_step: reached, features: paper}
+  - id: qval_agg
+    name: q_4_features
+    datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con]
+    params: {label: advantage, actions: stratified, rollin_step: reached, features: extended}
+  - id: qval_agg
+    name: q_4_rank
+    datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con]
+    params: {label: rank, actions: stratified, rollin_step: reached, features: extended}
+  - id: reward_agg
+    name: r_0_paper
+    datasets: [desk_2d_unc, forest_2d_unc, blocks_2d_unc, lines_2d_unc, desk_3d_unc]
+    params: {label: absolute, actions: uniform, rollin_step: drawn, features: paper}
+  - id: reward_agg
+    name: r_1_labels
+    datasets: [desk_2d_unc, forest_2d_unc, blocks_2d_unc, lines_2d_unc, desk_3d_unc]
+    params: {label: advantage, rollin_step: drawn, features: paper}
+  - id: reward_agg
+    name: r_3_rollins
+    datasets: [desk_2d_unc, forest_2d_unc, blocks_2d_unc, lines_2d_unc, desk_3d_unc]
+    params: {label: advantage, rollin_step: reached, features: paper}
+  - id: reward_agg
+    name: r_4_features
+    datasets: [desk_2d_unc, forest_2d_unc, blocks_2d_unc, lines_2d_unc, desk_3d_unc]
+    params: {label: advantage, rollin_step: reached, features: extended}
+  - id: reward_agg
+    name: r_4_rank
+    datasets: [desk_2d_unc, forest_2d_unc, blocks_2d_unc, lines_2d_unc, desk_3d_unc]
+    params: {label: rank, rollin_step: reached, features: extended}
