@@ -11,6 +11,13 @@ from pathlib import Path
 from ..config import ResolvedSuite
 
 
+DIAGNOSED = ("spearman", "regret", "travel_half")  # per iteration (learners/diagnostics.py)
+
+
+def _figure(value) -> str:
+    return "–" if value is None or value != value else f"{float(value):.3f}"
+
+
 def training_histories(resolved: ResolvedSuite, out_dir: Path) -> list[dict]:
     """Each stored learner's validation score per iteration (from `models/<key>.json`)."""
     from ..running.planning import trainings
@@ -24,10 +31,16 @@ def training_histories(resolved: ResolvedSuite, out_dir: Path) -> list[dict]:
             continue
         iterations = [{"iteration": h.get("iteration", i + 1), "rows": h.get("rows", ""),
                        "validation": float(h.get("validation", float("nan"))),
-                       "beta": f"{h['beta']:.2f}" if "beta" in h else "–"}
+                       "beta": f"{h['beta']:.2f}" if "beta" in h else "–",
+                       **{key: _figure(h.get(key)) for key in DIAGNOSED}}
                       for i, h in enumerate(data.get("history", []))]
+        summary = data.get("diagnostics") or {}
         out.append({"policy": resolved.policies[p_index].label, "dataset": resolved.datasets[d_index].name,
-                    "iterations": iterations, "best": data.get("best_iteration")})
+                    "iterations": iterations, "best": data.get("best_iteration"),
+                    "diagnosed": any(it["spearman"] != "–" for it in iterations),
+                    "state_share": _figure(summary.get("state_share")),
+                    "oracle_travel_half": _figure(summary.get("oracle_travel_half")),
+                    "diagnostic_states": summary.get("states", 0)})
     return out
 
 
