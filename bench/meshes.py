@@ -2,7 +2,7 @@
 at 160x120 with PyBullet (TinyRenderer) and Open3D (Embree ray casting), scene loaded,
 on desk_objects, mesh_file (the Stanford bunny, 902 triangles, and a 100,800-triangle
 bumpy sphere written to a temporary PLY) and monastery (124,688 triangles, drawn
-two-sided in PyBullet because it is not watertight). Target (issue 9): Open3D >= 5x
+two-sided in PyBullet because it is not watertight). Target: Open3D >= 5x
 PyBullet on the heavy meshes.
 
     .venv/bin/python bench/meshes.py

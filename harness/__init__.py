@@ -1,6 +1,6 @@
 """infogather-bench: a benchmark harness for adaptive information gathering.
 
-The public plug-in API (stable; README examples and plug-ins import from these):
+The public plug-in API (stable; the docs' examples and plug-ins import from these):
 
     harness.registry   register(kind, id, "module:attr", description)
     harness.world      WorldGenerator

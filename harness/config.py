@@ -167,7 +167,7 @@ class ReportSpec(Strict):
 
 
 class BeliefSpec(Strict):
-    """Occupancy belief and information-gain settings (DESIGN §3; OctoMap's defaults)."""
+    """Occupancy belief and information-gain settings (docs/design.md, "The belief and the information-gain metrics"; OctoMap's defaults)."""
 
     prior: float = Field(0.5, gt=0.0, lt=1.0)
     p_hit: float = Field(0.7, gt=0.5, lt=1.0)
@@ -179,7 +179,7 @@ class BeliefSpec(Strict):
     visibility_stop: float = Field(0.0, ge=0.0, lt=1.0, description="stop a ray once visibility drops below")
     semantics: Literal["rpg_ig"] | None = Field(
         None, description="rpg_ig: the metrics as Isler et al.'s implementation computes them (unknown while "
-                          "0.2 <= P_o <= 0.8, occupied above 0.8, ...); default: DESIGN §3")
+                          "0.2 <= P_o <= 0.8, occupied above 0.8, ...); default: docs/design.md")
 
     @model_serializer(mode="wrap")
     def _default_semantics_unsaid(self, handler):

@@ -1,7 +1,7 @@
 """Triangle meshes read from files (trimesh: OBJ, PLY, STL, GLB/GLTF, OFF, ...), checked
 and repaired once, with one-line errors that name the file.
 
-Repairs (documented in README, "Mesh worlds"): a file holding a scene (several
+Repairs (documented in docs/worlds.md, "Mesh worlds and your own meshes"): a file holding a scene (several
 geometries, e.g. GLB) is flattened into one mesh; duplicate vertices are merged,
 degenerate and duplicate faces dropped. A mesh that is not watertight is used as it is:
 ray casting and surface voxels need triangles only, not a closed volume."""

@@ -1,4 +1,4 @@
-"""The four problem kinds (DESIGN §1): horizon `T`, optional travel budget `B`, which
+"""The four problem kinds (docs/design.md, "The problem"): horizon `T`, optional travel budget `B`, which
 actions are feasible, and the normalised reward."""
 
 from __future__ import annotations

@@ -83,7 +83,7 @@ class RewardAgg(AggLearner):
 
 class QvalAggParams(LearnerParams):
     """qval_agg's defaults: m = 60 roll-ins per iteration and k = 16 actions labelled per
-    state, chosen on validation worlds (README, "The learners' defaults"): with the shared
+    state, chosen on validation worlds (docs/reference-results.md, "The learners' defaults"): with the shared
     m = 20, k = 8 it had 800 labelled rows from 100 train worlds and lost to the heuristics."""
 
     rollins: int = Field(60, ge=1, le=100_000, description="m: roll-ins per iteration")

@@ -1,7 +1,7 @@
 # The paper's dataset 1 at small scale: 2D parallel lines, hidden_unc, uniform nodes with
 # random headings and a 180-degree laser. Learned policies against the heuristics.
-# All six information-gain heuristics run (unobserved_entropy was added in wave 2: it has
-# no parameters, so nothing was chosen for it); the learners' settings are unchanged.
+# All six information-gain heuristics run (unobserved_entropy has no parameters, so
+# nothing was chosen for it).
 name: lines_2d
 seed: 11
 problem: {kind: hidden_unc, T: 15}

@@ -1,7 +1,7 @@
 """Compiled information-gain kernels (numba, `cache=True`) with plain array arguments.
 
 `ig_rays` walks candidate rays voxel by voxel (exact Amanatides-Woo, ties step x, then y,
-then z) through the belief's (P_o, H) table and sums the six metrics of DESIGN §3, until
+then z) through the belief's (P_o, H) table and sums the six metrics of docs/design.md, until
 the first occupied voxel (included), max range, the grid's edge, or visibility below the
 stop, reading the table through the belief's palette while it has one. It evaluates
 only the rays flagged dirty. For a fixed set of poses (a pose graph's

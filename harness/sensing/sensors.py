@@ -14,7 +14,7 @@ from ..params import Params
 from ..scene import open3d_module
 from .bullet import BulletScene, pybullet
 
-MAX_RAYS_PER_BATCH = 16_383  # rayTestBatch limit (DESIGN §9)
+MAX_RAYS_PER_BATCH = 16_383  # rayTestBatch limit (docs/design.md, "Renderer facts")
 Backend = Literal["pybullet", "open3d"]
 
 
@@ -140,7 +140,7 @@ class DepthCamera(Sensor):
         tan_h = tan_v * p.width / p.height
         cols, rows = np.meshgrid(np.arange(p.width), np.arange(p.height))
         # TinyRenderer samples pixel (row i, col j) at NDC x = 2j/w - 1, y = 1 - 2(i+1)/h,
-        # not at the pixel centre (DESIGN §9); centres give ~1 cm errors at 2 m.
+        # not at the pixel centre (docs/design.md, "Renderer facts"); centres give ~1 cm errors at 2 m.
         ndc_x = 2.0 * cols / p.width - 1.0
         ndc_y = 1.0 - 2.0 * (rows + 1) / p.height
         axis_dirs = np.stack([ndc_x * tan_h, ndc_y * tan_v, -np.ones_like(ndc_x)], -1).reshape(-1, 3)
