@@ -26,5 +26,7 @@ pipeline that data flows through; each stage imports only the core and earlier s
 import os as _os
 
 # numba's TBB layer is too old on Debian's TBB and warns once Open3D has loaded TBB;
-# workqueue is deterministic and needs nothing (set before any kernel compiles).
+# workqueue is deterministic and needs nothing (set here once, before any kernel compiles).
+# It is not safe to enter from several threads at once: a process calls the kernels from
+# one thread (the Dask executor refuses workers with several task threads).
 _os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")

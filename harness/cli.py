@@ -287,12 +287,12 @@ def cmd_report(args) -> int:
 
     from .pipeline import default_cache, report
     from .results import opened
-    from .running.planning import plan
+    from .running.planning import make_plan
 
     with opened(args.folder) as (store, resolved):
         if args.ci is not None:
             suite = resolved.suite.model_copy(update={"report": resolved.suite.report.model_copy(update={"ci": args.ci})})
             resolved = resolved.model_copy(update={"suite": suite})
-        records = report(resolved, plan(resolved), store, store.folder, default_cache(store.folder.parent))
+        records = report(resolved, make_plan(resolved), store, store.folder, default_cache(store.folder.parent))
     print_summary(records, Console())
     return 0

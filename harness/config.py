@@ -10,6 +10,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StrictInt, field_validator, model_serializer, model_validator
 
+from .params import Params
+
 MAX_GRID_VOXELS = 20_000_000
 MAX_NODES = 5_000
 RPG_UNKNOWN = (0.2, 0.8)  # rpg_ig semantics: unknown while lo <= P_o <= hi
@@ -21,10 +23,7 @@ NAME_PATTERN = r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$"
 RESERVED_NAMES = {"con", "prn", "aux", "nul", *(f"com{i}" for i in range(1, 10)), *(f"lpt{i}" for i in range(1, 10))}
 
 
-class Strict(BaseModel):
-    """Frozen, unknown keys refused, numbers finite (no inf or NaN)."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+Strict = Params  # the suite schema's base is the plug-ins' (frozen, unknown keys refused, finite)
 
 
 def _not_reserved(name: str | None) -> str | None:

@@ -2,8 +2,10 @@
 infogather-bench[gym]`). Importing this module registers:
 
 - `infogather/OfficeDesk-v0`, `infogather/Forest-v0`, `infogather/Blocks-v0`,
-  `infogather/ParallelLines-v0`: a built-in world (`dimension=2|3`, `problem`,
-  `pose_graph`, `params` keyword arguments as in a suite's dataset);
+  `infogather/ParallelLines-v0`, `infogather/DeskObjects-v0`, `infogather/Monastery-v0`,
+  `infogather/MeshFile-v0`, `infogather/TumRgbd-v0`: a built-in world (`dimension=2|3`,
+  `problem`, `pose_graph`, `params` keyword arguments as in a suite's dataset; the last two
+  need `params: {path: ...}`);
 - `infogather/Suite-v0`: a dataset of a suite file (`suite=PATH, dataset=NAME`).
 
 Action: the node index (`Discrete(|A|)`). Observation (a dict): `features` (|A|, F)

@@ -12,8 +12,8 @@ from .config import ResolvedSuite
 from .errors import HarnessError, StoreError
 from .reporting.report import write_report
 from .running.executors import make_executor
-from .running.planning import plan, skip_done
-from .running.runner import RunOutcome, run_units
+from .running.planning import Plan, make_plan
+from .running.runner import RunOutcome, run_units, skip_done
 from .running.store import STORE_NAME, Store, check_writable, remove_store
 from .suite import plugin_set
 
@@ -22,7 +22,7 @@ def default_cache(results_root: Path) -> Path:
     return Path(results_root) / ".cache" / "instances"
 
 
-def labelled_rows(rows: list[dict], resolved: ResolvedSuite, units: list, where: Path) -> list[dict]:
+def labelled_rows(rows: list[dict], resolved: ResolvedSuite, units, where: Path) -> list[dict]:
     """The stored `rows` of the planned `units`, each labelled by the unit it is the
     episode of: a unit id is a hash of what ran (policy id and parameters, world, problem,
     seeds, model), so the label and dataset name a row gets are those of the suite entry
@@ -43,14 +43,14 @@ def labelled_rows(rows: list[dict], resolved: ResolvedSuite, units: list, where:
     return out
 
 
-def report(resolved: ResolvedSuite, units: list, store: Store, out_dir: Path, cache_dir: Path,
+def report(resolved: ResolvedSuite, plan: Plan, store: Store, out_dir: Path, cache_dir: Path,
            force: bool = True, strict: bool = True) -> list[dict]:
-    """Write the report of the planned `units` from the store (with `force` off, only if
+    """Write the report of the `plan`'s units from the store (with `force` off, only if
     what it is made from changed); returns the summary records. With `strict` off, a named
     comparison whose policies did not run on the same worlds is marked incomplete instead
     of refused (a run whose units failed still reports, then lists the failures)."""
-    rows = labelled_rows(store.rows({u.unit_id for u in units}), resolved, units, store.path)
-    return write_report(out_dir, rows, resolved, units, cache_dir, force, strict)
+    rows = labelled_rows(store.rows({u.unit_id for u in plan.units}), resolved, plan.units, store.path)
+    return write_report(out_dir, rows, resolved, plan, cache_dir, force, strict)
 
 
 def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = None, workers: int | None = None,
@@ -67,15 +67,15 @@ def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = No
         new_store = not (out_dir / STORE_NAME).exists()
         store = Store(out_dir, resolved.suite.name)
         try:
-            units = plan(resolved)
-            todo = skip_done(units, store)
-            outcome = RunOutcome(planned=len(units), skipped=len(units) - len(todo))
+            the_plan = make_plan(resolved)
+            todo = skip_done(the_plan.units, store)
+            outcome = RunOutcome(planned=len(the_plan.units), skipped=len(the_plan.units) - len(todo))
             if todo:
-                run_units(todo, resolved, executor, store, out_dir, cache_dir, outcome, console)
+                run_units(todo, the_plan, resolved, executor, store, out_dir, cache_dir, outcome, console)
             # `harness report` re-renders from the store alone: it keeps the configuration
             store.set_meta("resolved_suite", json.dumps(resolved.to_json(), sort_keys=True))
             store.set_meta("plugin_dirs", json.dumps(registry.plugin_dirs()))  # the suite's folder, for `report`
-            outcome.records = report(resolved, units, store, out_dir, cache_dir, force=False,
+            outcome.records = report(resolved, the_plan, store, out_dir, cache_dir, force=False,
                                      strict=not outcome.failures)
         except HarnessError:
             if new_store and store.count() == 0:  # refused before any episode: leave nothing behind

@@ -65,10 +65,10 @@ def opened(folder):
 def _stored(folder: Path):
     """(resolved suite, the planned units' rows, labelled by the suite entries that ran them)."""
     from .pipeline import labelled_rows
-    from .running.planning import plan
+    from .running.planning import make_plan
 
     with opened(folder) as (store, resolved):
-        units = plan(resolved)
+        units = make_plan(resolved).units
         rows = labelled_rows(store.rows({u.unit_id for u in units}), resolved, units, store.path)
     return resolved, rows
 

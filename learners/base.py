@@ -110,8 +110,9 @@ class LearnerParams(BaseModel):
         return value
 
 
+# the default number of diagnostic states changes no model (only its history): unsaid too
 LEGACY = {"label": "absolute", "actions": "uniform", "rollin_step": "drawn", "mixture": "rollin",
-          "features": "paper", "motion_penalty": None}
+          "features": "paper", "motion_penalty": None, "diagnostics": 8}
 
 
 class ImitationLearner(Learner):

@@ -7,17 +7,14 @@ on each axis; linear index `(i * ny + j) * nz + k`."""
 
 from __future__ import annotations
 
-import os
+# The threading layer is set in `harness/__init__.py`, before any kernel compiles: numba's
+# workqueue, which is not safe to enter from several threads of a process at once. The
+# kernels are called from one thread per process (the Dask executor refuses workers with
+# several task threads); their parallel loops use the threads of that process's budget.
+import numpy as np
+from numba import njit, prange
 
-# numba picks TBB when a TBB library is installed, and warns and falls back when that one
-# is too old (open3d's dependencies bring one). The kernels are called from one thread per
-# process, for which the built-in work queue is enough.
-os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")
-
-import numpy as np  # noqa: E402
-from numba import njit, prange  # noqa: E402
-
-from .palette import SENTINEL, insert, probe  # noqa: E402
+from .palette import SENTINEL, insert, probe
 
 INF = np.inf
 _UPDATE_BLOCK = 8192  # voxels per block of the update pass of `integrate_marks`

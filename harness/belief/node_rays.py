@@ -19,7 +19,7 @@ from .ig_kernels import index_sequences, ray_sequences, sequence_strides
 
 _NO_IDS = np.zeros(0, np.int32)
 _SHARED: "OrderedDict[tuple, NodeRays]" = OrderedDict()
-_LOCK = threading.Lock()  # a worker may run episodes in threads (a Dask worker with several)
+_LOCK = threading.Lock()  # the harness calls from one thread per process; a user's script may not
 _SHARED_SIZE = 64  # pose graphs kept per process ...
 _SHARED_BYTES = 512 * 2**20  # ... while their inverted indexes fit in this many bytes
 

@@ -13,7 +13,8 @@ import numpy as np
 
 from ..errors import HarnessError
 from ..seeding import derive_seed
-from .stats import MEASURES, SATURATED, bootstrap_indices, score, t_interval
+from .scores import score_matrix
+from .stats import MEASURES, SATURATED, bootstrap_indices, t_interval
 
 
 class ComparisonError(HarnessError):
@@ -84,12 +85,10 @@ def comparisons(rows, datasets: list[str], styles: dict, named=(), confidence=0.
     not run on a dataset (a policy's `datasets`): named pairs with one of them are skipped there.
     With `strict` off, named pairs are recorded as incomplete too."""
     absent = absent or {}
+    matrix = score_matrix(rows)
     out = []
     for dataset in datasets:
-        scores = {}
-        for r in rows:
-            if r["dataset"] == dataset and r["split"] == "test":
-                scores.setdefault(r["policy"], {})[r["world_index"]] = score(r, measure)
+        scores = matrix.by_policy(dataset, measure)
         of_kind = lambda kind: [p for p in styles if styles[p].kind == kind]  # noqa: E731
         pairs = []
         learner, heuristic = best_by_mean(scores, of_kind("learner")), best_by_mean(scores, of_kind("heuristic"))

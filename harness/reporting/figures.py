@@ -9,13 +9,14 @@ from pathlib import Path
 import numpy as np
 
 from ..files import atomic_write
+from .scores import score_matrix
 from .stats import curve_band
 
 
 def final_scores(rows, dataset: str, policy: str) -> dict:
-    """{world index: final cumulative reward} of `policy` on the test worlds of `dataset`."""
-    return {r["world_index"]: r["final_reward"] for r in rows
-            if r["dataset"] == dataset and r["policy"] == policy and r["split"] == "test"}
+    """{world index: final cumulative reward} of `policy` on the test worlds of `dataset`
+    (`rows`: the store's rows or their `ScoreMatrix`)."""
+    return score_matrix(rows).values(dataset, policy, "final")
 
 
 def _legend_outside(ax):
@@ -29,9 +30,9 @@ def plot_curves(rows, dataset, policies, styles: dict, confidence=0.95, ax=None)
 
     if ax is None:
         _, ax = plt.subplots(figsize=(7.6, 4.2))
+    scores = score_matrix(rows)
     for policy in policies:
-        curves = [r["cumulative"] for r in rows
-                  if r["dataset"] == dataset and r["policy"] == policy and r["split"] == "test"]
+        curves = scores.curve_list(dataset, policy)
         if not curves:
             continue
         mean, lo, hi = curve_band(np.array(curves), confidence)

@@ -18,26 +18,19 @@ def _figure(value) -> str:
     return "–" if value is None or value != value else f"{float(value):.3f}"
 
 
-def training_histories(resolved: ResolvedSuite, out_dir: Path) -> list[dict]:
-    """Each stored learner's validation score per iteration (from `models/<key>.json`)."""
-    from ..running.planning import trainings
-
+def training_histories(stored: list[dict]) -> list[dict]:
+    """The page's rows of each stored training (`manifest.stored_trainings`): the validation
+    score and the diagnostics per iteration."""
     out = []
-    for (d_index, p_index), training in sorted(trainings(resolved).items()):
-        path = Path(out_dir) / "models" / f"{training.key}.json"
-        try:
-            data = json.loads(path.read_text())
-        except (OSError, ValueError):
-            continue
+    for data in stored:
         iterations = [{"iteration": h.get("iteration", i + 1), "rows": h.get("rows", ""),
                        "validation": float(h.get("validation", float("nan"))),
                        "beta": f"{h['beta']:.2f}" if "beta" in h else "–",
                        **{key: _figure(h.get(key)) for key in DIAGNOSED}}
-                      for i, h in enumerate(data.get("history", []))]
-        summary = data.get("diagnostics") or {}
-        out.append({"policy": resolved.policies[p_index].label, "dataset": resolved.datasets[d_index].name,
-                    "iterations": iterations, "best": data.get("best_iteration"),
-                    "diagnosed": any(it["spearman"] != "–" for it in iterations),
+                      for i, h in enumerate(data["history"])]
+        summary = data["diagnostics"]
+        out.append({"policy": data["policy"], "dataset": data["dataset"], "iterations": iterations,
+                    "best": data["best_iteration"], "diagnosed": any(it["spearman"] != "–" for it in iterations),
                     "state_share": _figure(summary.get("state_share")),
                     "oracle_travel_half": _figure(summary.get("oracle_travel_half")),
                     "diagnostic_states": summary.get("states", 0)})
@@ -45,7 +38,8 @@ def training_histories(resolved: ResolvedSuite, out_dir: Path) -> list[dict]:
 
 
 def render_html(resolved: ResolvedSuite, records: list[dict], rows: list[dict], styles: dict, figures: dict,
-                git_revision: str | None, out_dir: Path, compared: list[dict] = (), across: dict | None = None) -> str:
+                git_revision: str | None, out_dir: Path, compared: list[dict] = (), across: dict | None = None,
+                stored: list[dict] = ()) -> str:
     """The page's text. `figures` maps a dataset name to [(file name, caption)]."""
     import jinja2
 
@@ -65,7 +59,7 @@ def render_html(resolved: ResolvedSuite, records: list[dict], rows: list[dict], 
     spec = resolved.suite.report
     return environment.get_template("report.html.j2").render(
         suite=resolved.suite, datasets=resolved.datasets, sections=sections,
-        histories=training_histories(resolved, out_dir), git_revision=git_revision,
+        histories=training_histories(stored), git_revision=git_revision,
         n_episodes=len(rows), episode_seconds=sum(r["wall_time"] for r in rows),
         confidence_text=f"{spec.confidence:.0%}", ci_method="Student t" if spec.ci == "t" else "bootstrap",
         across=across, aggregate_images=[name for name in ("aggregate_iqm.png", "aggregate_profiles.png",

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from ..config import ResolvedSuite
 from ..running.planning import EPISODE_VERSION
+from ..running.training import model_path
 from ..sensing.instance import CACHE_VERSION
 
 PACKAGES = ("numpy", "scipy", "pybullet", "trimesh", "numba", "scikit-learn", "pandas", "matplotlib",
@@ -37,27 +38,32 @@ def git_revision() -> str | None:
     return out.stdout.strip() or None
 
 
-def training_records(resolved: ResolvedSuite, out_dir: Path | None) -> dict:
-    """{"policy@dataset": {"model": key, "best_iteration": ..., "history": [...]}} of every
-    stored learner or tuned policy: every iteration's (or candidate's) validation score."""
-    from ..running.planning import trainings
-
-    out = {}
-    for (d_index, p_index), training in sorted(trainings(resolved).items()):
-        path = Path(out_dir or ".") / "models" / f"{training.key}.json"
+def stored_trainings(resolved: ResolvedSuite, plan, out_dir: Path) -> list[dict]:
+    """Every stored learner's or tuned policy's training record, in plan order: policy and
+    dataset names, the model key and what `models/<key>.json` holds (its history: every
+    iteration's or candidate's validation score, the best iteration, the diagnostics)."""
+    out = []
+    for (d_index, p_index), training in sorted(plan.trainings.items()):
         try:
-            data = json.loads(path.read_text())
+            data = json.loads(model_path(Path(out_dir), training.key).with_suffix(".json").read_text())
         except (OSError, ValueError):
             continue
-        name = f"{resolved.policies[p_index].label}@{resolved.datasets[d_index].name}"
-        out[name] = {"model": training.key, "best_iteration": data.get("best_iteration"),
-                     "diagnostics": data.get("diagnostics", {}), "history": data.get("history", [])}
+        out.append({"policy": resolved.policies[p_index].label, "dataset": resolved.datasets[d_index].name,
+                    "model": training.key, "best_iteration": data.get("best_iteration"),
+                    "diagnostics": data.get("diagnostics") or {}, "history": data.get("history", [])})
     return out
 
 
-def manifest(resolved: ResolvedSuite, units: list, out_dir: Path | None = None) -> dict:
+def training_records(resolved: ResolvedSuite, plan, out_dir: Path | None) -> dict:
+    """{"policy@dataset": {"model": key, "best_iteration": ..., "diagnostics": ..., "history": [...]}}."""
+    return {f"{t['policy']}@{t['dataset']}": {k: t[k] for k in ("model", "best_iteration", "diagnostics", "history")}
+            for t in stored_trainings(resolved, plan, out_dir or ".")}
+
+
+def manifest(resolved: ResolvedSuite, plan, out_dir: Path | None = None) -> dict:
+    units = plan.units
     return {
-        "training": training_records(resolved, out_dir) if out_dir is not None else {},
+        "training": training_records(resolved, plan, out_dir) if out_dir is not None else {},
         "suite": resolved.suite.name,
         "root_seed": resolved.suite.seed,
         "config": resolved.to_json(),

@@ -16,7 +16,8 @@ from ..seeding import derive_seed
 from .compare import compare_csv, compare_md, compare_tex, comparisons, headroom
 from .figures import plot_curves, plot_differences, plot_scores, reference_policy, save_figure
 from .html import render_html
-from .manifest import manifest
+from .manifest import manifest, stored_trainings
+from .scores import score_matrix
 from .snapshots import write_snapshots
 from .styles import policy_styles
 from .tables import summary_table, table_csv, table_md, table_tex
@@ -42,24 +43,25 @@ def _written_hash(out_dir: Path) -> str | None:
         return None
 
 
-def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, units: list,
+def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, plan,
                  cache_dir: Path, force: bool = True, strict: bool = True) -> list[dict]:
-    """Write every report file into `out_dir` from the store's `rows` of the planned
-    `units` (unless `force` is off and the report on disk was made from the same
+    """Write every report file into `out_dir` from the store's `rows` of the `plan`'s
+    units (unless `force` is off and the report on disk was made from the same
     content); returns the summary records (and, with n = 0, the planned cells that have no
     stored episode)."""
     out_dir = Path(out_dir)
     spec = resolved.suite.report
     datasets = [d.name for d in resolved.datasets]
     policies = [p.label for p in resolved.policies]
-    records = summary_table(rows, datasets, policies, spec.confidence, spec.ci, resolved.suite.seed, spec.measure)
+    scores = score_matrix(rows)  # read by the tables, the comparisons and the figures alike
+    records = summary_table(scores, datasets, policies, spec.confidence, spec.ci, resolved.suite.seed, spec.measure)
     planned = {d.name: d.test for d in resolved.datasets}
     records = [dict(r, planned=planned[r["dataset"]]) for r in records]
     have = {(r["dataset"], r["policy"]) for r in records}
     # planned cells without one stored episode: no table cell, but `incomplete` names them
     absent = [{"dataset": d, "policy": p.label, "n": 0, "planned": planned[d]} for d in datasets
               for p in resolved.policies if p.runs_on(d) and (d, p.label) not in have]
-    contents = manifest(resolved, units, out_dir)
+    contents = manifest(resolved, plan, out_dir)
     contents["report_hash"] = stable_hash({"manifest": contents, "rows": rows}, length=32)
     if not force and _written_hash(out_dir) == contents["report_hash"] and \
             all((out_dir / name).exists() for name in report_files(resolved)):
@@ -72,7 +74,7 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, units
     styles = policy_styles([(p.label, p.id) for p in resolved.policies])
     reference = {p for p in policies if not styles[p].competes}
     ordered = [p for p in policies if p not in reference] + [p for p in policies if p in reference]
-    compared = comparisons(rows, datasets, styles, [tuple(pair) for pair in spec.compare], spec.confidence, spec.ci,
+    compared = comparisons(scores, datasets, styles, [tuple(pair) for pair in spec.compare], spec.confidence, spec.ci,
                            resolved.suite.seed, absent={d: {p.label for p in resolved.policies if not p.runs_on(d)}
                                                         for d in datasets}, strict=strict, measure=spec.measure)
     room = headroom(compared) if reference and "random" in policies else None
@@ -94,25 +96,25 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, units
     figures = {}
     for dataset in datasets:
         fig, ax = plt.subplots(figsize=(7.6, 4.2))
-        plot_curves(rows, dataset, policies, styles, spec.confidence, ax=ax)
+        plot_curves(scores, dataset, policies, styles, spec.confidence, ax=ax)
         save_figure(fig, out_dir / f"curves_{dataset}.png")
         plt.close(fig)
         figures[dataset] = [(f"curves_{dataset}.png", "cumulative reward per step, mean and CI band")]
-        reference = reference_policy(rows, dataset, policies, styles)
+        reference = reference_policy(scores, dataset, policies, styles)
         if reference is not None:
-            ax = plot_differences(rows, dataset, policies, styles, reference, spec.confidence)
+            ax = plot_differences(scores, dataset, policies, styles, reference, spec.confidence)
             save_figure(ax.figure, out_dir / f"differences_{dataset}.png")
             plt.close(ax.figure)
             figures[dataset].append((f"differences_{dataset}.png", f"paired difference to {reference}"))
-        ax = plot_scores(rows, dataset, policies, styles)
+        ax = plot_scores(scores, dataset, policies, styles)
         save_figure(ax.figure, out_dir / f"scores_{dataset}.png")
         plt.close(ax.figure)
         figures[dataset] += [(f"scores_{dataset}.png", "final reward per test world"),
                              (f"snapshots_{dataset}.png", "what each policy covered on test world 0")]
-    write_snapshots(resolved, units, rows, out_dir, cache_dir, styles)
+    write_snapshots(resolved, plan.units, rows, out_dir, cache_dir, styles)
     atomic_write(out_dir / "report.html",
                  render_html(resolved, records, rows, styles, figures, contents["git_revision"], out_dir, compared,
-                             across))
+                             across, stored_trainings(resolved, plan, out_dir)))
     # last: a report interrupted before this point is written again on the next run
     atomic_write(out_dir / "manifest.json", json.dumps(contents, indent=2, sort_keys=True, default=str) + "\n")
     return records + absent

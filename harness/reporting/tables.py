@@ -7,37 +7,57 @@ from __future__ import annotations
 import numpy as np
 
 from ..seeding import derive_seed
-from .stats import MEASURES, SATURATED, bootstrap_indices, score, summarize
+from .scores import score_matrix
+from .stats import MEASURES, SATURATED, bootstrap_indices, summarize
 
 
-def summary_table(rows: list[dict], datasets: list[str], policies: list[str], confidence: float = 0.95,
+def summary_table(rows, datasets: list[str], policies: list[str], confidence: float = 0.95,
                   method: str = "t", seed: int = 0, measure: str = "final") -> list[dict]:
-    """One record per (dataset, policy) over the test-split rows; intervals are clipped to
-    [0, 1], the range of the cumulative reward. The bootstrap is
-    stratified by dataset and paired across policies: within a dataset, every policy's
-    scores (ordered by test world) are resampled with the same world indices, drawn
-    from a generator seeded by the root seed and the dataset name."""
+    """One record per (dataset, policy) over the test worlds (`rows`: the store's rows or
+    their `ScoreMatrix`); intervals are clipped to [0, 1], the range of the cumulative
+    reward. The bootstrap is stratified by dataset and paired across policies by world id:
+    within a dataset, one draw of world ids (from a generator seeded by the root seed and the
+    dataset name) resamples every policy, each over the drawn worlds it ran."""
+    scores = score_matrix(rows)
     out = []
     for dataset in datasets:
-        by_policy = {}
-        for policy in policies:
-            mine = sorted((r["world_index"], score(r, measure), r["final_reward"], score(r, "auc")) for r in rows
-                          if r["dataset"] == dataset and r["policy"] == policy and r["split"] == "test")
-            if mine:
-                by_policy[policy] = np.array([m[1:] for m in mine])
-        if not by_policy:
+        worlds = scores.worlds(dataset)
+        if not worlds:
             continue
-        n_worlds = max(len(v) for v in by_policy.values())
         dataset_seed = derive_seed(seed, "bootstrap", dataset)
-        indices = bootstrap_indices(n_worlds, seed=dataset_seed) if method == "bootstrap" else None
-        for policy, columns in by_policy.items():
-            record = summarize(columns[:, 0], confidence, method, seed=derive_seed(dataset_seed, policy),
-                               indices=indices)
-            record["final_mean"], record["auc_mean"] = float(columns[:, 1].mean()), float(columns[:, 2].mean())
+        indices = bootstrap_indices(len(worlds), seed=dataset_seed) if method == "bootstrap" else None
+        for policy in policies:
+            column = scores.column(dataset, policy, measure, worlds)
+            present = ~np.isnan(column)
+            if not present.any():
+                continue
+            record = summarize(column[present], confidence, "t")
+            if method == "bootstrap":
+                record["ci_lo"], record["ci_hi"] = paired_bootstrap(column, indices, confidence)
+            record["final_mean"] = float(np.mean(list(scores.values(dataset, policy, "final").values())))
+            record["auc_mean"] = float(np.mean(list(scores.values(dataset, policy, "auc").values())))
             # the cumulative reward lies in [0, 1]: so does its interval
             record["ci_lo"], record["ci_hi"] = max(record["ci_lo"], 0.0), min(record["ci_hi"], 1.0)
             out.append({"dataset": dataset, "policy": policy, **record})
     return out
+
+
+def paired_bootstrap(column: np.ndarray, indices: np.ndarray, confidence: float) -> tuple[float, float]:
+    """Percentile interval of the mean of `column` (NaN where the policy has no episode)
+    under the shared draws `indices` of world positions: each draw's mean over the drawn
+    worlds the policy ran."""
+    present = ~np.isnan(column)
+    if present.sum() < 2:
+        value = float(np.nanmean(column))
+        return value, value
+    drawn = column[indices]
+    if present.all():
+        means = drawn.mean(axis=1)
+    else:
+        counts = (~np.isnan(drawn)).sum(axis=1)
+        means = np.nansum(drawn, axis=1)[counts > 0] / counts[counts > 0]
+    alpha = (1 - confidence) / 2
+    return float(np.quantile(means, alpha)), float(np.quantile(means, 1 - alpha))
 
 
 def _best(records, dataset, reference=()):

@@ -1,5 +1,6 @@
 """The Dask executor: `executor: {kind: dask, address: "tcp://host:8786"}` connects to a
-running `distributed` scheduler; without an address a `LocalCluster` (processes, one
+running `distributed` scheduler, whose workers must run one thread each (a worker with
+more is refused: the compiled kernels are entered from one thread per process); without an address a `LocalCluster` (processes, one
 thread each, no fixed dashboard port) is started and shut down with the run. Workers need
 nothing but the installed package (and the suite's plug-in modules importable)."""
 
@@ -51,6 +52,7 @@ class DaskExecutor:
             except (OSError, TimeoutError) as exc:
                 raise HarnessError(f"executor.address: cannot reach the Dask scheduler at {self.address!r} "
                                    f"({exc})") from None
+            self._one_thread_each()
             threads = 1
         else:
             import dask
@@ -64,6 +66,21 @@ class DaskExecutor:
             threads = max(1, default_workers() // self.workers)
         self.client.register_plugin(_ImportPlugins(self.plugins, threads))
         return self
+
+    def _one_thread_each(self) -> None:
+        """Refuse a cluster whose workers run several task threads: a process calls the
+        compiled kernels from one thread at a time (numba's workqueue layer, the one the
+        harness uses, is not safe to enter from several threads at once)."""
+        crowded = sorted((address, info.get("nthreads", 1))
+                         for address, info in self.client.scheduler_info().get("workers", {}).items()
+                         if info.get("nthreads", 1) > 1)
+        if crowded:
+            self.client.close()
+            self.client = None
+            address, threads = crowded[0]
+            raise HarnessError(f"executor.address: Dask worker {address} runs {threads} threads; the compiled "
+                               f"kernels run on one thread per process: start each worker with "
+                               f"'dask worker {self.address} --nthreads 1' (one per core)")
 
     def __exit__(self, exc_type, exc, tb):
         if self.client is not None:

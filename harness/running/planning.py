@@ -1,11 +1,12 @@
 """Planning a suite: which worlds each split holds, which learners to train, which
-episodes to run. Every seed and id is derived by name from the root seed, never from the
-order in which anything runs."""
+episodes to run, built once per run as a `Plan` that the runner, training and the report
+all read. Every seed and id is derived by name from the root seed, never from the order in
+which anything runs. Planning reads no disk state: what is stored or cached already is
+the runner's question."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 from .. import registry
 from ..config import ResolvedSuite, stable_hash
@@ -13,10 +14,11 @@ from ..candidates import is_tuned
 from ..learner import is_learner
 from ..seeding import derive_seed
 from ..sensing.instance import instance_key
-from .store import Store
-from .training import model_key, model_path, stored_model_ok
 
 EPISODE_VERSION = 1
+# the version of the learners' training: bump it when a change makes a stored model stale
+# (a default of the learners' options, what a roll-in or a label means)
+LEARNER_VERSION = 1
 SPLITS = ("train", "test")
 
 
@@ -62,6 +64,29 @@ class Training:
     train_worlds: tuple
 
 
+@dataclass(frozen=True)
+class Plan:
+    """Everything a run is made of, computed once: the episodes (`units`), the learners to
+    train (`trainings`, keyed by (dataset index, policy index)) and the worlds of each split."""
+
+    units: tuple
+    trainings: dict
+    train_worlds: tuple
+    test_worlds: tuple
+
+    @property
+    def test_keys(self) -> frozenset:
+        return frozenset(w.key for w in self.test_worlds)
+
+
+def model_key(dataset, train_keys: list[str], policy_spec, belief_spec, seed: int) -> str:
+    """The hash a trained model is stored under: everything that produced it."""
+    return stable_hash({"dataset": dataset.instance_spec(), "problem": dataset.problem.model_dump(mode="json"),
+                        "train": sorted(train_keys), "policy": policy_spec.model_dump(mode="json"),
+                        "belief": belief_spec.model_dump(mode="json") if belief_spec else None,
+                        "seed": seed, "version": LEARNER_VERSION})
+
+
 def worlds(resolved: ResolvedSuite, split: str) -> list[InstanceSlot]:
     """The worlds of `split` for every dataset, seeds derived by name from the root seed."""
     out = []
@@ -73,10 +98,10 @@ def worlds(resolved: ResolvedSuite, split: str) -> list[InstanceSlot]:
     return out
 
 
-def trainings(resolved: ResolvedSuite) -> dict[tuple[int, int], Training]:
+def trainings(resolved: ResolvedSuite, train_worlds: list | None = None) -> dict[tuple[int, int], Training]:
     """(dataset index, policy index) -> Training, for every learner policy."""
     out = {}
-    train_worlds = worlds(resolved, "train")
+    train_worlds = worlds(resolved, "train") if train_worlds is None else train_worlds
     for p_index, policy in enumerate(resolved.policies):
         if not (is_learner(registry.resolve("policy", policy.id)) or is_tuned(policy)):
             continue
@@ -94,12 +119,23 @@ def trainings(resolved: ResolvedSuite) -> dict[tuple[int, int], Training]:
     return out
 
 
+def make_plan(resolved: ResolvedSuite) -> Plan:
+    """The run's plan: every evaluation episode (dataset x test world x policy), every
+    learner to train, every world."""
+    train_worlds, test_worlds = worlds(resolved, "train"), worlds(resolved, "test")
+    models = trainings(resolved, train_worlds)
+    return Plan(tuple(_units(resolved, test_worlds, models)), models, tuple(train_worlds), tuple(test_worlds))
+
+
 def plan(resolved: ResolvedSuite) -> list[Unit]:
-    """Every evaluation episode: dataset x test world x policy."""
+    """Every evaluation episode: dataset x test world x policy (`make_plan(...).units`)."""
+    return list(make_plan(resolved).units)
+
+
+def _units(resolved: ResolvedSuite, test_worlds: list, models: dict) -> list[Unit]:
     units = []
     root = resolved.suite.seed
-    models = trainings(resolved)
-    for world in worlds(resolved, "test"):
+    for world in test_worlds:
         dataset = resolved.datasets[world.dataset_index]
         for p_index, policy in enumerate(resolved.policies):
             if not policy.runs_on(world.dataset):
@@ -114,39 +150,6 @@ def plan(resolved: ResolvedSuite) -> list[Unit]:
             units.append(Unit(unit_id, world.dataset_index, world.dataset, world.split, world.index, world.seed,
                               world.key, p_index, policy.label, episode_seed))
     return units
-
-
-def skip_done(units: list[Unit], store: Store) -> list[Unit]:
-    done = store.done_ids()
-    return [u for u in units if u.unit_id not in done]
-
-
-def _cached(cache_dir: Path, key: str) -> bool:
-    return (Path(cache_dir) / key / "meta.json").exists()
-
-
-def missing_worlds(units: list[Unit], cache_dir: Path) -> list[InstanceSlot]:
-    """Distinct worlds the units need whose instance is not in the cache yet."""
-    seen, out = set(), []
-    for u in units:
-        if u.instance_key in seen:
-            continue
-        seen.add(u.instance_key)
-        if not _cached(cache_dir, u.instance_key):
-            out.append(InstanceSlot(u.dataset_index, u.dataset, u.split, u.world_index, u.world_seed,
-                                    u.instance_key))
-    return out
-
-
-def worlds_to_render(todo: list[Unit], resolved: ResolvedSuite, out_dir: Path, cache_dir: Path) -> list[InstanceSlot]:
-    """Test worlds the units need, plus the train worlds of learners still to train, that
-    are not in the cache yet."""
-    missing = missing_worlds(todo, cache_dir)
-    needed = {(u.dataset_index, u.policy_index) for u in todo}
-    for key, training in trainings(resolved).items():
-        if key in needed and not stored_model_ok(model_path(out_dir, training.key), quiet=True):
-            missing += [w for w in training.train_worlds if w not in missing and not _cached(cache_dir, w.key)]
-    return missing
 
 
 def needs_model(resolved: ResolvedSuite, unit: Unit) -> bool:

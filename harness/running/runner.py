@@ -1,6 +1,6 @@
-"""Running the planned units: render the worlds that are missing, train the learners that
-are untrained, run the episodes (each finished one stored at once). `harness.pipeline`
-strings these steps together with planning and reporting."""
+"""Running a plan: skip the stored episodes, render the worlds that are missing from the
+cache, train the learners that are untrained, run the episodes (each finished one stored
+at once). `harness.pipeline` strings these steps together with planning and reporting."""
 
 from __future__ import annotations
 
@@ -9,11 +9,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..config import ResolvedSuite
-from .planning import InstanceSlot, Unit, needs_model, trainings, worlds, worlds_to_render
+from .planning import InstanceSlot, Plan, Unit, needs_model
 from .store import Store
 from .isolation import close_policy_processes, containment
 from .tasks import TaskFailure, episode_task, render_task
-from .training import train
+from .training import model_path, stored_model_ok, train
 
 
 @dataclass
@@ -26,6 +26,40 @@ class RunOutcome:
     records: list = field(default_factory=list)
     seconds: dict = field(default_factory=dict)  # wall time per stage: rendering, training, episodes
     training_seconds: dict = field(default_factory=dict)  # wall time per trained model ("policy@dataset")
+
+
+def skip_done(units, store: Store) -> list[Unit]:
+    """The units whose episode is not in the store yet."""
+    done = store.done_ids()
+    return [u for u in units if u.unit_id not in done]
+
+
+def _cached(cache_dir: Path, key: str) -> bool:
+    return (Path(cache_dir) / key / "meta.json").exists()
+
+
+def missing_worlds(units: list[Unit], cache_dir: Path) -> list[InstanceSlot]:
+    """Distinct worlds the units need whose instance is not in the cache yet."""
+    seen, out = set(), []
+    for u in units:
+        if u.instance_key in seen:
+            continue
+        seen.add(u.instance_key)
+        if not _cached(cache_dir, u.instance_key):
+            out.append(InstanceSlot(u.dataset_index, u.dataset, u.split, u.world_index, u.world_seed,
+                                    u.instance_key))
+    return out
+
+
+def worlds_to_render(todo: list[Unit], plan: Plan, out_dir: Path, cache_dir: Path) -> list[InstanceSlot]:
+    """Test worlds the units need, plus the train worlds of learners still to train, that
+    are not in the cache yet."""
+    missing = missing_worlds(todo, cache_dir)
+    needed = {(u.dataset_index, u.policy_index) for u in todo}
+    for key, training in plan.trainings.items():
+        if key in needed and not stored_model_ok(model_path(out_dir, training.key), quiet=True):
+            missing += [w for w in training.train_worlds if w not in missing and not _cached(cache_dir, w.key)]
+    return missing
 
 
 def slot_unit_id(slot: InstanceSlot) -> str:
@@ -68,24 +102,24 @@ def execute(units: list[Unit], resolved: ResolvedSuite, executor, store: Store, 
     return failures
 
 
-def run_units(todo: list[Unit], resolved: ResolvedSuite, executor, store: Store, out_dir: Path, cache_dir: Path,
-              outcome: RunOutcome, console=None) -> None:
-    """Render what is missing, train what is untrained, run the episodes (each stored)."""
+def run_units(todo: list[Unit], plan: Plan, resolved: ResolvedSuite, executor, store: Store, out_dir: Path,
+              cache_dir: Path, outcome: RunOutcome, console=None) -> None:
+    """Render what is missing, train what is untrained, run the episodes `todo` of `plan`
+    (each stored)."""
     from .progress import progress_bar
 
     say = console.print if console is not None else (lambda message: None)
     stored_before = store.count()
     clock = time.perf_counter()
     with progress_bar(console) as bar:
-        missing = worlds_to_render(todo, resolved, out_dir, cache_dir)
+        missing = worlds_to_render(todo, plan, out_dir, cache_dir)
         broken = {}
         if missing:
             broken = render(missing, resolved, executor, cache_dir, bar.task("rendering worlds", len(missing)))
             outcome.rendered = len(missing) - len(broken)
             outcome.failures += list(broken.values())
         outcome.seconds["rendering"], clock = time.perf_counter() - clock, time.perf_counter()
-        test_keys = {w.key for w in worlds(resolved, "test")}
-        models, train_failures = train(todo, resolved, trainings(resolved), test_keys, out_dir, cache_dir, say,
+        models, train_failures = train(todo, resolved, plan.trainings, plan.test_keys, out_dir, cache_dir, say,
                                        executor, outcome.training_seconds)
         outcome.failures += train_failures
         outcome.seconds["training"], clock = time.perf_counter() - clock, time.perf_counter()

@@ -9,6 +9,7 @@ import json
 import os
 import sqlite3
 import time
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 from ..errors import StoreError
@@ -16,33 +17,40 @@ from ..errors import StoreError
 FORMAT_VERSION = 1
 STORE_NAME = "episodes.sqlite"
 
-_SCHEMA = """
-CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
-CREATE TABLE IF NOT EXISTS episodes (
-    unit_id TEXT PRIMARY KEY,
-    dataset TEXT NOT NULL,
-    split TEXT NOT NULL,
-    world_index INTEGER NOT NULL,
-    world_seed INTEGER NOT NULL,
-    instance_key TEXT NOT NULL,
-    policy TEXT NOT NULL,
-    policy_spec TEXT NOT NULL,
-    problem TEXT NOT NULL,
-    episode_seed INTEGER NOT NULL,
-    nodes TEXT NOT NULL,
-    rewards TEXT NOT NULL,
-    cumulative TEXT NOT NULL,
-    final_reward REAL NOT NULL,
-    travel REAL NOT NULL,
-    steps INTEGER NOT NULL,
-    wall_time REAL NOT NULL
-);
-"""
+@dataclass(frozen=True)
+class EpisodeRow:
+    """One stored episode: the row the episode task returns and the store keeps (its
+    columns, in order; the list and dict ones are stored as JSON)."""
 
-COLUMNS = ("unit_id", "dataset", "split", "world_index", "world_seed", "instance_key", "policy",
-           "policy_spec", "problem", "episode_seed", "nodes", "rewards", "cumulative", "final_reward",
-           "travel", "steps", "wall_time")
-JSON_COLUMNS = ("policy_spec", "problem", "nodes", "rewards", "cumulative")
+    unit_id: str
+    dataset: str
+    split: str
+    world_index: int
+    world_seed: int
+    instance_key: str
+    policy: str
+    policy_spec: dict
+    problem: dict
+    episode_seed: int
+    nodes: list
+    rewards: list
+    cumulative: list
+    final_reward: float
+    travel: float
+    steps: int
+    wall_time: float
+
+    def as_dict(self) -> dict:
+        return {c: getattr(self, c) for c in COLUMNS}
+
+
+COLUMNS = tuple(f.name for f in fields(EpisodeRow))
+_SQL = {"str": "TEXT", "int": "INTEGER", "float": "REAL", "dict": "TEXT", "list": "TEXT"}
+JSON_COLUMNS = tuple(f.name for f in fields(EpisodeRow) if f.type in ("dict", "list"))
+_SCHEMA = ("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);\n"
+           "CREATE TABLE IF NOT EXISTS episodes (\n"
+           + ",\n".join(f"    {f.name} {_SQL[f.type]}{' PRIMARY KEY' if f.name == 'unit_id' else ' NOT NULL'}"
+                        for f in fields(EpisodeRow)) + "\n);\n")
 
 
 def check_writable(folder: Path) -> None:

@@ -13,6 +13,7 @@ from ..config import ResolvedDataset
 from ..errors import HarnessError
 from ..sensing.instance import Instance, build_instance
 from .policies import make_policy
+from .store import EpisodeRow
 from . import workers
 from .workers import apply_thread_budget
 
@@ -95,12 +96,10 @@ def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, be
             raise
         where = f"{unit.dataset}/{unit.policy} on {unit.split} world {unit.world_index} (unit {unit.unit_id})"
         return TaskFailure(where, one_line(exc), traceback.format_exc())
-    return {
-        "unit_id": unit.unit_id, "dataset": unit.dataset, "split": unit.split,
-        "world_index": unit.world_index, "world_seed": unit.world_seed, "instance_key": unit.instance_key,
-        "policy": unit.policy, "policy_spec": policy_spec.model_dump(mode="json"),
-        "problem": dataset.problem.model_dump(mode="json"), "episode_seed": unit.episode_seed,
-        "nodes": result.nodes, "rewards": result.rewards, "cumulative": result.cumulative,
-        "final_reward": result.final_reward, "travel": result.travel, "steps": result.steps,
-        "wall_time": result.wall_time,
-    }
+    return EpisodeRow(
+        unit_id=unit.unit_id, dataset=unit.dataset, split=unit.split, world_index=unit.world_index,
+        world_seed=unit.world_seed, instance_key=unit.instance_key, policy=unit.policy,
+        policy_spec=policy_spec.model_dump(mode="json"), problem=dataset.problem.model_dump(mode="json"),
+        episode_seed=unit.episode_seed, nodes=result.nodes, rewards=result.rewards, cumulative=result.cumulative,
+        final_reward=result.final_reward, travel=result.travel, steps=result.steps, wall_time=result.wall_time,
+    ).as_dict()

@@ -15,16 +15,14 @@ from pathlib import Path
 import joblib
 
 from .. import registry
-from ..config import stable_hash
 from ..errors import FairnessError
 from ..files import atomic_path, atomic_write
 from ..candidates import TUNE_KEY, is_tuned
 from ..learner import TrainSplit
 from .isolation import containment
+from .planning import LEARNER_VERSION, model_key  # noqa: F401 (public names here too)
 from .tasks import TaskFailure, budgeted, cached_instance, one_line
 from .tuning import Tuner
-
-LEARNER_VERSION = 1
 
 
 @dataclass(frozen=True)
@@ -38,13 +36,6 @@ class InstanceHandle:
 
     def load(self):
         return cached_instance(self.dataset, self.seed, self.key, Path(self.cache_dir))
-
-
-def model_key(dataset, train_keys: list[str], policy_spec, belief_spec, seed: int) -> str:
-    return stable_hash({"dataset": dataset.instance_spec(), "problem": dataset.problem.model_dump(mode="json"),
-                        "train": sorted(train_keys), "policy": policy_spec.model_dump(mode="json"),
-                        "belief": belief_spec.model_dump(mode="json") if belief_spec else None,
-                        "seed": seed, "version": LEARNER_VERSION})
 
 
 def model_path(out_dir: Path, key: str) -> Path:

@@ -3,6 +3,7 @@ module imports itself back through others (function-level imports included), `ha
 reaches the built-in plug-ins only through registry strings, and no module is long."""
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -173,3 +174,16 @@ def test_public_plugin_api_is_importable():
     from harness.registry import register  # noqa: F401
     from harness.scene import Body, Scene  # noqa: F401
     from harness.world import WorldGenerator  # noqa: F401
+
+
+def test_planning_reads_no_disk_state():
+    """The plan is pure: what is stored or cached already is the runner's question."""
+    imported = GRAPH["harness.running.planning"]
+    assert not imported & {"harness.running.training", "harness.running.store"}, imported
+
+
+def test_the_report_reads_the_plan_it_is_given():
+    """Reporting takes the run's plan; it does not rebuild it from the suite."""
+    for module in ("harness.reporting.manifest", "harness.reporting.html", "harness.reporting.report"):
+        source = MODULES[module].read_text()
+        assert not re.search(r"(?<![\w.])(trainings|make_plan|plan)\(resolved", source), module

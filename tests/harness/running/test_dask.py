@@ -91,3 +91,19 @@ def test_unreachable_scheduler_is_a_clear_error(write_suite, tmp_path, capsys):
     assert code == 2 and "cannot reach the Dask scheduler at 'tcp://127.0.0.1:9'" in err
     assert len(err.strip().splitlines()) == 1
     assert not (tmp_path / "r").exists()
+
+
+def test_workers_with_several_threads_are_refused(write_suite, tmp_path, capsys):
+    """`dask worker ... --nthreads 2` would enter numba's workqueue layer from two threads
+    of one process at once: a clear refusal before anything is written."""
+    from dask.distributed import LocalCluster
+
+    from harness.cli import main
+
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=True, dashboard_address=None) as cluster:
+        suite = write_suite(DASK_SUITE + f"executor: {{kind: dask, address: '{cluster.scheduler_address}'}}\n")
+        code = main(["run", str(suite), "--results", str(tmp_path / "r"), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and "runs 2 threads" in err and "--nthreads 1" in err, err
+    assert len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "r").exists()

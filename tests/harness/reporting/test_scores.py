@@ -1,0 +1,49 @@
+"""The one score matrix: every report part pairs policies by world id, so a policy that
+misses a world is missing there and the table's bootstrap stays paired."""
+
+import numpy as np
+import pytest
+
+from harness.reporting.compare import comparisons
+from harness.reporting.scores import score_matrix
+from harness.reporting.styles import policy_styles
+from harness.reporting.tables import summary_table
+from harness.reporting.stats import bootstrap_indices
+from harness.seeding import derive_seed
+
+
+def rows_of(values: dict, dataset: str = "d") -> list[dict]:
+    return [{"dataset": dataset, "policy": p, "split": "test", "world_index": w, "final_reward": v,
+             "cumulative": [0.0, v]} for p, by_world in values.items() for w, v in by_world.items()]
+
+
+def test_a_policy_missing_a_world_keeps_the_bootstrap_paired_by_world_id():
+    rng = np.random.default_rng(0)
+    a = {w: float(x) for w, x in enumerate(rng.uniform(0.3, 0.9, 12))}
+    b = {w: a[w] + 0.05 for w in a if w not in (0, 5)}  # b never ran worlds 0 and 5
+    rows = rows_of({"a": a, "b": b})
+    records = {r["policy"]: r for r in summary_table(rows, ["d"], ["a", "b"], method="bootstrap", seed=3)}
+    draws = bootstrap_indices(12, seed=derive_seed(3, "bootstrap", "d"))  # one draw of world ids for both
+    for policy, values in (("a", a), ("b", b)):
+        column = np.array([values.get(w, np.nan) for w in range(12)])
+        drawn = column[draws]
+        means = np.nansum(drawn, axis=1) / (~np.isnan(drawn)).sum(axis=1)
+        assert records[policy]["n"] == len(values)
+        assert records[policy]["ci_lo"] == pytest.approx(np.quantile(means, 0.025), abs=1e-12)
+        assert records[policy]["ci_hi"] == pytest.approx(np.quantile(means, 0.975), abs=1e-12)
+        assert records[policy]["mean"] == pytest.approx(np.mean(list(values.values())))
+
+
+def test_the_rows_order_does_not_matter_and_the_comparison_pairs_by_id():
+    a = {w: 0.5 + 0.01 * w for w in range(8)}
+    b = {w: a[w] + 0.1 for w in range(8)}
+    rows = rows_of({"a": a, "b": b})
+    shuffled = [rows[i] for i in np.random.default_rng(1).permutation(len(rows))]
+    assert summary_table(rows, ["d"], ["a", "b"]) == summary_table(shuffled, ["d"], ["a", "b"])
+    matrix = score_matrix(shuffled)
+    assert matrix.worlds("d") == list(range(8))
+    np.testing.assert_allclose(matrix.column("d", "b") - matrix.column("d", "a"), 0.1)
+    styles = policy_styles([("a", "random"), ("b", "average_entropy")])
+    named = comparisons(matrix, ["d"], styles, named=[("b", "a")])
+    pair = next(r for r in named if r["what"] == "named")
+    assert pair["mean"] == pytest.approx(0.1) and pair["ci_lo"] == pytest.approx(0.1)
