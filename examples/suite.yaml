@@ -31,7 +31,7 @@ policies:
   - id: proximity_count         # the metric plug-in as a heuristic ...
   - id: reward_agg              # ... and as a learner's feature column
     name: reward_agg_proximity
-    params: {iterations: 2, rollins: 8, metrics: [proximity_count]}
+    params: {iterations: 2, rollins: 8, metrics: [proximity_count], label: absolute, actions: uniform, rollin_step: drawn, features: paper}
   - id: oracle_greedy
 plugins: [pillars, frontier, knn, proximity, gym_agents]
 report: {snapshots: []}

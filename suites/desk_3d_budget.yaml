@@ -25,7 +25,7 @@ policies:
   - id: rear_side_voxel
   - id: rear_side_entropy
   - id: reward_agg
-    params: {iterations: 8, rollins: [20, 80]}
+    params: {iterations: 8, rollins: [20, 80], label: absolute, actions: uniform, rollin_step: drawn, features: paper}
   - id: qval_agg
-    params: {iterations: 8, rollins: [20, 80], q_actions: [8, 16]}
+    params: {iterations: 8, rollins: [20, 80], q_actions: [8, 16], label: absolute, actions: uniform, rollin_step: drawn, features: paper}
   - id: oracle_gcb

@@ -65,6 +65,7 @@ policies:
   - id: rear_side_voxel
     params: {lambda: [0.25, 0.5, 1.0]}
   - id: qval_agg
+    params: {label: absolute, actions: uniform, rollin_step: drawn, features: paper}
   - id: oracle_gcb
 report:
   compare:

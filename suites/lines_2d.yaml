@@ -22,7 +22,7 @@ policies:
   - id: rear_side_voxel
   - id: rear_side_entropy
   - id: reward_agg
-    params: {iterations: 8, rollins: 60}
+    params: {iterations: 8, rollins: 60, label: absolute, actions: uniform, rollin_step: drawn, features: paper}
   - id: qval_agg
-    params: {iterations: 6, rollins: 60, q_actions: 10}
+    params: {iterations: 6, rollins: 60, q_actions: 10, label: absolute, actions: uniform, rollin_step: drawn, features: paper}
   - id: oracle_greedy

@@ -29,8 +29,9 @@ policies:
   - id: average_entropy
   - id: rear_side_voxel
   - id: occlusion_aware
-  - id: reward_agg             # trained on each dataset's train split (3 worlds), stored
-    params: {iterations: 2, rollins: 8}
+  - id: reward_agg             # trained on each dataset's train split (3 worlds), stored;
+                               # the paper's training protocol spelled out (docs/policies.md)
+    params: {iterations: 2, rollins: 8, label: absolute, actions: uniform, rollin_step: drawn, features: paper}
   - id: oracle_greedy
 report:
   snapshots: [1, 2, 5, 10]   # steps shown in snapshots_<dataset>.png (clamped to each T)

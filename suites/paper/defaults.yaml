@@ -31,7 +31,7 @@ datasets:
 policies:
   - id: reward_agg
     datasets: [lines_2d, blocks_2d]
-    params: {rollins: [20, 60]}
+    params: {rollins: [20, 60], label: absolute, actions: uniform, rollin_step: drawn, features: paper}
   - id: qval_agg
     datasets: [desk_3d_b4]
-    params: {rollins: [20, 60], q_actions: [8, 16]}
+    params: {rollins: [20, 60], q_actions: [8, 16], label: absolute, actions: uniform, rollin_step: drawn, features: paper}

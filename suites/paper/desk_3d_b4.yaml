@@ -29,7 +29,7 @@ policies:
   - id: rear_side_entropy
     params: {lambda: [0.25, 0.5, 1.0]}
   - id: qval_agg
-    params: {rollins: [20, 60], q_actions: 8}
+    params: {rollins: [20, 60], q_actions: 8, label: absolute, actions: uniform, rollin_step: drawn, features: paper}
   - id: oracle_gcb
 report:
   compare:

@@ -34,8 +34,9 @@ policies:
   - id: rear_side_voxel
   - id: rear_side_entropy
   - id: reward_agg
-    params: {iterations: 10}
+    params: {iterations: 10, label: absolute, actions: uniform, rollin_step: drawn, features: paper}
   - id: reward_ft
+    params: {label: absolute, actions: uniform, rollin_step: drawn, features: paper}
   - id: oracle_greedy
 report:
   compare:

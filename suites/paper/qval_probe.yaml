@@ -19,4 +19,4 @@ datasets:
     test: 1
 policies:
   - id: qval_agg
-    params: {rollins: [20, 60], q_actions: [8, 16]}
+    params: {rollins: [20, 60], q_actions: [8, 16], label: absolute, actions: uniform, rollin_step: drawn, features: paper}

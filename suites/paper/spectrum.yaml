@@ -121,12 +121,14 @@ policies:
   - id: rear_side_entropy
   - id: reward_agg
     datasets: [desk_2d_unc, forest_2d_unc, blocks_2d_unc, lines_2d_unc, desk_3d_unc, forest_3d_unc, blocks_3d_unc, lines_3d_unc]
+    params: {label: absolute, actions: uniform, rollin_step: drawn, features: paper}
   - id: qval_agg              # the defaults the spectrum was first run with
     datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con, forest_3d_con, blocks_3d_con, lines_3d_con]
-    params: {rollins: 20, q_actions: 8}
+    params: {rollins: 20, q_actions: 8, label: absolute, actions: uniform, rollin_step: drawn, features: paper}
   - id: qval_agg              # qval_agg's defaults re-derived on validation worlds (m = 60, k = 16)
     name: qval_agg_m60_k16
     datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con, forest_3d_con, blocks_3d_con, lines_3d_con]
+    params: {label: absolute, actions: uniform, rollin_step: drawn, features: paper}
   - id: oracle_greedy
     datasets: [desk_2d_unc, forest_2d_unc, blocks_2d_unc, lines_2d_unc, desk_3d_unc, forest_3d_unc, blocks_3d_unc, lines_3d_unc]
   - id: oracle_gcb
