@@ -129,3 +129,15 @@ def test_a_relative_results_folder_reaches_isolated_learned_policies(write_suite
     assert done.returncode == 0, done.stderr
     rows = Store(tmp_path / "relative_results" / "tiny", "tiny", create=False).rows()
     assert sum(r["policy"] == "reward_agg" for r in rows) == 3
+
+
+def test_a_run_plans_once(tiny_suite, tmp_path, monkeypatch):
+    """The plan is built once per run and handed on: nothing downstream rebuilds it (a
+    second planning could disagree with the first about what was run)."""
+    calls = []
+    make_plan, trainings = planning.make_plan, planning.trainings
+    monkeypatch.setattr(pipeline, "make_plan", lambda resolved: calls.append("plan") or make_plan(resolved))
+    monkeypatch.setattr(planning, "trainings", lambda *a, **k: calls.append("trainings") or trainings(*a, **k))
+    outcome = pipeline.run(load_suite(tiny_suite), tmp_path / "r", workers=1)
+    assert outcome.stored == outcome.planned > 0
+    assert calls == ["plan", "trainings"], calls
