@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import time
 
+from typing import Literal
+
 import numpy as np
 from pydantic import Field
 
@@ -75,19 +77,37 @@ class AggLearner(ImitationLearner):
         self.policy_ = self.policies_[self.best_iteration_ - 1]
 
 
+class RewardAggParams(LearnerParams):
+    """reward_agg's defaults: labels minus the state's mean (`label: advantage`), chosen on
+    40 validation worlds per dataset by the learner ladder (suites/paper/learner_ladder.yaml,
+    docs/results/paper/learner_ladder/LADDER.md); the other options stay the paper's."""
+
+    label: Literal["absolute", "advantage", "regret", "rank"] = Field(
+        "advantage", description="regression target from a state's labels (see LearnerParams)")
+
+
 class RewardAgg(AggLearner):
     """`reward_agg`: DAgger imitating the clairvoyant one-step reward."""
 
+    Params = RewardAggParams
     target = "reward"
 
 
 class QvalAggParams(LearnerParams):
     """qval_agg's defaults: m = 60 roll-ins per iteration and k = 16 actions labelled per
-    state, chosen on validation worlds (docs/reference-results.md, "The learners' defaults"): with the shared
-    m = 20, k = 8 it had 800 labelled rows from 100 train worlds and lost to the heuristics."""
+    state (chosen on validation worlds, suites/paper/qval_probe.yaml), and the training
+    protocol the learner ladder chose on 40 validation worlds per dataset
+    (suites/paper/learner_ladder.yaml, docs/results/paper/learner_ladder/LADDER.md): within-state
+    rank labels, the oracle's action among the stratified labelled ones, the labelled step
+    among the states a roll-in reaches, the extended features."""
 
     rollins: int = Field(60, ge=1, le=100_000, description="m: roll-ins per iteration")
     q_actions: int = Field(16, ge=1, le=100_000, description="k: actions labelled per state by reward-to-go")
+    label: Literal["absolute", "advantage", "regret", "rank"] = Field(
+        "rank", description="regression target from a state's labels (see LearnerParams)")
+    actions: Literal["uniform", "stratified", "all"] = Field("stratified", description="which k actions are labelled")
+    rollin_step: Literal["drawn", "reached"] = Field("reached", description="the labelled step")
+    features: Literal["paper", "extended"] = Field("extended", description="the named feature set")
 
 
 class QvalAgg(AggLearner):

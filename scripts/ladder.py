@@ -3,7 +3,9 @@ per learner, each rung's validation score on each dataset (its best iteration's 
 reward on the 40 validation worlds), their mean, the training diagnostics at that
 iteration, and the rung the suite's selection rule picks. Writes LADDER.md.
 
-    .venv/bin/python scripts/ladder.py results/paper_learner_ladder docs/results/paper/learner_ladder/LADDER.md
+    .venv/bin/python scripts/ladder.py results/paper_learner_ladder docs/results/paper/learner_ladder/LADDER.md [COMMIT]
+
+COMMIT names the code the run started from (default: the manifest's git revision).
 """
 
 from __future__ import annotations
@@ -51,7 +53,7 @@ def markdown(folder: Path, commit: str) -> str:
     learners = records(folder)
     names = {"q": "qval_agg (Hidden-Con)", "r": "reward_agg (Hidden-Unc)"}
     lines = ["# The learner ladder: validation scores", "",
-             f"From `{folder}` (suites/paper/learner_ladder.yaml, commit {commit}). Each cell: the rung's",
+             f"From `{folder}` (suites/paper/learner_ladder.yaml, the code of commit {commit}). Each cell: the rung's",
              "validation score on the dataset (its best iteration's mean final reward on the last quarter",
              "of the 160 train worlds, 40 validation worlds); no test world was read. Selection rule",
              f"(fixed in the suite file before it ran): the best mean, a later rung winning only by more than {TIE}.",
@@ -83,10 +85,9 @@ def markdown(folder: Path, commit: str) -> str:
 
 
 if __name__ == "__main__":
-    import subprocess
-
     folder, out = Path(sys.argv[1]), Path(sys.argv[2])
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    commit = sys.argv[3] if len(sys.argv) > 3 else \
+        (json.loads((folder / "manifest.json").read_text()).get("git_revision") or "unknown")[:7]
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(markdown(folder, commit))
     print(out.read_text())
