@@ -20,7 +20,8 @@ from ..sensing.voxels import Grid
 # The inverted index (incremental IG) is built for 2D grids (a planar scan changes a few
 # voxels, so few rays need walking again) and for 3D pose graphs with at least this many
 # rays (a depth scan changes thousands of voxels, which most rays of a small graph cross).
-# Measured on the office desk, learned episodes (bench/learners.py settings): 50 nodes x
+# Measured at commit 91e5c73 (2026-12-14) on the project's 2-core VM, office desk, learned
+# episodes (bench/learners.py's settings): 50 nodes x
 # 432 rays, T = 10: 0.30 s with the index, 0.23 s without; 100 x 432, T = 20 and 150 x
 # 432, T = 30: equal; 300 x 432, T = 30: 1.52 s with, 1.87 s without.
 INDEX_MIN_RAYS = 64_000

@@ -23,9 +23,9 @@ SPLITS = ("train", "test")
 
 
 @dataclass(frozen=True)
-class InstanceSlot:
-    """One world of one split of one dataset: where its instance comes from (seed) and
-    where it is cached (key)."""
+class PlannedWorld:
+    """One world of one split of one dataset as the plan names it: the seed its instance is
+    rendered from and the key it is cached under (docs/design.md, "Terms")."""
 
     dataset_index: int
     dataset: str
@@ -87,14 +87,14 @@ def model_key(dataset, train_keys: list[str], policy_spec, belief_spec, seed: in
                         "seed": seed, "version": LEARNER_VERSION})
 
 
-def worlds(resolved: ResolvedSuite, split: str) -> list[InstanceSlot]:
+def worlds(resolved: ResolvedSuite, split: str) -> list[PlannedWorld]:
     """The worlds of `split` for every dataset, seeds derived by name from the root seed."""
     out = []
     root = resolved.suite.seed
     for d_index, dataset in enumerate(resolved.datasets):
         for index in range(getattr(dataset, split)):
             seed = derive_seed(root, "world", dataset.name, split, index)
-            out.append(InstanceSlot(d_index, dataset.name, split, index, seed, instance_key(dataset, seed)))
+            out.append(PlannedWorld(d_index, dataset.name, split, index, seed, instance_key(dataset, seed)))
     return out
 
 

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..config import ResolvedSuite
-from .planning import InstanceSlot, Plan, Unit, needs_model
+from .planning import PlannedWorld, Plan, Unit, needs_model
 from .store import Store
 from .isolation import close_policy_processes, containment
 from .tasks import TaskFailure, episode_task, render_task
@@ -38,7 +38,7 @@ def _cached(cache_dir: Path, key: str) -> bool:
     return (Path(cache_dir) / key / "meta.json").exists()
 
 
-def missing_worlds(units: list[Unit], cache_dir: Path) -> list[InstanceSlot]:
+def missing_worlds(units: list[Unit], cache_dir: Path) -> list[PlannedWorld]:
     """Distinct worlds the units need whose instance is not in the cache yet."""
     seen, out = set(), []
     for u in units:
@@ -46,12 +46,12 @@ def missing_worlds(units: list[Unit], cache_dir: Path) -> list[InstanceSlot]:
             continue
         seen.add(u.instance_key)
         if not _cached(cache_dir, u.instance_key):
-            out.append(InstanceSlot(u.dataset_index, u.dataset, u.split, u.world_index, u.world_seed,
+            out.append(PlannedWorld(u.dataset_index, u.dataset, u.split, u.world_index, u.world_seed,
                                     u.instance_key))
     return out
 
 
-def worlds_to_render(todo: list[Unit], plan: Plan, out_dir: Path, cache_dir: Path) -> list[InstanceSlot]:
+def worlds_to_render(todo: list[Unit], plan: Plan, out_dir: Path, cache_dir: Path) -> list[PlannedWorld]:
     """Test worlds the units need, plus the train worlds of learners still to train, that
     are not in the cache yet."""
     missing = missing_worlds(todo, cache_dir)
@@ -62,11 +62,11 @@ def worlds_to_render(todo: list[Unit], plan: Plan, out_dir: Path, cache_dir: Pat
     return missing
 
 
-def slot_unit_id(slot: InstanceSlot) -> str:
+def slot_unit_id(slot: PlannedWorld) -> str:
     return f"world {slot.dataset}/{slot.split}/{slot.index} (seed {slot.seed})"
 
 
-def render(missing: list[InstanceSlot], resolved: ResolvedSuite, executor, cache_dir: Path, progress=None):
+def render(missing: list[PlannedWorld], resolved: ResolvedSuite, executor, cache_dir: Path, progress=None):
     """Render missing instances into the cache; returns {instance key: failure}."""
     failures = {}
     args = [(w.key, resolved.datasets[w.dataset_index], w.seed, str(cache_dir)) for w in missing]
