@@ -80,7 +80,7 @@ def labelled_actions(episode: Episode, oracle, rng, how: Labelling) -> np.ndarra
     ranked = (feasible[np.argsort(-heuristic_scores(observation, feasible, how.penalty), kind="stable")],
               feasible[np.argsort(observation.graph.distances[observation.current, feasible], kind="stable")])
     for order in ranked:
-        quota, taken = -(-rest // 3), 0
+        quota, taken = min(-(-rest // 3), k - len(chosen)), 0
         for node in order:
             if taken == quota:
                 break

@@ -265,3 +265,16 @@ def test_the_first_protocols_values_leave_no_trace_in_dumps():
     assert not {"label", "actions", "rollin_step", "mixture", "features", "motion_penalty"} & set(dumped)
     changed = LearnerParams(label="rank", features="extended", **{"lambda": 0.25}).model_dump(mode="json")
     assert changed["label"] == "rank" and changed["features"] == "extended" and changed["motion_penalty"] == 0.25
+
+
+def test_stratified_labels_are_k_distinct_actions_for_every_k(worlds):
+    """The quotas never overfill: k (or every feasible action) distinct labelled actions,
+    the oracle's among them, for small k too."""
+    episode = start(worlds[0], steps=1)
+    feasible = np.flatnonzero(episode.observation().feasible)
+    oracle_action = episode.act(GCBOracle())
+    for k in range(1, 12):
+        chosen = labelled_actions(episode, GCBOracle(), generator(k), Labelling(target="qval", q_actions=k,
+                                                                                 actions="stratified"))
+        assert len(chosen) == len(set(chosen)) == min(k, len(feasible)), k
+        assert oracle_action in chosen

@@ -108,13 +108,14 @@ def test_a_crashing_policy_takes_no_honest_episode_with_it(isolation, reference,
 def test_a_policy_past_its_time_limit_fails_its_units_and_the_run_goes_on(reference, tmp_path):
     (tmp_path / "broken.py").write_text(textwrap.dedent(BROKEN))
     suite = LINES_ONLY.replace("  - id: random\n", "  - id: random\n  - id: sleeps\n", 1)
-    (tmp_path / "suite.yaml").write_text(suite + "plugins: [broken]\nlimits: {step_seconds: 1.5}\n")
+    # 4 s: well above a loaded machine's first step of a fresh policy process (1.5 s was not)
+    (tmp_path / "suite.yaml").write_text(suite + "plugins: [broken]\nlimits: {step_seconds: 4}\n")
     started = time.monotonic()
     done = run_cli("run", "suite.yaml", "--results", tmp_path / "r", "--workers", "2", "--quiet", cwd=tmp_path)
     assert time.monotonic() - started < 120
     assert done.returncode == 1, done.stderr
     failed = [line for line in done.stderr.splitlines() if line.startswith("  ")]
-    assert len(failed) == 3 and all("lines/sleeps" in f and "time limit (1.5 s)" in f for f in failed), failed
+    assert len(failed) == 3 and all("lines/sleeps" in f and "time limit (4 s)" in f for f in failed), failed
     assert _rows(tmp_path / "r" / "tiny", "random") == reference["random"]
 
 
