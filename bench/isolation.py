@@ -50,7 +50,7 @@ def episodes_per_second(resolved, cache_dir: Path, how) -> tuple[float, int]:
     try:
         with tempfile.TemporaryDirectory() as tmp, LocalExecutor(1) as executor:
             store = Store(Path(tmp), resolved.suite.name)
-            runner.render(planning.missing_worlds(units, cache_dir), resolved, executor, cache_dir)
+            runner.render(runner.missing_worlds(units, cache_dir), resolved, executor, cache_dir)
             runner.execute(units[:WARM], resolved, executor, store, cache_dir)
             start = time.perf_counter()
             failures = runner.execute(units[WARM:], resolved, executor, store, cache_dir)

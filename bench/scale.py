@@ -80,7 +80,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as cache:
         cache_dir = Path(cache)
         with LocalExecutor(2) as ex:  # render the instances once
-            runner.render(planning.missing_worlds(planning.plan(resolved), cache_dir), resolved, ex, cache_dir)
+            runner.render(runner.missing_worlds(planning.plan(resolved), cache_dir), resolved, ex, cache_dir)
         one = episodes_per_second(resolved, LocalExecutor(1), cache_dir)
         import numba
 
