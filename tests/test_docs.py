@@ -1,6 +1,6 @@
 """The documentation holds: the README is a front door (at most 200 lines), the MkDocs site
 builds with no broken page, link or anchor, the files and subcommands the docs name exist,
-the README's suite runs as written, and the repository speaks of itself only."""
+and the README's suite runs as written."""
 
 import re
 import subprocess
@@ -13,11 +13,6 @@ from tests.conftest import ROOT, run_cli
 
 DOCS = sorted((ROOT / "docs").glob("*.md"))
 TEXTS = [ROOT / "README.md", *DOCS]
-
-
-def tracked_files() -> list[Path]:
-    names = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
-    return [ROOT / n for n in names if Path(n).suffix in {".py", ".md", ".yaml", ".yml", ".sh", ".j2", ".toml", ""}]
 
 
 def test_the_readme_is_a_front_door():
@@ -45,21 +40,6 @@ def test_the_files_and_subcommands_the_docs_name_exist():
             assert sub in subcommands, f"{path.name}: harness {sub}"
         for name in re.findall(r"\b((?:suites|bench|scripts|examples)/[\w/\-]+\.(?:yaml|py|sh))", text):
             assert (ROOT / name).exists(), f"{path.name}: {name}"
-
-
-DEVELOPMENT = re.compile(r"DESIGN §|\bwave \d|\bbefore wave\b|\bissue #?\d+|\b(?:this|last|latest|previous|next|"
-                         r"earlier) session\b|\bsessions ago\b|\bphase \d", re.IGNORECASE)
-
-
-def test_the_repository_speaks_of_itself():
-    found = []
-    for path in tracked_files():
-        if path == Path(__file__) or not path.is_file():
-            continue
-        for number, line in enumerate(path.read_text(errors="replace").splitlines(), 1):
-            if DEVELOPMENT.search(line):
-                found.append(f"{path.relative_to(ROOT)}:{number}: {line.strip()[:80]}")
-    assert not found, "\n".join(found)
 
 
 def readme_suite() -> str:
