@@ -193,7 +193,8 @@ def learner_problems(policy_id: str, params: dict | None = None, seed: int = 0, 
         learner = cls(**given, random_state=seed)
         if any(k.endswith("_") and not k.startswith("_") for k in vars(learner)):
             problems.append("__init__ sets fitted attributes (names ending in '_'): fit does the work")
-        out = learner.fit(TrainSplit(tuple(instances), frozenset({unseen.key})), spec, progress=lambda m: None)
+        out = learner.fit(TrainSplit(tuple(instances), frozenset({unseen.key}), dataset=dataset), spec,
+                          progress=lambda m: None)
         if out is not learner:
             problems.append("fit does not return self")
         return learner

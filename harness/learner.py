@@ -20,12 +20,14 @@ class TrainSplit:
     keys of the dataset's test worlds: any overlap is refused, so no training code can be
     handed a test world. `handles` (same order) let roll-ins load the worlds on other
     workers; `map` runs a task function over argument tuples there, returning results in
-    order."""
+    order; `dataset` is the `ResolvedDataset` the worlds were made from (world generator,
+    parameters, sensor), for a learner that renders worlds of its own."""
 
     instances: tuple
     test_keys: frozenset = field(repr=False)
     handles: tuple | None = field(default=None, repr=False)
     map: object = field(default=None, repr=False, compare=False)
+    dataset: object = field(default=None, repr=False, compare=False)
 
     def __post_init__(self):
         leaked = [i.key for i in self.instances if i.key in self.test_keys]

@@ -172,6 +172,8 @@ _BUILTINS = [
     ("policy", "random", "heuristics.random_policy:RandomPolicy", "uniformly random feasible node (seeded)"),
     ("policy", "oracle_greedy", "oracles.greedy:GreedyOracle", "clairvoyant: best one-step coverage gain"),
     ("policy", "oracle_gcb", "oracles.gcb:GCBOracle", "clairvoyant: replanning generalized cost-benefit (budgeted)"),
+    ("policy", "oracle_hallucinating", "oracles.hallucinating:HallucinatingOracle",
+     "belief-only reference: best posterior-expected oracle value over a bank of train-split worlds"),
     ("policy", "reward_ft", "learners.forward_training:RewardFT", "learned: ForwardTraining on one-step reward"),
     ("policy", "qval_ft", "learners.forward_training:QvalFT", "learned: ForwardTraining on GCB reward-to-go"),
     ("policy", "reward_agg", "learners.aggrevate:RewardAgg", "learned: DAgger on clairvoyant one-step reward"),

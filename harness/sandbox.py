@@ -29,7 +29,8 @@ from pathlib import Path
 from .errors import HarnessError
 
 MAX_REPLY = 1 << 20  # bytes: a reply is a node index or a short description
-POLICY_PACKAGES = ("harness", "heuristics", "learners", "oracles")  # what a policy process may import of ours
+# what a policy process may import of ours (`worlds`: a prior's generators; never a test seed)
+POLICY_PACKAGES = ("harness", "heuristics", "learners", "oracles", "worlds")
 _KEPT_ENV = ("LANG", "LC_ALL", "OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE", "NUMBA_THREADING_LAYER", "NUMBA_NUM_THREADS",
              "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 

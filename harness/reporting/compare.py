@@ -2,7 +2,11 @@
 compared by their per-world differences of final reward, paired by world id (never by
 position): a Student-t interval on the differences, or a bootstrap that resamples world
 ids. Per dataset: the best learner against the best heuristic, the headroom (the best
-oracle against `random`), and every pair the suite names under `report.compare`. Where
+oracle against `random`), and every pair the suite names under `report.compare`. Where a
+belief-only reference runs (the hallucinating oracle), the gap between the clairvoyant
+oracle and the learner is split in two: the best oracle against the reference (the
+information the robot does not have) and the reference against the best learner (what
+the learner's features do not express). Where
 the headroom is below `SATURATED` the dataset is saturated: its comparisons say so in
 place of a verdict (the statistical one kept in brackets).
 Written as `compare.md`, `compare.csv` and `compare.tex`."""
@@ -15,6 +19,10 @@ from ..errors import HarnessError
 from ..seeding import derive_seed
 from .scores import score_matrix
 from .stats import MEASURES, SATURATED, bootstrap_indices, t_interval
+
+
+INFORMATION = "information gap (clairvoyant - hallucinating)"
+FEATURES = "feature gap (hallucinating - best learner)"
 
 
 class ComparisonError(HarnessError):
@@ -97,6 +105,11 @@ def comparisons(rows, datasets: list[str], styles: dict, named=(), confidence=0.
         oracle = best_by_mean(scores, of_kind("oracle"))
         if oracle and scores.get("random"):
             pairs.append(("headroom", oracle, "random", False))
+        reference = best_by_mean(scores, of_kind("reference"))
+        if reference and oracle:
+            pairs.append((INFORMATION, oracle, reference, False))
+        if reference and learner:
+            pairs.append((FEATURES, reference, learner, False))
         pairs += [("named", a, b, strict) for a, b in named if not {a, b} & set(absent.get(dataset, ()))]
         for what, a, b, refuse in pairs:
             record = {"dataset": dataset, "what": what, "a": a, "b": b}
@@ -146,6 +159,46 @@ def compare_md(records, confidence, measure: str = "final") -> str:
         holm_p = f"{r['p_holm']:.3g}" if r["n"] else "-"
         lines.append(f"| {r['dataset']} | {r['what']} | {r['a']} | {r['b']} | {r['n']} | {mean} | {cell} | "
                      f"{r['verdict']} | {holm_p} | {r['verdict_holm']} |")
+    gaps = gap_md(records)
+    return "\n".join(lines) + "\n" + ("\n" + gaps if gaps else "")
+
+
+def gaps(records) -> list[dict]:
+    """Per dataset with a belief-only reference: the clairvoyant oracle's lead over the best
+    learner split into information (oracle - reference) and features (reference - learner),
+    with the learner's own lead over the best heuristic; `information_share` is the first
+    part's share of the whole (NaN unless both parts are positive: a reference below the
+    learner splits nothing)."""
+    out = []
+    for dataset in dict.fromkeys(r["dataset"] for r in records):
+        mine = {r["what"]: r for r in records if r["dataset"] == dataset and r["n"]}
+        if INFORMATION not in mine or FEATURES not in mine:
+            continue
+        info, feat = mine[INFORMATION], mine[FEATURES]
+        whole = info["mean"] + feat["mean"]
+        out.append({"dataset": dataset, "information": info, "features": feat,
+                    "learner": mine.get("best learner vs best heuristic"),
+                    "information_share": (info["mean"] / whole if min(info["mean"], feat["mean"]) > 0
+                                          else float("nan"))})
+    return out
+
+
+def gap_md(records) -> str:
+    """The gap table (markdown), or "" where no belief-only reference ran."""
+    rows = gaps(records)
+    if not rows:
+        return ""
+    cell = lambda r: f"{r['mean']:+.3f} [{r['ci_lo']:+.3f}, {r['ci_hi']:+.3f}]" if r else "-"  # noqa: E731
+    lines = ["Where the clairvoyant oracle's lead over the best learner comes from (paired by test world, "
+             "mean [CI]): the information the robot does not have (clairvoyant - hallucinating) and what the "
+             "learner's features do not express (hallucinating - best learner); share: the information part of "
+             "the sum.", "",
+             "| dataset | clairvoyant - hallucinating | hallucinating - best learner | best learner - best heuristic "
+             "| information share |", "|---|---|---|---|---|"]
+    for g in rows:
+        share = "-" if not np.isfinite(g["information_share"]) else f"{g['information_share']:.0%}"
+        lines.append(f"| {g['dataset']} | {cell(g['information'])} | {cell(g['features'])} | {cell(g['learner'])} "
+                     f"| {share} |")
     return "\n".join(lines) + "\n"
 
 

@@ -38,7 +38,7 @@ def plot_curves(rows, dataset, policies, styles: dict, confidence=0.95, ax=None)
         mean, lo, hi = curve_band(np.array(curves), confidence)
         steps = np.arange(len(mean))
         style = styles[policy]
-        label = f"{policy} (n={len(curves)})" + ("" if style.competes else " [clairvoyant]")
+        label = f"{policy} (n={len(curves)})" + style.tag
         ax.plot(steps, mean, label=label, markevery=max(1, len(steps) // 10), **style.line())
         ax.fill_between(steps, lo, hi, color=style.color, alpha=0.12 if style.competes else 0.06, lw=0)
     ax.set_xlabel("step t")
@@ -80,7 +80,7 @@ def plot_differences(rows, dataset, policies, styles: dict, reference: str, conf
         ax.errorbar(d["mean"], y, xerr=[[d["mean"] - d["ci_lo"]], [d["ci_hi"] - d["mean"]]], color=style.color,
                     marker=style.marker, linestyle="none", capsize=3, ms=6)
     ax.axvline(0.0, color="k", lw=0.8)
-    ax.set_yticks(range(len(others)), [p + ("" if styles[p].competes else " [clairvoyant]") for p in reversed(others)],
+    ax.set_yticks(range(len(others)), [p + styles[p].tag for p in reversed(others)],
                   fontsize=8)
     ax.set_xlabel(f"final reward minus {reference}'s (paired by test world, {confidence:.0%} CI)")
     ax.set_title(f"{dataset}: difference to {reference}")

@@ -1,7 +1,8 @@
 """One style per policy across every figure of a report: a colour, a line style and a
 marker chosen from the policy's kind — floor baselines grey, information-gain heuristics
 one palette, learners another, clairvoyant oracles black and dashed (a reference, not a
-competitor). Built-in ids keep the same style in every suite; other policies take the
+competitor), belief-only references (the hallucinating oracle) purple and dashed (not a
+competitor either). Built-in ids keep the same style in every suite; other policies take the
 next free style of their kind, in suite order. No two policies of a report share a
 (colour, line style, marker) triple, for up to 24 policies of a kind."""
 
@@ -12,13 +13,15 @@ from dataclasses import dataclass
 from .. import registry
 from ..learner import is_learner
 
-KINDS = ("floor", "heuristic", "learner", "oracle")
+KINDS = ("floor", "heuristic", "learner", "oracle", "reference")
 PALETTES = {
     "floor": ("#7f7f7f", "#4d4d4d", "#a6a6a6", "#333333", "#bfbfbf", "#666666"),
     "heuristic": ("#1f77b4", "#2ca02c", "#17becf", "#9467bd", "#8c564b", "#bcbd22"),
     "learner": ("#d62728", "#ff7f0e", "#e377c2", "#b8860b", "#ff1493", "#a0522d"),
     "oracle": ("#000000", "#404040", "#5c5c5c", "#262626", "#737373", "#1a1a1a"),
+    "reference": ("#6a3d9a", "#9e7cc1", "#4b2873", "#b39ddb", "#7e57c2", "#311b92"),
 }
+TAGS = {"oracle": " [clairvoyant]", "reference": " [belief-only reference]"}
 LINESTYLES = ("-", "--", "-.", ":")
 MARKERS = ("o", "s", "^", "D", "v", "P", "X")
 # the built-ins' places in their kind's sequence: stable from suite to suite
@@ -27,7 +30,7 @@ BUILTIN_SLOTS = {
     "average_entropy": 0, "occlusion_aware": 1, "unobserved_voxel": 2, "unobserved_entropy": 3,
     "rear_side_voxel": 4, "rear_side_entropy": 5,
     "reward_agg": 0, "qval_agg": 1, "reward_ft": 2, "qval_ft": 3,
-    "oracle_greedy": 0, "oracle_gcb": 1,
+    "oracle_greedy": 0, "oracle_gcb": 1, "oracle_hallucinating": 0,
 }
 
 
@@ -40,13 +43,19 @@ class Style:
 
     @property
     def competes(self) -> bool:
-        """Oracles see the world: they are a reference, not a competitor."""
-        return self.kind != "oracle"
+        """Oracles see the world and the hallucinating oracle a prior of worlds: they are
+        references, not competitors."""
+        return self.kind not in TAGS
+
+    @property
+    def tag(self) -> str:
+        """What a legend adds to a reference's name."""
+        return TAGS.get(self.kind, "")
 
     def line(self) -> dict:
         """Keyword arguments for `Axes.plot`."""
         return {"color": self.color, "linestyle": self.linestyle, "marker": self.marker, "markersize": 4,
-                "lw": 2.0 if self.kind == "oracle" else 1.6}
+                "lw": 1.6 if self.competes else 2.0}
 
 
 def policy_kind(policy_id: str) -> str:
@@ -64,7 +73,7 @@ def policy_kind(policy_id: str) -> str:
 
 def _style(kind: str, slot: int) -> Style:
     palette = PALETTES[kind]
-    linestyle = "--" if kind == "oracle" else LINESTYLES[(slot // len(palette)) % len(LINESTYLES)]
+    linestyle = "--" if kind in TAGS else LINESTYLES[(slot // len(palette)) % len(LINESTYLES)]
     return Style(kind, palette[slot % len(palette)], linestyle, MARKERS[slot % len(MARKERS)])
 
 

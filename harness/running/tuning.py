@@ -38,7 +38,11 @@ class Tuner(Learner):
                 learner = cls(**{**candidate, "random_state": seed})
                 learner.fit(train, problem, oracle=oracle, belief_spec=belief_spec, progress=progress)
                 policy = learner.policy_
-                score = float(max(h["validation"] for h in learner.history_))
+                scores = [h["validation"] for h in learner.history_ if h.get("validation") is not None]
+                if not scores:
+                    raise ValueError(f"policy {self.policy_id!r}: candidate {self._tuned(candidate)} has no "
+                                     "validation score to be tuned by")
+                score = float(max(scores))
             elif getattr(cls, "remote", None) is not None:  # it runs only in its own process
                 policy = Chosen(self.policy_id, candidate)
                 score = self._score(policy, [train[i] for i in validation], problem, belief_spec, seed, index,

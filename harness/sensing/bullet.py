@@ -10,6 +10,15 @@ import sys
 import numpy as np
 
 
+def _flush_c_streams() -> None:
+    try:
+        import ctypes
+
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):
+        pass
+
+
 @contextlib.contextmanager
 def _quiet_fds():
     """Silence C-level stdout/stderr writes inside the block."""
@@ -22,6 +31,7 @@ def _quiet_fds():
         os.dup2(devnull, 2)
         yield
     finally:
+        _flush_c_streams()  # what C code buffered goes to /dev/null now, not at exit
         os.dup2(saved[0], 1)
         os.dup2(saved[1], 2)
         for fd in (*saved, devnull):

@@ -58,7 +58,8 @@ registry.register("policy", "gc_probe", "probes:GcProbe", "searches the heap for
 registry.register("policy", "first_feasible", "probes:FirstFeasible", "the first feasible node")
 '''
 
-POLICIES = "  - id: oracle_greedy\n  - id: stack_probe\n  - id: gc_probe\n  - id: first_feasible\n  - id: rear_side_voxel\n"
+POLICIES = ("  - id: oracle_greedy\n  - id: stack_probe\n  - id: gc_probe\n  - id: first_feasible\n  - id: rear_side_voxel\n"
+            "  - id: oracle_hallucinating\n    datasets: [lines]\n")
 
 
 def _finals(folder):
@@ -98,6 +99,10 @@ def test_probes_find_the_world_in_process_and_nothing_in_isolation(tmp_path):
         assert isolated[(dataset, "stack_probe")] == isolated[(dataset, "first_feasible")]
         assert isolated[(dataset, "gc_probe")] == isolated[(dataset, "first_feasible")]
     assert open_[("lines", "stack_probe")] != isolated[("lines", "stack_probe")]
+    # the hallucinating oracle renders its bank in its own (sandboxed) process: the same episodes as in-process
+    assert _nodes(tmp_path / "open" / "tiny", "oracle_hallucinating") == \
+        _nodes(tmp_path / "isolated" / "tiny", "oracle_hallucinating")
+    assert len(_nodes(tmp_path / "isolated" / "tiny", "oracle_hallucinating")) == 3
     for policy in ("rear_side_voxel", "first_feasible", "oracle_greedy"):  # honest policies: the same episodes
         assert _rows(tmp_path / "open" / "tiny", policy) == _rows(tmp_path / "isolated" / "tiny", policy)
 
