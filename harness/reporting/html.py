@@ -47,7 +47,8 @@ def render_html(resolved: ResolvedSuite, records: list[dict], rows: list[dict], 
                                      autoescape=jinja2.select_autoescape(["html", "j2"]))
     sections = []
     for dataset in resolved.datasets:
-        mine = [dict(r, kind=styles[r["policy"]].kind, color=styles[r["policy"]].color)
+        mine = [dict(r, kind=styles[r["policy"]].kind, color=styles[r["policy"]].color,
+                     tag=styles[r["policy"]].tag.strip(" []"))
                 for r in records if r["dataset"] == dataset.name]
         competing = [r for r in mine if styles[r["policy"]].competes]
         best = max(competing, key=lambda r: r["median"])["policy"] if competing else None

@@ -108,8 +108,13 @@ def _rows_of_cells(records, datasets, policies, bold, missing, reference=(), hea
         yield dataset, texts
 
 
+def _what(reference, policy) -> str:
+    """What a reference column is: `reference` maps labels to it (a plain set: clairvoyant)."""
+    return reference.get(policy, "clairvoyant") if isinstance(reference, dict) else "clairvoyant"
+
+
 def _header(policies, reference, headroom):
-    names = [p + (" (clairvoyant)" if p in reference else "") for p in policies]
+    names = [p + (f" ({_what(reference, p)})" if p in reference else "") for p in policies]
     return names + (["headroom"] if headroom is not None else [])
 
 
@@ -117,7 +122,9 @@ def table_md(records, datasets, policies, confidence, reference=(), headroom=Non
     names = _header(policies, reference, headroom)
     head = "| dataset | " + " | ".join(names) + " |"
     rule = "|---|" + "---|" * len(names)
-    note = "best median in bold" + (" among the policies that do not see the world" if reference else "")
+    only_clairvoyant = all(_what(reference, p) == "clairvoyant" for p in reference)
+    note = "best median in bold" + ((" among the policies that do not see the world" if only_clairvoyant else
+                                     " among the competing policies (not the references)") if reference else "")
     if headroom is not None:
         note += (f"; headroom: oracle minus random, paired by test world (saturated: mean below {SATURATED:.2f}, "
                  "where no comparison means much)")
@@ -139,8 +146,9 @@ def table_tex(records, datasets, policies, confidence, reference=(), headroom=No
     spec = "l" + "c" * len(competing) + ("|" + "c" * len(oracles) if oracles else "") + ("|c" if extra else "")
     lines = [r"\begin{tabular}{" + spec + "}", r"\toprule"]
     if oracles:
-        lines.append(r" & \multicolumn{%d}{c}{without the world} & \multicolumn{%d}{c}{clairvoyant reference}"
-                     % (len(competing), len(oracles)) + (" & " if extra else "") + r" \\")
+        group = "clairvoyant reference" if all(_what(reference, p) == "clairvoyant" for p in oracles) else "references"
+        lines.append(r" & \multicolumn{%d}{c}{without the world} & \multicolumn{%d}{c}{%s}"
+                     % (len(competing), len(oracles), group) + (" & " if extra else "") + r" \\")
     lines += ["Dataset & " + " & ".join(_tex_escape(p) for p in competing + oracles + extra) + r" \\", r"\midrule"]
     ordered = competing + oracles
     for dataset, texts in _rows_of_cells(records, datasets, ordered, lambda t: r"\textbf{" + t + "}", "--", reference,
