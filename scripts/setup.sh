@@ -56,3 +56,7 @@ if [ ! -f "$stamp" ]; then
   rm -f "$VENV"/.installed-*
   touch "$stamp"
 fi
+
+# last: compile the kernels a run uses into numba's cache beside the sources (once per
+# machine and source version; a no-op load when they are cached), so a first run loads them
+echo "setup: $("$VENV/bin/python" -m harness.warmup)"
