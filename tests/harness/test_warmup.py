@@ -1,0 +1,48 @@
+"""`python -m harness.warmup` (the set-up's last step) compiles what a run uses: a run after
+it, on the same kernel cache, compiles no kernel of ours."""
+
+import os
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from tests.conftest import ROOT, TINY_SUITE
+
+RUN_AND_COUNT = """
+import sys
+from pathlib import Path
+from numba.core import event
+
+compiled = []
+class Listener(event.Listener):
+    def on_start(self, ev):
+        pass
+    def on_end(self, ev):
+        compiled.append(ev.data["dispatcher"].py_func.__module__ + "." + ev.data["dispatcher"].py_func.__name__)
+event.register("numba:compile", Listener())
+
+from harness.pipeline import run
+from harness.suite import load_suite
+outcome = run(load_suite(Path(sys.argv[1])), Path(sys.argv[2]), workers=1)
+assert not outcome.failures, outcome.failures
+print("COMPILED", sorted({name for name in compiled if name.startswith("harness.")}))
+"""
+
+
+@pytest.mark.slow
+def test_a_run_after_the_warm_up_compiles_no_kernel(tmp_path):
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "kernels"), PYTHONPATH=str(ROOT))
+    warm = subprocess.run([sys.executable, "-m", "harness.warmup"], env=env, capture_output=True, text=True,
+                          cwd=ROOT, timeout=900)
+    assert warm.returncode == 0, warm.stderr
+    assert any((tmp_path / "kernels").rglob("*.nbc"))  # it did compile into the (empty) cache
+    suite = tmp_path / "suite.yaml"
+    suite.write_text(textwrap.dedent(TINY_SUITE).replace("  - id: random\n", "  - id: random\n  - id: rear_side_voxel\n")
+                     + "isolation: none\n")
+    (tmp_path / "count.py").write_text(RUN_AND_COUNT)
+    done = subprocess.run([sys.executable, str(tmp_path / "count.py"), str(suite), str(tmp_path / "results")],
+                          env=env, capture_output=True, text=True, cwd=ROOT, timeout=900)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "COMPILED []" in done.stdout, done.stdout[-2000:]
