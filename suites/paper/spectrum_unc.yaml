@@ -5,7 +5,10 @@
 # the paper's protocol as first built, reward_agg with the extended features (the same
 # labels; a column of its own so the two feature sets can be compared), reward_ft
 # (ForwardTraining) at the package defaults, and the six information-gain heuristics
-# (lambda = 0: no budget). How the settings were chosen: the datasets and horizons are the
+# (lambda = 0: no budget), and the hallucinating oracle (a belief-only reference: a bank of
+# 50 train worlds, its package defaults, fixed before it ran), whose column splits the
+# greedy oracle's lead over the learners into information and features (compare.md's gap
+# table). How the settings were chosen: the datasets and horizons are the
 # spectrum's; the learner's protocol by the ladder's rule, on the ladder's validation
 # worlds; no setting was chosen from a test-split result.
 name: paper_spectrum_unc
@@ -76,4 +79,5 @@ policies:
     name: reward_agg_extended
     params: {features: extended}
   - id: reward_ft
+  - id: oracle_hallucinating
   - id: oracle_greedy
