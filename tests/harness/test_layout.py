@@ -16,7 +16,7 @@ MAX_LINES = 300
 
 CORE = {"errors", "seeding", "registry", "config", "suite", "files", "params", "candidates", "sandbox", "plugin_probe", "memory", "validation", "scene", "meshes", "world", "policy", "metric",
         "problem", "learner"}
-ENTRY = {"pipeline", "cli", "__main__", "checks", "gym", "results"}
+ENTRY = {"pipeline", "cli", "__main__", "checks", "gym", "results", "warmup"}
 # which stages a stage may import (besides itself); the order of the pipeline
 ALLOWED = {
     "core": {"core"},
