@@ -38,11 +38,11 @@ def _finite(rng, params, dimension):
 
 FINITE = WorldGenerator(generate=_finite, Params=Params, pose_graph={2: {"kind": "uniform", "n": 30}},
                         voxel_size={2: 0.1})
-registry.register("world", "finite_prior", "tests.oracles.test_hallucinating:FINITE", "K fixed worlds")
+registry.register("world", "_finite_prior", "tests.oracles.test_hallucinating:FINITE", "K fixed worlds")
 
 
 def _dataset(kind="hidden_unc", budget=None):
-    return resolve_dataset(DatasetSpec(name="finite", world="finite_prior", dimension=2, test=1, train=12,
+    return resolve_dataset(DatasetSpec(name="finite", world="_finite_prior", dimension=2, test=1, train=12,
                                        problem=ProblemSpec(kind=kind, T=6, budget=budget),
                                        sensor={"kind": "planar_laser", "n_rays": 91},
                                        pose_graph=PoseGraphSpec(kind="uniform", n=30, look="random",
