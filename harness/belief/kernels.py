@@ -144,7 +144,7 @@ def mark_scan(scan_mark, origin, ends, hit, lo, size, shape):
                                                        shape)
 
 
-@njit(cache=True, parallel=True, nogil=True)
+@njit(cache=True, nogil=True)  # serial: a pass over bytes, and parallel=True costs seconds of compiling
 def pack_marks(scan_mark, packed):
     """`scan_mark`'s marks (0, 1, 2) at 2 bits per voxel into `packed` (ceil(n / 4),) uint8."""
     n = scan_mark.shape[0]
@@ -157,7 +157,7 @@ def pack_marks(scan_mark, packed):
         packed[q] = byte
 
 
-@njit(cache=True, parallel=True, nogil=True)
+@njit(cache=True, nogil=True)  # serial: a pass over bytes, and parallel=True costs seconds of compiling
 def unpack_marks(packed, scan_mark):
     """The inverse of `pack_marks`: `scan_mark` from `packed`."""
     n = scan_mark.shape[0]

@@ -46,6 +46,9 @@ def mark(scan_mark: np.ndarray, origin, ends, hit, lo, size, shape) -> None:
     measurement was marked before on this grid (measurements of at least `MIN_CROSSINGS`
     voxel boundaries, as the rays' L1 lengths count them, are kept)."""
     global _stored
+    # plain (writable) copies: an episode's arrays are read-only, a policy process's are not,
+    # and numba would compile the kernel once for each
+    origin, hit = np.array(origin, np.float64), np.array(hit, np.bool_)
     if np.abs(ends - origin).sum() < MIN_CROSSINGS * size:
         mark_scan(scan_mark, origin, ends, hit, lo, size, shape)
         return
