@@ -99,14 +99,13 @@ def rendered_rays(dataset) -> int:
     return len(make_sensor(dataset.sensor).directions)
 
 
-def render_bank(dataset, worlds, positions, rotations, start: int, at_most: int,
+def render_bank(dataset, worlds, positions, rotations, start: int, rays: np.ndarray,
                 on_render=None) -> list[RenderedWorld]:
     """Each bank world rendered at the pose graph (`positions`, `rotations`), keeping the
-    ranges of `ray_subset(rays, at_most)`, from this process's cache when it was rendered at
-    that geometry before. `on_render(seconds)` hears the time of each world actually rendered."""
+    ranges of the rays `rays` (`ray_subset`), from this process's cache when it was rendered
+    at that geometry before. `on_render(seconds)` hears the time of each world actually rendered."""
     import time
 
-    rays = ray_subset(rendered_rays(dataset), at_most)
     geometry = geometry_key(positions, rotations)
     graph = pg.PoseGraph(np.asarray(positions, float), np.asarray(rotations, float), int(start))
     out = []

@@ -65,7 +65,6 @@ class HallucinatingPolicy(Policy):
 
     clairvoyant = False
     needs_belief = False
-    kind = "reference"
 
     def __init__(self, dataset, worlds, settings: Settings):
         self.params = None
@@ -85,11 +84,10 @@ class HallucinatingPolicy(Policy):
         self.rng = rng
         self._problem = problem
         self.render_seconds = []
-        self.rendered = bank_module.render_bank(self.dataset, self.worlds, graph.positions, graph.rotations,
-                                                graph.start, self.settings.likelihood_rays,
-                                                on_render=self.render_seconds.append)
-        self._ranges = np.stack([w.ranges for w in self.rendered])          # (M, n, R')
         self._rays = bank_module.ray_subset(bank_module.rendered_rays(self.dataset), self.settings.likelihood_rays)
+        self.rendered = bank_module.render_bank(self.dataset, self.worlds, graph.positions, graph.rotations,
+                                                graph.start, self._rays, on_render=self.render_seconds.append)
+        self._ranges = np.stack([w.ranges for w in self.rendered])          # (M, n, R')
         self._log_weights = np.zeros(len(self.rendered))
         self._covered = [np.zeros(w.node_bits.shape[1], np.uint64) for w in self.rendered]
         self._seen = 0

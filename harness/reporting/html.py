@@ -48,7 +48,7 @@ def render_html(resolved: ResolvedSuite, records: list[dict], rows: list[dict], 
     sections = []
     for dataset in resolved.datasets:
         mine = [dict(r, kind=styles[r["policy"]].kind, color=styles[r["policy"]].color,
-                     tag=styles[r["policy"]].tag.strip(" []"))
+                     tag=styles[r["policy"]].what)
                 for r in records if r["dataset"] == dataset.name]
         competing = [r for r in mine if styles[r["policy"]].competes]
         best = max(competing, key=lambda r: r["median"])["policy"] if competing else None

@@ -72,7 +72,7 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, plan,
     import matplotlib.pyplot as plt
 
     styles = policy_styles([(p.label, p.id) for p in resolved.policies])
-    reference = {p: styles[p].tag.strip(" []") for p in policies if not styles[p].competes}  # label: what it is
+    reference = {p: styles[p].what for p in policies if not styles[p].competes}  # label: what it is
     ordered = [p for p in policies if p not in reference] + [p for p in policies if p in reference]
     compared = comparisons(scores, datasets, styles, [tuple(pair) for pair in spec.compare], spec.confidence, spec.ci,
                            resolved.suite.seed, absent={d: {p.label for p in resolved.policies if not p.runs_on(d)}

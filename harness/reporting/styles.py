@@ -21,7 +21,7 @@ PALETTES = {
     "oracle": ("#000000", "#404040", "#5c5c5c", "#262626", "#737373", "#1a1a1a"),
     "reference": ("#6a3d9a", "#9e7cc1", "#4b2873", "#b39ddb", "#7e57c2", "#311b92"),
 }
-TAGS = {"oracle": " [clairvoyant]", "reference": " [belief-only reference]"}
+WHAT = {"oracle": "clairvoyant", "reference": "belief-only reference"}  # what a reference kind is
 LINESTYLES = ("-", "--", "-.", ":")
 MARKERS = ("o", "s", "^", "D", "v", "P", "X")
 # the built-ins' places in their kind's sequence: stable from suite to suite
@@ -45,12 +45,17 @@ class Style:
     def competes(self) -> bool:
         """Oracles see the world and the hallucinating oracle a prior of worlds: they are
         references, not competitors."""
-        return self.kind not in TAGS
+        return self.kind not in WHAT
+
+    @property
+    def what(self) -> str:
+        """What a reference is ("clairvoyant", "belief-only reference"); "" for a competitor."""
+        return WHAT.get(self.kind, "")
 
     @property
     def tag(self) -> str:
         """What a legend adds to a reference's name."""
-        return TAGS.get(self.kind, "")
+        return f" [{self.what}]" if self.what else ""
 
     def line(self) -> dict:
         """Keyword arguments for `Axes.plot`."""
@@ -73,7 +78,7 @@ def policy_kind(policy_id: str) -> str:
 
 def _style(kind: str, slot: int) -> Style:
     palette = PALETTES[kind]
-    linestyle = "--" if kind in TAGS else LINESTYLES[(slot // len(palette)) % len(LINESTYLES)]
+    linestyle = "--" if kind in WHAT else LINESTYLES[(slot // len(palette)) % len(LINESTYLES)]
     return Style(kind, palette[slot % len(palette)], linestyle, MARKERS[slot % len(MARKERS)])
 
 
