@@ -97,3 +97,30 @@ def test_a_named_pair_is_refused_on_every_dataset_not_just_the_first():
     rows = [r for r in rows if not (r["dataset"] == "e" and r["policy"] == "random" and r["world_index"] == 3)]
     with pytest.raises(ComparisonError, match="on 'e'"):  # d, where reward_agg does not run, comes first
         comparisons(rows, ["d", "e"], STYLES, named=[("reward_agg", "random")], absent={"d": {"reward_agg"}})
+
+
+def test_a_belief_only_reference_splits_the_oracles_lead_into_information_and_features():
+    from harness.reporting.compare import FEATURES, INFORMATION, gap_md, gaps
+
+    styles = policy_styles([("random", "random"), ("rear_side_voxel", "rear_side_voxel"),
+                            ("reward_agg", "reward_agg"), ("oracle_hallucinating", "oracle_hallucinating"),
+                            ("oracle_greedy", "oracle_greedy")])
+    levels = {"random": 0.5, "rear_side_voxel": 0.7, "reward_agg": 0.75, "oracle_hallucinating": 0.8,
+              "oracle_greedy": 0.9}
+    rows = [{"dataset": "d", "split": "test", "policy": p, "world_index": w, "final_reward": level + 0.01 * w}
+            for p, level in levels.items() for w in range(6)]
+    records = comparisons(rows, ["d"], styles)
+    by_what = {r["what"]: r for r in records}
+    # the headroom stays the clairvoyant oracle's; the reference is neither a learner nor an oracle
+    assert (by_what["headroom"]["a"], by_what["best learner vs best heuristic"]["a"]) == ("oracle_greedy", "reward_agg")
+    assert (by_what[INFORMATION]["a"], by_what[INFORMATION]["b"]) == ("oracle_greedy", "oracle_hallucinating")
+    assert (by_what[FEATURES]["a"], by_what[FEATURES]["b"]) == ("oracle_hallucinating", "reward_agg")
+    assert by_what[INFORMATION]["mean"] == pytest.approx(0.1) and by_what[FEATURES]["mean"] == pytest.approx(0.05)
+    (gap,) = gaps(records)
+    assert gap["information_share"] == pytest.approx(0.1 / 0.15)
+    assert "| d | +0.100 [+0.100, +0.100] | +0.050 [+0.050, +0.050] | +0.050" in gap_md(records)
+    # a reference below the learner splits nothing: no share
+    below = [dict(r, final_reward=r["final_reward"] - 0.1) if r["policy"] == "oracle_hallucinating" else r
+             for r in rows]
+    (gap,) = gaps(comparisons(below, ["d"], styles))
+    assert np.isnan(gap["information_share"])
