@@ -5,9 +5,14 @@
 # features; m = 60, k = 16), against qval_agg with the paper's protocol as first built and
 # the six information-gain heuristics, each with its motion penalty lambda chosen on the
 # validation part of the train split (the last quarter) among 0.25, 0.5 (the default) and
-# 1.0. How the settings were chosen: the datasets, horizons and budgets are the spectrum's;
-# the learner's protocol by the ladder's rule, on the ladder's validation worlds; no
-# setting was chosen from a test-split result.
+# 1.0, and the hallucinating oracle (a belief-only reference: a bank of 50 train worlds,
+# its package defaults, fixed before it ran; on Hidden-Con it takes the expected GCB
+# reward-to-go over the 4 heaviest bank worlds for the 8 candidates of largest expected
+# one-step gain), whose column splits the GCB oracle's lead over the learners into
+# information and features (compare.md's gap table). How the settings were chosen: the
+# datasets, horizons and budgets are the spectrum's; the learner's protocol by the
+# ladder's rule, on the ladder's validation worlds; no setting was chosen from a
+# test-split result.
 name: paper_spectrum_con
 seed: 2017
 problem: {kind: hidden_con, T: 20, budget: 5.0}
@@ -78,4 +83,5 @@ policies:
     name: qval_agg_paper
     params: {label: absolute, actions: uniform, rollin_step: drawn, features: paper}
   - id: qval_agg              # the package defaults: the protocol the ladder chose
+  - id: oracle_hallucinating
   - id: oracle_gcb
