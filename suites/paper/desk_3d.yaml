@@ -7,8 +7,14 @@
 # trained or run on the train worlds and scored on their last quarter, the validation
 # worlds; the best is the one evaluated on the test worlds):
 #   - each heuristic's motion penalty lambda from {0.25, 0.5, 1.0};
-#   - qval_agg's roll-ins per iteration m from {20, 60} (the paper gives no m); k = 8
-#     actions labelled per state, the default when this suite ran.
+#   - qval_agg_paper (the paper's training protocol as first built): its roll-ins per
+#     iteration m from {20, 60} (the paper gives no m); k = 8 actions labelled per state;
+#   - qval_agg at the package defaults: the training protocol the learner ladder chose on
+#     validation worlds of the spectrum's datasets (suites/paper/learner_ladder.yaml:
+#     m = 60, k = 16, rank labels, stratified labelled actions with the oracle's own, the
+#     labelled step among the states reached, the extended features), not re-tuned here;
+#   - the hallucinating oracle (a belief-only reference, not a competitor): a bank of 50
+#     train worlds at its package defaults, fixed before it ran.
 # Nothing else was changed after looking at any result.
 name: paper_desk_3d
 seed: 2017
@@ -34,11 +40,15 @@ policies:
     params: {lambda: [0.25, 0.5, 1.0]}
   - id: rear_side_entropy
     params: {lambda: [0.25, 0.5, 1.0]}
-  - id: qval_agg
+  - id: qval_agg              # the paper's protocol as first built, m tuned
+    name: qval_agg_paper
     params: {rollins: [20, 60], q_actions: 8, label: absolute, actions: uniform, rollin_step: drawn, features: paper}
+  - id: qval_agg              # the package defaults: the protocol the learner ladder chose
+  - id: oracle_hallucinating
   - id: oracle_gcb
 report:
   compare:
     - [qval_agg, occlusion_aware]
     - [qval_agg, rear_side_entropy]
     - [qval_agg, random]
+    - [qval_agg, qval_agg_paper]

@@ -28,11 +28,15 @@ policies:
     params: {lambda: [0.25, 0.5, 1.0]}
   - id: rear_side_entropy
     params: {lambda: [0.25, 0.5, 1.0]}
-  - id: qval_agg
+  - id: qval_agg              # the paper's protocol as first built, m tuned
+    name: qval_agg_paper
     params: {rollins: [20, 60], q_actions: 8, label: absolute, actions: uniform, rollin_step: drawn, features: paper}
+  - id: qval_agg              # the package defaults: the protocol the learner ladder chose
+  - id: oracle_hallucinating
   - id: oracle_gcb
 report:
   compare:
     - [qval_agg, occlusion_aware]
     - [qval_agg, rear_side_entropy]
     - [qval_agg, random]
+    - [qval_agg, qval_agg_paper]
