@@ -1,11 +1,14 @@
 """Write docs/results/paper/CLAIMS.md: each claim of the paper's results section, checked
-against the stores of the paper suites (results/paper_*) by paired differences of final
-reward over the test worlds (paired by world id, 95% Student-t CI). A dataset whose
-headroom (best oracle minus random) is below 0.10 is saturated: no verdict there.
+against the reports of the paper suites (docs/results/paper/<suite>/scores.csv, every test
+episode's score, written by each report) by paired differences of final reward over the
+test worlds (paired by world id, 95% Student-t CI); and, where the hallucinating oracle
+ran, how much of the clairvoyant oracle's lead over the best learner is information and
+how much is features. A dataset whose headroom (best oracle minus random) is below 0.10 is
+saturated: no verdict there.
 
-    .venv/bin/python scripts/claims.py [--results results] [--out docs/results/paper/CLAIMS.md]
+    .venv/bin/python scripts/claims.py [--reports docs/results/paper] [--out docs/results/paper/CLAIMS.md]
 
-The numbers come from the stores; the notes (the likeliest reason where a claim does not
+The numbers come from the reports; the notes (the likeliest reason where a claim does not
 hold) are in NOTES below, written after reading the numbers."""
 
 from __future__ import annotations
@@ -18,24 +21,25 @@ ROOT = Path(__file__).resolve().parents[1]
 HEURISTICS = ("average_entropy", "occlusion_aware", "unobserved_voxel", "unobserved_entropy", "rear_side_voxel",
               "rear_side_entropy")
 ORACLES = ("oracle_greedy", "oracle_gcb")
+REFERENCES = ORACLES + ("oracle_hallucinating",)
 
 
-def scores(results: Path, suite: str) -> dict:
-    """{dataset: {policy: {world: final reward}}} of a suite's test episodes."""
-    from harness.running.store import Store
+def report_dir(reports: Path, suite: str) -> Path:
+    """A paper suite's report folder: `paper_fig3_2d` -> `<reports>/fig3_2d`."""
+    return reports / suite.removeprefix("paper_")
 
-    folder = results / suite
-    if not (folder / "episodes.sqlite").exists():
+
+def scores(reports: Path, suite: str) -> dict:
+    """{dataset: {policy: {world: final reward}}} of a suite's test episodes ({} if its report
+    has no scores.csv)."""
+    from harness.reporting.scores import read_scores
+
+    path = report_dir(reports, suite) / "scores.csv"
+    if not path.exists():
         return {}
-    store = Store(folder, None, create=False)
-    try:
-        rows = store.rows()
-    finally:
-        store.close()
     out: dict = {}
-    for r in rows:
-        if r["split"] == "test":
-            out.setdefault(r["dataset"], {}).setdefault(r["policy"], {})[r["world_index"]] = r["final_reward"]
+    for (dataset, policy), finals in read_scores(path).final.items():
+        out.setdefault(dataset, {})[policy] = finals
     return out
 
 
@@ -90,13 +94,15 @@ CLAIMS = [
     ("blocks_agg_all", "Distributed blocks: RewardAgg beats every heuristic",
      [("paper_fig3_2d", "distributed_blocks", "reward_agg", "best_heuristic")]),
     ("forest_ae_best", "Poisson forest: Average Entropy performs best (spectrum)",
-     [("paper_spectrum", d, "average_entropy", "best_other") for d in
+     [(f"paper_spectrum_{d[-3:]}", d, "average_entropy", "best_other") for d in
       ("forest_2d_unc", "forest_2d_con", "forest_3d_unc", "forest_3d_con")]),
     ("desk_qval", "Budgeted desk: QvalAgg beats the motion-penalised heuristics",
      [("paper_desk_3d", "office_desk", "qval_agg", "best_heuristic"),
-      ("paper_desk_3d_b4", "office_desk", "qval_agg", "best_heuristic")]),
+      ("paper_desk_3d_b4", "office_desk", "qval_agg", "best_heuristic"),
+      ("paper_desk_3d_b4", "office_desk", "qval_agg_paper", "best_heuristic")]),
 ]
-RPG_IG = {"paper_fig3_2d": "paper_fig3_2d_rpg_ig", "paper_spectrum": "paper_spectrum_forest_rpg_ig"}
+RPG_IG = {"paper_fig3_2d": "paper_fig3_2d_rpg_ig", "paper_spectrum_unc": "paper_spectrum_forest_rpg_ig",
+          "paper_spectrum_con": "paper_spectrum_forest_rpg_ig"}
 NOTES: dict[str, str] = {
     "agg_vs_ft": "a tie at our scale (100 test worlds; |difference| <= 0.003 with CIs of about +-0.005 on "
                  "both datasets and on the lines variant). Both imitate the same one-step greedy oracle on the "
@@ -160,16 +166,16 @@ def resolve_b(data: dict, a: str, b: str) -> str | None:
     if b == "best_heuristic":
         return best(data, [h for h in HEURISTICS if h != a])
     if b == "best_other":  # the best other non-clairvoyant policy (heuristic or learner)
-        return best(data, [p for p in data if p not in ORACLES + (a, "random", "lawnmower")])
+        return best(data, [p for p in data if p not in REFERENCES + (a, "random", "lawnmower")])
     return b
 
 
-def claim_rows(results: Path) -> list[str]:
+def claim_rows(reports: Path) -> list[str]:
     cache: dict = {}
 
     def data_of(suite):
         if suite not in cache:
-            cache[suite] = scores(results, suite)
+            cache[suite] = scores(reports, suite)
         return cache[suite]
 
     lines = ["| claim | suite / dataset | a | b | a - b, 95% CI | headroom | verdict | with rpg_ig semantics |",
@@ -194,61 +200,68 @@ def claim_rows(results: Path) -> list[str]:
     return lines
 
 
-def spectrum_rows(results: Path) -> list[str]:
-    """Per spectrum dataset: each learner against the best heuristic; the tally counts
-    reward_agg on Hidden-Unc and, on Hidden-Con, qval_agg at each of its settings."""
-    data = scores(results, "paper_spectrum")
+# the spectrum's learners per suite: {label: what it is}; the first is the current default
+SPECTRUM = {"paper_spectrum_unc": {"reward_agg": "the ladder's protocol, the package defaults",
+                                   "reward_agg_paper": "the paper's protocol as first built",
+                                   "reward_agg_extended": "the ladder's protocol with the extended features",
+                                   "reward_ft": "ForwardTraining, package defaults"},
+            "paper_spectrum_con": {"qval_agg": "the ladder's protocol, the package defaults",
+                                   "qval_agg_paper": "the paper's protocol as first built"}}
+
+
+def spectrum_rows(reports: Path) -> list[str]:
+    """Per spectrum dataset: each learner against the best heuristic, and a tally per learner."""
     lines = ["| dataset | learner | best heuristic | learner - heuristic, 95% CI | headroom | verdict |",
              "|---|---|---|---|---|---|"]
     tally: dict = {}
-    for dataset in sorted(data):
-        learners = ["reward_agg"] if dataset.endswith("_unc") else [p for p in SPECTRUM_QVAL if p in data[dataset]]
-        heuristic = best(data[dataset], HEURISTICS)
-        room = headroom(data[dataset])
-        for learner in learners:
-            result = compare(data[dataset], learner, heuristic)
-            found = verdict(result, room)
-            key = "reward_agg" if learner == "reward_agg" else learner
-            counts = tally.setdefault(key, [0, 0, 0])
-            if not found.startswith("saturated"):
-                counts[0] += found == "reproduced"
-                counts[1] += 1
-                counts[2] += found.startswith("not reproduced")
-            room_text = "-" if room is None else f"{room['mean']:.3f}"
-            lines.append(f"| {dataset} | {learner} | {heuristic} | {cell(result)} | {room_text} | {found} |")
+    current: dict = {}
+    for suite, learners in SPECTRUM.items():
+        data = scores(reports, suite)
+        for dataset in sorted(data):
+            heuristic = best(data[dataset], HEURISTICS)
+            room = headroom(data[dataset])
+            current[dataset] = (data[dataset], next(iter(learners)))
+            for learner in [p for p in learners if p in data[dataset]]:
+                result = compare(data[dataset], learner, heuristic)
+                found = verdict(result, room)
+                counts = tally.setdefault((suite, learner), [0, 0, 0])
+                if not found.startswith("saturated"):
+                    counts[0] += found == "reproduced"
+                    counts[1] += 1
+                    counts[2] += found.startswith("not reproduced")
+                room_text = "-" if room is None else f"{room['mean']:.3f}"
+                lines.append(f"| {dataset} | {learner} | {heuristic} | {cell(result)} | {room_text} | {found} |")
     lines.append("")
-    for learner, (won, counted, lost) in tally.items():
-        lines.append(f"- {learner} ({SPECTRUM_QVAL.get(learner, 'package defaults')}): better than the best "
-                     f"heuristic on {won} of {counted} non-saturated datasets, worse on {lost}, tied on "
-                     f"{counted - won - lost}.")
-    current = [tally.get("reward_agg", [0, 0, 0]), tally.get("qval_agg_m60_k16", [0, 0, 0])]
-    won, counted = sum(t[0] for t in current), sum(t[1] for t in current)
+    for (suite, learner), (won, counted, lost) in tally.items():
+        lines.append(f"- {learner} ({suite}: {SPECTRUM[suite][learner]}): better than the best heuristic on {won} "
+                     f"of {counted} non-saturated datasets, worse on {lost}, tied on {counted - won - lost}.")
+    chosen = [tally.get((suite, next(iter(learners))), [0, 0, 0]) for suite, learners in SPECTRUM.items()]
+    won, counted = sum(t[0] for t in chosen), sum(t[1] for t in chosen)
     overall = "reproduced" if counted and won > counted / 2 else "not reproduced"
-    lines += ["", f"With the current defaults (reward_agg; qval_agg m=60, k=16) the learner is better on {won} of "
-                  f"{counted} non-saturated datasets: **{overall}** (the paper: the learnt policies outperform "
-                  "all heuristics on most datasets)."]
-    lines += ["", *aggregate_headline(data)]
+    lines += ["", f"With the current defaults (reward_agg on Hidden-Unc, qval_agg on Hidden-Con) the learner is better "
+                  f"on {won} of {counted} non-saturated datasets: **{overall}** (the paper: the learnt policies "
+                  "outperform all heuristics on most datasets)."]
+    lines += ["", *aggregate_headline(current)]
     return lines
 
 
-def aggregate_headline(data: dict, n_boot: int = 2000, seed: int = 2017) -> list[str]:
+def aggregate_headline(current: dict, n_boot: int = 2000, seed: int = 2017) -> list[str]:
     """The headline as an aggregate: the probability that the learner (at the current
     defaults) beats the best heuristic on a test world, per non-saturated spectrum dataset,
     averaged over those datasets, with a stratified bootstrap interval (worlds resampled
-    within datasets, one draw for both policies)."""
+    within datasets, one draw for both policies). `current`: {dataset: (data, learner)}."""
     import numpy as np
 
     from harness.reporting.aggregate import improvements
 
     matrices, names = [], []
-    for dataset in sorted(data):
-        learner = "reward_agg" if dataset.endswith("_unc") else "qval_agg_m60_k16"
-        heuristic = best(data[dataset], HEURISTICS)
-        room = headroom(data[dataset])
-        if learner not in data[dataset] or heuristic is None or room is None or room["mean"] < 0.10:
+    for dataset, (data, learner) in sorted(current.items()):
+        heuristic = best(data, HEURISTICS)
+        room = headroom(data)
+        if learner not in data or heuristic is None or room is None or room["mean"] < 0.10:
             continue
-        worlds = sorted(set(data[dataset][learner]) & set(data[dataset][heuristic]))
-        matrices.append(np.array([[data[dataset][p][w] for w in worlds] for p in (learner, heuristic)]))
+        worlds = sorted(set(data[learner]) & set(data[heuristic]))
+        matrices.append(np.array([[data[p][w] for w in worlds] for p in (learner, heuristic)]))
         names.append(dataset)
     if not matrices:
         return ["No non-saturated spectrum dataset is stored: no aggregate verdict."]
@@ -262,18 +275,56 @@ def aggregate_headline(data: dict, n_boot: int = 2000, seed: int = 2017) -> list
             "lose; the best heuristic is chosen per dataset on the test worlds, the strictest comparison)."]
 
 
-SPECTRUM_QVAL = {"qval_agg": "m=20, k=8: the first run's defaults", "qval_agg_m60_k16": "m=60, k=16: the defaults "
-                 "re-derived on validation worlds"}
+def gap_rows(reports: Path) -> list[str]:
+    """Per dataset of every paper suite where the hallucinating oracle ran: the clairvoyant
+    oracle's lead over the best learner split into information and features, as the report's
+    gap table computes it (the suite file gives each label's policy id)."""
+    from harness.reporting.compare import comparisons, gaps
+    from harness.reporting.scores import read_scores
+    from harness.reporting.styles import policy_styles
+    from harness.suite import load_suite
+
+    lines = ["| suite / dataset | clairvoyant - hallucinating | hallucinating - best learner | best learner | "
+             "information share | reading |", "|---|---|---|---|---|---|"]
+    for path in sorted((ROOT / "suites" / "paper").glob("*.yaml")):
+        resolved = load_suite(path)
+        scores_csv = report_dir(reports, resolved.suite.name) / "scores.csv"
+        if "oracle_hallucinating" not in {p.id for p in resolved.policies} or not scores_csv.exists():
+            continue
+        styles = policy_styles([(p.label, p.id) for p in resolved.policies])
+        records = comparisons(read_scores(scores_csv), [d.name for d in resolved.datasets], styles, strict=False)
+        rooms = {r["dataset"]: r for r in records if r["what"] == "headroom" and r["n"]}
+        for g in gaps(records):
+            info, feat = g["information"], g["features"]
+            share = g["information_share"]
+            said = reading(info, feat)
+            if g["dataset"] in rooms and rooms[g["dataset"]]["mean"] < 0.10:
+                said = f"saturated (headroom {rooms[g['dataset']]['mean']:.3f}): {said}"
+            lines.append(f"| {resolved.suite.name} / {g['dataset']} | {cell(info)} | {cell(feat)} | {feat['b']} | "
+                         f"{'-' if share != share else f'{share:.0%}'} | {said} |")
+    return lines if len(lines) > 2 else ["No paper suite's report holds the hallucinating oracle."]
+
+
+def reading(info: dict, feat: dict) -> str:
+    """What a gap row says, from the two CIs alone."""
+    if feat["ci_lo"] > 0:
+        return "a learner with better features can still gain (the feature gap excludes 0)"
+    if feat["ci_hi"] < 0:
+        return "the reference is below the learner, so it splits nothing (see the gap note)"
+    if info["ci_lo"] > 0:
+        return "the learner is level with the reference (CI holds 0): the lead is information the robot lacks"
+    return "no gap to split (the oracle's lead is within noise)"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("--results", default=str(ROOT / "results"))
+    parser.add_argument("--reports", default=str(ROOT / "docs" / "results" / "paper"))
     parser.add_argument("--out", default=str(ROOT / "docs" / "results" / "paper" / "CLAIMS.md"))
     args = parser.parse_args()
-    results = Path(args.results)
-    text = [HEADER, "", *claim_rows(results), "", "## Learners against the best heuristic on the spectrum", "",
-            *spectrum_rows(results), "", "## Notes", ""]
+    reports = Path(args.reports)
+    text = [HEADER, "", *claim_rows(reports), "", "## Learners against the best heuristic on the spectrum", "",
+            *spectrum_rows(reports), "", "## Where the oracle's lead over the learner comes from", "", GAP_TEXT, "",
+            *gap_rows(reports), "", "## Notes", ""]
     text += [f"- **{claim_id}**: {note}" for claim_id, note in NOTES.items()]
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text("\n".join(text) + "\n")
@@ -282,8 +333,8 @@ def main() -> None:
 
 HEADER = """# Claims of the paper, checked
 
-Generated by `scripts/claims.py` from the stores of the suites in `suites/paper/` (reports
-beside this file). Each row: a paired difference of final reward over the same test
+Generated by `scripts/claims.py` from the reports of the suites in `suites/paper/` (beside
+this file; each report's `scores.csv` holds every test episode's score). Each row: a paired difference of final reward over the same test
 worlds (paired by world id, 95% Student-t CI); verdict *reproduced* when the CI excludes 0
 in the claimed direction, *not reproduced (reversed)* when it excludes 0 the other way,
 *inconclusive* otherwise; a dataset whose headroom (best oracle minus `random`) is below
@@ -291,6 +342,14 @@ in the claimed direction, *not reproduced (reversed)* when it excludes 0 the oth
 mean on that dataset (chosen on the same test worlds, so a claim against it is the
 strictest one). The last column repeats a heuristic-only comparison with Isler et al.'s
 metric semantics (`belief: {semantics: rpg_ig}`)."""
+
+
+GAP_TEXT = """Where the hallucinating oracle (a belief-only reference: it keeps a posterior over a bank
+of train worlds and acts on its expectation, docs/policies.md) ran, the clairvoyant oracle's
+lead over the best learner splits in two, each paired by test world (mean [95% CI]): the
+information the robot does not have (clairvoyant - hallucinating) and what the learner's
+features do not express (hallucinating - best learner). The share is the information part
+of the sum, given only where both parts are positive."""
 
 
 if __name__ == "__main__":

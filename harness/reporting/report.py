@@ -1,4 +1,4 @@
-"""The report of a suite, from its stored episodes: `table.md/.csv/.tex`,
+"""The report of a suite, from its stored episodes: `scores.csv`, `table.md/.csv/.tex`,
 `curves_<dataset>.png`, `differences_<dataset>.png`, `scores_<dataset>.png`,
 `snapshots_<dataset>.png`, `report.html` and `manifest.json` in the suite's results
 folder. Every policy has one style in all of them (`styles`). Every file is written atomically. The manifest carries a content hash of
@@ -17,7 +17,7 @@ from .compare import compare_csv, compare_md, compare_tex, comparisons, headroom
 from .figures import plot_curves, plot_differences, plot_scores, reference_policy, save_figure
 from .html import render_html
 from .manifest import manifest, stored_trainings
-from .scores import score_matrix
+from .scores import score_matrix, scores_csv
 from .snapshots import write_snapshots
 from .styles import policy_styles
 from .tables import summary_table, table_csv, table_md, table_tex
@@ -26,9 +26,9 @@ from .verdicts import aggregate_csv, aggregate_md, aggregate_tex, save_plots, ve
 
 def report_files(resolved: ResolvedSuite) -> list[str]:
     """The files a report of `resolved` consists of (snapshots where enabled)."""
-    names = ["table.csv", "table.md", "table.tex", "compare.csv", "compare.md", "compare.tex", "aggregate.csv",
-             "aggregate.md", "aggregate.tex", "aggregate_profiles.png", "aggregate_iqm.png", "aggregate_improvement.png",
-             "report.html", "manifest.json"]
+    names = ["scores.csv", "table.csv", "table.md", "table.tex", "compare.csv", "compare.md", "compare.tex",
+             "aggregate.csv", "aggregate.md", "aggregate.tex", "aggregate_profiles.png", "aggregate_iqm.png",
+             "aggregate_improvement.png", "report.html", "manifest.json"]
     for dataset in resolved.datasets:
         names += [f"curves_{dataset.name}.png", f"differences_{dataset.name}.png", f"scores_{dataset.name}.png"]
         if resolved.suite.report.snapshots != []:
@@ -78,6 +78,7 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, plan,
                            resolved.suite.seed, absent={d: {p.label for p in resolved.policies if not p.runs_on(d)}
                                                         for d in datasets}, strict=strict, measure=spec.measure)
     room = headroom(compared) if reference and "random" in policies else None
+    atomic_write(out_dir / "scores.csv", scores_csv(scores))
     atomic_write(out_dir / "table.csv", table_csv(records))
     atomic_write(out_dir / "table.md", table_md(records, datasets, ordered, spec.confidence, reference, room,
                                                 spec.measure))

@@ -60,3 +60,38 @@ def score_matrix(rows) -> ScoreMatrix:
         if "cumulative" in r:
             out.curves.setdefault(key, {})[world] = np.asarray(r["cumulative"], float)
     return out
+
+
+SCORES_HEADER = "dataset,policy,world_index,final_reward,coverage_auc"
+
+
+def scores_csv(matrix: ScoreMatrix) -> str:
+    """`scores.csv`: every test episode's scores, a row per (dataset, policy, world id), in
+    full precision, so any paired comparison of the report can be recomputed without the
+    store (`read_scores`)."""
+    lines = [SCORES_HEADER]
+    for (dataset, policy), finals in sorted(matrix.final.items()):
+        aucs = matrix.auc.get((dataset, policy), {})
+        for world in sorted(finals):
+            lines.append(f"{dataset},{policy},{world},{float(finals[world])!r},{float(aucs[world])!r}")
+    return "\n".join(lines) + "\n"
+
+
+def read_scores(path) -> ScoreMatrix:
+    """The score matrix (final reward and coverage AUC, no curves) of a report's `scores.csv`."""
+    from pathlib import Path
+
+    text = Path(path).read_text().splitlines()
+    if not text or text[0] != SCORES_HEADER:
+        raise ValueError(f"{path}: not a scores.csv (first line {text[0] if text else ''!r}, "
+                         f"expected {SCORES_HEADER!r})")
+    out = ScoreMatrix()
+    for number, line in enumerate(text[1:], start=2):
+        try:
+            dataset, policy, world, final, auc = line.split(",")
+            key, world = (dataset, policy), int(world)
+            out.final.setdefault(key, {})[world] = float(final)
+            out.auc.setdefault(key, {})[world] = float(auc)
+        except ValueError:
+            raise ValueError(f"{path}:{number}: not a row of {SCORES_HEADER!r}: {line[:80]!r}") from None
+    return out

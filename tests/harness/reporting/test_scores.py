@@ -47,3 +47,30 @@ def test_the_rows_order_does_not_matter_and_the_comparison_pairs_by_id():
     named = comparisons(matrix, ["d"], styles, named=[("b", "a")])
     pair = next(r for r in named if r["what"] == "named")
     assert pair["mean"] == pytest.approx(0.1) and pair["ci_lo"] == pytest.approx(0.1)
+
+
+def test_scores_csv_gives_back_every_score_bit_for_bit_and_the_same_comparisons(tmp_path):
+    from harness.reporting.scores import read_scores, scores_csv
+
+    rng = np.random.default_rng(4)
+    values = {"a": {w: float(x) for w, x in enumerate(rng.uniform(0.2, 0.9, 9))},
+              "b": {w: float(x) for w, x in enumerate(rng.uniform(0.2, 0.9, 9))}}
+    rows = rows_of(values, "d1") + rows_of({"a": {w: v for w, v in values["b"].items() if w != 3}}, "d2")
+    matrix = score_matrix(rows)
+    (tmp_path / "scores.csv").write_text(scores_csv(matrix))
+    back = read_scores(tmp_path / "scores.csv")
+    assert back.final == matrix.final and back.auc == matrix.auc  # exact floats, world ids kept (3 missing)
+    styles = policy_styles([("a", "random"), ("b", "average_entropy")])
+    assert comparisons(back, ["d1"], styles, named=[("b", "a")]) == comparisons(matrix, ["d1"], styles,
+                                                                              named=[("b", "a")])
+
+
+def test_a_file_that_is_not_a_scores_csv_is_refused_naming_the_line(tmp_path):
+    from harness.reporting.scores import SCORES_HEADER, read_scores
+
+    (tmp_path / "table.csv").write_text("dataset,policy,n,mean\n")
+    with pytest.raises(ValueError, match="not a scores.csv"):
+        read_scores(tmp_path / "table.csv")
+    (tmp_path / "scores.csv").write_text(SCORES_HEADER + "\nd,a,0,0.5,0.4\nd,a,one,0.5,0.4\n")
+    with pytest.raises(ValueError, match=r"scores.csv:3"):
+        read_scores(tmp_path / "scores.csv")
