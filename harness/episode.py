@@ -45,7 +45,7 @@ def frozen(array, dtype=None) -> np.ndarray:
 
 def graph_view(instance: Instance) -> GraphView:
     """Pose graph geometry as fresh frozen copies (nothing points back to the instance)."""
-    return GraphView(frozen(instance.positions), frozen(instance.rotations), frozen(instance.pose_graph().distances),
+    return GraphView(frozen(instance.positions), frozen(instance.rotations), frozen(instance.distances),
                      int(instance.start))
 
 

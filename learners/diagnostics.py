@@ -75,8 +75,8 @@ def travel_by_half(episodes: list, worlds: list, horizon: int) -> float:
     half = max(horizon // 2, 1)
     spent = []
     for result, instance in zip(episodes, worlds):
-        nodes = result.nodes[:half + 1]
-        spent.append(float(sum(instance.distances[a, b] for a, b in zip(nodes, nodes[1:]))))
+        nodes, distances = result.nodes[:half + 1], instance.distances
+        spent.append(float(sum(distances[a, b] for a, b in zip(nodes, nodes[1:]))))
     return float(np.mean(spent)) if spent else float("nan")
 
 

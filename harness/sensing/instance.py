@@ -9,6 +9,7 @@ import json
 import sys
 import zlib
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -63,9 +64,12 @@ class Instance:
         union = np.bitwise_or.reduce(self.covered, axis=0)
         return int(popcount(union))
 
-    @property
+    @cached_property
     def distances(self) -> np.ndarray:
-        return pg.PoseGraph(self.positions, self.rotations, self.start).distances
+        """(n, n) distances between the nodes, computed once per instance (read-only)."""
+        distances = self.pose_graph().distances
+        distances.setflags(write=False)
+        return distances
 
     def pose_graph(self) -> pg.PoseGraph:
         return pg.PoseGraph(self.positions, self.rotations, self.start)
