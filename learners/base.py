@@ -115,6 +115,14 @@ LEGACY = {"label": "absolute", "actions": "uniform", "rollin_step": "drawn", "mi
           "features": "paper", "motion_penalty": None, "diagnostics": 8}
 
 
+def validation_task(world, problem_spec, policy, seed: int, belief_spec, clairvoyant: bool):
+    """One validation episode (a distributable unit): `policy` on the instance (or handle)
+    `world`, with a fresh belief of `belief_spec`."""
+    instance = world.load() if hasattr(world, "load") else world
+    return run_episode(policy, instance, Problem(problem_spec, instance.distances), seed, belief_factory(belief_spec),
+                       clairvoyant)
+
+
 class ImitationLearner(Learner):
     """Base class; subclasses set `target` ("reward" or "qval") and implement `_fit`."""
 
@@ -165,20 +173,20 @@ class ImitationLearner(Learner):
         """Mean final reward of `policy` on the validation `worlds` (instances)."""
         return float(np.mean([r.final_reward for r in self.validation_episodes(policy, worlds, problem_spec)]))
 
-    def validation_episodes(self, policy, worlds, problem_spec, clairvoyant: bool = False) -> list:
-        out = []
-        for index, instance in enumerate(worlds):
-            problem = Problem(problem_spec, instance.distances)
-            out.append(run_episode(policy, instance, problem, derive_seed(self._seed, "validate", index),
-                                   self._belief_factory, clairvoyant))
-        return out
+    def validation_episodes(self, policy, worlds, problem_spec, clairvoyant: bool = False, train=None) -> list:
+        """`policy`'s episodes on the validation `worlds`: instances, or indices into the
+        `TrainSplit` `train`, whose episodes then run on its executor. The i-th episode's
+        seed is derived from i alone, so the episodes are the same wherever they run."""
+        args = [(train.handle(w) if train is not None else w, problem_spec, policy,
+                 derive_seed(self._seed, "validate", index), self._belief_spec, clairvoyant)
+                for index, w in enumerate(worlds)]
+        return train.run(validation_task, args) if train is not None else [validation_task(*a) for a in args]
 
     # -- estimator contract -----------------------------------------------------------
     def fit(self, train, problem, oracle=None, belief_spec=None, progress=None):
         """Train on the `TrainSplit` `train` for the problem spec `problem`; returns self."""
         self._seed = self.params.random_state if self.params.random_state is not None else 0
         self._belief_spec = belief_spec
-        self._belief_factory = belief_factory(belief_spec)
         self._progress = progress or (lambda message: None)
         oracle = oracle or self.default_oracle()
         started = time.perf_counter()

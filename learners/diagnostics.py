@@ -86,15 +86,15 @@ class Diagnosis:
     labelled states computed once, when first needed)."""
 
     def __init__(self, learner, train, val_worlds: list[int], problem_spec, oracle):
-        self.learner, self.problem_spec = learner, problem_spec
+        self.learner, self.problem_spec, self.train, self.indices = learner, problem_spec, train, list(val_worlds)
         self.worlds = [train[i] for i in val_worlds]
         self.enabled = bool(learner.params.diagnostics) and bool(val_worlds)
         self.states = diagnostic_states(learner, train, val_worlds, problem_spec, oracle) if self.enabled else []
-        self.oracle_half = (travel_by_half(learner.validation_episodes(oracle, self.worlds, problem_spec, True),
+        self.oracle_half = (travel_by_half(learner.validation_episodes(oracle, self.indices, problem_spec, True, train),
                                            self.worlds, problem_spec.T) if self.enabled else float("nan"))
 
     def of(self, policy) -> tuple[float, dict]:
-        episodes = self.learner.validation_episodes(policy, self.worlds, self.problem_spec)
+        episodes = self.learner.validation_episodes(policy, self.indices, self.problem_spec, train=self.train)
         score = float(np.mean([r.final_reward for r in episodes]))
         if not self.enabled:
             return score, {}

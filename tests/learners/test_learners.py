@@ -155,6 +155,9 @@ def test_training_is_identical_on_a_process_pool(worlds, tmp_path):
         pooled = RewardAgg(**params).fit(pooled_split, ProblemSpec(T=4))
     assert [h["rows"] for h in pooled.history_] == [h["rows"] for h in serial.history_]
     assert [h["validation"] for h in pooled.history_] == [h["validation"] for h in serial.history_]
+    for key in ("travel_half", "spearman", "regret"):  # the validation episodes ran on the workers
+        assert [h[key] for h in pooled.history_] == [h[key] for h in serial.history_]
+    assert pooled.diagnostics_ == serial.diagnostics_
     x = np.random.default_rng(0).uniform(size=(20, 15))
     np.testing.assert_array_equal(pooled.policy_.regressors[0].predict(x), serial.policy_.regressors[0].predict(x))
 
