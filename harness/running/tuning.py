@@ -47,9 +47,11 @@ class Tuner(Learner):
                 policy = Chosen(self.policy_id, candidate)
                 score = self._score(policy, [train[i] for i in validation], problem, belief_spec, seed, index,
                                     self.containment)
-            else:
+            else:  # its validation episodes run on the executor's workers, each seeded by its index
                 policy = cls(**candidate)
-                score = self._score(policy, [train[i] for i in validation], problem, belief_spec, seed, index)
+                score = float(np.mean(train.run(tune_task, [(train.handle(i), problem, policy,
+                                                             derive_seed(seed, "tune", index, k), belief_spec)
+                                                            for k, i in enumerate(validation)])))
             self.history_.append({"iteration": index + 1, "candidate": candidate, "validation": score,
                                   "validation_worlds": [train[i].key for i in validation]})
             policies.append(policy)
@@ -63,25 +65,30 @@ class Tuner(Learner):
         return {k: v for k, v in candidate.items() if any(c.get(k) != v for c in self.candidates)}
 
     @staticmethod
-    def _score(policy, worlds, problem_spec, belief_spec, seed: int, index: int, containment=None) -> float:
-        """Mean final reward of `policy` on the validation worlds (train split); a `Chosen`
-        candidate plays in its own process (`containment`)."""
-        from ..belief import belief_factory
+    def _score(policy: "Chosen", worlds, problem_spec, belief_spec, seed: int, index: int, containment) -> float:
+        """Mean final reward of the `Chosen` candidate on the validation worlds (train
+        split), each episode played in its own process (`containment`)."""
         from ..config import PolicySpec
-        from ..episode import run_episode
-        from ..problem import Problem
         from .isolation import IsolatedPolicy, sensor_geometry
 
         scores = []
         for k, instance in enumerate(worlds):
-            player = policy
-            if isinstance(policy, Chosen):
-                spec = PolicySpec(id=policy.policy_id, params=policy.params)
-                player = IsolatedPolicy(spec, None, sensor_geometry(instance), belief_spec, containment)
-            factory = belief_factory(belief_spec) if player.needs_belief else None
-            scores.append(run_episode(player, instance, Problem(problem_spec, instance.distances),
-                                      derive_seed(seed, "tune", index, k), factory).final_reward)
+            player = IsolatedPolicy(PolicySpec(id=policy.policy_id, params=policy.params), None,
+                                    sensor_geometry(instance), belief_spec, containment)
+            scores.append(tune_task(instance, problem_spec, player, derive_seed(seed, "tune", index, k), belief_spec))
         return float(np.mean(scores))
+
+
+def tune_task(world, problem_spec, policy, seed: int, belief_spec) -> float:
+    """A candidate's final reward on one validation world (an instance or a handle): a
+    distributable unit."""
+    from ..belief import belief_factory
+    from ..episode import run_episode
+    from ..problem import Problem
+
+    instance = world.load() if hasattr(world, "load") else world
+    factory = belief_factory(belief_spec) if policy.needs_belief else None
+    return run_episode(policy, instance, Problem(problem_spec, instance.distances), seed, factory).final_reward
 
 
 class Chosen:

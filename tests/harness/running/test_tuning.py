@@ -65,3 +65,28 @@ def test_a_tuned_heuristic_runs_as_its_chosen_candidate(write_suite, tmp_path):
     nodes = lambda folder: sqlite3.connect(folder / "episodes.sqlite").execute(  # noqa: E731
         "SELECT world_index, nodes FROM episodes ORDER BY world_index").fetchall()
     assert nodes(tmp_path / "tuned" / "tiny") == nodes(tmp_path / "plain" / "tiny")
+
+
+@pytest.mark.slow
+def test_a_tuned_heuristic_scores_the_same_in_process_and_on_two_workers(tmp_path):
+    """The candidates' validation episodes run on the executor: same scores, same choice."""
+    from harness.config import ProblemSpec
+    from harness.learner import TrainSplit
+    from harness.running.executors import LocalExecutor
+    from harness.running.training import InstanceHandle
+    from harness.running.tuning import Tuner
+    from harness.sensing.instance import build_instance
+    from tests.conftest import dataset_2d
+
+    ds = dataset_2d("parallel_lines", 25, n_rays=61)
+    instances = tuple(build_instance(ds, seed, tmp_path) for seed in range(8))
+    handles = tuple(InstanceHandle(ds, seed, inst.key, str(tmp_path)) for seed, inst in enumerate(instances))
+    candidates = [{"lambda": value} for value in (0.0, 0.5, 3.0)]
+    problem = ProblemSpec(kind="hidden_con", T=4, budget=6.0)
+    serial = Tuner("rear_side_voxel", candidates, random_state=5).fit(TrainSplit(instances, frozenset()), problem)
+    with LocalExecutor(2) as executor:
+        split = TrainSplit(instances, frozenset(), handles=handles, map=lambda fn, args: list(executor.run(fn, args)))
+        pooled = Tuner("rear_side_voxel", candidates, random_state=5).fit(split, problem)
+    scores = [h["validation"] for h in serial.history_]
+    assert [h["validation"] for h in pooled.history_] == scores and len(set(scores)) > 1
+    assert pooled.best_iteration_ == serial.best_iteration_
