@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import replace
 from typing import Literal
@@ -186,6 +187,7 @@ class ImitationLearner(Learner):
     def fit(self, train, problem, oracle=None, belief_spec=None, progress=None):
         """Train on the `TrainSplit` `train` for the problem spec `problem`; returns self."""
         self._seed = self.params.random_state if self.params.random_state is not None else 0
+        self._threads = len(os.sched_getaffinity(0)) if getattr(train, "map", None) is not None else 1
         self._belief_spec = belief_spec
         self._progress = progress or (lambda message: None)
         oracle = oracle or self.default_oracle()
@@ -198,7 +200,18 @@ class ImitationLearner(Learner):
         raise NotImplementedError
 
     def _fit_regressor(self, features: list, labels: list, seed: int):
-        """Fit on every state's rows, each state's labels turned into targets by `label`."""
+        """Fit on every state's rows, each state's labels turned into targets by `label`.
+        When the roll-ins run on workers (which wait meanwhile), a scikit-learn forest whose
+        `n_jobs` the suite left unset grows its trees in one thread per core of this process
+        (the trees are seeded before they grow, so the same forest) and is handed back with
+        `n_jobs` unset again."""
         regressor = self.make_regressor(seed)
+        threads = self._threads
+        threaded = threads > 1 and "n_jobs" not in self.params.regressor_params and \
+            hasattr(regressor, "n_estimators") and getattr(regressor, "n_jobs", 0) is None
+        if threaded:
+            regressor.set_params(n_jobs=threads)
         regressor.fit(np.vstack(features), np.concatenate([targets(y, self.params.label) for y in labels]))
+        if threaded:
+            regressor.set_params(n_jobs=None)
         return regressor
