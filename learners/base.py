@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import time
+import uuid
 from dataclasses import replace
 from typing import Literal
 
@@ -155,7 +156,7 @@ class ImitationLearner(Learner):
         `policies[i]` is roll-in i's policy (ignored where it uses the oracle)."""
         how = self.params.labelling(self.target, self._belief_spec)
         if not self.stationary:  # ForwardTraining labels step t of its loop, rolled in by the learner
-            how = replace(how, rollin_step="drawn", mixture="rollin")
+            how = replace(how, rollin_step="drawn", mixture="rollin", prefix=self._prefix)
         args = [(train.handle(r.world), problem_spec, r, oracle if r.use_oracle else policies[i], oracle, how)
                 for i, r in enumerate(rollins)]
         results = sorted(train.run(rollin_task, args), key=lambda item: item[0])
@@ -188,6 +189,7 @@ class ImitationLearner(Learner):
         """Train on the `TrainSplit` `train` for the problem spec `problem`; returns self."""
         self._seed = self.params.random_state if self.params.random_state is not None else 0
         self._threads = len(os.sched_getaffinity(0)) if getattr(train, "map", None) is not None else 1
+        self._prefix = uuid.uuid4().hex  # names this training's roll-in states (rollins.resumed)
         self._belief_spec = belief_spec
         self._progress = progress or (lambda message: None)
         oracle = oracle or self.default_oracle()

@@ -10,6 +10,7 @@ rollin`, the paper's) or at every step (`step`), with the oracle's probability b
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -52,6 +53,15 @@ class Labelling:
     relative: bool = False
     metrics: tuple[str, ...] = ()
     belief_spec: object = None
+    prefix: str | None = None           # see `rollin_task`: the training whose learner roll-ins resume
+
+
+# A process's latest learner roll-in state per (training, world): ForwardTraining's roll-in to
+# step t follows the policies of steps 0..t-1, fixed once trained, so on one world it is the
+# roll-in to any earlier step continued. The most recently used states are kept, up to
+# PREFIX_BYTES of belief arrays per process (a 2D fig3 state holds about 4.5 MB, a 3D desk's 19 MB).
+PREFIX_BYTES = 512 * 2**20
+_PREFIXES: OrderedDict = OrderedDict()  # key -> (episode, bytes)
 
 
 def heuristic_scores(obs, feasible: np.ndarray, penalty: float | None) -> np.ndarray:
@@ -106,7 +116,7 @@ def roll_in(episode: Episode, rollin: Rollin, policy, oracle, problem: Problem, 
     if how.rollin_step == "drawn":
         if rollin.steps and not per_step:
             policy.reset(rng, episode.graph, problem)
-        for _ in range(rollin.steps):
+        for _ in range(rollin.steps - episode.state.t):  # an episode resumed at its step t
             if episode.done:
                 return None, episode.state.t
             episode.step(episode.act(mover()))
@@ -130,14 +140,41 @@ def rollin_task(world, problem_spec, rollin: Rollin, policy, oracle, how: Labell
     instance = world.load() if hasattr(world, "load") else world
     rng = generator(rollin.seed)
     problem = Problem(problem_spec, instance.distances)
-    episode = Episode(instance, problem, True, belief_factory(how.belief_spec))
+    key = (how.prefix, instance.key) if how.prefix and how.rollin_step == "drawn" and PREFIX_BYTES else None
+    episode = resumed(key, rollin.steps) or Episode(instance, problem, True, belief_factory(how.belief_spec))
     state, reached = roll_in(episode, rollin, policy, oracle, problem, rng, how)
+    if key is not None:
+        keep(key, episode.snapshot())
     if state is None:
         return rollin.index, None, None, (reached, None)
     candidates = labelled_actions(state, oracle, rng, how)
     candidates, features = feature_matrix(state.observation(), candidates, how.relative, how.metrics,
                                           how.features, how.penalty)
     return rollin.index, features, oracle.q_values(state.ground_truth(), candidates), (reached, state.state.t)
+
+
+def resumed(key, steps: int):
+    """A copy of this process's latest roll-in state under `key` (a training's learner on one
+    world), if it lies at or before step `steps`; else None. `Labelling.prefix` names the
+    training: only a learner whose roll-in policy at each step stays fixed once trained
+    (ForwardTraining's) sets it, so the state continued from here is the state a roll-in
+    from step 0 reaches."""
+    cached = _PREFIXES.get(key) if key is not None else None
+    if cached is None or cached[0].state.t > steps:
+        return None
+    _PREFIXES.move_to_end(key)
+    return cached[0].snapshot()
+
+
+def keep(key, episode: Episode) -> None:
+    """Store `episode` as `key`'s latest roll-in state; the least recently used go first
+    beyond PREFIX_BYTES."""
+    arrays = [episode.covered] + [v for holder in (episode.belief, getattr(episode.belief, "palette", None))
+                                  for v in vars(holder or object()).values() if isinstance(v, np.ndarray)]
+    _PREFIXES.pop(key, None)
+    _PREFIXES[key] = (episode, sum(a.nbytes for a in arrays))
+    while sum(size for _, size in _PREFIXES.values()) > PREFIX_BYTES and len(_PREFIXES) > 1:
+        _PREFIXES.popitem(last=False)
 
 
 def targets(labels: np.ndarray, label: str) -> np.ndarray:

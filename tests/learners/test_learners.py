@@ -41,6 +41,32 @@ def test_forward_training_trains_exactly_T_regressors(worlds):
         assert len({id(r) for r in learner.regressors_}) == 5
 
 
+@pytest.mark.parametrize("cls", [RewardFT, QvalFT])
+def test_forward_training_resumes_its_roll_ins_and_learns_the_same(worlds, cls, monkeypatch):
+    """A roll-in to step t continued from the same world's roll-in to an earlier step gives
+    the data and forest of roll-ins from step 0 (more roll-ins than worlds: most resume)."""
+    from learners import rollins
+
+    def fit(states):
+        monkeypatch.setattr(rollins, "PREFIX_BYTES", states)
+        rollins._PREFIXES.clear()
+        steps = []
+        original = rollins.roll_in
+        monkeypatch.setattr(rollins, "roll_in", lambda episode, rollin, *a: steps.append(
+            rollin.steps - episode.state.t) or original(episode, rollin, *a))
+        learner = cls(rollins=6, q_actions=3, regressor_params=SMALL_RF, random_state=2)
+        return learner.fit(split(worlds), ProblemSpec(T=6)), sum(steps)
+
+    fresh, stepped = fit(0)
+    reused, resumed = fit(2**30)
+    assert resumed < stepped / 2  # the reuse happened
+    assert [h.get("rows") for h in reused.history_] == [h.get("rows") for h in fresh.history_]
+    assert reused.history_[-1]["validation"] == fresh.history_[-1]["validation"]
+    x = np.random.default_rng(1).uniform(size=(30, 15))
+    for a, b in zip(reused.regressors_, fresh.regressors_):
+        np.testing.assert_array_equal(a.predict(x), b.predict(x))
+
+
 def test_mixture_follows_schedule_and_is_seeded(worlds):
     learner = RewardAgg(iterations=4, rollins=150, alpha=0.4, regressor_params=SMALL_RF, random_state=3)
     assert [learner.beta(i) for i in (1, 2, 3)] == pytest.approx([1.0, 0.6, 0.36])
@@ -215,3 +241,22 @@ def test_the_last_step_has_no_reward_to_go():
         actions = np.arange(1, 8)
         np.testing.assert_array_equal(q_values(world, 0, [0], 0.0, 1, actions), GreedyOracle.q_values(world, actions))
         assert np.any(q_values(world, 0, [0], 0.0, 2, actions) > GreedyOracle.q_values(world, actions))
+
+
+def test_kept_roll_in_states_stay_within_their_bytes_least_recently_used_first(worlds, monkeypatch):
+    from harness.belief import belief_factory
+    from harness.episode import Episode
+    from harness.problem import Problem
+    from learners import rollins
+
+    monkeypatch.setattr(rollins, "_PREFIXES", rollins.OrderedDict())
+    episodes = [Episode(w, Problem(ProblemSpec(T=4), w.distances), True, belief_factory(None)) for w in worlds[:3]]
+    rollins.keep(("a", 0), episodes[0])
+    size = rollins._PREFIXES[("a", 0)][1]
+    assert size > episodes[0].belief.log_odds.nbytes
+    monkeypatch.setattr(rollins, "PREFIX_BYTES", 2 * size + size // 2)
+    rollins.keep(("a", 1), episodes[1])
+    assert rollins.resumed(("a", 0), 3) is not None  # now the most recently used
+    rollins.keep(("a", 2), episodes[2])
+    assert list(rollins._PREFIXES) == [("a", 0), ("a", 2)]
+    assert rollins.resumed(("a", 2), 3).state.t == 0 and rollins.resumed(("b", 2), 3) is None
