@@ -10,6 +10,7 @@ from pathlib import Path
 from . import registry
 from .config import ResolvedSuite
 from .errors import HarnessError, StoreError
+from .reporting.manifest import record_run
 from .reporting.report import write_report
 from .running.executors import make_executor
 from .running.planning import Plan, make_plan
@@ -50,7 +51,8 @@ def report(resolved: ResolvedSuite, plan: Plan, store: Store, out_dir: Path, cac
     comparison whose policies did not run on the same worlds is marked incomplete instead
     of refused (a run whose units failed still reports, then lists the failures)."""
     rows = labelled_rows(store.rows({u.unit_id for u in plan.units}), resolved, plan.units, store.path)
-    return write_report(out_dir, rows, resolved, plan, cache_dir, force, strict)
+    return write_report(out_dir, rows, resolved, plan, cache_dir, force, strict,
+                        json.loads(store.get_meta("revisions") or "[]"))
 
 
 def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = None, workers: int | None = None,
@@ -71,6 +73,7 @@ def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = No
             todo = skip_done(the_plan.units, store)
             outcome = RunOutcome(planned=len(the_plan.units), skipped=len(the_plan.units) - len(todo))
             if todo:
+                record_run(store)
                 run_units(todo, the_plan, resolved, executor, store, out_dir, cache_dir, outcome, console)
             # `harness report` re-renders from the store alone: it keeps the configuration
             store.set_meta("resolved_suite", json.dumps(resolved.to_json(), sort_keys=True))

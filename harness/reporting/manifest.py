@@ -1,5 +1,6 @@
 """`manifest.json`: what produced a report — package versions, the resolved configuration,
-every seed and unit, the git revision, how policies were isolated."""
+every seed and unit, the git revisions (of the report and of the runs), how policies were
+isolated."""
 
 from __future__ import annotations
 
@@ -29,13 +30,31 @@ def package_versions() -> dict:
     return versions
 
 
-def git_revision() -> str | None:
+def git_revision(dirty: bool = False) -> str | None:
+    """The checkout's commit (None outside git); with `dirty`, "+modified" appended when a
+    tracked file differs from it."""
+    here = Path(__file__).resolve().parent
     try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
-                             cwd=Path(__file__).resolve().parent)
+        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5, cwd=here)
+        revision = out.stdout.strip() or None
+        if revision and dirty and subprocess.run(["git", "diff", "--quiet", "HEAD", "--"], capture_output=True,
+                                                 timeout=10, cwd=here).returncode == 1:
+            revision += "+modified"
     except (OSError, subprocess.SubprocessError):
         return None
-    return out.stdout.strip() or None
+    return revision
+
+
+def record_run(store) -> None:
+    """Add this checkout's revision and the date to the store's list of the revisions that
+    ran its episodes and trainings (`run_revisions` in the manifest), once per change."""
+    import datetime
+
+    runs = json.loads(store.get_meta("revisions") or "[]")
+    revision = git_revision(dirty=True)
+    if not runs or runs[-1]["revision"] != revision:
+        runs.append({"revision": revision, "date": datetime.date.today().isoformat()})
+        store.set_meta("revisions", json.dumps(runs))
 
 
 def stored_trainings(resolved: ResolvedSuite, plan, out_dir: Path) -> list[dict]:
@@ -60,9 +79,12 @@ def training_records(resolved: ResolvedSuite, plan, out_dir: Path | None) -> dic
             for t in stored_trainings(resolved, plan, out_dir or ".")}
 
 
-def manifest(resolved: ResolvedSuite, plan, out_dir: Path | None = None) -> dict:
+def manifest(resolved: ResolvedSuite, plan, out_dir: Path | None = None, run_revisions=None) -> dict:
+    """The manifest; `git_revision` is the checkout that wrote the report, `run_revisions`
+    (where the store recorded them) the checkouts that ran what it reports, oldest first."""
     units = plan.units
     return {
+        **({"run_revisions": list(run_revisions)} if run_revisions else {}),
         "training": training_records(resolved, plan, out_dir) if out_dir is not None else {},
         "suite": resolved.suite.name,
         "root_seed": resolved.suite.seed,

@@ -44,7 +44,7 @@ def _written_hash(out_dir: Path) -> str | None:
 
 
 def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, plan,
-                 cache_dir: Path, force: bool = True, strict: bool = True) -> list[dict]:
+                 cache_dir: Path, force: bool = True, strict: bool = True, run_revisions=None) -> list[dict]:
     """Write every report file into `out_dir` from the store's `rows` of the `plan`'s
     units (unless `force` is off and the report on disk was made from the same
     content); returns the summary records (and, with n = 0, the planned cells that have no
@@ -61,7 +61,7 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, plan,
     # planned cells without one stored episode: no table cell, but `incomplete` names them
     absent = [{"dataset": d, "policy": p.label, "n": 0, "planned": planned[d]} for d in datasets
               for p in resolved.policies if p.runs_on(d) and (d, p.label) not in have]
-    contents = manifest(resolved, plan, out_dir)
+    contents = manifest(resolved, plan, out_dir, run_revisions)
     contents["report_hash"] = stable_hash({"manifest": contents, "rows": rows}, length=32)
     if not force and _written_hash(out_dir) == contents["report_hash"] and \
             all((out_dir / name).exists() for name in report_files(resolved)):

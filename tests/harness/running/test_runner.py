@@ -34,6 +34,30 @@ def test_rerun_is_identical_and_does_nothing(tiny_suite, tmp_path):
         assert (tmp_path / "r" / "tiny" / name).stat().st_size > 0
 
 
+def test_the_manifest_names_the_revisions_that_ran_the_store(tiny_suite, tmp_path, monkeypatch):
+    """The report's git_revision is the checkout writing it; run_revisions the ones that
+    ran its episodes, one entry per change of revision, oldest first."""
+    import json
+
+    from harness.reporting import manifest
+
+    resolved = load_suite(tiny_suite)
+    monkeypatch.setattr(manifest, "git_revision", lambda dirty=False: "aaa" + ("+modified" if dirty else ""))
+    pipeline.run(resolved, tmp_path / "r", workers=1)
+    store = Store(tmp_path / "r" / "tiny", "tiny")
+    db = sqlite3.connect(store.path)
+    db.execute("DELETE FROM episodes WHERE rowid IN (SELECT rowid FROM episodes LIMIT 2)")
+    db.commit()
+    db.close()
+    store.close()
+    monkeypatch.setattr(manifest, "git_revision", lambda dirty=False: "bbb")
+    pipeline.run(resolved, tmp_path / "r", workers=1)  # two episodes run again, at another revision
+    pipeline.run(resolved, tmp_path / "r", workers=1)  # nothing runs: no new entry
+    written = json.loads((tmp_path / "r" / "tiny" / "manifest.json").read_text())
+    assert [r["revision"] for r in written["run_revisions"]] == ["aaa+modified", "bbb"]
+    assert written["git_revision"] == "bbb"
+
+
 def test_worker_counts_give_identical_results(tiny_suite, tmp_path):
     resolved = load_suite(tiny_suite)
     pipeline.run(resolved, tmp_path / "one", workers=1)
