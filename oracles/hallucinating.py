@@ -7,8 +7,9 @@ bank world:
 - Hidden-Unc: the expected one-step coverage gain, sum_i w_i |C_a^i minus covered^i| / F_i,
   each bank world's gain on its own covered-voxel bitsets of the nodes visited so far;
 - Hidden-Con: the expected GCB reward-to-go Q = R + V_GCB, on the `top_worlds` bank worlds
-  of largest weight (renormalised) and the `top_actions` candidates the expected one-step
-  gain ranks highest.
+  of largest weight (renormalised) and `top_actions` candidates: those the expected
+  one-step gain ranks highest, or half of them and half by expected gain per metre
+  (`shortlist`).
 
 It is trained like a learner (its bank comes from the train split, never a test world) and
 runs isolated like any other non-clairvoyant policy; the bank is rendered in its own process
@@ -44,6 +45,10 @@ class HallucinatingParams(Params):
                                                                        "compares (evenly spaced)")
     top_worlds: int = Field(4, ge=1, le=10_000, description="Hidden-Con: bank worlds the reward-to-go is planned on")
     top_actions: int = Field(8, ge=1, le=100_000, description="Hidden-Con: candidates the reward-to-go is planned for")
+    shortlist: Literal["gain", "gain_and_ratio"] = Field(
+        "gain_and_ratio", description="Hidden-Con: which candidates: those of largest expected one-step gain, or "
+                                      "half of them and half of largest expected gain per metre of travel (GCB's "
+                                      "own criterion; the default, chosen on train worlds: docs/policies.md)")
     validation_worlds: int = Field(4, ge=0, le=10_000, description="the last train worlds, kept out of the bank "
                                                                       "and played for a validation score (0: none; "
                                                                       "the bank renders at each one's pose graph)")
@@ -57,6 +62,7 @@ class Settings:
     likelihood_rays: int
     top_worlds: int
     top_actions: int
+    shortlist: str = "gain"
 
 
 class HallucinatingPolicy(Policy):
@@ -131,13 +137,27 @@ class HallucinatingPolicy(Policy):
                                          self._problem.horizon - state.t, actions)
         return out / weights[top].sum()
 
+    def shortlist(self, obs: Observation, gains: np.ndarray, feasible: np.ndarray) -> np.ndarray:
+        """Hidden-Con's candidates: the `top_actions` feasible nodes of largest expected gain,
+        or (`gain_and_ratio`) the first half of them and, for the rest, those of largest
+        expected gain per metre of travel not taken yet (ties: the lower node index)."""
+        k = self.settings.top_actions
+        by_gain = feasible[np.argsort(-gains[feasible], kind="stable")]
+        if self.settings.shortlist == "gain":
+            return by_gain[:k]
+        distance = np.maximum(obs.graph.distances[obs.current, feasible], 1e-9)
+        by_ratio = feasible[np.argsort(-gains[feasible] / distance, kind="stable")]
+        chosen = list(by_gain[: -(-k // 2)])
+        chosen += [int(a) for a in by_ratio if a not in chosen][: k - len(chosen)]
+        return np.asarray(chosen, np.int64)
+
     def act(self, obs: Observation, world=None) -> int:
         self.observe(obs)
         gains = self.expected_gains()
         feasible = np.flatnonzero(obs.feasible)
         if obs.budget is None:
             return int(feasible[np.argmax(gains[feasible])])
-        order = feasible[np.argsort(-gains[feasible], kind="stable")][: self.settings.top_actions]
+        order = self.shortlist(obs, gains, feasible)
         values = self.expected_q(obs, order)
         if values.max() <= 0.0:  # nothing gains in any likely world: the nearest node keeps the budget
             return int(feasible[np.argmin(obs.graph.distances[obs.current, feasible])])
@@ -159,7 +179,7 @@ class HallucinatingOracle(Learner):
         prior = range(len(train) - n_val)
         worlds = bank_module.bank_worlds(train, p.bank_size, p.bank, seed, prior)
         tolerance = p.tolerance if p.tolerance is not None else float(train.dataset.voxel_size)
-        settings = Settings(tolerance, p.floor, p.likelihood_rays, p.top_worlds, p.top_actions)
+        settings = Settings(tolerance, p.floor, p.likelihood_rays, p.top_worlds, p.top_actions, p.shortlist)
         self.policy_ = HallucinatingPolicy(train.dataset, worlds, settings)
         record = {"bank": p.bank, "bank_size": len(worlds), "bank_seeds": [w.seed for w in worlds],
                   "tolerance": tolerance, "floor": p.floor}

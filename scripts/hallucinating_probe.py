@@ -1,7 +1,8 @@
-"""Probe the hallucinating oracle's likelihood settings on train-split worlds only: a bank of
-the first `bank` train worlds of a suite's dataset, played on the next `played` train
-worlds (never a test world), against `rear_side_voxel` and the clairvoyant oracle; prints
-the mean final reward of each (tolerance, floor) pair and its difference to the heuristic.
+"""Probe the hallucinating oracle's settings on train-split worlds only: a bank of the first
+`bank` train worlds of a suite's dataset, played on the next `played` train worlds (never a
+test world), against `rear_side_voxel` and the clairvoyant oracle; prints the mean final
+reward of each (tolerance, floor) pair, or on a budgeted dataset of each Hidden-Con
+shortlist rule at the default likelihood, and its difference to the heuristic.
 
     .venv/bin/python scripts/hallucinating_probe.py SUITE DATASET_INDEX [bank] [played]
 """
@@ -28,6 +29,7 @@ from harness.suite import load_suite  # noqa: E402
 from oracles.hallucinating import HallucinatingOracle  # noqa: E402
 
 SETTINGS = [(None, 0.05), (0.2, 0.05), (0.5, 0.05), (0.2, 0.3), (0.5, 0.3), (None, 1.0)]  # (tolerance, floor)
+SHORTLISTS = ("gain", "gain_and_ratio")
 
 
 def main() -> None:
@@ -48,12 +50,15 @@ def main() -> None:
     oracle = resolve("policy", "oracle_gcb" if dataset.problem.budget is not None else "oracle_greedy")
     print(f"{dataset.name}: bank {bank} train worlds, {played} others played; rear_side_voxel {heuristic.mean():.3f}, "
           f"clairvoyant oracle {mean(oracle(), clairvoyant=True).mean():.3f}")
-    for tolerance, floor in SETTINGS:
+    budgeted = dataset.problem.budget is not None
+    settings = [{"shortlist": rule} for rule in SHORTLISTS] if budgeted else \
+        [{"tolerance": tolerance, "floor": floor} for tolerance, floor in SETTINGS]
+    for setting in settings:
         started = time.perf_counter()
-        fitted = HallucinatingOracle(bank_size=bank, tolerance=tolerance, floor=floor, validation_worlds=0)
+        fitted = HallucinatingOracle(bank_size=bank, validation_worlds=0, **setting)
         scores = mean(fitted.fit(train, dataset.problem).policy_)
-        print(f"  tolerance {tolerance if tolerance is not None else 'voxel'}, floor {floor}: {scores.mean():.3f} "
-              f"({(scores - heuristic).mean():+.3f} to the heuristic; {time.perf_counter() - started:.0f} s)")
+        print(f"  {setting}: {scores.mean():.3f} ({(scores - heuristic).mean():+.3f} to the heuristic; "
+              f"{time.perf_counter() - started:.0f} s)")
 
 
 if __name__ == "__main__":

@@ -189,6 +189,20 @@ def test_hidden_con_takes_the_best_expected_reward_to_go_among_the_top_actions()
         episode.step(action)
 
 
+def test_the_gain_and_ratio_shortlist_halves_by_gain_and_fills_by_gain_per_metre():
+    from types import SimpleNamespace
+
+    positions = np.array([0.0, 1.0, 2.0, 4.0, 8.0, 0.5, 3.0])
+    graph = SimpleNamespace(distances=np.abs(positions[:, None] - positions[None, :]))
+    obs = SimpleNamespace(graph=graph, current=0)
+    gains = np.array([0.0, 0.10, 0.30, 0.50, 0.90, 0.08, 0.20])  # per metre: 0.10 0.15 0.125 0.1125 0.16 0.067
+    feasible = np.arange(1, 7)
+    policy = HallucinatingPolicy(None, [], Settings(0.1, 0.05, 64, 2, 4, "gain_and_ratio"))
+    assert list(policy.shortlist(obs, gains, feasible)) == [4, 3, 5, 2]  # by gain 4, 3; then per metre 5, 2
+    policy = HallucinatingPolicy(None, [], Settings(0.1, 0.05, 64, 2, 4, "gain"))
+    assert list(policy.shortlist(obs, gains, feasible)) == [4, 3, 2, 6]
+
+
 def test_the_posterior_multiplies_the_likelihoods_of_every_measurement_so_far():
     dataset = _dataset()
     seeds = list(range(5))
