@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import multiprocessing
+import os
 import signal
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -26,7 +27,8 @@ class LocalExecutor:
         if self.workers > 1:
             threads = max(1, default_workers() // self.workers)
             self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
-                                             initializer=prepare_worker, initargs=(self.plugins, threads))
+                                             initializer=prepare_worker,
+                                             initargs=(self.plugins, threads, os.getpid()))
             self._start_workers()
         else:
             from ..plugin_probe import load_plugins

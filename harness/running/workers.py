@@ -15,13 +15,17 @@ def default_workers() -> int:
     return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
 
 
-def prepare_worker(plugins: list[str], threads: int | None = None) -> None:
+def prepare_worker(plugins: list[str], threads: int | None = None, parent: int | None = None) -> None:
     """Worker initialiser: import the suite's plug-in modules so their ids resolve; give
     the compiled kernels `threads` threads (so workers x threads fits the cores); leave
-    Ctrl-C to the main process."""
+    Ctrl-C to the main process; with `parent` (the main process's pid), exit once it is
+    gone, however it ended (a killed main process cannot stop its workers, whose policy
+    sandboxes die with them)."""
     import signal
 
     global _KERNEL_THREADS
+    if parent is not None:
+        watch_parent(parent)
     load_plugins(plugins)
     _KERNEL_THREADS = threads
     apply_thread_budget()
@@ -29,6 +33,20 @@ def prepare_worker(plugins: list[str], threads: int | None = None) -> None:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
     except ValueError:  # not the main thread (a Dask worker thread): nothing to do
         pass
+
+
+def watch_parent(parent: int, interval: float = 1.0) -> None:
+    """Exit this process (at once, code 1) when its parent is no longer `parent`."""
+    import os
+    import threading
+    import time
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(interval)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="watch-parent", daemon=True).start()
 
 
 def apply_thread_budget() -> None:

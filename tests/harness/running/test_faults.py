@@ -79,6 +79,34 @@ def test_kill_and_resume_gives_the_uninterrupted_table(write_suite, tmp_path):
     assert f"{total - stored_before} run now" in out.decode()
 
 
+def _group_alive(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+        return True
+    except ProcessLookupError:
+        return False
+
+
+@pytest.mark.slow
+def test_workers_exit_when_the_main_process_is_killed_alone(write_suite, tmp_path):
+    """As the out-of-memory killer does: only the main process dies. Its workers (and with
+    them their policy sandboxes) must not live on holding memory."""
+    run = start(write_suite(FAULT_SUITE), tmp_path / "r", tmp_path / "c")
+    deadline = time.time() + 120
+    while _stored(tmp_path / "r" / "tiny" / "episodes.sqlite") == 0 and time.time() < deadline:
+        time.sleep(0.2)  # workers are running episodes
+    assert run.poll() is None
+    os.kill(run.pid, signal.SIGKILL)
+    run.wait(timeout=60)
+    deadline = time.time() + 15
+    while _group_alive(run.pid) and time.time() < deadline:
+        time.sleep(0.2)
+    alive = _group_alive(run.pid)
+    if alive:
+        os.killpg(run.pid, signal.SIGKILL)
+    assert not alive, "the workers outlived the killed main process"
+
+
 def _units(db_path) -> set:
     db = sqlite3.connect(db_path)
     try:
