@@ -24,6 +24,13 @@ _SHARED_SIZE = 64  # pose graphs kept per process ...
 _SHARED_BYTES = 512 * 2**20  # ... while their inverted indexes fit in this many bytes
 
 
+def set_shared_bytes(limit: int) -> None:
+    """This process's budget for the pose graphs' rays it keeps (a policy process, which
+    plays each world once, keeps little)."""
+    global _SHARED_BYTES
+    _SHARED_BYTES = int(limit)
+
+
 class NodeRays:
     """Ray r = node * R + k. `index()` gives (offsets (n_voxels + 1,) int64, ray_ids int32):
     the rays crossing voxel c are `ray_ids[offsets[c]:offsets[c + 1]]`. `sequences()` gives

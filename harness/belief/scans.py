@@ -35,6 +35,12 @@ _LOCK = threading.Lock()  # a worker may run episodes in threads (a Dask worker 
 _stored = 0
 
 
+def set_cache_bytes(limit: int) -> None:
+    """This process's budget for cached scan marks (see the module text)."""
+    global CACHE_BYTES
+    CACHE_BYTES = int(limit)
+
+
 def measurement_key(origin: np.ndarray, ends: np.ndarray, hit: np.ndarray, lo: np.ndarray, size: float,
                     shape: np.ndarray) -> bytes:
     """A digest of everything the marks depend on (equal bits, equal key)."""

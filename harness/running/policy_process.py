@@ -46,12 +46,22 @@ class _Session:
         return int(action)
 
 
+POLICY_RAYS_BYTES = 64 * 2**20  # a policy process's pose-graph rays (the current world's stays, whatever its size)
+POLICY_SCAN_BYTES = 16 * 2**20  # and its cached scan marks
+
+
 class PolicyServer:
     """Requests: ("plugins", modules) once, then ("reset", ...) per episode and ("act", ...)
     per step."""
 
     def __init__(self):
+        from ..belief import node_rays, scans
+
         self.session = None
+        # one process per policy and worker, each playing a world once (units run world by
+        # world): the caches that pay across a worker's policies would only hold memory here
+        node_rays.set_shared_bytes(POLICY_RAYS_BYTES)
+        scans.set_cache_bytes(POLICY_SCAN_BYTES)
 
     def __call__(self, request):
         kind, args = request[0], request[1:]
