@@ -71,13 +71,17 @@ class LearnerParams(BaseModel):
 
     @model_serializer(mode="wrap")
     def _legacy_unsaid(self, handler):
-        """No plug-in metric and the first protocol's values (`LEGACY`) leave no trace in dumps."""
+        """No plug-in metric, and a first-protocol value (`LEGACY`) that is also this
+        learner's own default, leave no trace in dumps (the model keys of suites made before
+        the options stay). A first-protocol value that differs from the learner's default
+        (`label: absolute` for reward_agg) stays: the dump is what the learner is rebuilt from."""
         data = handler(self)
         if isinstance(data, dict):
             if not data.get("metrics"):
                 data.pop("metrics", None)
+            fields = type(self).model_fields
             for key, value in LEGACY.items():
-                if key in data and data[key] == value:
+                if key in data and data[key] == value and key in fields and fields[key].default == value:
                     data.pop(key)
         return data
 
@@ -208,7 +212,7 @@ class ImitationLearner(Learner):
         (the trees are seeded before they grow, so the same forest) and is handed back with
         `n_jobs` unset again."""
         regressor = self.make_regressor(seed)
-        threads = self._threads
+        threads = getattr(self, "_threads", 1)  # set by fit
         threaded = threads > 1 and "n_jobs" not in self.params.regressor_params and \
             hasattr(regressor, "n_estimators") and getattr(regressor, "n_jobs", 0) is None
         if threaded:

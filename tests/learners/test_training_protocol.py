@@ -267,6 +267,36 @@ def test_the_first_protocols_values_leave_no_trace_in_dumps():
     assert changed["label"] == "rank" and changed["features"] == "extended" and changed["motion_penalty"] == 0.25
 
 
+def test_a_suite_that_spells_out_the_first_protocol_trains_with_it(write_suite):
+    """Where a learner's own default differs from the first protocol (reward_agg's label,
+    qval_agg's four options), the spelled-out values survive the suite's resolution, which
+    the harness rebuilds the learner from, and give the model a key of its own."""
+    from harness import registry
+    from harness.running.planning import make_plan
+    from harness.suite import load_suite
+
+    first = "{label: absolute, actions: uniform, rollin_step: drawn, features: paper}"
+    resolved = load_suite(write_suite(f"""
+        name: protocols
+        seed: 1
+        problem: {{kind: hidden_unc, T: 3}}
+        datasets:
+          - {{name: lines, world: parallel_lines, dimension: 2, train: 4, test: 1}}
+        policies:
+          - {{id: reward_agg, name: reward_first, params: {first}}}
+          - {{id: reward_agg}}
+          - {{id: qval_agg, name: qval_first, params: {first}}}
+          - {{id: qval_agg}}
+        """))
+    built = [registry.resolve("policy", p.id)(**p.params).params for p in resolved.policies]
+    for params in (built[0], built[2]):
+        assert (params.label, params.actions, params.rollin_step, params.features) == \
+            ("absolute", "uniform", "drawn", "paper")
+    assert built[1].label == "advantage" and built[3].label == "rank" and built[3].features == "extended"
+    keys = {resolved.policies[t.policy_index].label: t.key for t in make_plan(resolved).trainings.values()}
+    assert len(set(keys.values())) == 4
+
+
 def test_stratified_labels_are_k_distinct_actions_for_every_k(worlds):
     """The quotas never overfill: k (or every feasible action) distinct labelled actions,
     the oracle's among them, for small k too."""
