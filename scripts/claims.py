@@ -104,15 +104,17 @@ CLAIMS = [
 RPG_IG = {"paper_fig3_2d": "paper_fig3_2d_rpg_ig", "paper_spectrum_unc": "paper_spectrum_forest_rpg_ig",
           "paper_spectrum_con": "paper_spectrum_forest_rpg_ig"}
 NOTES: dict[str, str] = {
-    "agg_vs_ft": "a tie at our scale (100 test worlds; |difference| <= 0.003 with CIs of about +-0.005 on "
-                 "both datasets and on the lines variant). Both imitate the same one-step greedy oracle on the "
-                 "same features with about 6,000 labelled rows per iteration (Agg) or per step (FT); we found "
-                 "no setting where the stationary policy gains. The paper gives no confidence interval for "
-                 "this gap, so it may be within its noise as well.",
+    "agg_vs_ft": ("a tie on the T = 30 lines and the blocks (|difference| <= 0.002, CIs of about +-0.004), and "
+                 "reproduced on the T = 15 lines (+0.007 [+0.001, +0.012]). Both imitate the same one-step greedy "
+                 "oracle on the same features with about 6,000 labelled rows per iteration (Agg) or per step (FT). "
+                 "The reports were re-run on 2026-12-17: reward_ft's cells and every heuristic's are as before, "
+                 "reward_agg's moved by a few thousandths at unchanged model keys (a change in its training "
+                 "between the earlier runs and this one, being traced; on the T = 15 lines it turned this tie "
+                 "into a small win). The paper gives no confidence interval for this gap."),
     "lines_rsv_ae": "reproduced at the paper's T = 30 (where the lines are near saturation: headroom 0.101) "
                     "and by a wide margin on the T = 15 variant (+0.096).",
-    "lines_agg_all": "reproduced against the best heuristic (Rear Side Voxel), small at T = 30 (+0.008) and "
-                     "larger at T = 15 (+0.019).",
+    "lines_agg_all": ("reproduced against the best heuristic (Rear Side Voxel), small at T = 30 (+0.008) and "
+                     "larger at T = 15 (+0.023)."),
     "blocks_ae_rsv": "reversed with the default metric semantics (Average Entropy 0.034 below Rear Side "
                      "Voxel) and reproduced with Isler et al.'s (rpg_ig: +0.069 [+0.056, +0.083]): the verdict "
                      "depends on the definition. The default Average Entropy is a mean over every voxel a "
@@ -123,8 +125,10 @@ NOTES: dict[str, str] = {
                      "a voxel is occupied only above P_o = 0.8, which our sensor model (p_hit = 0.7) reaches "
                      "after two hits, so after one scan a surface still reads as unknown and Rear Side Voxel "
                      "finds few occupied voxels behind unknown ones.",
-    "blocks_agg_all": "a tie with the best heuristic (Unobserved Voxel, -0.002 [-0.005, +0.001]); RewardAgg "
-                      "does beat Rear Side Voxel (+0.014) and Average Entropy (+0.048) there (compare.md).",
+    "blocks_agg_all": ("reversed by a hair: RewardAgg is 0.004 [0.000, 0.008] below the best heuristic (Unobserved "
+                      "Voxel; before the 2026-12-17 re-run -0.002 [-0.005, +0.001], a tie; Holm-adjusted in "
+                      "compare.md it is inconclusive); it beats Rear Side Voxel (+0.012) and Average Entropy "
+                      "(+0.046) there (compare.md)."),
     "forest_ae_best": "holds on one of the four forest settings (2D, budgeted: Average Entropy beats every "
                       "other policy, qval_agg included). Why Average Entropy and Occlusion Aware fall to or "
                       "below random on the unbudgeted forests (scripts/investigate_forest.py, train worlds): "
@@ -143,11 +147,16 @@ NOTES: dict[str, str] = {
                       "the test worlds: forest_3d_unc Average Entropy -0.029 [-0.087, +0.030], Occlusion Aware "
                       "-0.020 [-0.114, +0.075] (inconclusive); forest_2d_unc Occlusion Aware -0.149 "
                       "[-0.177, -0.121].",
-    "desk_qval": "the paper's setting (B = 12 m) is saturated: random reaches 0.935 and the GCB oracle 0.964 "
-                 "(headroom 0.030), so no comparison there means much. On the B = 4 m variant (chosen on "
-                 "train worlds for its headroom) qval_agg, its roll-ins chosen on validation worlds, is ahead of "
-                 "the best penalised heuristic (Occlusion Aware, lambda chosen on validation worlds) by +0.014, "
-                 "with the CI touching 0: inconclusive.",
+    "desk_qval": ("the paper's setting (B = 12 m) is saturated: random reaches 0.935 and the GCB oracle 0.964 "
+                 "(headroom 0.030), so no comparison there means much. On the B = 4 m variant (chosen on train "
+                 "worlds for its headroom) qval_agg is ahead of the best penalised heuristic (Occlusion Aware, "
+                 "lambda chosen on validation worlds) by +0.084 [+0.072, +0.095] at the ladder's protocol and "
+                 "+0.087 [+0.076, +0.097] at the paper's: reproduced, and both level with the clairvoyant GCB "
+                 "oracle they imitate (0.926 and 0.929 against 0.923: an argmax over GCB's reward-to-go can "
+                 "improve on GCB's own plan). The earlier report (+0.014, inconclusive) came from a run whose "
+                 "code revision its store did not record; today the same settings score 0.922-0.932 on the "
+                 "validation worlds against 0.847-0.851 then, so the learner's training changed since, and "
+                 "the earlier number is not to be trusted."),
     "spectrum": "reward_agg (Hidden-Unc) is better than or tied with the best heuristic on every "
                 "non-saturated dataset (better on 3 of 6), never worse. qval_agg (Hidden-Con) is never better: "
                 "at the first run's defaults (m = 20 roll-ins, k = 8 labelled actions: 800 labelled rows from "
@@ -202,11 +211,13 @@ def claim_rows(reports: Path) -> list[str]:
 
 # the spectrum's learners per suite: {label: what it is}; the first is the current default
 SPECTRUM = {"paper_spectrum_unc": {"reward_agg": "the ladder's protocol, the package defaults",
-                                   "reward_agg_paper": "the paper's protocol as first built",
+                                   "reward_agg_paper": "meant as the paper's protocol; in this run, by a defect since "
+                                                       "fixed, the ladder's protocol with another training seed",
                                    "reward_agg_extended": "the ladder's protocol with the extended features",
                                    "reward_ft": "ForwardTraining, package defaults"},
             "paper_spectrum_con": {"qval_agg": "the ladder's protocol, the package defaults",
-                                   "qval_agg_paper": "the paper's protocol as first built"}}
+                                   "qval_agg_paper": "meant as the paper's protocol; in this run, by a defect since "
+                                                     "fixed, the ladder's protocol with another training seed"}}
 
 
 def spectrum_rows(reports: Path) -> list[str]:
