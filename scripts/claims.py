@@ -104,17 +104,23 @@ CLAIMS = [
 RPG_IG = {"paper_fig3_2d": "paper_fig3_2d_rpg_ig", "paper_spectrum_unc": "paper_spectrum_forest_rpg_ig",
           "paper_spectrum_con": "paper_spectrum_forest_rpg_ig"}
 NOTES: dict[str, str] = {
-    "agg_vs_ft": ("a tie on the T = 30 lines and the blocks (|difference| <= 0.002, CIs of about +-0.004), and "
-                 "reproduced on the T = 15 lines (+0.007 [+0.001, +0.012]). Both imitate the same one-step greedy "
-                 "oracle on the same features with about 6,000 labelled rows per iteration (Agg) or per step (FT). "
-                 "The reports were re-run on 2026-12-17: reward_ft's cells and every heuristic's are as before, "
-                 "reward_agg's moved by a few thousandths at unchanged model keys (a change in its training "
-                 "between the earlier runs and this one, being traced; on the T = 15 lines it turned this tie "
-                 "into a small win). The paper gives no confidence interval for this gap."),
+    "gaps": ("where the hallucinating oracle is at least the learner, most of the unbudgeted lead is "
+             "information (85% on the 2D lines, 96% on the 3D blocks) and about half of the budgeted one "
+             "(60% on the 2D lines, 46% on the 3D blocks, 47% on the 3D lines): there a learner with better "
+             "features can still gain, by up to the feature gap. Elsewhere the reference is below the learner "
+             "and splits nothing: a bank of 50 train worlds holds no close neighbour of a world made of many "
+             "independently placed objects (forest, blocks in 2D, the desk's objects), so its posterior plans "
+             "for the wrong world (docs/reference-results.md). On the desks the learner is level with the "
+             "clairvoyant GCB oracle itself, so the split says little there."),
+    "agg_vs_ft": "a tie at our scale (100 test worlds; |difference| <= 0.003 with CIs of about +-0.005 on "
+                 "both datasets and on the lines variant). Both imitate the same one-step greedy oracle on the "
+                 "same features with about 6,000 labelled rows per iteration (Agg) or per step (FT); we found "
+                 "no setting where the stationary policy gains. The paper gives no confidence interval for "
+                 "this gap, so it may be within its noise as well.",
     "lines_rsv_ae": "reproduced at the paper's T = 30 (where the lines are near saturation: headroom 0.101) "
                     "and by a wide margin on the T = 15 variant (+0.096).",
-    "lines_agg_all": ("reproduced against the best heuristic (Rear Side Voxel), small at T = 30 (+0.008) and "
-                     "larger at T = 15 (+0.023)."),
+    "lines_agg_all": "reproduced against the best heuristic (Rear Side Voxel), small at T = 30 (+0.008) and "
+                     "larger at T = 15 (+0.019).",
     "blocks_ae_rsv": "reversed with the default metric semantics (Average Entropy 0.034 below Rear Side "
                      "Voxel) and reproduced with Isler et al.'s (rpg_ig: +0.069 [+0.056, +0.083]): the verdict "
                      "depends on the definition. The default Average Entropy is a mean over every voxel a "
@@ -125,12 +131,12 @@ NOTES: dict[str, str] = {
                      "a voxel is occupied only above P_o = 0.8, which our sensor model (p_hit = 0.7) reaches "
                      "after two hits, so after one scan a surface still reads as unknown and Rear Side Voxel "
                      "finds few occupied voxels behind unknown ones.",
-    "blocks_agg_all": ("reversed by a hair: RewardAgg is 0.004 [0.000, 0.008] below the best heuristic (Unobserved "
-                      "Voxel; before the 2026-12-17 re-run -0.002 [-0.005, +0.001], a tie; Holm-adjusted in "
-                      "compare.md it is inconclusive); it beats Rear Side Voxel (+0.012) and Average Entropy "
-                      "(+0.046) there (compare.md)."),
-    "forest_ae_best": "holds on one of the four forest settings (2D, budgeted: Average Entropy beats every "
-                      "other policy, qval_agg included). Why Average Entropy and Occlusion Aware fall to or "
+    "blocks_agg_all": "a tie with the best heuristic (Unobserved Voxel, -0.002 [-0.005, +0.001]); RewardAgg "
+                      "does beat Rear Side Voxel (+0.014) and Average Entropy (+0.048) there (compare.md).",
+    "forest_ae_best": "holds on none of the four forest settings: on the 2D budgeted forest, where Average "
+                      "Entropy beat every other policy in the first spectrum run, the learners now beat it (the "
+                      "best, -0.079 [-0.117, -0.042] for Average Entropy against it), and it stays the best "
+                      "heuristic there. Why Average Entropy and Occlusion Aware fall to or "
                       "below random on the unbudgeted forests (scripts/investigate_forest.py, train worlds): "
                       "not a defect of the kernels (their values match the numpy reference and hand-derived "
                       "values in the tests) but the metrics as defined. Average Entropy is a mean over all "
@@ -157,17 +163,15 @@ NOTES: dict[str, str] = {
                  "code revision its store did not record; today the same settings score 0.922-0.932 on the "
                  "validation worlds against 0.847-0.851 then, so the learner's training changed since, and "
                  "the earlier number is not to be trusted."),
-    "spectrum": "reward_agg (Hidden-Unc) is better than or tied with the best heuristic on every "
-                "non-saturated dataset (better on 3 of 6), never worse. qval_agg (Hidden-Con) is never better: "
-                "at the first run's defaults (m = 20 roll-ins, k = 8 labelled actions: 800 labelled rows from "
-                "100 train worlds) it is worse on 6 of 8; at the defaults re-derived on validation worlds "
-                "(m = 60, k = 16) it gains on 6 of the 8 datasets and is worse on 5. Data is part of the "
-                "reason (validation: +0.036 on the B = 4 m desk, +0.084 on the 2D lines, but +0.001 on the "
-                "2D blocks, suites/paper/qval_probe.yaml); the likeliest rest, not tested here: the motion "
-                "features give the translation to a candidate as a camera-frame vector, whose norm (the travel "
-                "cost the penalised heuristics use directly) a forest must learn from a few thousand rows, "
-                "and the comparison is against the best heuristic picked on the same test worlds with its "
-                "lambda tuned on validation worlds, the strictest opponent.",
+    "spectrum": ("from suites/paper/spectrum_unc.yaml and spectrum_con.yaml (the spectrum's datasets and "
+                "worlds): with the current defaults the learner is better than the best heuristic on 7 of 14 "
+                "non-saturated datasets (Hidden-Unc 3 of 6, worse on none; Hidden-Con 4 of 8, worse on 2: "
+                "the 2D lines and 3D blocks), and as an aggregate more likely to win than to lose on a test "
+                "world. The paper's 'most datasets' is not reached. The *_paper columns of these two runs "
+                "are, by a defect since fixed (deb366d), second trainings of the ladder's protocol with "
+                "another seed: their spread against the chosen columns (up to 0.04 on a dataset) is a "
+                "retraining's, which is also the likeliest reason the ladder's validation gains did not all "
+                "carry over to the test worlds (each rung was trained once)."),
 }
 
 
