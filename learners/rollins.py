@@ -169,8 +169,9 @@ def resumed(key, steps: int):
 def keep(key, episode: Episode) -> None:
     """Store `episode` as `key`'s latest roll-in state; the least recently used go first
     beyond PREFIX_BYTES."""
-    arrays = [episode.covered] + [v for holder in (episode.belief, getattr(episode.belief, "palette", None))
-                                  for v in vars(holder or object()).values() if isinstance(v, np.ndarray)]
+    holders = (episode.belief, getattr(episode.belief, "palette", None))
+    arrays = [episode.covered] + [v for holder in holders if hasattr(holder, "__dict__")
+                                  for v in vars(holder).values() if isinstance(v, np.ndarray)]
     _PREFIXES.pop(key, None)
     _PREFIXES[key] = (episode, sum(a.nbytes for a in arrays))
     while sum(size for _, size in _PREFIXES.values()) > PREFIX_BYTES and len(_PREFIXES) > 1:
