@@ -1,14 +1,19 @@
 """Benchmark the paper-scale 2D suite (`suites/paper/fig3_2d.yaml`: T=30, |A|=300, 100
-train / 100 test worlds on two datasets, 11 policies) from an empty results folder and
+train / 100 test worlds on two datasets) from an empty results folder and
 cache, and print the wall time of each stage (rendering, training per learner, episodes,
 report).
-Target: the whole suite in 20 minutes or less on 2 cores.
+Targets for that suite on 2 cores, its competitors and the clairvoyant oracle: the whole of
+it in 8 minutes or less, its training in 4. Its belief-only reference column
+(`oracle_hallucinating`, whose bank of 50 worlds is rendered at each test world's pose
+graph: `bench/hallucinating.py` times it apart) is left out with `--without`. Another suite
+(say `suites/paper/spectrum_unc.yaml`) gets the same stages printed, without a target.
 
-    .venv/bin/python bench/paper.py [suite.yaml]
+    .venv/bin/python bench/paper.py [suite.yaml] [--without POLICY ...]
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import sys
@@ -18,22 +23,43 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # before bench/, whose learners.py would shadow the package
-TARGET_MINUTES = 20
+TARGET_MINUTES = 8
+TRAINING_TARGET_MINUTES = 4
+DEFAULT_SUITE = ROOT / "suites" / "paper" / "fig3_2d.yaml"
+
+
+def load(suite: Path, without: list[str]):
+    """The suite resolved as `harness run` would, less the policies named in `without`."""
+    from harness.suite import Suite, load_suite, parse_yaml, resolve_suite
+
+    if not without:
+        return load_suite(suite)
+    data = parse_yaml(suite.read_text(), str(suite))
+    kept = [p for p in data["policies"] if p.get("name", p["id"]) not in without]
+    if len(kept) == len(data["policies"]):
+        sys.exit(f"{suite}: no policy named {', '.join(without)}")
+    folder = str(suite.resolve().parent)
+    return resolve_suite(Suite(**{**data, "policies": kept}), [folder], folder)
 
 
 def main() -> None:
     from harness.pipeline import run
-    from harness.suite import load_suite
 
-    suite = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "suites" / "paper" / "fig3_2d.yaml"
-    resolved = load_suite(suite)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("suite", nargs="?", type=Path, default=DEFAULT_SUITE)
+    parser.add_argument("--without", action="append", default=[], metavar="POLICY",
+                        help="leave out the policy of this name (repeatable)")
+    args = parser.parse_args()
+    suite = args.suite
+    resolved = load(suite, args.without)
     with tempfile.TemporaryDirectory() as tmp:
         started = time.perf_counter()
         outcome = run(resolved, Path(tmp))
         total = time.perf_counter() - started
         manifest = json.loads((Path(tmp) / resolved.suite.name / "manifest.json").read_text())
     report = total - sum(outcome.seconds.values())
-    print(f"{suite.name}: {outcome.planned} episodes, {outcome.rendered} worlds rendered, "
+    left_out = f" (without {', '.join(args.without)})" if args.without else ""
+    print(f"{suite.name}{left_out}: {outcome.planned} episodes, {outcome.rendered} worlds rendered, "
           f"{len(outcome.failures)} failures, {os.cpu_count()} cores")
     for stage, seconds in [*outcome.seconds.items(), ("report", report)]:
         print(f"  {stage:<10} {seconds / 60:6.1f} min")
@@ -42,8 +68,14 @@ def main() -> None:
                 history = manifest.get("training", {}).get(name, {}).get("history", [])
                 score = max((h["validation"] for h in history if "validation" in h), default=float("nan"))
                 print(f"    {name:<40} {spent / 60:5.1f} min  (best validation {score:.3f})")
-    verdict = "met" if total <= TARGET_MINUTES * 60 else "NOT met"
-    print(f"  {'total':<10} {total / 60:6.1f} min (target <= {TARGET_MINUTES} min: {verdict})")
+    if suite.resolve() != DEFAULT_SUITE.resolve():
+        print(f"  {'total':<10} {total / 60:6.1f} min")
+        return
+    training = outcome.seconds.get("training", 0.0)
+    for what, seconds, target in [("training", training, TRAINING_TARGET_MINUTES),
+                                  ("total", total, TARGET_MINUTES)]:
+        verdict = "met" if seconds <= target * 60 else "NOT met"
+        print(f"  {what:<10} {seconds / 60:6.1f} min (target <= {target} min: {verdict})")
 
 
 if __name__ == "__main__":

@@ -2,12 +2,16 @@
 # Hidden-Unc, 2D binary worlds, T = 30, |A| = 300 uniform nodes with random headings and
 # the simulated 180-degree laser, 100 train / 100 test worlds per dataset, reward_agg for
 # 10 iterations (the paper's N) against reward_ft, the six information-gain heuristics, the
-# floor baselines and the clairvoyant greedy oracle.
+# floor baselines and the clairvoyant greedy oracle, and the hallucinating oracle (a
+# belief-only reference, not a competitor: a bank of 50 train worlds), whose column splits
+# the greedy oracle's lead over the learners into information and features (compare.md's
+# gap table).
 # How the settings were chosen: T, |A|, the split sizes and N are the paper's. The paper
 # does not give m (roll-ins per iteration) nor the forest's size; they are the package
 # defaults (m = 20, 40 trees, min_samples_leaf 5), fixed before this suite was run and not
 # changed after looking at any result. reward_agg keeps its best iteration by validation
-# score on the last quarter of the train worlds; nothing trained sees a test world.
+# score on the last quarter of the train worlds; nothing trained sees a test world. The
+# hallucinating oracle runs at its package defaults, fixed before it ran here.
 name: paper_fig3_2d
 seed: 2017
 problem: {kind: hidden_unc, T: 30}
@@ -37,6 +41,7 @@ policies:
     params: {iterations: 10, label: absolute, actions: uniform, rollin_step: drawn, features: paper}
   - id: reward_ft
     params: {label: absolute, actions: uniform, rollin_step: drawn, features: paper}
+  - id: oracle_hallucinating
   - id: oracle_greedy
 report:
   compare:

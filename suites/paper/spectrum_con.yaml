@@ -7,8 +7,8 @@
 # validation part of the train split (the last quarter) among 0.25, 0.5 (the default) and
 # 1.0, and the hallucinating oracle (a belief-only reference: a bank of 50 train worlds,
 # its package defaults, fixed before it ran; on Hidden-Con it takes the expected GCB
-# reward-to-go over the 4 heaviest bank worlds for the 8 candidates of largest expected
-# one-step gain), whose column splits the GCB oracle's lead over the learners into
+# reward-to-go over the 4 heaviest bank worlds for 8 candidates, half of largest expected
+# one-step gain and half of largest expected gain per metre), whose column splits the GCB oracle's lead over the learners into
 # information and features (compare.md's gap table). How the settings were chosen: the
 # datasets, horizons and budgets are the spectrum's; the learner's protocol by the
 # ladder's rule, on the ladder's validation worlds; no setting was chosen from a
