@@ -3,16 +3,18 @@
 # on validation worlds (suites/paper/learner_ladder.yaml: rank labels, stratified labelled
 # actions with the oracle's own, the labelled step among the states reached, the extended
 # features; m = 60, k = 16), against qval_agg with the paper's protocol as first built and
+# qval_ft (ForwardTraining: one forest per step, m = 20 roll-ins per step, its package
+# default) with the ladder's labels, labelled actions, features and k = 16, not re-tuned,
 # the six information-gain heuristics, each with its motion penalty lambda chosen on the
 # validation part of the train split (the last quarter) among 0.25, 0.5 (the default) and
 # 1.0, and the hallucinating oracle (a belief-only reference: a bank of 50 train worlds,
 # its package defaults, fixed before it ran; on Hidden-Con it takes the expected GCB
 # reward-to-go over the 4 heaviest bank worlds for 8 candidates, half of largest expected
-# one-step gain and half of largest expected gain per metre), whose column splits the GCB oracle's lead over the learners into
-# information and features (compare.md's gap table). How the settings were chosen: the
-# datasets, horizons and budgets are the spectrum's; the learner's protocol by the
-# ladder's rule, on the ladder's validation worlds; no setting was chosen from a
-# test-split result.
+# one-step gain and half of largest expected gain per metre), whose column splits the GCB
+# oracle's lead over the learners into information and features (compare.md's gap
+# table). How the settings were chosen: the datasets, horizons and budgets are the
+# spectrum's; the learner's protocol by the ladder's rule, on the ladder's validation
+# worlds; no setting was chosen from a test-split result.
 name: paper_spectrum_con
 seed: 2017
 problem: {kind: hidden_con, T: 20, budget: 5.0}
@@ -83,5 +85,7 @@ policies:
     name: qval_agg_paper
     params: {label: absolute, actions: uniform, rollin_step: drawn, features: paper}
   - id: qval_agg              # the package defaults: the protocol the ladder chose
+  - id: qval_ft               # ForwardTraining with the ladder's labels, actions and features
+    params: {q_actions: 16, label: rank, actions: stratified, features: extended}
   - id: oracle_hallucinating
   - id: oracle_gcb
