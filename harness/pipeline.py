@@ -45,14 +45,16 @@ def labelled_rows(rows: list[dict], resolved: ResolvedSuite, units, where: Path)
 
 
 def report(resolved: ResolvedSuite, plan: Plan, store: Store, out_dir: Path, cache_dir: Path,
-           force: bool = True, strict: bool = True) -> list[dict]:
+           force: bool = True, strict: bool = True, executor=None) -> list[dict]:
     """Write the report of the `plan`'s units from the store (with `force` off, only if
     what it is made from changed); returns the summary records. With `strict` off, a named
     comparison whose policies did not run on the same worlds is marked incomplete instead
-    of refused (a run whose units failed still reports, then lists the failures)."""
+    of refused (a run whose units failed still reports, then lists the failures). With an
+    `executor` of more than one worker, each dataset's figures are drawn on its workers."""
     rows = labelled_rows(store.rows({u.unit_id for u in plan.units}), resolved, plan.units, store.path)
+    pooled = executor is not None and getattr(executor, "workers", 1) > 1
     return write_report(out_dir, rows, resolved, plan, cache_dir, force, strict,
-                        json.loads(store.get_meta("revisions") or "[]"))
+                        json.loads(store.get_meta("revisions") or "[]"), executor.run if pooled else None)
 
 
 def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = None, workers: int | None = None,
@@ -79,7 +81,7 @@ def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = No
             store.set_meta("resolved_suite", json.dumps(resolved.to_json(), sort_keys=True))
             store.set_meta("plugin_dirs", json.dumps(registry.plugin_dirs()))  # the suite's folder, for `report`
             outcome.records = report(resolved, the_plan, store, out_dir, cache_dir, force=False,
-                                     strict=not outcome.failures)
+                                     strict=not outcome.failures, executor=executor)
         except HarnessError:
             if new_store and store.count() == 0:  # refused before any episode: leave nothing behind
                 store.close()

@@ -116,8 +116,13 @@ def plot_scores(rows, dataset, policies, styles: dict, ax=None):
     return ax
 
 
-def save_figure(fig, path: Path) -> None:
-    """Save `fig` as a PNG at `path`, atomically (no timestamps in the metadata)."""
+def figure_png(fig) -> bytes:
+    """`fig` as PNG bytes (no timestamps in the metadata: the same figure, the same bytes)."""
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=120, bbox_inches="tight", metadata={"Software": None})
-    atomic_write(path, buffer.getvalue())
+    return buffer.getvalue()
+
+
+def save_figure(fig, path: Path) -> None:
+    """Save `fig` as a PNG at `path`, atomically."""
+    atomic_write(path, figure_png(fig))

@@ -8,17 +8,18 @@ whose hash is unchanged and whose files are all there is not written again."""
 from __future__ import annotations
 
 import json
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from ..config import ResolvedSuite, stable_hash
 from ..files import atomic_write
 from ..seeding import derive_seed
 from .compare import compare_csv, compare_md, compare_tex, comparisons, headroom
-from .figures import plot_curves, plot_differences, plot_scores, reference_policy, save_figure
+from .figures import figure_png, plot_curves, plot_differences, plot_scores, reference_policy
 from .html import render_html
 from .manifest import manifest, stored_trainings
 from .scores import score_matrix, scores_csv
-from .snapshots import write_snapshots
+from .snapshots import snapshot_job, snapshot_png
 from .styles import policy_styles
 from .tables import summary_table, table_csv, table_md, table_tex
 from .verdicts import aggregate_csv, aggregate_md, aggregate_tex, save_plots, verdicts
@@ -43,12 +44,45 @@ def _written_hash(out_dir: Path) -> str | None:
         return None
 
 
+def dataset_figures(dataset: str, scores, policies, styles: dict, confidence: float,
+                    snapshot: tuple | None) -> tuple[str, list]:
+    """One dataset's figures as (file name, PNG bytes, caption): its curves, the paired
+    differences to its reference, its scores and (with `snapshot`, `snapshot_job`'s
+    arguments) its snapshots. Runs wherever the report's `map` sends it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    drawn = []
+
+    def keep(fig, name: str, caption: str) -> None:
+        drawn.append((name, figure_png(fig), caption))
+        plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(7.6, 4.2))
+    plot_curves(scores, dataset, policies, styles, confidence, ax=ax)
+    keep(fig, f"curves_{dataset}.png", "cumulative reward per step, mean and CI band")
+    reference = reference_policy(scores, dataset, policies, styles)
+    if reference is not None:
+        ax = plot_differences(scores, dataset, policies, styles, reference, confidence)
+        keep(ax.figure, f"differences_{dataset}.png", f"paired difference to {reference}")
+    ax = plot_scores(scores, dataset, policies, styles)
+    keep(ax.figure, f"scores_{dataset}.png", "final reward per test world")
+    if snapshot is not None:
+        drawn.append((f"snapshots_{dataset}.png", snapshot_png(*snapshot, styles),
+                      "what each policy covered on test world 0"))
+    return dataset, drawn
+
+
 def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, plan,
-                 cache_dir: Path, force: bool = True, strict: bool = True, run_revisions=None) -> list[dict]:
+                 cache_dir: Path, force: bool = True, strict: bool = True, run_revisions=None,
+                 map=None) -> list[dict]:
     """Write every report file into `out_dir` from the store's `rows` of the `plan`'s
     units (unless `force` is off and the report on disk was made from the same
     content); returns the summary records (and, with n = 0, the planned cells that have no
-    stored episode)."""
+    stored episode). `map(fn, argument tuples)` yields `fn(*args)` for each (an executor's
+    `run`; default: one after the other here)."""
     out_dir = Path(out_dir)
     spec = resolved.suite.report
     datasets = [d.name for d in resolved.datasets]
@@ -69,9 +103,18 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, plan,
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     styles = policy_styles([(p.label, p.id) for p in resolved.policies])
+    # each dataset's figures are drawn apart: on the run's workers (while the tables are
+    # written here) where `map` is theirs, else here after the tables
+    by_unit = {r["unit_id"]: r for r in rows}
+    jobs = [(dataset, scores.subset(dataset), policies, styles, spec.confidence,
+             snapshot_job(resolved, d_index, plan.units, by_unit, cache_dir))
+            for d_index, dataset in enumerate(datasets)]
+    drawing = None
+    if map is not None:
+        waiter = ThreadPoolExecutor(1)
+        drawing = waiter.submit(lambda: list(map(dataset_figures, jobs)))
+        waiter.shutdown(wait=False)
     reference = {p: styles[p].what for p in policies if not styles[p].competes}  # label: what it is
     ordered = [p for p in policies if p not in reference] + [p for p in policies if p in reference]
     compared = comparisons(scores, datasets, styles, [tuple(pair) for pair in spec.compare], spec.confidence, spec.ci,
@@ -95,24 +138,10 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, plan,
     atomic_write(out_dir / "aggregate.tex", aggregate_tex(across))
     save_plots(across, out_dir, styles)
     figures = {}
-    for dataset in datasets:
-        fig, ax = plt.subplots(figsize=(7.6, 4.2))
-        plot_curves(scores, dataset, policies, styles, spec.confidence, ax=ax)
-        save_figure(fig, out_dir / f"curves_{dataset}.png")
-        plt.close(fig)
-        figures[dataset] = [(f"curves_{dataset}.png", "cumulative reward per step, mean and CI band")]
-        reference = reference_policy(scores, dataset, policies, styles)
-        if reference is not None:
-            ax = plot_differences(scores, dataset, policies, styles, reference, spec.confidence)
-            save_figure(ax.figure, out_dir / f"differences_{dataset}.png")
-            plt.close(ax.figure)
-            figures[dataset].append((f"differences_{dataset}.png", f"paired difference to {reference}"))
-        ax = plot_scores(scores, dataset, policies, styles)
-        save_figure(ax.figure, out_dir / f"scores_{dataset}.png")
-        plt.close(ax.figure)
-        figures[dataset] += [(f"scores_{dataset}.png", "final reward per test world"),
-                             (f"snapshots_{dataset}.png", "what each policy covered on test world 0")]
-    write_snapshots(resolved, plan.units, rows, out_dir, cache_dir, styles)
+    for dataset, drawn in (drawing.result() if drawing else (dataset_figures(*job) for job in jobs)):
+        for name, png, _ in drawn:
+            atomic_write(out_dir / name, png)
+        figures[dataset] = [(name, caption) for name, _, caption in drawn]
     atomic_write(out_dir / "report.html",
                  render_html(resolved, records, rows, styles, figures, contents["git_revision"], out_dir, compared,
                              across, stored_trainings(resolved, plan, out_dir)))

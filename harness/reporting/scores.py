@@ -40,6 +40,11 @@ class ScoreMatrix:
         mine = self.values(dataset, policy, measure)
         return np.array([mine.get(w, np.nan) for w in worlds], float)
 
+    def subset(self, dataset: str) -> "ScoreMatrix":
+        """The matrix of `dataset` alone (what its figures read, sent to a worker)."""
+        part = lambda table: {k: v for k, v in table.items() if k[0] == dataset}  # noqa: E731
+        return ScoreMatrix(part(self.final), part(self.auc), part(self.curves))
+
     def curve_list(self, dataset: str, policy: str) -> list:
         """The policy's curves on `dataset`, in world id order."""
         mine = self.curves.get((dataset, policy), {})

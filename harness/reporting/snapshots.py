@@ -113,24 +113,31 @@ def snapshot_figure(instance: Instance, runs: dict[str, list[int]], steps: list[
     return fig
 
 
-def write_snapshots(resolved, units: list, rows: list[dict], out_dir: Path, cache_dir: Path,
-                    styles: dict | None = None) -> None:
-    """`snapshots_<dataset>.png`: every policy on the dataset's first test world."""
+def snapshot_job(resolved, d_index: int, units: list, by_unit: dict, cache_dir: Path) -> tuple | None:
+    """The arguments of `snapshot_png` for dataset `d_index` (every policy on its first test
+    world), or None where snapshots are off or no policy is stored there."""
     if resolved.suite.report.snapshots == []:
-        return
+        return None
+    dataset = resolved.datasets[d_index]
+    first = [u for u in units if u.dataset_index == d_index and u.world_index == 0 and u.unit_id in by_unit]
+    if not first:
+        return None
+    runs = {u.policy: by_unit[u.unit_id]["nodes"] for u in sorted(first, key=lambda u: u.policy_index)}
+    steps = snapshot_steps(resolved.suite.report.snapshots, dataset.problem.T)
+    title = f"{dataset.name}: test world 0 (seed {first[0].world_seed})"
+    return dataset, first[0].world_seed, str(cache_dir), runs, steps, resolved.suite.belief, title
+
+
+def snapshot_png(dataset, world_seed: int, cache_dir: str, runs: dict, steps: list, belief_spec, title: str,
+                 styles: dict | None = None) -> bytes:
+    """`snapshots_<dataset>.png`'s bytes, replayed on the cached instance."""
     import matplotlib.pyplot as plt
 
-    from .figures import save_figure
+    from .figures import figure_png
 
-    by_unit = {r["unit_id"]: r for r in rows}
-    for d_index, dataset in enumerate(resolved.datasets):
-        first = [u for u in units if u.dataset_index == d_index and u.world_index == 0 and u.unit_id in by_unit]
-        if not first:
-            continue
-        runs = {u.policy: by_unit[u.unit_id]["nodes"] for u in sorted(first, key=lambda u: u.policy_index)}
-        instance = build_instance(dataset, first[0].world_seed, cache_dir)
-        steps = snapshot_steps(resolved.suite.report.snapshots, dataset.problem.T)
-        fig = snapshot_figure(instance, runs, steps, resolved.suite.belief,
-                              f"{dataset.name}: test world 0 (seed {first[0].world_seed})", styles)
-        save_figure(fig, Path(out_dir) / f"snapshots_{dataset.name}.png")
+    instance = build_instance(dataset, world_seed, Path(cache_dir))
+    fig = snapshot_figure(instance, runs, steps, belief_spec, title, styles)
+    try:
+        return figure_png(fig)
+    finally:
         plt.close(fig)

@@ -74,3 +74,16 @@ def test_a_file_that_is_not_a_scores_csv_is_refused_naming_the_line(tmp_path):
     (tmp_path / "scores.csv").write_text(SCORES_HEADER + "\nd,a,0,0.5,0.4\nd,a,one,0.5,0.4\n")
     with pytest.raises(ValueError, match=r"scores.csv:3"):
         read_scores(tmp_path / "scores.csv")
+
+
+def test_a_datasets_subset_holds_all_of_its_scores_and_curves_and_nothing_else():
+    rows = rows_of({"a": {0: 0.4, 1: 0.6}, "b": {0: 0.5}}, "d") + rows_of({"a": {0: 0.9}}, "e")
+    whole = score_matrix(rows)
+    part = whole.subset("d")  # what a worker drawing d's figures is sent
+    for table in ("final", "auc", "curves"):
+        mine = {k: v for k, v in getattr(whole, table).items() if k[0] == "d"}
+        assert getattr(part, table).keys() == mine.keys() == {("d", "a"), ("d", "b")}
+        for key, by_world in mine.items():
+            assert {w: np.asarray(v).tolist() for w, v in getattr(part, table)[key].items()} == \
+                   {w: np.asarray(v).tolist() for w, v in by_world.items()}
+    assert part.curve_list("d", "a")[1].tolist() == [0.0, 0.6]

@@ -64,6 +64,12 @@ def test_worker_counts_give_identical_results(tiny_suite, tmp_path):
     pipeline.run(resolved, tmp_path / "two", cache_dir=tmp_path / "cache2", workers=2)
     assert _episode_rows(tmp_path / "one" / "tiny") == _episode_rows(tmp_path / "two" / "tiny")
     assert (tmp_path / "one" / "tiny" / "table.csv").read_bytes() == (tmp_path / "two" / "tiny" / "table.csv").read_bytes()
+    # on two workers each dataset's figures are drawn there: the same files, byte for byte
+    figures = sorted(f.name for f in (tmp_path / "one" / "tiny").glob("*.png"))
+    assert figures == sorted(f.name for f in (tmp_path / "two" / "tiny").glob("*.png"))
+    assert {f"{kind}_{d}.png" for kind in ("curves", "scores", "snapshots") for d in ("lines", "desk")} <= set(figures)
+    for name in figures:
+        assert (tmp_path / "one" / "tiny" / name).read_bytes() == (tmp_path / "two" / "tiny" / name).read_bytes(), name
 
 
 def test_seeds_do_not_depend_on_order(write_suite):
