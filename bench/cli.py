@@ -4,8 +4,9 @@ package cache, and the kernels compiled as its last step): the set-up, the first
 quickstart after it, and the quickstart with the compiled-kernel cache emptied (what a
 first run pays where the set-up's warm-up did not run) and the warm-up alone. Here: the
 quickstart from an empty results folder and cache with the kernels cached, a no-op rerun
-of it (every episode stored), `harness report` (a forced rewrite of the report), and the
-start-up of `harness list`. Prints its figures.
+of it (every episode stored), `harness report` (a forced rewrite of the report), a run's
+report drawn in one process and with its figures on 2 workers, and the start-up of
+`harness list`. Prints its figures.
 
     .venv/bin/python bench/cli.py [--no-clone]
 """
@@ -57,6 +58,32 @@ def fresh_clone() -> list[str]:
             f"fresh clone: the set-up's warm-up alone, kernel cache emptied {warm:.1f} s"]
 
 
+def report_in_run(suite: str, results: Path) -> tuple[float, float]:
+    """A run's forced report of the quickstart's store: drawn in one process, and with its
+    figures on 2 workers (started before the clock, as a run's are)."""
+    sys.path.insert(0, str(ROOT))
+    from harness.pipeline import default_cache, report
+    from harness.running.executors import LocalExecutor
+    from harness.running.planning import make_plan
+    from harness.running.store import Store
+    from harness.suite import load_suite
+
+    resolved = load_suite(suite)
+    plan, store = make_plan(resolved), Store(results / "quickstart", "quickstart", create=False)
+    cache = default_cache(results)
+    try:
+        start = time.perf_counter()
+        report(resolved, plan, store, results / "quickstart", cache)
+        one = time.perf_counter() - start
+        with LocalExecutor(2) as executor:
+            start = time.perf_counter()
+            report(resolved, plan, store, results / "quickstart", cache, executor=executor)
+            two = time.perf_counter() - start
+    finally:
+        store.close()
+    return one, two
+
+
 def main() -> None:
     clone_lines = [] if "--no-clone" in sys.argv else fresh_clone()
     with tempfile.TemporaryDirectory() as tmp:
@@ -64,12 +91,14 @@ def main() -> None:
         first = seconds("run", suite, "--results", tmp, "--quiet")
         reruns = [seconds("run", suite, "--results", tmp, "--quiet") for _ in range(3)]
         report = seconds("report", str(Path(tmp) / "quickstart"))
+        alone, pooled = report_in_run(suite, Path(tmp))
     listing = min(seconds("list") for _ in range(3))
     for line in clone_lines:
         print(line)
     print(f"quickstart from an empty cache, kernels cached: {first:.1f} s")
     print(f"no-op rerun of the quickstart: {min(reruns):.2f} s (best of 3; {', '.join(f'{r:.2f}' for r in reruns)})")
     print(f"harness report (forced rewrite of tables, curves, snapshots): {report:.1f} s")
+    print(f"a run's report (forced): in one process {alone:.1f} s, its figures on 2 workers {pooled:.1f} s")
     print(f"harness list: {listing:.2f} s")
 
 
