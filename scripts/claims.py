@@ -106,8 +106,9 @@ RPG_IG = {"paper_fig3_2d": "paper_fig3_2d_rpg_ig", "paper_spectrum_unc": "paper_
 NOTES: dict[str, str] = {
     "gaps": ("where the hallucinating oracle is at least the learner, most of the unbudgeted lead is "
              "information (85% on the 2D lines, 96% on the 3D blocks) and about half of the budgeted one "
-             "(60% on the 2D lines, 46% on the 3D blocks, 47% on the 3D lines): there a learner with better "
-             "features can still gain, by up to the feature gap. Elsewhere the reference is below the learner "
+             "(49% on the 2D lines, 40% on the 3D blocks, 47% on the 3D lines): there a learner with better "
+             "features can still gain, by up to the feature gap. On the budgeted 2D blocks qval_ft is level "
+             "with the reference, so the lead there is information (98%). Elsewhere the reference is below the learner "
              "and splits nothing: a bank of 50 train worlds holds no close neighbour of a world made of many "
              "independently placed objects (forest, blocks in 2D, the desk's objects), so its posterior plans "
              "for the wrong world (docs/reference-results.md). On the desks the learner is level with the "
@@ -167,11 +168,16 @@ NOTES: dict[str, str] = {
                 "worlds): with the current defaults the learner is better than the best heuristic on 7 of 14 "
                 "non-saturated datasets (Hidden-Unc 3 of 6, worse on none; Hidden-Con 4 of 8, worse on 2: "
                 "the 2D lines and 3D blocks), and as an aggregate more likely to win than to lose on a test "
-                "world. The paper's 'most datasets' is not reached. The *_paper columns of these two runs "
-                "are, by a defect since fixed (deb366d), second trainings of the ladder's protocol with "
-                "another seed: their spread against the chosen columns (up to 0.04 on a dataset) is a "
-                "retraining's, which is also the likeliest reason the ladder's validation gains did not all "
-                "carry over to the test worlds (each rung was trained once)."),
+                "world. The paper's 'most datasets' is not reached. The paper's protocol as first built, "
+                "trained on the same worlds, is better on 2 of 6 Hidden-Unc datasets (worse on none) and on "
+                "none of the 8 Hidden-Con datasets (worse on 4): the training protocol the ladder chose on "
+                "validation worlds is what makes the budgeted learner competitive. ForwardTraining with that "
+                "protocol (qval_ft) is better on 3 of 8, worse on 2 (the same two). A second training of the "
+                "chosen protocol with another seed (an earlier run of this suite, by a defect since fixed) "
+                "was better on 4 of 8 and worse on none: a dataset's verdict can move with the training "
+                "seed, which is also the likeliest reason the ladder's validation gains did not all carry "
+                "over to the test worlds (each rung was trained once). Where the learner loses, the gap "
+                "table shows a feature gap that excludes 0 (2D lines, 3D blocks)."),
 }
 
 
@@ -215,13 +221,13 @@ def claim_rows(reports: Path) -> list[str]:
 
 # the spectrum's learners per suite: {label: what it is}; the first is the current default
 SPECTRUM = {"paper_spectrum_unc": {"reward_agg": "the ladder's protocol, the package defaults",
-                                   "reward_agg_paper": "meant as the paper's protocol; in this run, by a defect since "
-                                                       "fixed, the ladder's protocol with another training seed",
+                                   "reward_agg_paper": "the paper's protocol as first built",
                                    "reward_agg_extended": "the ladder's protocol with the extended features",
                                    "reward_ft": "ForwardTraining, package defaults"},
             "paper_spectrum_con": {"qval_agg": "the ladder's protocol, the package defaults",
-                                   "qval_agg_paper": "meant as the paper's protocol; in this run, by a defect since "
-                                                     "fixed, the ladder's protocol with another training seed"}}
+                                   "qval_agg_paper": "the paper's protocol as first built",
+                                   "qval_ft": "ForwardTraining with the ladder's labels, labelled actions and "
+                                              "features, k = 16"}}
 
 
 def spectrum_rows(reports: Path) -> list[str]:
