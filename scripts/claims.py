@@ -177,7 +177,13 @@ NOTES: dict[str, str] = {
                 "was better on 4 of 8 and worse on none: a dataset's verdict can move with the training "
                 "seed, which is also the likeliest reason the ladder's validation gains did not all carry "
                 "over to the test worlds (each rung was trained once). Where the learner loses, the gap "
-                "table shows a feature gap that excludes 0 (2D lines, 3D blocks)."),
+                "table shows a feature gap that excludes 0 (2D lines, 3D blocks). The training diagnostics "
+                "(the manifest; validation states labelled with every feasible action, best iteration) say "
+                "why on the 3D blocks: the within-state Spearman correlation of prediction and label is "
+                "0.17 and the regret 0.083, the worst of the eight (the features cannot rank the actions "
+                "there); on the 2D lines they are 0.64 and 0.006, so there the loss builds up over the 20 "
+                "steps rather than in one. qval_agg's Spearman is 0.6 or more on 4 of the 8 datasets (0.18 "
+                "to 0.91), the paper's protocol's on 2 (0.04 to 0.73)."),
 }
 
 

@@ -2,6 +2,8 @@
 follows its schedule, validation picks the best iteration, and no test world reaches
 training code."""
 
+import os
+
 import numpy as np
 import pytest
 
@@ -186,6 +188,10 @@ def test_training_is_identical_on_a_process_pool(worlds, tmp_path):
     assert pooled.diagnostics_ == serial.diagnostics_
     x = np.random.default_rng(0).uniform(size=(20, 15))
     np.testing.assert_array_equal(pooled.policy_.regressors[0].predict(x), serial.policy_.regressors[0].predict(x))
+    # its forests grew in threads while the workers waited, and are stored as the suite left
+    # them (n_jobs unset: the fast prediction path reads that)
+    assert pooled._threads == len(os.sched_getaffinity(0))
+    assert all(r.n_jobs is None for r in pooled.policy_.regressors)
 
 
 @pytest.mark.parametrize("forest", ["RandomForestRegressor", "ExtraTreesRegressor"])
