@@ -105,7 +105,7 @@ RPG_IG = {"paper_fig3_2d": "paper_fig3_2d_rpg_ig", "paper_spectrum_unc": "paper_
           "paper_spectrum_con": "paper_spectrum_forest_rpg_ig"}
 NOTES: dict[str, str] = {
     "gaps": ("where the hallucinating oracle is at least the learner, most of the unbudgeted lead is "
-             "information (85% on the spectrum's 2D lines, 96% on its 3D blocks; at the paper's Fig. 3 scale, "
+             "information (83% on the spectrum's 2D lines, 96% on its 3D blocks; at the paper's Fig. 3 scale, "
              "100 test worlds, reward_agg is level with the reference on the 2D lines, so the whole lead, "
              "+0.025 [+0.020, +0.029], is information) and about half of the budgeted one "
              "(49% on the 2D lines, 40% on the 3D blocks, 47% on the 3D lines): there a learner with better "
