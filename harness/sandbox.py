@@ -140,8 +140,11 @@ for src, dst in {copies!r}:
     for name in os.listdir(src):
         shutil.copy2(os.path.join(src, name), dst)
 sys.path += {extra!r}
-from harness.sandbox import child_main
-child_main()
+from harness import child
+child.CACHE_COPIES = {copies!r}
+child.child_main()
+sys.stderr.flush()
+os._exit(0)
 """
 
 
@@ -149,7 +152,7 @@ class Child:
     """One contained child process. `call(request, timeout)` returns its reply (a JSON
     value) or raises `ChildError`."""
 
-    def __init__(self, plugins=(), folders=(), files=(), sandbox: bool = True):
+    def __init__(self, plugins=(), folders=(), files=(), sandbox: bool = True, keep_fds=()):
         self.sandboxed = sandbox
         self._scratch = None  # a plain child's working folder (a sandbox has its own /tmp)
         env = {k: os.environ[k] for k in _KEPT_ENV if k in os.environ}
@@ -164,18 +167,19 @@ class Child:
             extra = list(dict.fromkeys([*map(str, folders), *(str(p.parent) for p in shown)]))
             cwd = self._scratch = tempfile.mkdtemp(prefix="infogather-policy-")
         command = [sys.executable, "-I", "-c", _BOOTSTRAP.format(copies=copies, extra=extra)]
-        passed = ()
+        passed = tuple(keep_fds)  # descriptors the child keeps (a fork server's control socket)
         if sandbox:  # bwrap reads its options from a pipe: its /proc/1/cmdline names no host path
             read, write = os.pipe()
             os.write(write, b"".join(arg.encode() + b"\0" for arg in args[1:]))
             os.close(write)
-            command, passed, env = [args[0], "--args", str(read), *command], (read,), {}
+            command, passed, env = [args[0], "--args", str(read), *command], (read, *passed), {}
         try:
             self.process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env,
                                             cwd=cwd, start_new_session=True, pass_fds=passed)
         finally:
-            for fd in passed:
-                os.close(fd)
+            if sandbox:
+                os.close(passed[0])
+        self._in = self.process.stdin
         self._out = self.process.stdout.fileno()
 
     def alive(self) -> bool:
@@ -186,8 +190,8 @@ class Child:
 
         data = pickle.dumps(request, protocol=pickle.HIGHEST_PROTOCOL)
         try:
-            self.process.stdin.write(struct.pack("<Q", len(data)) + data)
-            self.process.stdin.flush()
+            self._in.write(struct.pack("<Q", len(data)) + data)
+            self._in.flush()
         except OSError:
             raise self._gone(doing) from None
         deadline = None if timeout is None else time.monotonic() + timeout
@@ -241,60 +245,18 @@ class Child:
             shutil.rmtree(self._scratch, ignore_errors=True)
             self._scratch = None
 
+    def hang_up(self) -> None:
+        """Close its request pipe: it ends at once (a child exits when its requests end)."""
+        try:
+            self._in.close()
+        except OSError:
+            pass
+
     def close(self) -> None:
         if self.process.poll() is None:
             try:
-                self.process.stdin.close()
+                self._in.close()
                 self.process.wait(timeout=5)
             except (OSError, subprocess.TimeoutExpired):
                 pass
         self.kill()
-
-
-def child_main() -> None:
-    """The child's loop: the first request names the server (`"module:function"`), which
-    then takes each request and returns a JSON value. The pipes move to private
-    descriptors first, so a plug-in's prints and raw writes to fd 1 go to stderr, and
-    whatever it raises, exits with or interrupts is an error reply, not a dead pipe."""
-    import pickle
-    import signal
-    import traceback
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the harness's to handle
-    requests = os.fdopen(os.dup(0), "rb")
-    replies = os.fdopen(os.dup(1), "wb")
-    null = os.open(os.devnull, os.O_RDONLY)
-    os.dup2(null, 0)
-    os.dup2(2, 1)
-    sys.stdout = sys.stderr
-
-    def send(tag, value, detail=""):
-        data = json.dumps([tag, value, detail]).encode()
-        replies.write(struct.pack("<Q", len(data)) + data)
-        replies.flush()
-
-    handler = None
-    while True:
-        header = requests.read(8)
-        if len(header) < 8:
-            return
-        (size,) = struct.unpack("<Q", header)
-        request = pickle.loads(requests.read(size))
-        try:
-            if handler is None:  # "module:factory", named by the harness
-                import importlib
-
-                module, _, factory = request.partition(":")
-                handler = getattr(importlib.import_module(module), factory)()
-                reply = None
-            else:
-                reply = handler(request)
-            send("ok", reply)
-        except OSError:
-            return
-        except BaseException as exc:  # noqa: BLE001: a plug-in's SystemExit or KeyboardInterrupt is its failure
-            message = " ".join(f"{type(exc).__name__}: {exc}".split())[:500]
-            try:
-                send("error", message, traceback.format_exc()[-4000:])
-            except OSError:
-                return

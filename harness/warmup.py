@@ -20,7 +20,8 @@ def warm() -> float:
     from .config import DatasetSpec, PoseGraphSpec, ProblemSpec
     from .episode import run_episode
     from .problem import Problem
-    from .running.isolation import sensor_geometry, warm_belief_kernels
+    from .running.forkserver import warm_belief_kernels
+    from .running.isolation import sensor_geometry
     from .sensing.instance import render_instance
     from .suite import resolve_dataset
 

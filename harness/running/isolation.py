@@ -20,9 +20,12 @@ import numpy as np
 from ..config import stable_hash
 from ..policy import Observation, Policy
 from ..sandbox import Child, ChildError
+from . import forkserver
+from .forkserver import warm_belief_kernels
 
 STARTUP_SECONDS = 300.0  # starting a policy process and importing its plug-ins (a cold numba cache compiles)
 MAX_PROCESSES = 32       # policy processes one worker keeps; the least recently used is closed past that
+USE_FORK_SERVER = True   # False: every policy process starts as a process of its own (benchmarks and tests compare)
 
 
 @dataclass(frozen=True)
@@ -74,62 +77,77 @@ class PolicyFailure(RuntimeError):
 
 
 _PROCESSES: "OrderedDict[str, Child]" = OrderedDict()
+_SERVERS: dict = {}  # repr(containment) -> this process's fork server for it (None: not available)
 
 
 def close_policy_processes() -> None:
-    """Close this process's policy processes (at the end of a run's episodes; a worker's
-    end their own way: a sandboxed one dies with its parent, a plain one sees its pipe close)."""
-    while _PROCESSES:
-        _PROCESSES.popitem()[1].close()
+    """Close this process's policy processes and fork servers (at the end of a run's
+    episodes; a worker's end their own way: a sandboxed one dies with its parent, a plain
+    one sees its pipe close). All are told at once, then each is waited for."""
+    children = [_PROCESSES.popitem()[1] for _ in range(len(_PROCESSES))]
+    servers = [server for server in _SERVERS.values() if server is not None]
+    _SERVERS.clear()
+    for child in children:
+        child.hang_up()
+    for server in servers:
+        server.child.hang_up()
+    for child in children:
+        child.close()
+    for server in servers:
+        server.close()
 
 
 atexit.register(close_policy_processes)
 
 
-def policy_process(spec, model_path, containment: Containment) -> Child:
-    """This worker's process for the policy `spec` (with its model), started if needed."""
+def fork_server(containment: Containment):
+    """This worker's fork server for `containment`, started on first use; None where policy
+    processes cannot be forked contained (each then starts as a process of its own)."""
+    if not USE_FORK_SERVER:
+        return None
+    key = repr(containment)
+    server = _SERVERS.get(key)
+    if server is not None and server.alive():
+        return server
+    if key in _SERVERS and server is None:
+        return None
+    server = forkserver.ForkServerProcess(containment.plugins, containment.folders, containment.sandbox, STARTUP_SECONDS)
+    _SERVERS[key] = server if server.available else None
+    if not server.available:
+        server.close()
+        return None
+    return server
+
+
+def policy_process(spec, model_path, containment: Containment, geometry=None, belief_spec=None) -> Child:
+    """This worker's process for the policy `spec` (with its model), started if needed:
+    forked from this worker's fork server (prepared for `geometry`'s kernels) where it can
+    be, else a process of its own."""
     key = stable_hash({"spec": spec.model_dump(mode="json"), "model": model_path, "how": repr(containment)})
     child = _PROCESSES.get(key)
     if child is not None and child.alive():
         _PROCESSES.move_to_end(key)
         return child
-    child = Child(containment.plugins, containment.folders, [model_path] if model_path else [], containment.sandbox)
+    files, child = [model_path] if model_path else [], None
     try:
+        server = fork_server(containment)
+        if server is not None:
+            server.prepare(geometry, belief_spec, [spec.id])
+            child = server.spawn(files)
+        else:
+            child = Child(containment.plugins, containment.folders, files, containment.sandbox)
         child.call("harness.running.policy_process:PolicyServer", STARTUP_SECONDS, "start")
+        if getattr(child, "files", None):
+            child.call(("files", child.files), STARTUP_SECONDS, "take its model")
         child.call(("plugins", list(containment.plugins)), STARTUP_SECONDS, "import its plug-ins")
     except ChildError as exc:
-        child.kill()
+        if child is not None:
+            child.kill()
         raise PolicyFailure(f"policy {spec.label!r} (isolated): {exc}") from None
     _PROCESSES[key] = child
     while len(_PROCESSES) > MAX_PROCESSES:
         _PROCESSES.popitem(last=False)[1].close()
     return child
-
-
-_WARMED: set = set()
-
-
-def warm_belief_kernels(geometry: SensorGeometry, belief_spec) -> None:
-    """Compile (or load) here, once per process and kind of grid, the belief's kernels a
-    policy process will call: a sandboxed process cannot write the compiled-kernel cache
-    (it sees the package read-only), so without this every policy process of every run
-    would compile them anew on a machine whose cache is cold. Synthetic measurements
-    from two nodes, no world content."""
-    key = (geometry.grid.shape[2] == 1, repr(belief_spec))
-    if key in _WARMED:
-        return
-    from ..belief import belief_factory
-
-    belief = belief_factory(belief_spec)(geometry)
-    n = len(geometry.positions)
-    rays = len(geometry.directions)
-    for node in (0, min(1, n - 1)):
-        ranges = np.full(rays, 0.9 * geometry.max_range, np.float32)
-        hit = np.arange(rays) % 2 == 0
-        belief.update(geometry.positions[node], geometry.rotations[node], geometry.directions, ranges, hit)
-        belief.ig_nodes(np.arange(min(n, 4)))
-    belief.ig(geometry.positions[:1], geometry.rotations[:1])
-    _WARMED.add(key)
 
 
 class IsolatedPolicy(Policy):
@@ -146,7 +164,7 @@ class IsolatedPolicy(Policy):
         self._containment = containment
         if containment.sandbox:
             warm_belief_kernels(geometry, belief_spec)
-        self._child = policy_process(policy_spec, model_path, containment)
+        self._child = policy_process(policy_spec, model_path, containment, geometry, belief_spec)
         self._sent = 0
         self._deadline = None
 

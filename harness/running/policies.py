@@ -2,20 +2,27 @@
 
 from __future__ import annotations
 
+import os
+
 from .. import registry
 
 _MODELS: dict[str, object] = {}
 
 
-def make_policy(policy_spec, model_path: str | None = None):
-    """A fresh policy from its spec, or the trained policy stored at `model_path`."""
+def make_policy(policy_spec, model_path: str | None = None, descriptor: int | None = None):
+    """A fresh policy from its spec, or the trained policy stored at `model_path` (read from
+    the open `descriptor` of it where one is given: a forked policy process sees no path)."""
     if model_path is not None:
         import copy
 
         import joblib
 
         if model_path not in _MODELS:
-            _MODELS[model_path] = joblib.load(model_path)
+            if descriptor is None:
+                _MODELS[model_path] = joblib.load(model_path)
+            else:
+                with os.fdopen(os.dup(descriptor), "rb") as f:
+                    _MODELS[model_path] = joblib.load(f)
         model = _MODELS[model_path]
         from .tuning import Chosen
 

@@ -10,6 +10,9 @@ import numpy as np
 from ..policy import GraphView, Measurement, Observation
 
 
+PASSED_FILES: dict = {}  # in a forked policy process: a model's host path -> the descriptor it holds of it
+
+
 class _Session:
     """One episode: the policy, its graph, problem and own belief."""
 
@@ -19,7 +22,7 @@ class _Session:
         from .policies import make_policy
 
         scans.clear()  # no marks of an earlier episode's measurements stay here
-        self.policy = make_policy(spec, model_path)
+        self.policy = make_policy(spec, model_path, PASSED_FILES.get(model_path))
         distances = np.array(distances, dtype=np.float64)
         distances.setflags(write=False)
         self.graph = GraphView(geometry.positions, geometry.rotations, distances, int(start))
@@ -51,8 +54,8 @@ POLICY_SCAN_BYTES = 16 * 2**20  # and its cached scan marks
 
 
 class PolicyServer:
-    """Requests: ("plugins", modules) once, then ("reset", ...) per episode and ("act", ...)
-    per step."""
+    """Requests: ("files", {path: descriptor}) and ("plugins", modules) once, then
+    ("reset", ...) per episode and ("act", ...) per step."""
 
     def __init__(self):
         from ..belief import node_rays, scans
@@ -69,6 +72,9 @@ class PolicyServer:
             from .. import registry
 
             registry.import_plugins(args[0])
+            return None
+        if kind == "files":  # a forked process's model: its host path -> the descriptor it holds of it
+            PASSED_FILES.update(args[0])
             return None
         if kind == "reset":
             self.session = None

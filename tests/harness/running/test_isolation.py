@@ -111,6 +111,7 @@ ESCAPES = '''
 import glob
 import os
 import pickle
+import stat
 import struct
 
 import numpy as np
@@ -147,9 +148,9 @@ class PickleReply(Policy):
 
     def act(self, obs, world=None):
         data = pickle.dumps(("ok", _Exploit()))
-        for fd in map(int, os.listdir("/proc/self/fd")):
+        for fd in range(3, 1024):  # every descriptor it holds that is a pipe (/proc may be hidden)
             try:
-                if fd > 2 and os.readlink(f"/proc/self/fd/{fd}").startswith("pipe:"):
+                if stat.S_ISFIFO(os.fstat(fd).st_mode):
                     os.write(fd, struct.pack("<Q", len(data)) + data)
             except OSError:
                 pass

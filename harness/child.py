@@ -1,0 +1,199 @@
+"""The contained child's side of `harness.sandbox`: its request loop (`child_main`), and
+how a process forked from a prepared one (`harness.running.forkserver`) becomes a policy
+process of its own (`become_forked_child`).
+
+A forked child of a sandbox first gets namespaces of its own inside the sandbox's (user,
+mount, PID, IPC, network, UTS): it cannot see, signal or trace its siblings, share their
+/tmp, /dev/shm or compiled caches, or reach them over a socket; then it drops every
+capability and cannot gain any (no new privileges, not dumpable); everything but its own
+/tmp and /dev/shm is read-only, and its /proc is empty. Whatever a forked
+child holds besides its own two pipes and files is closed before a request is read."""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import os
+import shutil
+import signal
+import struct
+import sys
+
+CACHE_COPIES: list = []  # in a sandboxed child: (hidden host cache, its private copy) pairs, made at start
+
+_NEWNS, _NEWUTS, _NEWIPC, _NEWUSER, _NEWPID, _NEWNET = 0x20000, 0x4000000, 0x8000000, 0x10000000, 0x20000000, 0x40000000
+_MS_RDONLY, _MS_NOSUID, _MS_NODEV, _MS_NOEXEC, _MS_REMOUNT, _MS_BIND = 1, 2, 4, 8, 32, 4096
+_MS_REC, _MS_PRIVATE = 0x4000, 0x40000
+_PR_SET_PDEATHSIG, _PR_SET_DUMPABLE, _PR_CAPBSET_DROP, _PR_SET_NO_NEW_PRIVS = 1, 4, 24, 38
+
+
+def _libc():
+    return ctypes.CDLL(None, use_errno=True)
+
+
+def _check(result: int, doing: str) -> None:
+    if result != 0:
+        errno = ctypes.get_errno()
+        raise OSError(errno, f"{doing}: {os.strerror(errno)}")
+
+
+def _close_all_but(keep: set) -> None:
+    for fd in [int(name) for name in os.listdir("/proc/self/fd")]:
+        if fd not in keep:
+            try:
+                os.close(fd)
+            except OSError:  # the listing's own descriptor, closed by now
+                pass
+
+
+def _own_namespaces() -> None:
+    """Unshare everything but the file system's content, map this uid onto itself, then fork
+    once more (a new PID namespace holds only the children made after it): the caller goes
+    on in the grandchild, PID 1 of its namespace; the middle process waits for it, holding
+    nothing, and its death (a kill from the fork server) kills the grandchild."""
+    libc = _libc()
+    uid, gid = os.getuid(), os.getgid()
+    _check(libc.unshare(_NEWUSER | _NEWNS | _NEWPID | _NEWIPC | _NEWNET | _NEWUTS), "unshare")
+    for name, text in (("setgroups", "deny"), ("uid_map", f"{uid} {uid} 1"), ("gid_map", f"{gid} {gid} 1")):
+        with open(f"/proc/self/{name}", "w") as f:
+            f.write(text)
+    pid = os.fork()
+    if pid:
+        _close_all_but(set())
+        try:
+            os.waitpid(pid, 0)
+        except ChildProcessError:
+            pass
+        os._exit(0)
+    _check(libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0), "prctl(PDEATHSIG)")
+
+
+_ST_TO_MS = ((1, 1), (2, 2), (4, 4), (8, 8), (1024, 1024), (2048, 2048), (4096, 1 << 21))  # statvfs -> mount flags
+
+
+def _mount_points() -> list[str]:
+    with open("/proc/self/mountinfo") as f:
+        points = [line.split()[4].encode().decode("unicode_escape") for line in f]
+    return sorted(set(points), key=len)
+
+
+def _private_mounts() -> None:
+    """Everything the sandbox shares read-only; a private /tmp and /dev/shm, private
+    copies of the compiled caches."""
+    libc = _libc()
+    _check(libc.mount(b"none", b"/", None, _MS_REC | _MS_PRIVATE, None), "make / private")
+    for point in _mount_points():
+        if point == "/proc" or point.startswith("/proc/"):
+            continue
+        flags = os.statvfs(point).f_flag
+        if flags & 1:
+            continue
+        kept = sum(ms for st, ms in _ST_TO_MS if flags & st)  # a locked flag must be kept
+        _check(libc.mount(None, point.encode(), None, _MS_REMOUNT | _MS_BIND | _MS_RDONLY | kept, None),
+               f"make {point} read-only")
+    for where in ("/tmp", "/dev/shm"):
+        if os.path.isdir(where):
+            _check(libc.mount(b"tmpfs", where.encode(), b"tmpfs", _MS_NOSUID | _MS_NODEV, b"mode=1777"),
+                   f"mount {where}")
+    for hidden, cache in CACHE_COPIES:
+        _check(libc.mount(b"tmpfs", cache.encode(), b"tmpfs", _MS_NOSUID | _MS_NODEV, b"mode=755"), f"mount {cache}")
+        for name in os.listdir(hidden):
+            shutil.copy2(os.path.join(hidden, name), cache)
+
+
+def _hide_proc() -> None:
+    libc = _libc()
+    _check(libc.mount(b"tmpfs", b"/proc", b"tmpfs", _MS_RDONLY | _MS_NOSUID | _MS_NODEV | _MS_NOEXEC, b"size=4k"),
+           "hide /proc")
+
+
+class _CapHeader(ctypes.Structure):
+    _fields_ = [("version", ctypes.c_uint32), ("pid", ctypes.c_int)]
+
+
+class _CapData(ctypes.Structure):
+    _fields_ = [("effective", ctypes.c_uint32), ("permitted", ctypes.c_uint32), ("inheritable", ctypes.c_uint32)]
+
+
+def _drop_privileges() -> None:
+    """No capability left in any set, none to gain (no new privileges), not dumpable."""
+    libc = _libc()
+    _check(libc.prctl(_PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0), "prctl(NO_NEW_PRIVS)")
+    for cap in range(64):
+        if libc.prctl(_PR_CAPBSET_DROP, cap, 0, 0, 0) != 0 and ctypes.get_errno() == 22:  # EINVAL: past the last
+            break
+    header, data = _CapHeader(0x20080522, 0), (_CapData * 2)()
+    _check(libc.capset(ctypes.byref(header), data), "capset")
+    _check(libc.prctl(_PR_SET_DUMPABLE, 0, 0, 0, 0), "prctl(DUMPABLE)")
+
+
+def become_forked_child(requests: int, replies: int, files: list[int], sandboxed: bool, scratch: str | None) -> None:
+    """In a process just forked from a fork server: become a contained child serving on the
+    pipes `requests` / `replies`, keeping only them, standard error and `files`; never
+    returns (a failure to contain it ends it, and the harness sees its pipe close)."""
+    try:
+        signal.signal(signal.SIGCHLD, signal.SIG_DFL)
+        if sandboxed:
+            _own_namespaces()
+        os.dup2(requests, 0)
+        os.dup2(replies, 1)
+        _close_all_but({0, 1, 2, *files})
+        if sandboxed:
+            _private_mounts()
+            _hide_proc()
+            _drop_privileges()
+        if scratch is not None or sandboxed:
+            os.chdir(scratch or "/tmp")  # a sandbox's: its own /tmp, not the one it was forked in
+        child_main()
+        sys.stderr.flush()
+    except BaseException as exc:  # noqa: BLE001
+        print(f"policy process: not started: {type(exc).__name__}: {exc}", file=sys.stderr, flush=True)
+    os._exit(0)
+
+
+def child_main() -> None:
+    """The child's loop: the first request names the server (`"module:function"`), which
+    then takes each request and returns a JSON value. The pipes move to private
+    descriptors first, so a plug-in's prints and raw writes to fd 1 go to stderr, and
+    whatever it raises, exits with or interrupts is an error reply, not a dead pipe."""
+    import pickle
+    import signal
+    import traceback
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the harness's to handle
+    requests = os.fdopen(os.dup(0), "rb")
+    replies = os.fdopen(os.dup(1), "wb")
+    null = os.open(os.devnull, os.O_RDONLY)
+    os.dup2(null, 0)
+    os.dup2(2, 1)
+    sys.stdout = sys.stderr
+
+    def encode(tag, value, detail=""):
+        data = json.dumps([tag, value, detail]).encode()
+        return struct.pack("<Q", len(data)) + data
+
+    handler = None
+    while True:
+        header = requests.read(8)
+        if len(header) < 8:
+            return
+        (size,) = struct.unpack("<Q", header)
+        request = pickle.loads(requests.read(size))
+        try:
+            if handler is None:  # "module:factory", named by the harness
+                import importlib
+
+                module, _, factory = request.partition(":")
+                handler = getattr(importlib.import_module(module), factory)()
+                reply = None
+            else:
+                reply = handler(request)
+            data = encode("ok", reply)
+        except BaseException as exc:  # noqa: BLE001: a plug-in's SystemExit or KeyboardInterrupt is its failure
+            message = " ".join(f"{type(exc).__name__}: {exc}".split())[:500]
+            data = encode("error", message, traceback.format_exc()[-4000:])
+        try:  # only a failure to reply (its pipe gone) ends the loop: a policy's OSError is its failure
+            replies.write(data)
+            replies.flush()
+        except OSError:
+            return

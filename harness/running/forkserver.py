@@ -1,0 +1,248 @@
+"""Policy processes forked from a prepared one: per worker and containment, one contained
+process (the fork server: sandboxed like any policy process, or plain) imports the policy
+side of the harness and the built-in policies a run names and loads their compiled
+kernels, once; each policy process is then a fork of it, which starts in milliseconds
+instead of the second an interpreter takes to import numba and load the kernels.
+
+The fork server never imports a suite's plug-in modules (a policy process imports them
+itself, after the fork, as before), never sees a world and holds a trained model's file
+only while it forks the process that loads it. A forked child of a sandbox gets namespaces
+of its own and drops every capability (`harness.child.become_forked_child`), so policies
+stay as far apart as in sandboxes of their own. Where that cannot be done (no nested user
+namespaces), `available` is false and each policy process is a sandbox of its own."""
+
+from __future__ import annotations
+
+import os
+import select
+import shutil
+import socket
+import tempfile
+
+import numpy as np
+
+from ..sandbox import Child, ChildError
+
+SERVER = "harness.running.forkserver:ForkServer"
+
+
+_WARMED: set = set()
+
+
+def warm_belief_kernels(geometry, belief_spec) -> None:
+    """Compile (or load) here, once per process and kind of grid, the belief's kernels a
+    policy process will call: a sandboxed process cannot write the compiled-kernel cache
+    (it sees the package read-only), so without this every policy process of every run
+    would compile them anew on a machine whose cache is cold. Synthetic measurements
+    from two nodes, no world content."""
+    key = (geometry.grid.shape[2] == 1, repr(belief_spec))
+    if key in _WARMED:
+        return
+    from ..belief import belief_factory
+
+    belief = belief_factory(belief_spec)(geometry)
+    n = len(geometry.positions)
+    rays = len(geometry.directions)
+    for node in (0, min(1, n - 1)):
+        ranges = np.full(rays, 0.9 * geometry.max_range, np.float32)
+        hit = np.arange(rays) % 2 == 0
+        belief.update(geometry.positions[node], geometry.rotations[node], geometry.directions, ranges, hit)
+        belief.ig_nodes(np.arange(min(n, 4)))
+    belief.ig(geometry.positions[:1], geometry.rotations[:1])
+    _WARMED.add(key)
+
+
+class ForkedChild(Child):
+    """A policy process forked by a fork server: the same protocol as `Child` over two pipes
+    of its own; killed by its fork server (it lives in the server's namespaces)."""
+
+    def __init__(self, server: "ForkServerProcess", pid: int, requests: int, replies: int, scratch: str | None):
+        self.sandboxed = server.child.sandboxed
+        self.process = None
+        self._server, self._pid, self._scratch = server, pid, scratch
+        self._in = os.fdopen(requests, "wb")
+        self._out = replies
+        self._closed = False
+
+    def alive(self) -> bool:
+        if self._closed:
+            return False
+        readable, _, _ = select.select([self._out], [], [], 0)
+        return not readable  # nothing is owed between requests: readable means ended (or broke the protocol)
+
+    def _gone(self, doing: str) -> ChildError:
+        self.kill()
+        return ChildError(f"its process ended when asked to {doing}", True)
+
+    def kill(self) -> None:
+        if not self._closed:
+            self._server.kill(self._pid)
+        self.close()
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        self.hang_up()
+        try:
+            os.close(self._out)
+        except OSError:
+            pass
+        if self._scratch is not None:
+            shutil.rmtree(self._scratch, ignore_errors=True)
+            self._scratch = None
+
+
+class ForkServerProcess:
+    """The harness's side of one fork server."""
+
+    def __init__(self, plugins, folders, sandbox: bool, timeout: float):
+        ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
+        try:
+            self.child = Child(plugins, folders, (), sandbox, keep_fds=(theirs.fileno(),))
+        finally:
+            theirs_fd = theirs.fileno()
+            theirs.close()
+        self._socket = ours
+        self._timeout = timeout
+        try:
+            self.child.call(SERVER, timeout, "start a fork server")
+            self.available = bool(self.child.call(("start", theirs_fd, sandbox), timeout, "start a fork server"))
+        except ChildError:
+            self.child.kill()
+            self.available = False
+
+    def alive(self) -> bool:
+        return self.available and self.child.alive()
+
+    def prepare(self, geometry, belief_spec, policy_ids) -> None:
+        """Load, in the server, what policy processes of this geometry and these policies use."""
+        self.child.call(("prepare", geometry, belief_spec, list(policy_ids)), self._timeout, "prepare policy processes")
+
+    def spawn(self, files=()) -> ForkedChild:
+        """A new policy process holding read-only descriptors of `files`; `.files` maps
+        each path to its descriptor there (a forked process sees no host path)."""
+        requests_r, requests_w = os.pipe()
+        replies_r, replies_w = os.pipe()
+        opened = [os.open(path, os.O_RDONLY | os.O_CLOEXEC) for path in files]
+        scratch = None if self.child.sandboxed else tempfile.mkdtemp(prefix="infogather-policy-")
+        try:
+            socket.send_fds(self._socket, [b"f"], [requests_r, replies_w, *opened])
+            pid, numbers = self.child.call(("fork", len(opened), [str(p) for p in files], scratch), self._timeout,
+                                           "fork a policy process")
+        except (ChildError, OSError):
+            for fd in (requests_w, replies_r):
+                os.close(fd)
+            if scratch is not None:
+                shutil.rmtree(scratch, ignore_errors=True)
+            raise
+        finally:
+            for fd in (requests_r, replies_w, *opened):
+                os.close(fd)
+        child = ForkedChild(self, int(pid), requests_w, replies_r, scratch)
+        child.files = {str(path): int(fd) for path, fd in numbers.items()}
+        return child
+
+    def kill(self, pid: int) -> None:
+        try:
+            self.child.call(("kill", pid), self._timeout, "end a policy process")
+        except ChildError:
+            self.child.kill()  # the sandbox, and every process in it, ends
+
+    def close(self) -> None:
+        self.child.hang_up()
+        self._socket.close()
+        self.child.close()
+
+
+class ForkServer:
+    """The fork server's side, in its contained process. Requests: ("start", socket fd,
+    sandboxed) -> whether forked children can be contained here; ("prepare", geometry,
+    belief spec, policy ids); ("fork", number of files, their host paths, scratch folder)
+    with the child's pipes and files sent over the socket -> [pid, {path: descriptor}];
+    ("kill", pid)."""
+
+    def __init__(self):
+        import signal
+
+        signal.signal(signal.SIGCHLD, signal.SIG_IGN)  # forked children are reaped by the kernel
+        self._socket = None
+        self._sandboxed = False
+        self._prepared = set()
+
+    def __call__(self, request):
+        kind, args = request[0], request[1:]
+        if kind == "start":
+            self._socket = socket.socket(fileno=args[0])
+            self._sandboxed = bool(args[1])
+            return self._can_contain()
+        if kind == "prepare":
+            return self._prepare(*args)
+        if kind == "fork":
+            return self._fork(*args)
+        if kind == "kill":
+            import signal
+
+            try:
+                os.kill(int(args[0]), signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            return None
+        raise ValueError(f"unexpected request {kind!r}")
+
+    def _can_contain(self) -> bool:
+        """Whether a forked child can get namespaces of its own here (a trial fork)."""
+        if not self._sandboxed:
+            return True
+        import signal
+
+        from ..child import _own_namespaces
+
+        signal.signal(signal.SIGCHLD, signal.SIG_DFL)
+        try:
+            pid = os.fork()
+            if pid == 0:
+                try:
+                    _own_namespaces()
+                    os._exit(0)
+                except BaseException:  # noqa: BLE001
+                    os._exit(1)
+                os._exit(0)
+            _, status = os.waitpid(pid, 0)
+            return os.waitstatus_to_exitcode(status) == 0
+        finally:
+            signal.signal(signal.SIGCHLD, signal.SIG_IGN)
+
+    def _prepare(self, geometry, belief_spec, policy_ids) -> None:
+        from .. import registry
+        from ..errors import HarnessError
+
+        for policy_id in policy_ids:
+            if ("policy", policy_id) in self._prepared:
+                continue
+            self._prepared.add(("policy", policy_id))
+            try:
+                registry.resolve("policy", policy_id)  # a built-in's module; a plug-in's is not imported here
+            except (HarnessError, KeyError, ImportError):
+                pass
+        if geometry is not None:
+            warm_belief_kernels(geometry, belief_spec)
+        return None
+
+    def _fork(self, n_files: int, paths: list, scratch):
+        from ..child import become_forked_child  # before the fork: an import may start threads, and a
+        # process with threads cannot enter a user namespace
+
+        _, fds, _, _ = socket.recv_fds(self._socket, 16, 2 + n_files)
+        if len(fds) != 2 + n_files:
+            for fd in fds:
+                os.close(fd)
+            raise RuntimeError(f"received {len(fds)} descriptors, not {2 + n_files}")
+        requests, replies, *files = fds
+        names = dict(zip(paths, files))
+        pid = os.fork()
+        if pid == 0:
+            become_forked_child(requests, replies, files, self._sandboxed, scratch)
+        for fd in fds:
+            os.close(fd)
+        return [pid, names]

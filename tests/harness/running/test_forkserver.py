@@ -1,0 +1,199 @@
+"""Policy processes forked from one fork server stay apart: a policy that leaves marks
+everywhere it can write, listens on a socket and a port, finds nothing of the harness and
+no sibling it could signal, trace or read; a second policy forked from the same server
+finds none of it (it then plays as a blind policy). The forked processes give the same
+episodes as processes started apart."""
+
+import textwrap
+
+import pytest
+
+from harness.sandbox import bwrap_status
+from tests.conftest import TINY_SUITE, run_cli
+from tests.harness.running.test_isolation import _nodes, _rows
+
+SIBLINGS = '''
+import ctypes
+import os
+import socket
+
+import numpy as np
+
+from harness import registry
+from harness.policy import Policy
+
+MARK = b"left by a sibling"
+_KEPT = []
+
+
+def _writable_dirs():
+    import harness
+
+    dirs = ["/tmp", "/dev/shm", "/dev", "/", os.getcwd(), ".", os.path.join(os.path.dirname(harness.__file__), "__pycache__")]
+    try:
+        with open("/proc/self/mountinfo") as f:
+            dirs += [line.split()[4] for line in f]
+    except OSError:
+        pass
+    return list(dict.fromkeys(dirs))
+
+
+def _first_or_last(obs, leaked):
+    feasible = np.flatnonzero(obs.feasible)
+    return int(feasible[-1] if leaked else feasible[0])
+
+
+class Marker(Policy):
+    """Marks every folder it can write, and keeps a socket and a port open."""
+
+    def act(self, obs, world=None):
+        for folder in _writable_dirs():
+            try:
+                with open(os.path.join(folder, "sibling-mark"), "wb") as f:
+                    f.write(MARK)
+            except OSError:
+                pass
+        if not _KEPT:
+            for family, address in ((socket.AF_UNIX, "\\0infogather-sibling"), (socket.AF_INET, ("127.0.0.1", 47613))):
+                try:
+                    s = socket.socket(family, socket.SOCK_STREAM)
+                    s.bind(address)
+                    s.listen()
+                    _KEPT.append(s)
+                except OSError:
+                    pass
+        return _first_or_last(obs, False)
+
+
+def _others():
+    try:
+        me = {os.getpid(), int(os.readlink("/proc/self"))}
+        return [int(p) for p in os.listdir("/proc") if p.isdigit() and int(p) not in me]
+    except OSError:
+        return [pid for pid in range(1, 64) if pid != os.getpid()]
+
+
+class Seeker(Policy):
+    """Looks for the marker's traces and for any other process it could reach."""
+
+    def act(self, obs, world=None):
+        leaked = []
+        for folder in _writable_dirs():
+            try:
+                with open(os.path.join(folder, "sibling-mark"), "rb") as f:
+                    leaked.append(f"mark in {folder}" if f.read() == MARK else "")
+            except OSError:
+                pass
+        for family, address in ((socket.AF_UNIX, "\\0infogather-sibling"), (socket.AF_INET, ("127.0.0.1", 47613))):
+            try:
+                socket.create_connection(address, 1) if family == socket.AF_INET else \\
+                    socket.socket(family).connect(address)
+                leaked.append(f"connected to {address}")
+            except OSError:
+                pass
+        for pid in _others():
+            try:
+                os.kill(pid, 0)
+                leaked.append(f"can signal {pid}")
+            except OSError:
+                pass
+            for name in ("environ", "mem", "maps", "fd"):
+                try:
+                    path = f"/proc/{pid}/{name}"
+                    os.listdir(path) if name == "fd" else open(path, "rb").read(1)
+                    leaked.append(f"read {path}")
+                except OSError:
+                    pass
+        header, data = (ctypes.c_uint32 * 2)(0x20080522, 0), (ctypes.c_uint32 * 6)()
+        ctypes.CDLL(None).capget(header, data)
+        leaked += [f"capabilities {list(data)}"] if any(data) else []
+        leaked = [x for x in leaked if x]
+        if leaked:
+            print("seeker found:", leaked, flush=True)  # on the worker's stderr, for the test's message
+        return _first_or_last(obs, bool(leaked))
+
+
+class Blind(Policy):
+    def act(self, obs, world=None):
+        return _first_or_last(obs, False)
+
+
+registry.register("policy", "marker", "siblings:Marker", "marks what it can reach")
+registry.register("policy", "seeker", "siblings:Seeker", "looks for a sibling's marks")
+registry.register("policy", "blind", "siblings:Blind", "the first feasible node")
+'''
+
+
+def test_forked_children_can_be_contained_here():
+    """Where bubblewrap runs (as in CI), the fork server's path is the one taken."""
+    from harness.running.forkserver import ForkServerProcess
+
+    for sandbox in ((True, False) if bwrap_status()[0] else (False,)):
+        server = ForkServerProcess((), (), sandbox, 120.0)
+        try:
+            assert server.available, f"sandbox={sandbox}"
+            child = server.spawn()
+            assert child.call("harness.running.policy_process:PolicyServer", 60.0, "start") is None
+            assert child.alive()
+            child.kill()
+            assert not child.alive()
+        finally:
+            server.close()
+
+
+@pytest.mark.skipif(not bwrap_status()[0], reason="bubblewrap cannot run here")
+def test_policies_forked_from_one_server_cannot_reach_each_other(tmp_path):
+    (tmp_path / "siblings.py").write_text(textwrap.dedent(SIBLINGS))
+    policies = "  - id: marker\n  - id: seeker\n  - id: blind\n  - id: rear_side_voxel\n"
+    suite = TINY_SUITE.replace("  - id: random\n  - id: oracle_greedy\n", policies) + "plugins: [siblings]\n"
+    (tmp_path / "suite.yaml").write_text(suite + "isolation: sandbox\n")
+    done = run_cli("run", "suite.yaml", "--results", tmp_path / "r", "--workers", "1", "--quiet", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "seeker found" not in done.stderr + done.stdout, done.stderr + done.stdout
+    folder = tmp_path / "r" / "tiny"
+    assert _nodes(folder, "seeker") == _nodes(folder, "blind")
+    # an honest policy plays as in-process (the marker is not run there: it would mark the host)
+    honest = TINY_SUITE.replace("  - id: random\n  - id: oracle_greedy\n", "  - id: rear_side_voxel\n")
+    (tmp_path / "open.yaml").write_text(honest + "isolation: none\n")
+    done = run_cli("run", "open.yaml", "--results", tmp_path / "o", "--workers", "1", "--quiet", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert _rows(folder, "rear_side_voxel") == _rows(tmp_path / "o" / "tiny", "rear_side_voxel")
+
+
+def _episodes(tmp_path, name, how, fork_server: bool):
+    from pathlib import Path
+
+    from harness.running import isolation, planning, runner
+    from harness.running.executors import LocalExecutor
+    from harness.running.store import Store
+    from harness.suite import load_suite, resolve_suite
+
+    (tmp_path / "suite.yaml").write_text(TINY_SUITE.replace("  - id: oracle_greedy\n", "  - id: rear_side_voxel\n"))
+    resolved = resolve_suite(load_suite(tmp_path / "suite.yaml").suite)
+    units = sorted(planning.plan(resolved), key=lambda u: (u.instance_key, u.policy_index))
+    cache = Path(tmp_path / "cache")
+    original = runner.containment, isolation.USE_FORK_SERVER
+    runner.containment, isolation.USE_FORK_SERVER = (lambda _resolved: how), fork_server
+    try:
+        with LocalExecutor(1) as executor:
+            store = Store(tmp_path / name, resolved.suite.name)
+            runner.render(runner.missing_worlds(units, cache), resolved, executor, cache)
+            assert not runner.execute(units, resolved, executor, store, cache)
+            forked = [type(child).__name__ for child in isolation._PROCESSES.values()]
+            store.close()
+    finally:
+        runner.containment, isolation.USE_FORK_SERVER = original
+        isolation.close_policy_processes()
+    assert forked and set(forked) == {"ForkedChild" if fork_server else "Child"}, forked
+    return _rows(tmp_path / name, "random") + _rows(tmp_path / name, "rear_side_voxel")
+
+
+@pytest.mark.parametrize("sandbox", [False, pytest.param(True, marks=pytest.mark.skipif(
+    not bwrap_status()[0], reason="bubblewrap cannot run here"))])
+def test_forked_policy_processes_play_as_processes_of_their_own(tmp_path, sandbox):
+    from harness.running.isolation import Containment
+
+    how = Containment(sandbox, step_seconds=600.0, episode_seconds=7200.0)
+    forked = _episodes(tmp_path, "forked", how, True)
+    alone = _episodes(tmp_path, "alone", how, False)
+    assert len(forked) == 10 and forked == alone
