@@ -1,5 +1,5 @@
 """A policy's failure stays its own: one that hangs past its time limit, ends its process,
-raises KeyboardInterrupt or calls sys.exit fails its own units, named by dataset, policy and
+raises KeyboardInterrupt or an OSError or calls sys.exit fails its own units, named by dataset, policy and
 world, on one line each; one that writes raw bytes onto its standard output breaks nothing;
 every other episode is stored exactly as in a run without them, and the run ends with
 exit 1 (not 0, 3 or 130)."""
@@ -57,8 +57,13 @@ class Shouts(_Broken):
         raise ValueError("line one\\nline two\\n" + "x" * 2000)
 
 
+class Misses(_Broken):
+    def fail(self):
+        open("/no/such/file")
+
+
 for name, cls in [("sleeps", Sleeps), ("exits", Exits), ("raw_bytes", RawBytes), ("interrupts", Interrupts),
-                  ("sys_exit", SysExit), ("shouts", Shouts)]:
+                  ("sys_exit", SysExit), ("shouts", Shouts), ("misses", Misses)]:
     registry.register("policy", name, f"broken:{cls.__name__}", "fails")
 '''
 
@@ -82,7 +87,7 @@ def reference(tmp_path_factory):
     return {p: _rows(folder / "r" / "tiny", p) for p in ("random", "rear_side_voxel")}
 
 
-BROKEN_IDS = ["exits", "interrupts", "sys_exit", "shouts"]
+BROKEN_IDS = ["exits", "interrupts", "sys_exit", "shouts", "misses"]
 
 
 @pytest.mark.parametrize("isolation", ["process", "none"])
@@ -100,6 +105,8 @@ def test_a_crashing_policy_takes_no_honest_episode_with_it(isolation, reference,
         assert line.startswith("  lines/") and " on test world " in line and len(line) < 450, line
         assert any(f"lines/{b} " in line for b in broken), line
     assert any("KeyboardInterrupt" in line for line in failed) and any("SystemExit" in line for line in failed)
+    # an OSError the policy raises is its failure at that step, not its process's end
+    assert all("FileNotFoundError" in line and "ended" not in line for line in failed if "lines/misses " in line)
     for policy in ("random", "rear_side_voxel"):
         assert _rows(tmp_path / "r" / "tiny", policy) == reference[policy]
     assert len(_rows(tmp_path / "r" / "tiny", "raw_bytes")) == 3
