@@ -81,9 +81,9 @@ def _panel_3d(ax, instance, covered, belief, path):
     for setter, m in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), mid):
         setter(m - half, m + half)
     ax.set_box_aspect((1, 1, 1))
-    ax.set_xticklabels([])
-    ax.set_yticklabels([])
-    ax.set_zticklabels([])
+    ax.set_xticks([])  # no ticks at all: the panes give the depth (ticks cost most of a 3D panel's drawing)
+    ax.set_yticks([])
+    ax.set_zticks([])
 
 
 def snapshot_figure(instance: Instance, runs: dict[str, list[int]], steps: list[int],
