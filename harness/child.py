@@ -37,8 +37,12 @@ def _check(result: int, doing: str) -> None:
         raise OSError(errno, f"{doing}: {os.strerror(errno)}")
 
 
-def _close_all_but(keep: set) -> None:
-    for fd in [int(name) for name in os.listdir("/proc/self/fd")]:
+def _open_fds() -> list[int]:
+    return [int(name) for name in os.listdir("/proc/self/fd")]
+
+
+def _close_all_but(keep: set, fds: list[int] | None = None) -> None:
+    for fd in _open_fds() if fds is None else fds:
         if fd not in keep:
             try:
                 os.close(fd)
@@ -57,9 +61,10 @@ def _own_namespaces() -> None:
     for name, text in (("setgroups", "deny"), ("uid_map", f"{uid} {uid} 1"), ("gid_map", f"{gid} {gid} 1")):
         with open(f"/proc/self/{name}", "w") as f:
             f.write(text)
+    fds = _open_fds()  # listed before the fork: the grandchild soon hides /proc in the mount namespace they share
     pid = os.fork()
     if pid:
-        _close_all_but(set())
+        _close_all_but(set(), fds)
         try:
             os.waitpid(pid, 0)
         except ChildProcessError:

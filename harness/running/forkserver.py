@@ -115,9 +115,11 @@ class ForkServerProcess:
     def alive(self) -> bool:
         return self.available and self.child.alive()
 
-    def prepare(self, geometry, belief_spec, policy_ids) -> None:
-        """Load, in the server, what policy processes of this geometry and these policies use."""
-        self.child.call(("prepare", geometry, belief_spec, list(policy_ids)), self._timeout, "prepare policy processes")
+    def prepare(self, geometry, belief_spec, policy_ids, serves: str) -> None:
+        """Load, in the server, what policy processes of this geometry and these policies
+        use, and the module of `serves` ("module:function"), which they will serve with."""
+        self.child.call(("prepare", geometry, belief_spec, list(policy_ids), serves), self._timeout,
+                        "prepare policy processes")
 
     def spawn(self, files=()) -> ForkedChild:
         """A new policy process holding read-only descriptors of `files`; `.files` maps
@@ -158,7 +160,7 @@ class ForkServerProcess:
 class ForkServer:
     """The fork server's side, in its contained process. Requests: ("start", socket fd,
     sandboxed) -> whether forked children can be contained here; ("prepare", geometry,
-    belief spec, policy ids); ("fork", number of files, their host paths, scratch folder)
+    belief spec, policy ids, "module:function" the children serve with); ("fork", number of files, their host paths, scratch folder)
     with the child's pipes and files sent over the socket -> [pid, {path: descriptor}];
     ("kill", pid)."""
 
@@ -213,9 +215,13 @@ class ForkServer:
         finally:
             signal.signal(signal.SIGCHLD, signal.SIG_IGN)
 
-    def _prepare(self, geometry, belief_spec, policy_ids) -> None:
-        from .. import registry
+    def _prepare(self, geometry, belief_spec, policy_ids, serves) -> None:
+        import importlib
+
+        from .. import belief, problem, registry  # noqa: F401  (what a policy's session builds)
         from ..errors import HarnessError
+
+        importlib.import_module(serves.split(":")[0])
 
         for policy_id in policy_ids:
             if ("policy", policy_id) in self._prepared:

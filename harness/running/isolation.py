@@ -25,6 +25,7 @@ from .forkserver import warm_belief_kernels
 
 STARTUP_SECONDS = 300.0  # starting a policy process and importing its plug-ins (a cold numba cache compiles)
 MAX_PROCESSES = 32       # policy processes one worker keeps; the least recently used is closed past that
+POLICY_SERVER = "harness.running.policy_process:PolicyServer"  # what a policy process serves with
 USE_FORK_SERVER = True   # False: every policy process starts as a process of its own (benchmarks and tests compare)
 
 
@@ -132,11 +133,11 @@ def policy_process(spec, model_path, containment: Containment, geometry=None, be
     try:
         server = fork_server(containment)
         if server is not None:
-            server.prepare(geometry, belief_spec, [spec.id])
+            server.prepare(geometry, belief_spec, [spec.id], POLICY_SERVER)
             child = server.spawn(files)
         else:
             child = Child(containment.plugins, containment.folders, files, containment.sandbox)
-        child.call("harness.running.policy_process:PolicyServer", STARTUP_SECONDS, "start")
+        child.call(POLICY_SERVER, STARTUP_SECONDS, "start")
         if getattr(child, "files", None):
             child.call(("files", child.files), STARTUP_SECONDS, "take its model")
         child.call(("plugins", list(containment.plugins)), STARTUP_SECONDS, "import its plug-ins")

@@ -141,6 +141,44 @@ def test_forked_children_can_be_contained_here():
             server.close()
 
 
+def test_the_middle_process_needs_no_proc_once_its_child_hides_it():
+    """The middle process of a forked child shares its child's mount namespace, where the
+    child soon hides /proc: here the child hides it at once and the middle is slow, so a
+    middle that still read /proc after the fork would fail (it once did, about once in a
+    hundred forks on a busy machine)."""
+    import os
+    import time
+
+    from harness import child
+
+    pid = os.fork()
+    if pid == 0:
+        code = 1
+        try:
+            fork = os.fork
+
+            def slow_fork():
+                forked = fork()
+                if forked == 0:
+                    child._hide_proc()
+                    os._exit(0)
+                time.sleep(0.3)
+                return forked
+
+            os.fork = slow_fork
+            child._own_namespaces()  # the middle ends in os._exit(0) once its child has
+        except OSError as exc:
+            code = 3 if "unshare" in str(exc) else 1
+        except BaseException:  # noqa: BLE001
+            code = 1
+        os._exit(code)
+    _, status = os.waitpid(pid, 0)
+    code = os.waitstatus_to_exitcode(status)
+    if code == 3:
+        pytest.skip("no user namespaces here")
+    assert code == 0
+
+
 @pytest.mark.skipif(not bwrap_status()[0], reason="bubblewrap cannot run here")
 def test_policies_forked_from_one_server_cannot_reach_each_other(tmp_path):
     (tmp_path / "siblings.py").write_text(textwrap.dedent(SIBLINGS))
