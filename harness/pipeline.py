@@ -17,6 +17,7 @@ from .running.planning import Plan, make_plan
 from .running.runner import RunOutcome, run_units, skip_done
 from .running.store import STORE_NAME, Store, check_writable, remove_store
 from .suite import plugin_set
+from .warmup import warm_if_cold
 
 
 def default_cache(results_root: Path) -> Path:
@@ -76,6 +77,9 @@ def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = No
             outcome = RunOutcome(planned=len(the_plan.units), skipped=len(the_plan.units) - len(todo))
             if todo:
                 record_run(store)
+                compiling = warm_if_cold(console.print if console is not None else lambda message: None)
+                if compiling:
+                    outcome.seconds["compiling"] = compiling
                 run_units(todo, the_plan, resolved, executor, store, out_dir, cache_dir, outcome, console)
             # `harness report` re-renders from the store alone: it keeps the configuration
             store.set_meta("resolved_suite", json.dumps(resolved.to_json(), sort_keys=True))

@@ -5,36 +5,76 @@ kernels, for 3D and 2D grids, by rendering two tiny worlds and running a belief 
 instead of compiling them (and workers starting together do not all compile the same
 ones); a run on a machine where it was not run compiles them itself, as before.
 
+Numba compiles in one thread, so the information-gain kernels are compiled by a second
+process (`--part ig`: a belief on the tiny worlds' sensor geometry, no rendering) while
+this one renders the worlds and compiles the rest; the episodes that close the warm-up then
+load what the other compiled.
+
     python -m harness.warmup
 """
 
 from __future__ import annotations
 
+import subprocess
+import sys
 import time
 
 
-def warm() -> float:
-    """Compile (or load) the kernels; returns the seconds it took."""
-    from . import registry
-    from .belief import belief_factory
-    from .config import DatasetSpec, PoseGraphSpec, ProblemSpec
-    from .episode import run_episode
-    from .problem import Problem
-    from .running.forkserver import warm_belief_kernels
-    from .running.isolation import sensor_geometry
-    from .sensing.instance import render_instance
-    from .suite import resolve_dataset
+def _tiny():
+    from .config import DatasetSpec, PoseGraphSpec
 
-    started = time.perf_counter()
-    tiny = [
+    return [
         # the default 160x120 camera: scans that large are cached (packed marks) when replayed
         DatasetSpec(name="warm_3d", world="office_desk", test=1, pose_graph=PoseGraphSpec(kind="dome", n=6, radius=1.3)),
         DatasetSpec(name="warm_2d", world="parallel_lines", dimension=2, test=1, sensor={"kind": "planar_laser", "n_rays": 61},
                     pose_graph=PoseGraphSpec(kind="uniform", n=6, look="random", lo=(-4, -4, 0.5), hi=(4, 4, 0.5))),
     ]
+
+
+def warm_ig() -> None:
+    """The information-gain kernels, on a prior belief over each tiny world's sensor
+    geometry (the scene's grid, pose graph and sensor; nothing is rendered)."""
+    import numpy as np
+
+    from .belief import belief_factory
+    from .running.isolation import SensorGeometry
+    from .sensing.instance import make_pose_graph, make_scene, make_sensor
+    from .sensing.voxels import Grid
+    from .suite import resolve_dataset
+
+    for spec in _tiny():
+        dataset = resolve_dataset(spec, None)
+        scene = make_scene(dataset, 0)
+        graph = make_pose_graph(dataset.pose_graph, scene, 0)
+        sensor = make_sensor(dataset.sensor)
+        geometry = SensorGeometry(Grid.for_scene(scene, dataset.voxel_size), np.asarray(sensor.directions, float),
+                                  tuple(sensor.shape), float(sensor.max_range), graph.positions, graph.rotations)
+        belief = belief_factory(None)(geometry)
+        belief.ig_nodes(np.arange(len(graph.positions)))
+        belief.ig(graph.positions[:1], graph.rotations[:1])
+
+
+def warm() -> float:
+    """Compile (or load) the kernels; returns the seconds it took."""
+    started = time.perf_counter()
+    helper = subprocess.Popen([sys.executable, "-m", "harness.warmup", "--part", "ig"])
+    try:
+        from . import registry
+        from .belief import belief_factory
+        from .episode import run_episode
+        from .problem import Problem
+        from .config import ProblemSpec
+        from .running.forkserver import warm_belief_kernels
+        from .running.isolation import sensor_geometry
+        from .sensing.instance import render_instance
+        from .suite import resolve_dataset
+
+        instances = [render_instance(resolve_dataset(spec, None), 0) for spec in _tiny()]
+    finally:
+        if helper.wait() != 0:
+            raise SystemExit(f"warm-up: compiling the information-gain kernels failed (exit {helper.returncode})")
     heuristic = registry.resolve("policy", "rear_side_voxel")
-    for spec in tiny:
-        instance = render_instance(resolve_dataset(spec, None), 0)
+    for instance in instances:
         warm_belief_kernels(sensor_geometry(instance), None)  # a policy process's arrays
         problem = Problem(ProblemSpec(kind="hidden_unc", T=3), instance.distances)
         for seed in (0, 1):  # an episode's read-only arrays; the second replays cached scans
@@ -42,7 +82,36 @@ def warm() -> float:
     return time.perf_counter() - started
 
 
+def cold() -> bool:
+    """Whether a kernel a run compiles longest has no code in numba's cache for the
+    current sources (numba keeps one index per kernel, emptied when its source changes)."""
+    from .belief import ig_kernels, kernels
+    from .sensing import surface
+
+    for kernel in (surface.surface_mask, kernels.integrate_marks, kernels.mark_scan, ig_kernels.ig_rays,
+                   ig_kernels.ray_sequences):
+        try:
+            if not kernel._cache._cache_file._load_index():
+                return True
+        except (AttributeError, OSError):  # a numba laid out otherwise: the run compiles as it goes
+            return False
+    return False
+
+
+def warm_if_cold(say) -> float:
+    """Where the kernels are not cached (a set-up without its last step, a new checkout),
+    compile them here, once and on two cores, before a run's workers would each compile
+    them; returns the seconds it took (0 when cached)."""
+    if not cold():
+        return 0.0
+    say("compiling the kernels once for this machine (scripts/setup.sh does it in advance)")
+    return warm()
+
+
 def main() -> None:
+    if sys.argv[1:] == ["--part", "ig"]:
+        warm_ig()
+        return
     print(f"compiled kernels ready ({warm():.1f} s)")
 
 

@@ -56,6 +56,15 @@ def _emit(t, inset, lo, size, shape, mask):
               (c2 + 0.98 * (t[s, 2] - c2)) - inset * n2, lo, size, shape, mask)
 
 
+@njit(cache=True, nogil=True)
+def _put(stack, row, a, b, c):
+    """stack[row] = (a, b, c): one compiled copy, not one per template (compile time)."""
+    for k in range(3):
+        stack[row, 0, k] = a[k]
+        stack[row, 1, k] = b[k]
+        stack[row, 2, k] = c[k]
+
+
 @njit(cache=True, parallel=True, nogil=True)
 def surface_mask(vertices, faces, max_edge, inset, lo, size, shape, mask):
     """Set `mask` (flat, grid size) at the voxels of the mesh's surface samples (faces in
@@ -63,7 +72,9 @@ def surface_mask(vertices, faces, max_edge, inset, lo, size, shape, mask):
     `MAX_LEVELS` levels (trimesh's max_iter error)."""
     too_deep = 0
     for f in prange(faces.shape[0]):
-        too_deep += _refine_face(vertices, faces, f, max_edge, inset, lo, size, shape, mask)
+        # np.int64: the parallel loop's index is unsigned, the sequential typing's signed, and
+        # each would compile a specialisation of its own
+        too_deep += _refine_face(vertices, faces, np.int64(f), max_edge, inset, lo, size, shape, mask)
     return too_deep == 0
 
 
@@ -102,8 +113,8 @@ def _refine_face(vertices, faces, f, max_edge, inset, lo, size, shape, mask):
             while not split[j]:
                 j += 1
             a, b, c, p = t[j], t[(j + 1) % 3], t[(j + 2) % 3], mid[j]
-            stack[top, 0], stack[top, 1], stack[top, 2] = a, p, c
-            stack[top + 1, 0], stack[top + 1, 1], stack[top + 1, 2] = p, b, c
+            _put(stack, top, a, p, c)
+            _put(stack, top + 1, p, b, c)
             top += 2
         elif count == 2:
             u = 0
@@ -112,19 +123,19 @@ def _refine_face(vertices, faces, f, max_edge, inset, lo, size, shape, mask):
             j = (u + 1) % 3
             a, b, c = t[j], t[(j + 1) % 3], t[(j + 2) % 3]
             p, q = mid[j], mid[(j + 1) % 3]
-            stack[top, 0], stack[top, 1], stack[top, 2] = p, b, q
+            _put(stack, top, p, b, q)
             if _squared(a, q) <= _squared(p, c):
-                stack[top + 1, 0], stack[top + 1, 1], stack[top + 1, 2] = a, p, q
-                stack[top + 2, 0], stack[top + 2, 1], stack[top + 2, 2] = a, q, c
+                _put(stack, top + 1, a, p, q)
+                _put(stack, top + 2, a, q, c)
             else:
-                stack[top + 1, 0], stack[top + 1, 1], stack[top + 1, 2] = a, p, c
-                stack[top + 2, 0], stack[top + 2, 1], stack[top + 2, 2] = p, q, c
+                _put(stack, top + 1, a, p, c)
+                _put(stack, top + 2, p, q, c)
             top += 3
         else:
-            stack[top, 0], stack[top, 1], stack[top, 2] = t[0], mid[0], mid[2]
-            stack[top + 1, 0], stack[top + 1, 1], stack[top + 1, 2] = mid[0], t[1], mid[1]
-            stack[top + 2, 0], stack[top + 2, 1], stack[top + 2, 2] = mid[2], mid[1], t[2]
-            stack[top + 3, 0], stack[top + 3, 1], stack[top + 3, 2] = mid[0], mid[1], mid[2]
+            _put(stack, top, t[0], mid[0], mid[2])
+            _put(stack, top + 1, mid[0], t[1], mid[1])
+            _put(stack, top + 2, mid[2], mid[1], t[2])
+            _put(stack, top + 3, mid[0], mid[1], mid[2])
             top += 4
         depth[first:top] = level + 1
     return 0

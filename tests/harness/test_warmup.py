@@ -1,5 +1,6 @@
-"""`python -m harness.warmup` (the set-up's last step) compiles what a run uses: a run after
-it, on the same kernel cache, compiles no kernel of ours."""
+"""`python -m harness.warmup` (the set-up's last step, and a run's first where the kernels
+are not cached) compiles what a run uses: a run after it, on the same kernel cache,
+compiles no kernel of ours; `cold()` tells the two caches apart."""
 
 import os
 import subprocess
@@ -34,10 +35,13 @@ print("COMPILED", sorted({name for name in compiled if name.startswith("harness.
 @pytest.mark.slow
 def test_a_run_after_the_warm_up_compiles_no_kernel(tmp_path):
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "kernels"), PYTHONPATH=str(ROOT))
+    is_cold = [sys.executable, "-c", "from harness.warmup import cold; print('COLD', cold())"]
+    assert "COLD True" in subprocess.run(is_cold, env=env, capture_output=True, text=True, cwd=ROOT).stdout
     warm = subprocess.run([sys.executable, "-m", "harness.warmup"], env=env, capture_output=True, text=True,
                           cwd=ROOT, timeout=900)
     assert warm.returncode == 0, warm.stderr
     assert any((tmp_path / "kernels").rglob("*.nbc"))  # it did compile into the (empty) cache
+    assert "COLD False" in subprocess.run(is_cold, env=env, capture_output=True, text=True, cwd=ROOT).stdout
     suite = tmp_path / "suite.yaml"
     suite.write_text(textwrap.dedent(TINY_SUITE).replace("  - id: random\n", "  - id: random\n  - id: rear_side_voxel\n")
                      + "isolation: none\n")
