@@ -2,8 +2,9 @@
 policies (the learner left out: it needs training), one worker, instances cached, every
 policy's process already started: in-process (`isolation: none`), in plain policy
 processes, and in bubblewrap sandboxes (the default where bwrap runs). Also the start of
-one policy process (until it answers, and its first step, which loads the compiled
-kernels), sandboxed and plain. Prints its figures.
+policy processes, sandboxed and plain: forked from a worker's fork server (the server's
+own start, the first fork with the server's preparation for it, a later fork) and each a
+process of its own, until each answers and for its first step. Prints its figures.
 
     .venv/bin/python bench/isolation.py
 """
@@ -22,7 +23,7 @@ sys.path.insert(0, str(ROOT))
 from harness.config import PolicySpec, ProblemSpec  # noqa: E402
 from harness.episode import Episode  # noqa: E402
 from harness.problem import Problem  # noqa: E402
-from harness.running import planning, runner  # noqa: E402
+from harness.running import isolation, planning, runner  # noqa: E402
 from harness.running.executors import LocalExecutor  # noqa: E402
 from harness.running.isolation import (Containment, IsolatedPolicy, close_policy_processes,  # noqa: E402
                                        policy_process, sensor_geometry)
@@ -63,23 +64,53 @@ def episodes_per_second(resolved, cache_dir: Path, how) -> tuple[float, int]:
     return (len(units) - WARM) / seconds, len(units) - WARM
 
 
-def startup(how: Containment, instance, runs: int = 5) -> tuple[float, float]:
-    """Median seconds until a fresh policy process answers, and for its first step."""
+def _first_step(how: Containment, instance) -> float:
     spec = PolicySpec(id="rear_side_voxel")
-    ready, first = [], []
-    for _ in range(runs):
+    policy = IsolatedPolicy(spec, None, sensor_geometry(instance), None, how)
+    episode = Episode(instance, Problem(ProblemSpec(kind="hidden_unc", T=4), instance.distances))
+    start = time.perf_counter()
+    policy.reset(generator(0), episode.graph, episode.problem)
+    policy.act(episode.observation())
+    return time.perf_counter() - start
+
+
+def _close_children() -> None:
+    """Close the policy processes, keep the fork servers."""
+    for child in isolation._PROCESSES.values():
+        child.close()
+    isolation._PROCESSES.clear()
+
+
+def startup(how: Containment, instance, forked: bool, runs: int = 5) -> dict[str, float]:
+    """Median seconds until a policy process answers, and for its first step: forked from
+    this process's fork server (its start and preparation timed apart, then later forks
+    from it), or each a process of its own."""
+    spec = PolicySpec(id="rear_side_voxel")
+    geometry = sensor_geometry(instance)
+    isolation.USE_FORK_SERVER = forked
+    figures: dict[str, list[float]] = {}
+    try:
+        for _ in range(runs):
+            close_policy_processes()
+            start = time.perf_counter()
+            if forked:
+                isolation.fork_server(how)
+                figures.setdefault("fork server: until it answers", []).append(time.perf_counter() - start)
+                start = time.perf_counter()
+            policy_process(spec, None, how, geometry, None)
+            label = "first policy process (server prepared for it)" if forked else "process of its own"
+            figures.setdefault(f"{label}: until it answers", []).append(time.perf_counter() - start)
+            figures.setdefault(f"{label}: its first step", []).append(_first_step(how, instance))
+            if forked:
+                _close_children()
+                start = time.perf_counter()
+                policy_process(spec, None, how, geometry, None)
+                figures.setdefault("a later fork: until it answers", []).append(time.perf_counter() - start)
+                figures.setdefault("a later fork: its first step", []).append(_first_step(how, instance))
+    finally:
         close_policy_processes()
-        start = time.perf_counter()
-        policy_process(spec, None, how)
-        ready.append(time.perf_counter() - start)
-        policy = IsolatedPolicy(spec, None, sensor_geometry(instance), None, how)
-        episode = Episode(instance, Problem(ProblemSpec(kind="hidden_unc", T=4), instance.distances))
-        start = time.perf_counter()
-        policy.reset(generator(0), episode.graph, episode.problem)
-        policy.act(episode.observation())
-        first.append(time.perf_counter() - start)
-    close_policy_processes()
-    return statistics.median(ready), statistics.median(first)
+        isolation.USE_FORK_SERVER = True
+    return {label: statistics.median(values) for label, values in figures.items()}
 
 
 def main() -> None:
@@ -98,15 +129,18 @@ def main() -> None:
                 figures[label] = max(figures.get(label, 0.0), rate)
         resolved = resolved_quickstart("process", 1)
         instance = build_instance(resolved.datasets[0], planning.worlds(resolved, "test")[0].seed, Path(cache))
-        starts = {label: startup(how, instance) for label, how in modes.items() if how is not None}
+        starts = {(label, forked): startup(how, instance, forked)
+                  for label, how in modes.items() if how is not None for forked in (True, False)}
     base = figures["in-process (isolation: none)"]
     print(f"quickstart datasets, 6 policies, {count} timed episodes, 1 worker (episodes/s, best of 2):")
     for label, rate in figures.items():
-        cost = "" if how is None and rate == base else f"  (cost {100 * (1 - rate / base):.0f}% of throughput)"
-        print(f"  {label:36s} {rate:6.1f}{cost if rate != base else ''}")
-    print("one policy process (rear_side_voxel, office desk), median of 5:")
-    for label, (ready, first) in starts.items():
-        print(f"  {label:36s} answers after {ready:.2f} s; its first step (kernels loaded) {first:.2f} s")
+        cost = "" if rate == base else f"  (cost {100 * (1 - rate / base):.0f}% of throughput)"
+        print(f"  {label:36s} {rate:6.1f}{cost}")
+    print("policy processes (rear_side_voxel, office desk; first steps load or run the compiled kernels), median of 5:")
+    for (label, forked), values in starts.items():
+        print(f"  {label}, {'forked from a fork server (the default)' if forked else 'each a process of its own'}:")
+        for what, seconds in values.items():
+            print(f"    {what:58s} {seconds:.3f} s")
 
 
 if __name__ == "__main__":
