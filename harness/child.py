@@ -24,6 +24,8 @@ CACHE_COPIES: list = []  # in a sandboxed child: (hidden host cache, its private
 _NEWNS, _NEWUTS, _NEWIPC, _NEWUSER, _NEWPID, _NEWNET = 0x20000, 0x4000000, 0x8000000, 0x10000000, 0x20000000, 0x40000000
 _MS_RDONLY, _MS_NOSUID, _MS_NODEV, _MS_NOEXEC, _MS_REMOUNT, _MS_BIND = 1, 2, 4, 8, 32, 4096
 _MS_REC, _MS_PRIVATE = 0x4000, 0x40000
+_SYS_OPEN_TREE, _SYS_MOVE_MOUNT = 428, 429  # the same number on every architecture
+_AT_FDCWD, _OPEN_TREE_CLONE, _AT_RECURSIVE, _MOVE_MOUNT_F_EMPTY_PATH = -100, 1, 0x8000, 4
 _PR_SET_PDEATHSIG, _PR_SET_DUMPABLE, _PR_CAPBSET_DROP, _PR_SET_NO_NEW_PRIVS = 1, 4, 24, 38
 
 
@@ -65,11 +67,12 @@ def _own_namespaces() -> None:
     pid = os.fork()
     if pid:
         _close_all_but(set(), fds)
+        code = 0
         try:
-            os.waitpid(pid, 0)
+            code = os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1])
         except ChildProcessError:
             pass
-        os._exit(0)
+        os._exit(code if 0 <= code < 256 else 1)  # the grandchild's (a trial fork reads it)
     _check(libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0), "prctl(PDEATHSIG)")
 
 
@@ -96,14 +99,43 @@ def _private_mounts() -> None:
         kept = sum(ms for st, ms in _ST_TO_MS if flags & st)  # a locked flag must be kept
         _check(libc.mount(None, point.encode(), None, _MS_REMOUNT | _MS_BIND | _MS_RDONLY | kept, None),
                f"make {point} read-only")
+    points = _mount_points()
     for where in ("/tmp", "/dev/shm"):
         if os.path.isdir(where):
-            _check(libc.mount(b"tmpfs", where.encode(), b"tmpfs", _MS_NOSUID | _MS_NODEV, b"mode=1777"),
-                   f"mount {where}")
+            _fresh_tmpfs(libc, where, [p for p in points if p.startswith(where + "/")])
     for hidden, cache in CACHE_COPIES:
         _check(libc.mount(b"tmpfs", cache.encode(), b"tmpfs", _MS_NOSUID | _MS_NODEV, b"mode=755"), f"mount {cache}")
         for name in os.listdir(hidden):
             shutil.copy2(os.path.join(hidden, name), cache)
+
+
+def _fresh_tmpfs(libc, where: str, below: list[str]) -> None:
+    """A new, empty tmpfs at `where` that still shows the (read-only) mounts `below` it, as
+    where the project or its interpreter lives under /tmp: each is detached as a copy
+    (open_tree), then attached at its place in the new tmpfs (move_mount)."""
+    tops = [p for p in sorted(below, key=len) if not any(p.startswith(q + "/") for q in below if q != p)]
+    trees = []
+    for point in tops:
+        fd = libc.syscall(_SYS_OPEN_TREE, _AT_FDCWD, point.encode(), _OPEN_TREE_CLONE | _AT_RECURSIVE | os.O_CLOEXEC)
+        if fd < 0:
+            _check(-1, f"open_tree {point}")
+        trees.append((point, fd, os.path.isdir(point)))
+    _check(libc.mount(b"tmpfs", where.encode(), b"tmpfs", _MS_NOSUID | _MS_NODEV, b"mode=1777"), f"mount {where}")
+    for point, fd, is_dir in trees:
+        if is_dir:
+            os.makedirs(point, exist_ok=True)
+        else:
+            os.makedirs(os.path.dirname(point), exist_ok=True)
+            open(point, "a").close()
+        _check(libc.syscall(_SYS_MOVE_MOUNT, fd, b"", _AT_FDCWD, point.encode(), _MOVE_MOUNT_F_EMPTY_PATH),
+               f"move_mount {point}")
+        os.close(fd)
+        flags = os.statvfs(point).f_flag
+        if not flags & 1:  # a copy that came back writable: read-only again, locked flags kept
+            kept = sum(ms for st, ms in _ST_TO_MS if flags & st)
+            _check(libc.mount(None, point.encode(), None, _MS_REMOUNT | _MS_BIND | _MS_RDONLY | kept, None),
+                   f"make {point} read-only")
+    os.chmod(where, 0o1777)
 
 
 def _hide_proc() -> None:
@@ -132,6 +164,19 @@ def _drop_privileges() -> None:
     _check(libc.prctl(_PR_SET_DUMPABLE, 0, 0, 0, 0), "prctl(DUMPABLE)")
 
 
+def _confine() -> None:
+    _private_mounts()
+    _hide_proc()
+    _drop_privileges()
+
+
+def contain() -> None:
+    """The whole containment of a forked child (the fork server's trial fork): namespaces
+    of its own, then the mounts, /proc and capabilities; raises where one cannot be had."""
+    _own_namespaces()
+    _confine()
+
+
 def become_forked_child(requests: int, replies: int, files: list[int], sandboxed: bool, scratch: str | None) -> None:
     """In a process just forked from a fork server: become a contained child serving on the
     pipes `requests` / `replies`, keeping only them, standard error and `files`; never
@@ -144,9 +189,7 @@ def become_forked_child(requests: int, replies: int, files: list[int], sandboxed
         os.dup2(replies, 1)
         _close_all_but({0, 1, 2, *files})
         if sandboxed:
-            _private_mounts()
-            _hide_proc()
-            _drop_privileges()
+            _confine()
         if scratch is not None or sandboxed:
             os.chdir(scratch or "/tmp")  # a sandbox's: its own /tmp, not the one it was forked in
         child_main()

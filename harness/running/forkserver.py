@@ -193,23 +193,23 @@ class ForkServer:
         raise ValueError(f"unexpected request {kind!r}")
 
     def _can_contain(self) -> bool:
-        """Whether a forked child can get namespaces of its own here (a trial fork)."""
+        """Whether a forked child can be contained here: a trial fork takes namespaces of
+        its own, its private mounts, hides /proc and drops its capabilities."""
         if not self._sandboxed:
             return True
         import signal
 
-        from ..child import _own_namespaces
+        from ..child import contain
 
         signal.signal(signal.SIGCHLD, signal.SIG_DFL)
         try:
             pid = os.fork()
             if pid == 0:
                 try:
-                    _own_namespaces()
+                    contain()
                     os._exit(0)
                 except BaseException:  # noqa: BLE001
                     os._exit(1)
-                os._exit(0)
             _, status = os.waitpid(pid, 0)
             return os.waitstatus_to_exitcode(status) == 0
         finally:
