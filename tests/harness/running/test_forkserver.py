@@ -179,6 +179,55 @@ def test_the_middle_process_needs_no_proc_once_its_child_hides_it():
     assert code == 0
 
 
+def test_a_forked_childs_private_tmp_keeps_the_mounts_below_it(tmp_path):
+    """Where the project or its interpreter lives under /tmp (a clone in a temporary
+    folder), its read-only mounts stay visible in a forked child's fresh /tmp, still
+    read-only, while the rest of the old /tmp is gone and what the child writes there
+    stays its own."""
+    import ctypes
+    import os
+
+    from harness import child
+
+    shown, hidden = tmp_path / "project", tmp_path / "not-shown"
+    (tmp_path / "source").mkdir()
+    (tmp_path / "source" / "module.py").write_text("VALUE = 1\n")
+    shown.mkdir()
+    hidden.write_text("outside")
+    pid = os.fork()
+    if pid == 0:
+        code = 1
+        try:
+            child._own_namespaces()
+            libc = ctypes.CDLL(None, use_errno=True)
+            flags = child._MS_BIND | child._MS_REC
+            child._check(libc.mount(str(tmp_path / "source").encode(), str(shown).encode(), None, flags, None), "bind")
+            child._check(libc.mount(None, str(shown).encode(), None,
+                                    child._MS_REMOUNT | child._MS_BIND | child._MS_RDONLY, None), "read-only")
+            child._private_mounts()
+            kept = (shown / "module.py").read_text() == "VALUE = 1\n"
+            try:
+                (shown / "mark").write_text("x")
+                read_only = False
+            except OSError:
+                read_only = True
+            (tmp_path / "written-inside").write_text("the child's")
+            code = 0 if kept and read_only and not hidden.exists() else 2
+        except OSError as exc:
+            code = 3 if "unshare" in str(exc) else 1
+        except BaseException:  # noqa: BLE001
+            code = 1
+        os._exit(code)
+    _, status = os.waitpid(pid, 0)
+    code = os.waitstatus_to_exitcode(status)
+    if code == 3:
+        pytest.skip("no user namespaces here")
+    assert code == 0
+    assert not (shown / "module.py").exists()  # the bind was the child's alone
+    assert hidden.read_text() == "outside"
+    assert not (tmp_path / "written-inside").exists()
+
+
 @pytest.mark.skipif(not bwrap_status()[0], reason="bubblewrap cannot run here")
 def test_policies_forked_from_one_server_cannot_reach_each_other(tmp_path):
     (tmp_path / "siblings.py").write_text(textwrap.dedent(SIBLINGS))
