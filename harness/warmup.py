@@ -2,8 +2,9 @@
 (beside the sources): the surface voxelisation, the belief update and the information-gain
 kernels, for 3D and 2D grids, by rendering two tiny worlds and running a belief on them.
 `scripts/setup.sh` runs it as its last step, so a newcomer's first run loads the kernels
-instead of compiling them (and workers starting together do not all compile the same
-ones); a run on a machine where it was not run compiles them itself, as before.
+instead of compiling them; a run that finds them uncached (`cold`: a set-up without its
+last step, a changed kernel's source) runs it first, once, so that its workers, and their
+sandboxed policy processes, which cannot write the cache, do not each compile them.
 
 Numba compiles in one thread, so the information-gain kernels are compiled by a second
 process (`--part ig`: a belief on the tiny worlds' sensor geometry, no rendering) while

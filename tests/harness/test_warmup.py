@@ -29,24 +29,35 @@ from harness.suite import load_suite
 outcome = run(load_suite(Path(sys.argv[1])), Path(sys.argv[2]), workers=1)
 assert not outcome.failures, outcome.failures
 print("COMPILED", sorted({name for name in compiled if name.startswith("harness.")}))
+print("STAGES", sorted(outcome.seconds))
 """
 
 
 @pytest.mark.slow
-def test_a_run_after_the_warm_up_compiles_no_kernel(tmp_path):
+def test_a_run_on_a_cold_cache_warms_it_first_and_a_run_after_compiles_nothing(tmp_path):
+    """The first run on an empty kernel cache runs the warm-up (its "compiling" stage);
+    after it the cache is warm, `python -m harness.warmup` only loads, and a second run
+    compiles no kernel of ours."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "kernels"), PYTHONPATH=str(ROOT))
     is_cold = [sys.executable, "-c", "from harness.warmup import cold; print('COLD', cold())"]
     assert "COLD True" in subprocess.run(is_cold, env=env, capture_output=True, text=True, cwd=ROOT).stdout
-    warm = subprocess.run([sys.executable, "-m", "harness.warmup"], env=env, capture_output=True, text=True,
-                          cwd=ROOT, timeout=900)
-    assert warm.returncode == 0, warm.stderr
-    assert any((tmp_path / "kernels").rglob("*.nbc"))  # it did compile into the (empty) cache
-    assert "COLD False" in subprocess.run(is_cold, env=env, capture_output=True, text=True, cwd=ROOT).stdout
     suite = tmp_path / "suite.yaml"
     suite.write_text(textwrap.dedent(TINY_SUITE).replace("  - id: random\n", "  - id: random\n  - id: rear_side_voxel\n")
                      + "isolation: none\n")
     (tmp_path / "count.py").write_text(RUN_AND_COUNT)
-    done = subprocess.run([sys.executable, str(tmp_path / "count.py"), str(suite), str(tmp_path / "results")],
-                          env=env, capture_output=True, text=True, cwd=ROOT, timeout=900)
-    assert done.returncode == 0, done.stderr[-2000:]
-    assert "COMPILED []" in done.stdout, done.stdout[-2000:]
+
+    def run(results: str) -> str:
+        done = subprocess.run([sys.executable, str(tmp_path / "count.py"), str(suite), str(tmp_path / results)],
+                              env=env, capture_output=True, text=True, cwd=ROOT, timeout=900)
+        assert done.returncode == 0, done.stderr[-2000:]
+        return done.stdout
+
+    first = run("first")
+    assert "'compiling'" in first, first[-2000:]
+    assert any((tmp_path / "kernels").rglob("*.nbc"))  # it compiled into the (empty) cache
+    assert "COLD False" in subprocess.run(is_cold, env=env, capture_output=True, text=True, cwd=ROOT).stdout
+    warm = subprocess.run([sys.executable, "-m", "harness.warmup"], env=env, capture_output=True, text=True,
+                          cwd=ROOT, timeout=900)
+    assert warm.returncode == 0 and "compiled kernels ready" in warm.stdout, warm.stderr
+    second = run("second")
+    assert "COMPILED []" in second and "'compiling'" not in second, second[-2000:]
