@@ -11,6 +11,7 @@ harness's /proc or the network either. Every step has a time limit, and so has t
 from __future__ import annotations
 
 import atexit
+import sys
 import time
 from collections import OrderedDict
 from dataclasses import dataclass
@@ -79,6 +80,7 @@ class PolicyFailure(RuntimeError):
 
 _PROCESSES: "OrderedDict[str, Child]" = OrderedDict()
 _SERVERS: dict = {}  # repr(containment) -> this process's fork server for it (None: not available)
+_RETIRED: list = []  # fork servers no longer forked from, whose children still run
 
 
 def close_policy_processes() -> None:
@@ -86,8 +88,9 @@ def close_policy_processes() -> None:
     episodes; a worker's end their own way: a sandboxed one dies with its parent, a plain
     one sees its pipe close). All are told at once, then each is waited for."""
     children = [_PROCESSES.popitem()[1] for _ in range(len(_PROCESSES))]
-    servers = [server for server in _SERVERS.values() if server is not None]
+    servers = [server for server in _SERVERS.values() if server is not None] + _RETIRED
     _SERVERS.clear()
+    _RETIRED.clear()
     for child in children:
         child.hang_up()
     for server in servers:
@@ -120,31 +123,53 @@ def fork_server(containment: Containment):
     return server
 
 
+def _started(child, containment: Containment):
+    child.call(POLICY_SERVER, STARTUP_SECONDS, "start")
+    if getattr(child, "files", None):
+        child.call(("files", child.files), STARTUP_SECONDS, "take its model")
+    child.call(("plugins", list(containment.plugins)), STARTUP_SECONDS, "import its plug-ins")
+    return child
+
+
+def _forked(server, spec, files, containment: Containment, geometry, belief_spec):
+    """A started policy process forked from `server`, or the ChildError that stopped it."""
+    child = None
+    try:
+        server.prepare(geometry, belief_spec, [spec.id], POLICY_SERVER)
+        child = server.spawn(files)
+        return _started(child, containment)
+    except ChildError as exc:
+        if child is not None:
+            child.kill()
+        return exc
+
+
 def policy_process(spec, model_path, containment: Containment, geometry=None, belief_spec=None) -> Child:
     """This worker's process for the policy `spec` (with its model), started if needed:
     forked from this worker's fork server (prepared for `geometry`'s kernels) where it can
-    be, else a process of its own."""
+    be, else a process of its own. A forked process that fails to start where a process of
+    its own starts retires the fork server: later policy processes start on their own."""
     key = stable_hash({"spec": spec.model_dump(mode="json"), "model": model_path, "how": repr(containment)})
     child = _PROCESSES.get(key)
     if child is not None and child.alive():
         _PROCESSES.move_to_end(key)
         return child
-    files, child = [model_path] if model_path else [], None
-    try:
-        server = fork_server(containment)
-        if server is not None:
-            server.prepare(geometry, belief_spec, [spec.id], POLICY_SERVER)
-            child = server.spawn(files)
-        else:
-            child = Child(containment.plugins, containment.folders, files, containment.sandbox)
-        child.call(POLICY_SERVER, STARTUP_SECONDS, "start")
-        if getattr(child, "files", None):
-            child.call(("files", child.files), STARTUP_SECONDS, "take its model")
-        child.call(("plugins", list(containment.plugins)), STARTUP_SECONDS, "import its plug-ins")
-    except ChildError as exc:
-        if child is not None:
-            child.kill()
-        raise PolicyFailure(f"policy {spec.label!r} (isolated): {exc}") from None
+    files = [model_path] if model_path else []
+    server = fork_server(containment)
+    child = _forked(server, spec, files, containment, geometry, belief_spec) if server is not None else None
+    if not isinstance(child, Child):
+        forked_error, child = child, None
+        try:
+            child = _started(Child(containment.plugins, containment.folders, files, containment.sandbox), containment)
+        except ChildError as exc:
+            if child is not None:
+                child.kill()
+            raise PolicyFailure(f"policy {spec.label!r} (isolated): {exc}") from None
+        if forked_error is not None:
+            print(f"policy processes: a forked one did not start ({forked_error}); each starts on its own from "
+                  "here", file=sys.stderr, flush=True)
+            _RETIRED.append(server)  # its running children stay up until the run's end
+            _SERVERS[repr(containment)] = None
     _PROCESSES[key] = child
     while len(_PROCESSES) > MAX_PROCESSES:
         _PROCESSES.popitem(last=False)[1].close()

@@ -284,3 +284,32 @@ def test_forked_policy_processes_play_as_processes_of_their_own(tmp_path, sandbo
     forked = _episodes(tmp_path, "forked", how, True)
     alone = _episodes(tmp_path, "alone", how, False)
     assert len(forked) == 10 and forked == alone
+
+
+def test_a_fork_server_whose_children_do_not_start_is_retired(monkeypatch):
+    """A forked policy process that dies before it starts, where a process of its own
+    starts, leaves the policy a process of its own, and the worker forks no more: every
+    later policy process starts on its own."""
+    from harness.config import PolicySpec
+    from harness.running import forkserver, isolation
+    from harness.running.isolation import Containment
+
+    how = Containment(False, step_seconds=60.0, episode_seconds=600.0)  # plain: runs anywhere
+    spawn = forkserver.ForkServerProcess.spawn
+
+    def dies_at_once(self, files=()):
+        child = spawn(self, files)
+        self.kill(child._pid)
+        return child
+
+    monkeypatch.setattr(forkserver.ForkServerProcess, "spawn", dies_at_once)
+    isolation.close_policy_processes()
+    try:
+        first = isolation.policy_process(PolicySpec(id="random"), None, how)
+        assert not isinstance(first, forkserver.ForkedChild) and first.alive()
+        assert isolation._SERVERS[repr(how)] is None
+        later = isolation.policy_process(PolicySpec(id="lawnmower"), None, how)
+        assert not isinstance(later, forkserver.ForkedChild) and later.alive()
+    finally:
+        isolation.close_policy_processes()
+    assert not isolation._RETIRED
