@@ -132,13 +132,14 @@ def _started(child, containment: Containment):
 
 
 def _forked(server, spec, files, containment: Containment, geometry, belief_spec):
-    """A started policy process forked from `server`, or the ChildError that stopped it."""
+    """A started policy process forked from `server`, or the error that stopped it (the
+    server's, or a broken socket to it)."""
     child = None
     try:
         server.prepare(geometry, belief_spec, [spec.id], POLICY_SERVER)
         child = server.spawn(files)
         return _started(child, containment)
-    except ChildError as exc:
+    except (ChildError, OSError) as exc:
         if child is not None:
             child.kill()
         return exc
@@ -157,7 +158,7 @@ def policy_process(spec, model_path, containment: Containment, geometry=None, be
     files = [model_path] if model_path else []
     server = fork_server(containment)
     child = _forked(server, spec, files, containment, geometry, belief_spec) if server is not None else None
-    if not isinstance(child, Child):
+    if not isinstance(child, Child):  # None (no fork server) or the forked process's error
         forked_error, child = child, None
         try:
             child = _started(Child(containment.plugins, containment.folders, files, containment.sandbox), containment)
