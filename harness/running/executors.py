@@ -64,22 +64,23 @@ class LocalExecutor:
         pending = set()
         queue = iter(arg_tuples)
         limit = self.workers * 4  # bounded look-ahead keeps memory flat for big suites
-        while True:
-            for args in queue:
-                pending.add(self._pool.submit(fn, *args))
-                if len(pending) >= limit:
-                    break
-            if not pending:
-                return
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for future in finished:
-                try:
-                    result = future.result()
-                except BrokenProcessPool:
-                    raise RunAborted("a worker process ended abruptly (plug-in code that exits its process, such "
-                                     "as a policy calling os._exit with isolation: none?); finished episodes are "
-                                     "stored: run again to resume, with isolation: process to contain it") from None
-                yield result
+        # a pool broken by a worker's end says so where a result is read, or, once it is
+        # known broken, where the next task is submitted: the same one line either way
+        try:
+            while True:
+                for args in queue:
+                    pending.add(self._pool.submit(fn, *args))
+                    if len(pending) >= limit:
+                        break
+                if not pending:
+                    return
+                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    yield future.result()
+        except BrokenProcessPool:
+            raise RunAborted("a worker process ended abruptly (plug-in code that exits its process, such "
+                             "as a policy calling os._exit with isolation: none?); finished episodes are "
+                             "stored: run again to resume, with isolation: process to contain it") from None
 
 
 def make_executor(spec, workers_override: int | None = None, plugins=None):

@@ -171,3 +171,18 @@ def test_a_run_plans_once(tiny_suite, tmp_path, monkeypatch):
     outcome = pipeline.run(load_suite(tiny_suite), tmp_path / "r", workers=1)
     assert outcome.stored == outcome.planned > 0
     assert calls == ["plan", "trainings"], calls
+
+
+def test_a_pool_known_broken_aborts_in_one_line_where_a_task_is_submitted():
+    """A worker's end breaks the pool: reading the result that lost it, and submitting
+    after (where the pool already knows), both abort the run with the same one line."""
+    import os
+
+    from harness.errors import RunAborted
+    from harness.running.executors import LocalExecutor
+
+    with LocalExecutor(2) as executor:
+        with pytest.raises(RunAborted, match="a worker process ended abruptly"):
+            list(executor.run(os._exit, [(3,)]))
+        with pytest.raises(RunAborted, match="a worker process ended abruptly"):
+            list(executor.run(abs, [(-1,), (-2,)]))
