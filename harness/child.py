@@ -85,6 +85,17 @@ def _mount_points() -> list[str]:
     return sorted(set(points), key=len)
 
 
+def _make_read_only(libc, point: str) -> None:
+    """Remount the mount at `point` read-only where it is not, keeping its other flags (a
+    locked flag must be kept)."""
+    flags = os.statvfs(point).f_flag
+    if flags & 1:
+        return
+    kept = sum(ms for st, ms in _ST_TO_MS if flags & st)
+    _check(libc.mount(None, point.encode(), None, _MS_REMOUNT | _MS_BIND | _MS_RDONLY | kept, None),
+           f"make {point} read-only")
+
+
 def _private_mounts() -> None:
     """Everything the sandbox shares read-only; a private /tmp and /dev/shm, private
     copies of the compiled caches."""
@@ -93,12 +104,7 @@ def _private_mounts() -> None:
     for point in _mount_points():
         if point == "/proc" or point.startswith("/proc/"):
             continue
-        flags = os.statvfs(point).f_flag
-        if flags & 1:
-            continue
-        kept = sum(ms for st, ms in _ST_TO_MS if flags & st)  # a locked flag must be kept
-        _check(libc.mount(None, point.encode(), None, _MS_REMOUNT | _MS_BIND | _MS_RDONLY | kept, None),
-               f"make {point} read-only")
+        _make_read_only(libc, point)
     points = _mount_points()
     for where in ("/tmp", "/dev/shm"):
         if os.path.isdir(where):
@@ -130,11 +136,7 @@ def _fresh_tmpfs(libc, where: str, below: list[str]) -> None:
         _check(libc.syscall(_SYS_MOVE_MOUNT, fd, b"", _AT_FDCWD, point.encode(), _MOVE_MOUNT_F_EMPTY_PATH),
                f"move_mount {point}")
         os.close(fd)
-        flags = os.statvfs(point).f_flag
-        if not flags & 1:  # a copy that came back writable: read-only again, locked flags kept
-            kept = sum(ms for st, ms in _ST_TO_MS if flags & st)
-            _check(libc.mount(None, point.encode(), None, _MS_REMOUNT | _MS_BIND | _MS_RDONLY | kept, None),
-                   f"make {point} read-only")
+        _make_read_only(libc, point)  # a copy that came back writable
     os.chmod(where, 0o1777)
 
 

@@ -141,6 +141,28 @@ def test_forked_children_can_be_contained_here():
             server.close()
 
 
+def _in_a_fork(body) -> None:
+    """Run `body` in a forked process (which takes namespaces of its own in it) and assert
+    it returned True; skipped where user namespaces cannot be had."""
+    import os
+
+    pid = os.fork()
+    if pid == 0:
+        code = 1
+        try:
+            code = 0 if body() else 2
+        except OSError as exc:
+            code = 3 if "unshare" in str(exc) else 1
+        except BaseException:  # noqa: BLE001
+            code = 1
+        os._exit(code)
+    _, status = os.waitpid(pid, 0)
+    code = os.waitstatus_to_exitcode(status)
+    if code == 3:
+        pytest.skip("no user namespaces here")
+    assert code == 0
+
+
 def test_the_middle_process_needs_no_proc_once_its_child_hides_it():
     """The middle process of a forked child shares its child's mount namespace, where the
     child soon hides /proc: here the child hides it at once and the middle is slow, so a
@@ -151,32 +173,22 @@ def test_the_middle_process_needs_no_proc_once_its_child_hides_it():
 
     from harness import child
 
-    pid = os.fork()
-    if pid == 0:
-        code = 1
-        try:
-            fork = os.fork
+    def slow_middle():
+        fork = os.fork
 
-            def slow_fork():
-                forked = fork()
-                if forked == 0:
-                    child._hide_proc()
-                    os._exit(0)
-                time.sleep(0.3)
-                return forked
+        def slow_fork():
+            forked = fork()
+            if forked == 0:
+                child._hide_proc()
+                os._exit(0)
+            time.sleep(0.3)
+            return forked
 
-            os.fork = slow_fork
-            child._own_namespaces()  # the middle ends in os._exit(0) once its child has
-        except OSError as exc:
-            code = 3 if "unshare" in str(exc) else 1
-        except BaseException:  # noqa: BLE001
-            code = 1
-        os._exit(code)
-    _, status = os.waitpid(pid, 0)
-    code = os.waitstatus_to_exitcode(status)
-    if code == 3:
-        pytest.skip("no user namespaces here")
-    assert code == 0
+        os.fork = slow_fork
+        child._own_namespaces()  # the middle ends in os._exit with its child's code
+        return False  # not reached
+
+    _in_a_fork(slow_middle)
 
 
 def test_a_forked_childs_private_tmp_keeps_the_mounts_below_it(tmp_path):
@@ -185,7 +197,6 @@ def test_a_forked_childs_private_tmp_keeps_the_mounts_below_it(tmp_path):
     read-only, while the rest of the old /tmp is gone and what the child writes there
     stays its own."""
     import ctypes
-    import os
 
     from harness import child
 
@@ -194,35 +205,25 @@ def test_a_forked_childs_private_tmp_keeps_the_mounts_below_it(tmp_path):
     (tmp_path / "source" / "module.py").write_text("VALUE = 1\n")
     shown.mkdir()
     hidden.write_text("outside")
-    pid = os.fork()
-    if pid == 0:
-        code = 1
+
+    def private_tmp():
+        child._own_namespaces()
+        libc = ctypes.CDLL(None, use_errno=True)
+        flags = child._MS_BIND | child._MS_REC
+        child._check(libc.mount(str(tmp_path / "source").encode(), str(shown).encode(), None, flags, None), "bind")
+        child._check(libc.mount(None, str(shown).encode(), None,
+                                child._MS_REMOUNT | child._MS_BIND | child._MS_RDONLY, None), "read-only")
+        child._private_mounts()
+        kept = (shown / "module.py").read_text() == "VALUE = 1\n"
         try:
-            child._own_namespaces()
-            libc = ctypes.CDLL(None, use_errno=True)
-            flags = child._MS_BIND | child._MS_REC
-            child._check(libc.mount(str(tmp_path / "source").encode(), str(shown).encode(), None, flags, None), "bind")
-            child._check(libc.mount(None, str(shown).encode(), None,
-                                    child._MS_REMOUNT | child._MS_BIND | child._MS_RDONLY, None), "read-only")
-            child._private_mounts()
-            kept = (shown / "module.py").read_text() == "VALUE = 1\n"
-            try:
-                (shown / "mark").write_text("x")
-                read_only = False
-            except OSError:
-                read_only = True
-            (tmp_path / "written-inside").write_text("the child's")
-            code = 0 if kept and read_only and not hidden.exists() else 2
-        except OSError as exc:
-            code = 3 if "unshare" in str(exc) else 1
-        except BaseException:  # noqa: BLE001
-            code = 1
-        os._exit(code)
-    _, status = os.waitpid(pid, 0)
-    code = os.waitstatus_to_exitcode(status)
-    if code == 3:
-        pytest.skip("no user namespaces here")
-    assert code == 0
+            (shown / "mark").write_text("x")
+            read_only = False
+        except OSError:
+            read_only = True
+        (tmp_path / "written-inside").write_text("the child's")
+        return kept and read_only and not hidden.exists()
+
+    _in_a_fork(private_tmp)
     assert not (shown / "module.py").exists()  # the bind was the child's alone
     assert hidden.read_text() == "outside"
     assert not (tmp_path / "written-inside").exists()
