@@ -1,16 +1,19 @@
 """Benchmark policy isolation: episodes per second on the quickstart's datasets and
 policies (the learner left out: it needs training), one worker, instances cached, every
 policy's process already started: in-process (`isolation: none`), in plain policy
-processes, and in bubblewrap sandboxes (the default where bwrap runs). Also the start of
-policy processes, sandboxed and plain: forked from a worker's fork server (the server's
-own start, the first fork with the server's preparation for it, a later fork) and each a
-process of its own, until each answers and for its first step. Prints its figures.
+processes, and in bubblewrap sandboxes (the default where bwrap runs: forked from the
+worker's fork server, and each a process of its own). Also the start of policy processes,
+sandboxed and plain: forked (the server's own start, the first fork with the server's
+preparation for it, a later fork) and each a process of its own, until each answers and
+for its first step. With `--suite`, the episodes per second on that suite's first dataset
+instead (its policies but the learners and the hallucinating oracle). Prints its figures.
 
-    .venv/bin/python bench/isolation.py
+    .venv/bin/python bench/isolation.py [--suite suites/paper/fig3_2d.yaml [--test 8]]
 """
 
 from __future__ import annotations
 
+import argparse
 import statistics
 import sys
 import tempfile
@@ -20,8 +23,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from harness import registry  # noqa: E402
 from harness.config import PolicySpec, ProblemSpec  # noqa: E402
 from harness.episode import Episode  # noqa: E402
+from harness.learner import is_learner  # noqa: E402
 from harness.problem import Problem  # noqa: E402
 from harness.running import isolation, planning, runner  # noqa: E402
 from harness.running.executors import LocalExecutor  # noqa: E402
@@ -36,18 +41,26 @@ from harness.suite import load_suite, resolve_suite  # noqa: E402
 WARM = 7  # one of each policy: imports, compiled kernels, each policy process's start
 
 
+def resolved_untrained(suite: Path, isolation: str, test: int, datasets: int | None = None):
+    """`suite` (its first `datasets`) with `test` test worlds each and no train split: its
+    policies but the learners and the hallucinating oracle (which need train worlds)."""
+    base = load_suite(suite).suite
+    kept = [d.model_copy(update={"test": test, "train": 0}) for d in base.datasets[:datasets]]
+    policies = [p for p in base.policies if not is_learner(registry.resolve("policy", p.id))
+                and p.id != "oracle_hallucinating"]
+    return resolve_suite(base.model_copy(update={"datasets": kept, "policies": policies, "isolation": isolation,
+                                                 "report": base.report.model_copy(update={"compare": []})}))
+
+
 def resolved_quickstart(isolation: str, test: int):
-    base = load_suite(ROOT / "suites" / "quickstart.yaml").suite
-    datasets = [d.model_copy(update={"test": test, "train": 0}) for d in base.datasets]
-    policies = [p for p in base.policies if p.id != "reward_agg"]
-    return resolve_suite(base.model_copy(update={"datasets": datasets, "policies": policies,
-                                                 "isolation": isolation}))
+    return resolved_untrained(ROOT / "suites" / "quickstart.yaml", isolation, test)
 
 
-def episodes_per_second(resolved, cache_dir: Path, how) -> tuple[float, int]:
+def episodes_per_second(resolved, cache_dir: Path, how, forked: bool = True) -> tuple[float, int]:
     units = sorted(planning.plan(resolved), key=lambda u: (u.instance_key, u.policy_index))
     original = runner.containment
     runner.containment = lambda _resolved: how  # the mode under test
+    isolation.USE_FORK_SERVER = forked
     try:
         with tempfile.TemporaryDirectory() as tmp, LocalExecutor(1) as executor:
             store = Store(Path(tmp), resolved.suite.name)
@@ -60,6 +73,7 @@ def episodes_per_second(resolved, cache_dir: Path, how) -> tuple[float, int]:
     finally:
         runner.containment = original
         close_policy_processes()
+        isolation.USE_FORK_SERVER = True
     assert not failures, failures[0]
     return (len(units) - WARM) / seconds, len(units) - WARM
 
@@ -113,29 +127,53 @@ def startup(how: Containment, instance, forked: bool, runs: int = 5) -> dict[str
     return {label: statistics.median(values) for label, values in figures.items()}
 
 
-def main() -> None:
-    usable, why = bwrap_status()
-    limits = {"step_seconds": 600.0, "episode_seconds": 7200.0}
-    modes = {"in-process (isolation: none)": None, "plain policy processes": Containment(False, **limits)}
-    if usable:
-        modes["bubblewrap sandboxes (the default)"] = Containment(True, **limits)
-    else:
-        print(f"(no sandbox figures: {why})")
-    with tempfile.TemporaryDirectory() as cache:
-        figures = {}
-        for _ in range(2):  # twice each, best kept
-            for label, how in modes.items():
-                rate, count = episodes_per_second(resolved_quickstart("process", 12), Path(cache), how)
-                figures[label] = max(figures.get(label, 0.0), rate)
-        resolved = resolved_quickstart("process", 1)
-        instance = build_instance(resolved.datasets[0], planning.worlds(resolved, "test")[0].seed, Path(cache))
-        starts = {(label, forked): startup(how, instance, forked)
-                  for label, how in modes.items() if how is not None for forked in (True, False)}
+def throughput(resolved_at, cache: Path, modes: dict) -> tuple[dict, int]:
+    """Best of 2 episodes/s per mode (label -> (containment, forked))."""
+    figures, count = {}, 0
+    for _ in range(2):
+        for label, (how, forked) in modes.items():
+            rate, count = episodes_per_second(resolved_at(), cache, how, forked)
+            figures[label] = max(figures.get(label, 0.0), rate)
+    return figures, count
+
+
+def print_throughput(title: str, figures: dict) -> None:
     base = figures["in-process (isolation: none)"]
-    print(f"quickstart datasets, 6 policies, {count} timed episodes, 1 worker (episodes/s, best of 2):")
+    print(title)
     for label, rate in figures.items():
         cost = "" if rate == base else f"  (cost {100 * (1 - rate / base):.0f}% of throughput)"
-        print(f"  {label:36s} {rate:6.1f}{cost}")
+        print(f"  {label:48s} {rate:6.1f}{cost}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--suite", type=Path, help="episodes/s on this suite's first dataset instead (no start-up)")
+    parser.add_argument("--test", type=int, default=8, help="its test worlds (with --suite)")
+    args = parser.parse_args()
+    usable, why = bwrap_status()
+    limits = {"step_seconds": 600.0, "episode_seconds": 7200.0}
+    modes = {"in-process (isolation: none)": (None, True), "plain policy processes": (Containment(False, **limits), True)}
+    if usable:
+        modes["bubblewrap sandboxes (the default)"] = (Containment(True, **limits), True)
+        modes["bubblewrap sandboxes, each a process of its own"] = (Containment(True, **limits), False)
+    else:
+        print(f"(no sandbox figures: {why})")
+    if args.suite is not None:
+        with tempfile.TemporaryDirectory() as cache:
+            figures, count = throughput(lambda: resolved_untrained(args.suite, "process", args.test, 1), Path(cache),
+                                        modes)
+        print_throughput(f"{args.suite.name}, its first dataset, its untrained policies, {count} timed episodes, "
+                         "1 worker (episodes/s, best of 2):", figures)
+        return
+    with tempfile.TemporaryDirectory() as cache:
+        figures, count = throughput(lambda: resolved_quickstart("process", 12), Path(cache), modes)
+        resolved = resolved_quickstart("process", 1)
+        instance = build_instance(resolved.datasets[0], planning.worlds(resolved, "test")[0].seed, Path(cache))
+        contained = {label: how for label, (how, forked) in modes.items() if how is not None and forked}
+        starts = {(label, forked): startup(how, instance, forked)
+                  for label, how in contained.items() for forked in (True, False)}
+    print_throughput(f"quickstart datasets, 6 policies, {count} timed episodes, 1 worker (episodes/s, best of 2):",
+                     figures)
     print("policy processes (rear_side_voxel, office desk; first steps load or run the compiled kernels), median of 5:")
     for (label, forked), values in starts.items():
         print(f"  {label}, {'forked from a fork server (the default)' if forked else 'each a process of its own'}:")
