@@ -66,6 +66,9 @@ class Learner:
 
     is_learner = True
     Params = None
+    # modules loading a trained policy imports (its regressor's): a fork server of policy
+    # processes imports them once, so each forked process only unpickles its model
+    model_imports: tuple[str, ...] = ()
 
     def __init__(self, **params):
         self.params = self.Params(**params) if self.Params is not None else None

@@ -135,6 +135,7 @@ class ImitationLearner(Learner):
     Params = LearnerParams
     target = "reward"
     stationary = True
+    model_imports = ("joblib", "learners.policy", DEFAULT_REGRESSOR.split(":")[0])
 
     # -- pieces ---------------------------------------------------------------------
     def default_oracle(self):

@@ -228,9 +228,11 @@ class ForkServer:
                 continue
             self._prepared.add(("policy", policy_id))
             try:
-                registry.resolve("policy", policy_id)  # a built-in's module; a plug-in's is not imported here
+                cls = registry.resolve("policy", policy_id)  # a built-in's module; a plug-in's is not imported here
             except (HarnessError, KeyError, ImportError):
-                pass
+                continue
+            for module in getattr(cls, "model_imports", ()):  # a built-in learner's trained policies'
+                importlib.import_module(module)
         if geometry is not None:
             warm_belief_kernels(geometry, belief_spec)
         return None

@@ -4,6 +4,7 @@ at once). `harness.pipeline` strings these steps together with planning and repo
 
 from __future__ import annotations
 
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -102,10 +103,37 @@ def execute(units: list[Unit], resolved: ResolvedSuite, executor, store: Store, 
     return failures
 
 
+def _in_background(fn, *args):
+    """Start `fn(*args)` in a daemon thread; returns a function that waits for it and
+    returns its result or raises its exception (a daemon: a Ctrl-C in the main thread is
+    not held up by a forest being fitted)."""
+    box = {}
+
+    def target():
+        try:
+            box["result"] = fn(*args)
+        except BaseException as exc:  # noqa: BLE001: handed to the waiting thread
+            box["error"] = exc
+
+    thread = threading.Thread(target=target, name="training", daemon=True)
+    thread.start()
+
+    def result():
+        thread.join()
+        if "error" in box:
+            raise box["error"]
+        return box["result"]
+
+    return result
+
+
 def run_units(todo: list[Unit], plan: Plan, resolved: ResolvedSuite, executor, store: Store, out_dir: Path,
               cache_dir: Path, outcome: RunOutcome, console=None) -> None:
     """Render what is missing, train what is untrained, run the episodes `todo` of `plan`
-    (each stored)."""
+    (each stored). On an executor of several workers, the episodes that need no trained
+    model run while the learners train (their roll-ins and those episodes share the
+    workers; the main process fits the forests meanwhile): the stages' seconds are then
+    rendering, training (with those episodes alongside) and the episodes left after it."""
     from .progress import progress_bar
 
     say = console.print if console is not None else (lambda message: None)
@@ -119,13 +147,24 @@ def run_units(todo: list[Unit], plan: Plan, resolved: ResolvedSuite, executor, s
             outcome.rendered = len(missing) - len(broken)
             outcome.failures += list(broken.values())
         outcome.seconds["rendering"], clock = time.perf_counter() - clock, time.perf_counter()
-        models, train_failures = train(todo, resolved, plan.trainings, plan.test_keys, out_dir, cache_dir, say,
-                                       executor, outcome.training_seconds)
-        outcome.failures += train_failures
-        outcome.seconds["training"], clock = time.perf_counter() - clock, time.perf_counter()
+        training = (todo, resolved, plan.trainings, plan.test_keys, out_dir, cache_dir, say, executor,
+                    outcome.training_seconds)
+        advance = bar.task("episodes", len(todo))
+        untrained = [u for u in todo if not needs_model(resolved, u)]
+        alongside = getattr(executor, "workers", 1) > 1 and untrained and len(untrained) < len(todo)
         try:
-            outcome.failures += execute(todo, resolved, executor, store, cache_dir, bar.task("episodes", len(todo)),
-                                        frozenset(broken), models)
+            if alongside:  # the main thread stores the episodes; the training thread only trains
+                trained = _in_background(train, *training)
+                outcome.failures += execute(untrained, resolved, executor, store, cache_dir, advance,
+                                            frozenset(broken))
+                models, train_failures = trained()
+                todo = [u for u in todo if needs_model(resolved, u)]
+            else:
+                models, train_failures = train(*training)
+            outcome.failures += train_failures
+            outcome.seconds["training"], clock = time.perf_counter() - clock, time.perf_counter()
+            outcome.failures += execute(todo, resolved, executor, store, cache_dir, advance, frozenset(broken),
+                                        models)
         finally:
             close_policy_processes()  # those an in-process executor started
         outcome.seconds["episodes"] = time.perf_counter() - clock

@@ -314,3 +314,22 @@ def test_a_fork_server_whose_children_do_not_start_is_retired(monkeypatch):
     finally:
         isolation.close_policy_processes()
     assert not isolation._RETIRED
+
+
+def test_a_fork_server_prepared_for_a_learner_imports_what_its_models_need():
+    """A trained policy's regressor module is imported once, in the fork server, not in
+    every forked policy process as it unpickles its model (over a second each)."""
+    import subprocess
+    import sys
+
+    script = textwrap.dedent("""
+        import sys
+        from harness.running.forkserver import ForkServer
+        from harness.running.isolation import POLICY_SERVER
+        before = "sklearn.ensemble" in sys.modules
+        ForkServer()._prepare(None, None, ["reward_agg"], POLICY_SERVER)
+        print(before, "sklearn.ensemble" in sys.modules, "learners.policy" in sys.modules)
+    """)
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["False", "True", "True"]

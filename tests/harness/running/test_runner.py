@@ -186,3 +186,59 @@ def test_a_pool_known_broken_aborts_in_one_line_where_a_task_is_submitted():
             list(executor.run(os._exit, [(3,)]))
         with pytest.raises(RunAborted, match="a worker process ended abruptly"):
             list(executor.run(abs, [(-1,), (-2,)]))
+
+
+OVERLAP_PLUGIN = '''
+import os, time
+from harness import registry
+from harness.learner import Learner
+from harness.policy import Policy
+
+MARK = os.environ["OVERLAP_MARK"]
+
+
+class Marker(Policy):
+    """Leaves a file behind once it has acted."""
+
+    def act(self, obs, world=None):
+        open(MARK, "a").close()
+        return int(obs.feasible.nonzero()[0][0])
+
+
+class First(Policy):
+    def act(self, obs, world=None):
+        return int(obs.feasible.nonzero()[0][0])
+
+
+class WaitsForEpisodes(Learner):
+    """Trains only once an untrained policy's episode has run."""
+
+    def fit(self, train, problem, oracle=None, belief_spec=None, progress=None):
+        deadline = time.monotonic() + 60
+        while not os.path.exists(MARK):
+            if time.monotonic() > deadline:
+                raise TimeoutError("no episode ran while this learner trained")
+            time.sleep(0.05)
+        self.policy_, self.history_, self.best_iteration_ = First(), [], None
+        return self
+
+
+registry.register("policy", "marker", "overlap_plugin:Marker", "leaves a file")
+registry.register("policy", "waits", "overlap_plugin:WaitsForEpisodes", "trains after an episode")
+'''
+
+
+def test_untrained_policies_run_their_episodes_while_learners_train(write_suite, tmp_path, monkeypatch):
+    """On several workers the episodes that need no model do not wait for training: a
+    learner that trains only once such an episode has run trains (run one stage after
+    the other, it would wait for ever), and the run is whole."""
+    (tmp_path / "overlap_plugin.py").write_text(OVERLAP_PLUGIN)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setenv("PYTHONPATH", str(tmp_path))
+    monkeypatch.setenv("OVERLAP_MARK", str(tmp_path / "an-episode-ran"))
+    suite = TINY_SUITE.replace("  - id: random\n  - id: oracle_greedy\n", "  - id: marker\n  - id: waits\n")
+    suite = suite.replace("    test: 2\n", "    train: 1\n    test: 2\n")
+    path = write_suite(suite + "plugins: [overlap_plugin]\nisolation: none\n", "overlap.yaml")
+    outcome = pipeline.run(load_suite(path), tmp_path / "r", workers=2)
+    assert not outcome.failures, outcome.failures[0]
+    assert outcome.stored == outcome.planned == 2 * 3 + 2 * 2
