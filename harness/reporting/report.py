@@ -45,15 +45,18 @@ def _written_hash(out_dir: Path) -> str | None:
 
 
 def dataset_figures(dataset: str, scores, policies, styles: dict, confidence: float,
-                    snapshot: tuple | None) -> tuple[str, list]:
+                    snapshot: tuple | None = None) -> tuple[str, list]:
     """One dataset's figures as (file name, PNG bytes, caption): its curves, the paired
-    differences to its reference, its scores and (with `snapshot`, `snapshot_job`'s
-    arguments) its snapshots. Runs wherever the report's `map` sends it."""
+    differences to its reference, its scores, or (with `snapshot`, `snapshot_job`'s
+    arguments) its snapshots alone. Runs wherever the report's `map` sends it."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    if snapshot is not None:
+        return dataset, [(f"snapshots_{dataset}.png", snapshot_png(*snapshot, styles),
+                          "what each policy covered on test world 0")]
     drawn = []
 
     def keep(fig, name: str, caption: str) -> None:
@@ -69,10 +72,23 @@ def dataset_figures(dataset: str, scores, policies, styles: dict, confidence: fl
         keep(ax.figure, f"differences_{dataset}.png", f"paired difference to {reference}")
     ax = plot_scores(scores, dataset, policies, styles)
     keep(ax.figure, f"scores_{dataset}.png", "final reward per test world")
-    if snapshot is not None:
-        drawn.append((f"snapshots_{dataset}.png", snapshot_png(*snapshot, styles),
-                      "what each policy covered on test world 0"))
     return dataset, drawn
+
+
+def figure_jobs(resolved: ResolvedSuite, scores, policies, styles: dict, plan, by_unit: dict,
+                cache_dir: Path) -> list[tuple]:
+    """`dataset_figures`' argument tuples: each dataset's snapshots (the longest to draw,
+    3D ones first) apart from its other figures, so that workers drawing them finish
+    together."""
+    spec = resolved.suite.report
+    snapshots, others = [], []
+    for d_index, dataset in enumerate(resolved.datasets):
+        subset = scores.subset(dataset.name)
+        others.append((dataset.name, subset, policies, styles, spec.confidence))
+        job = snapshot_job(resolved, d_index, plan.units, by_unit, cache_dir)
+        if job is not None:
+            snapshots.append((-dataset.dimension, d_index, (dataset.name, None, (), styles, spec.confidence, job)))
+    return [job for *_, job in sorted(snapshots, key=lambda s: s[:2])] + others
 
 
 def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, plan,
@@ -106,10 +122,7 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, plan,
     styles = policy_styles([(p.label, p.id) for p in resolved.policies])
     # each dataset's figures are drawn apart: on the run's workers (while the tables are
     # written here) where `map` is theirs, else here after the tables
-    by_unit = {r["unit_id"]: r for r in rows}
-    jobs = [(dataset, scores.subset(dataset), policies, styles, spec.confidence,
-             snapshot_job(resolved, d_index, plan.units, by_unit, cache_dir))
-            for d_index, dataset in enumerate(datasets)]
+    jobs = figure_jobs(resolved, scores, policies, styles, plan, {r["unit_id"]: r for r in rows}, cache_dir)
     drawing = None
     if map is not None:
         waiter = ThreadPoolExecutor(1)
@@ -137,11 +150,12 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, plan,
     atomic_write(out_dir / "aggregate.md", aggregate_md(across))
     atomic_write(out_dir / "aggregate.tex", aggregate_tex(across))
     save_plots(across, out_dir, styles)
-    figures = {}
-    for dataset, drawn in (drawing.result() if drawing else (dataset_figures(*job) for job in jobs)):
+    figures = {dataset: [] for dataset in datasets}  # each dataset's figures, then its snapshots
+    for dataset, drawn in sorted(drawing.result() if drawing else (dataset_figures(*job) for job in jobs),
+                                 key=lambda done: (datasets.index(done[0]), done[1][0][0].startswith("snapshots_"))):
         for name, png, _ in drawn:
             atomic_write(out_dir / name, png)
-        figures[dataset] = [(name, caption) for name, _, caption in drawn]
+        figures[dataset] += [(name, caption) for name, _, caption in drawn]
     atomic_write(out_dir / "report.html",
                  render_html(resolved, records, rows, styles, figures, contents["git_revision"], out_dir, compared,
                              across, stored_trainings(resolved, plan, out_dir)))

@@ -96,7 +96,7 @@ def snapshot_figure(instance: Instance, runs: dict[str, list[int]], steps: list[
 
     rows, cols = len(runs), len(steps)
     three_d = instance.dimension == 3
-    fig = plt.figure(figsize=(2.6 * cols, 2.6 * rows + 0.6))
+    fig = plt.figure(figsize=(2.6 * cols, 2.6 * rows + 0.8))
     for r, (label, nodes) in enumerate(runs.items()):
         for c, (step, (covered, share, belief)) in enumerate(zip(steps, replay(instance, nodes, steps, belief_spec))):
             ax = fig.add_subplot(rows, cols, r * cols + c + 1, projection="3d" if three_d else None)
@@ -108,8 +108,12 @@ def snapshot_figure(instance: Instance, runs: dict[str, list[int]], steps: list[
                                                   if three_d else "red: not yet; belief: black occupied, "
                                                                   "white free, blue unknown")
               + "; orange: path, star: start")
-    fig.suptitle(f"{title}\n{legend}", fontsize=9)
-    fig.tight_layout()
+    # fixed margins in inches, not tight_layout (which measures every panel, 3D ones dearly):
+    # the two title lines, then each row's panel titles above the panels
+    height = fig.get_figheight()
+    fig.suptitle(f"{title}\n{legend}", fontsize=9, y=1 - 0.08 / height, va="top")
+    fig.subplots_adjust(left=0.02, right=0.98, bottom=0.1 / height, top=1 - 0.75 / height, wspace=0.08,
+                        hspace=0.35 / 2.3)
     return fig
 
 

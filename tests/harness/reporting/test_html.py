@@ -33,6 +33,10 @@ def test_the_page_holds_the_tables_figures_and_oracles_apart(report):
     for name in ("curves_lines.png", "differences_desk.png", "scores_lines.png", "snapshots_desk.png"):
         assert f'src="{name}"' in html and (report.parent / name).exists()
     assert "http://" not in html and "https://" not in html  # nothing to fetch
+    # datasets in the suite's order, each with its figures, its snapshots last (drawn apart)
+    order = [f'src="{kind}_{d}.png"' for d in ("lines", "desk") for kind in ("curves", "differences", "scores",
+                                                                             "snapshots")]
+    assert sorted(order, key=html.index) == order
 
 
 @pytest.mark.slow
