@@ -40,27 +40,47 @@ def replay(instance: Instance, nodes: list[int], steps: list[int], belief_spec: 
     return out
 
 
-def _panel_2d(ax, instance, covered, belief, path):
-    prob, known = belief
+def _panels_2d(ax, instance, panels):
+    """Every 2D panel in the one axes `ax`, side by side in the world's own units: `panels`
+    holds (row, column, covered, belief, path, title, colour). One axes for all panels,
+    not one each: the panels' images, points and paths are drawn in a fraction of the
+    time 28 axes take to set up and draw."""
+    from matplotlib.patches import Rectangle
+
     grid = instance.grid
-    image = np.where(known, prob, 0.5).reshape(grid.shape)[:, :, 0].T
-    extent = (grid.lo[0], grid.lo[0] + grid.shape[0] * grid.voxel_size,
-              grid.lo[1], grid.lo[1] + grid.shape[1] * grid.voxel_size)
-    unknown = (~known).reshape(grid.shape)[:, :, 0].T
-    ax.imshow(1 - image, origin="lower", extent=extent, cmap="gray", vmin=0, vmax=1, interpolation="nearest")
-    ax.imshow(np.where(unknown, 1.0, np.nan), origin="lower", extent=extent, cmap="Blues", vmin=0, vmax=3,
-              alpha=0.5, interpolation="nearest")
-    centres = grid.centres(instance.surface)
-    ax.scatter(centres[~covered, 0], centres[~covered, 1], s=2, c="tab:red", lw=0)
-    ax.scatter(centres[covered, 0], centres[covered, 1], s=2, c="tab:green", lw=0)
-    points = instance.positions[path]
-    ax.plot(points[:, 0], points[:, 1], "-o", c="tab:orange", ms=2.5, lw=0.8)
-    ax.plot(*points[0, :2], "*", c="red", ms=8)
-    ax.set_xlim(extent[0], extent[1])
-    ax.set_ylim(extent[2], extent[3])
+    width, height = grid.shape[0] * grid.voxel_size, grid.shape[1] * grid.voxel_size
+    gap, title_room = 0.06 * width, 0.14 * height
+    rows = 1 + max(row for row, *_ in panels)
+    cols = 1 + max(col for _, col, *_ in panels)
+    centres = grid.centres(instance.surface)[:, :2] - np.asarray(grid.lo[:2])
+    dots = {False: [], True: []}
+    stars = []
+    for row, col, covered, (prob, known), path, title, colour in panels:
+        x0, y0 = col * (width + gap), (rows - 1 - row) * (height + title_room)
+        extent = (x0, x0 + width, y0, y0 + height)
+        image = np.where(known, prob, 0.5).reshape(grid.shape)[:, :, 0].T
+        unknown = (~known).reshape(grid.shape)[:, :, 0].T
+        ax.imshow(1 - image, origin="lower", extent=extent, cmap="gray", vmin=0, vmax=1, interpolation="nearest")
+        ax.imshow(np.where(unknown, 1.0, np.nan), origin="lower", extent=extent, cmap="Blues", vmin=0, vmax=3,
+                  alpha=0.5, interpolation="nearest")
+        shifted = centres + (x0, y0)
+        dots[False].append(shifted[~covered])
+        dots[True].append(shifted[covered])
+        frame = ax.add_patch(Rectangle((x0, y0), width, height, fill=False, lw=0.8, ec="black", zorder=5))
+        points = instance.positions[path][:, :2] - np.asarray(grid.lo[:2]) + (x0, y0)
+        ax.plot(points[:, 0], points[:, 1], "-o", c="tab:orange", ms=2.5, lw=0.8, zorder=4)[0].set_clip_path(frame)
+        stars.append(points[0])
+        ax.text(x0 + width / 2, y0 + height + 0.03 * height, title, ha="center", va="bottom", fontsize=8,
+                color=colour)
+    for covered, colour in ((False, "tab:red"), (True, "tab:green")):
+        points = np.concatenate(dots[covered])
+        ax.scatter(points[:, 0], points[:, 1], s=2, c=colour, lw=0, zorder=3)
+    stars = np.array(stars)
+    ax.plot(stars[:, 0], stars[:, 1], "*", c="red", ms=8, ls="none", zorder=6)
+    ax.set_xlim(-0.01 * width, cols * (width + gap) - gap + 0.01 * width)
+    ax.set_ylim(-0.01 * height, rows * (height + title_room))
     ax.set_aspect("equal")
-    ax.set_xticks([])
-    ax.set_yticks([])
+    ax.set_axis_off()
 
 
 def _panel_3d(ax, instance, covered, belief, path):
@@ -97,23 +117,32 @@ def snapshot_figure(instance: Instance, runs: dict[str, list[int]], steps: list[
     rows, cols = len(runs), len(steps)
     three_d = instance.dimension == 3
     fig = plt.figure(figsize=(2.6 * cols, 2.6 * rows + 0.8))
+    panels = []
     for r, (label, nodes) in enumerate(runs.items()):
         for c, (step, (covered, share, belief)) in enumerate(zip(steps, replay(instance, nodes, steps, belief_spec))):
-            ax = fig.add_subplot(rows, cols, r * cols + c + 1, projection="3d" if three_d else None)
             path = nodes[: min(step, len(nodes) - 1) + 1]
-            (_panel_3d if three_d else _panel_2d)(ax, instance, covered, belief, path)
-            ax.set_title(f"{label}  t={step}  F={share:.2f}", fontsize=8,
-                         color=styles[label].color if styles else "black")
+            caption = f"{label}  t={step}  F={share:.2f}"
+            colour = styles[label].color if styles else "black"
+            if three_d:
+                ax = fig.add_subplot(rows, cols, r * cols + c + 1, projection="3d")
+                _panel_3d(ax, instance, covered, belief, path)
+                ax.set_title(caption, fontsize=8, color=colour)
+            else:
+                panels.append((r, c, covered, belief, path, caption, colour))
+    if panels:
+        ax = fig.add_subplot(1, 1, 1)
+        ax.set_anchor("N")  # below the titles, whatever room the panels leave
+        _panels_2d(ax, instance, panels)
     legend = ("green: covered target voxels, " + ("red: not yet; black: occupied in the belief"
                                                   if three_d else "red: not yet; belief: black occupied, "
                                                                   "white free, blue unknown")
               + "; orange: path, star: start")
     # fixed margins in inches, not tight_layout (which measures every panel, 3D ones dearly):
-    # the two title lines, then each row's panel titles above the panels
+    # the two title lines, then the first row's panel titles
     height = fig.get_figheight()
     fig.suptitle(f"{title}\n{legend}", fontsize=9, y=1 - 0.08 / height, va="top")
-    fig.subplots_adjust(left=0.02, right=0.98, bottom=0.1 / height, top=1 - 0.75 / height, wspace=0.08,
-                        hspace=0.35 / 2.3)
+    top = 1 - (0.75 if three_d else 0.45) / height  # a 2D figure's panel titles are inside its one axes
+    fig.subplots_adjust(left=0.02, right=0.98, bottom=0.1 / height, top=top, wspace=0.08, hspace=0.35 / 2.3)
     return fig
 
 
