@@ -10,7 +10,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 
 from ..errors import RunAborted
-from .workers import default_workers, prepare_worker
+from .workers import default_workers, prepare_pool_worker
 
 
 def _noop() -> None:
@@ -27,7 +27,7 @@ class LocalExecutor:
         if self.workers > 1:
             threads = max(1, default_workers() // self.workers)
             self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
-                                             initializer=prepare_worker,
+                                             initializer=prepare_pool_worker,
                                              initargs=(self.plugins, threads, os.getpid()))
             self._start_workers()
         else:

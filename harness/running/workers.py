@@ -35,6 +35,27 @@ def prepare_worker(plugins: list[str], threads: int | None = None, parent: int |
         pass
 
 
+def prepare_pool_worker(plugins: list[str], threads: int, parent: int) -> None:
+    """Initialiser of a `local` executor's pool workers: `prepare_worker`, and their exit
+    without the interpreter's teardown (registered first, so it runs after every other
+    exit hook). A Dask worker is left to exit its own way."""
+    import atexit
+
+    atexit.register(exit_without_teardown)
+    prepare_worker(plugins, threads, parent)
+
+
+def exit_without_teardown(code: int = 0) -> None:
+    """End this process once its exit hooks have run (closing its policy processes, say),
+    without the interpreter's teardown of every module and object, which takes a worker
+    holding numba, PyBullet and matplotlib most of a second: nothing it holds needs it."""
+    import sys
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
 def watch_parent(parent: int, interval: float = 1.0) -> None:
     """Exit this process (at once, code 1) when its parent is no longer `parent`."""
     import os

@@ -242,3 +242,24 @@ def test_untrained_policies_run_their_episodes_while_learners_train(write_suite,
     outcome = pipeline.run(load_suite(path), tmp_path / "r", workers=2)
     assert not outcome.failures, outcome.failures[0]
     assert outcome.stored == outcome.planned == 2 * 3 + 2 * 2
+
+
+def _leave_a_mark_at_exit(path: str) -> int:
+    import atexit
+    import os
+    from pathlib import Path
+
+    atexit.register(lambda: Path(path).write_text("exit hook ran"))
+    return os.getpid()
+
+
+def test_a_workers_exit_hooks_run_before_it_skips_the_teardown(tmp_path):
+    """Workers leave without the interpreter's teardown, but only after every exit hook
+    registered while they ran tasks (a run's policy processes are closed by one)."""
+    from harness.running.executors import LocalExecutor
+
+    marks = [str(tmp_path / f"mark{i}") for i in range(6)]
+    with LocalExecutor(2) as executor:
+        pids = set(executor.run(_leave_a_mark_at_exit, [(mark,) for mark in marks]))
+    assert len(pids) >= 1
+    assert all(open(mark).read() == "exit hook ran" for mark in marks)
