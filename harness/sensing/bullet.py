@@ -6,6 +6,7 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
+import threading
 
 import numpy as np
 
@@ -46,13 +47,40 @@ def pybullet():
     return sys.modules["pybullet"]
 
 
+_IDLE: list = []  # this process's DIRECT clients between scenes, each emptied by resetSimulation
+_IDLE_LOCK = threading.Lock()
+
+
 def new_client():
-    """A fresh `BulletClient` in DIRECT mode (no GUI, TinyRenderer available)."""
+    """A `BulletClient` in DIRECT mode (no GUI, TinyRenderer available) holding no body:
+    an idle one of this process (emptied when its scene closed: 0.6 ms instead of the
+    19 ms of connecting anew), else a fresh one. Body ids restart from 0 either way."""
+    with _IDLE_LOCK:
+        if _IDLE:
+            return _IDLE.pop()
     p = pybullet()
     with _quiet_fds():
         from pybullet_utils import bullet_client
 
         return bullet_client.BulletClient(connection_mode=p.DIRECT)
+
+
+def release_client(client) -> None:
+    """Hand a client back once its scene is done: emptied, it is kept for the next scene
+    (at most a few per process); one that cannot be emptied is disconnected."""
+    try:
+        client.resetSimulation()
+    except Exception:
+        try:
+            client.disconnect()
+        except Exception:
+            pass
+        return
+    with _IDLE_LOCK:
+        if len(_IDLE) < 4:
+            _IDLE.append(client)
+            return
+    client.disconnect()
 
 
 MAX_CHUNK_FACES = 40_000  # PyBullet takes at most 131,072 vertices and 524,288 indices per shape
@@ -103,10 +131,9 @@ class BulletScene:
         return np.where(valid, self._index_of_uid[np.where(valid, uids, 0)], -1)
 
     def close(self) -> None:
-        try:
-            self.client.disconnect()
-        except Exception:
-            pass
+        client, self.client = self.client, None
+        if client is not None:
+            release_client(client)
 
     def __enter__(self):
         return self

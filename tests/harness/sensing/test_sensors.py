@@ -63,3 +63,28 @@ def test_laser_batches_beyond_ray_limit():
     # nearest point 2 - 0.3 = 1.7 m ahead, tangent points sqrt(2^2 - 0.3^2) = 1.98 m away
     assert abs(ranges[0][hits].min() - 1.7) < 0.01
     assert np.all(ranges[0][hits] < np.sqrt(4 - 0.09) + 0.01)
+
+
+def test_a_client_handed_back_is_emptied_and_renders_the_next_scene_alone():
+    """A scene's client, emptied when the scene closes, is the next scene's: that scene
+    renders exactly as in a fresh client (no body of the first left behind), and the
+    first scene rendered again gives the same depth as the first time."""
+    from harness.sensing import bullet
+
+    camera = DepthCamera(width=40, height=30, fov=60, near=0.05, far=6.0)
+    eye = np.array([2.0, 0.3, 0.8])
+    rotation = look_at(eye, np.array([0.0, 0.0, 0.3]))[None]
+    first = _scene()
+    other = Scene((Body("sphere", (0.3,), (1.0, 0.2, 0.5), role="target"),), (-1.5, -1.5, -0.1), (1.5, 1.5, 1.5))
+    before = camera.render(first, eye[None], rotation)
+    bullet._IDLE.clear()
+    with BulletScene(first) as scene:
+        kept = scene.client
+    assert bullet._IDLE == [kept]
+    with BulletScene(other) as scene:
+        assert scene.client is kept and scene.client.getNumBodies() == 1
+    alone = camera.render(other, eye[None], rotation)
+    bullet._IDLE.clear()
+    assert all(np.array_equal(a, b) for a, b in zip(alone, camera.render(other, eye[None], rotation)))
+    again = camera.render(first, eye[None], rotation)
+    assert all(np.array_equal(a, b) for a, b in zip(before, again))
