@@ -150,9 +150,12 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, plan,
     atomic_write(out_dir / "aggregate.md", aggregate_md(across))
     atomic_write(out_dir / "aggregate.tex", aggregate_tex(across))
     save_plots(across, out_dir, styles)
-    figures = {dataset: [] for dataset in datasets}  # each dataset's figures, then its snapshots
-    for dataset, drawn in sorted(drawing.result() if drawing else (dataset_figures(*job) for job in jobs),
-                                 key=lambda done: (datasets.index(done[0]), done[1][0][0].startswith("snapshots_"))):
+    def place(done) -> tuple:  # each dataset's figures, then its snapshots, in the suite's order
+        dataset, drawn = done
+        return datasets.index(dataset), any(name.startswith("snapshots_") for name, *_ in drawn)
+
+    figures = {dataset: [] for dataset in datasets}
+    for dataset, drawn in sorted(drawing.result() if drawing else (dataset_figures(*job) for job in jobs), key=place):
         for name, png, _ in drawn:
             atomic_write(out_dir / name, png)
         figures[dataset] += [(name, caption) for name, _, caption in drawn]
