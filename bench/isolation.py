@@ -1,6 +1,7 @@
 """Benchmark policy isolation: episodes per second on the quickstart's datasets and
 policies (the learner left out: it needs training), one worker, instances cached, every
-policy's process already started: in-process (`isolation: none`), in plain policy
+policy's process already started (and, apart, the first episode of each policy, which
+starts them): in-process (`isolation: none`), in plain policy
 processes, and in bubblewrap sandboxes (the default where bwrap runs: forked from the
 worker's fork server, and each a process of its own). Also the start of policy processes,
 sandboxed and plain: forked (the server's own start, the first fork with the server's
@@ -65,7 +66,9 @@ def episodes_per_second(resolved, cache_dir: Path, how, forked: bool = True) -> 
         with tempfile.TemporaryDirectory() as tmp, LocalExecutor(1) as executor:
             store = Store(Path(tmp), resolved.suite.name)
             runner.render(runner.missing_worlds(units, cache_dir), resolved, executor, cache_dir)
+            start = time.perf_counter()
             runner.execute(units[:WARM], resolved, executor, store, cache_dir)
+            cold = time.perf_counter() - start
             start = time.perf_counter()
             failures = runner.execute(units[WARM:], resolved, executor, store, cache_dir)
             seconds = time.perf_counter() - start
@@ -75,7 +78,7 @@ def episodes_per_second(resolved, cache_dir: Path, how, forked: bool = True) -> 
         close_policy_processes()
         isolation.USE_FORK_SERVER = True
     assert not failures, failures[0]
-    return (len(units) - WARM) / seconds, len(units) - WARM
+    return (len(units) - WARM) / seconds, len(units) - WARM, cold
 
 
 def _first_step(how: Containment, instance) -> float:
@@ -127,22 +130,28 @@ def startup(how: Containment, instance, forked: bool, runs: int = 5) -> dict[str
     return {label: statistics.median(values) for label, values in figures.items()}
 
 
-def throughput(resolved_at, cache: Path, modes: dict) -> tuple[dict, int]:
-    """Best of 2 episodes/s per mode (label -> (containment, forked))."""
-    figures, count = {}, 0
+def throughput(resolved_at, cache: Path, modes: dict) -> tuple[dict, int, dict]:
+    """Best of 2 episodes/s per mode (label -> (containment, forked)), and the least
+    seconds of the first episodes (one per policy, no policy process started yet)."""
+    figures, count, cold = {}, 0, {}
     for _ in range(2):
         for label, (how, forked) in modes.items():
-            rate, count = episodes_per_second(resolved_at(), cache, how, forked)
+            rate, count, first = episodes_per_second(resolved_at(), cache, how, forked)
             figures[label] = max(figures.get(label, 0.0), rate)
-    return figures, count
+            cold[label] = min(cold.get(label, first), first)
+    return figures, count, cold
 
 
-def print_throughput(title: str, figures: dict) -> None:
+def print_throughput(title: str, figures: dict, cold: dict) -> None:
     base = figures["in-process (isolation: none)"]
     print(title)
     for label, rate in figures.items():
         cost = "" if rate == base else f"  (cost {100 * (1 - rate / base):.0f}% of throughput)"
         print(f"  {label:48s} {rate:6.1f}{cost}")
+    print(f"the first {WARM} episodes (each policy's first: its process, and the fork server, started for it), "
+          "seconds, best of 2:")
+    for label, seconds in cold.items():
+        print(f"  {label:48s} {seconds:6.2f}")
 
 
 def main() -> None:
@@ -160,20 +169,20 @@ def main() -> None:
         print(f"(no sandbox figures: {why})")
     if args.suite is not None:
         with tempfile.TemporaryDirectory() as cache:
-            figures, count = throughput(lambda: resolved_untrained(args.suite, "process", args.test, 1), Path(cache),
-                                        modes)
+            figures, count, cold = throughput(lambda: resolved_untrained(args.suite, "process", args.test, 1),
+                                              Path(cache), modes)
         print_throughput(f"{args.suite.name}, its first dataset, its untrained policies, {count} timed episodes, "
-                         "1 worker (episodes/s, best of 2):", figures)
+                         "1 worker (episodes/s, best of 2):", figures, cold)
         return
     with tempfile.TemporaryDirectory() as cache:
-        figures, count = throughput(lambda: resolved_quickstart("process", 12), Path(cache), modes)
+        figures, count, cold = throughput(lambda: resolved_quickstart("process", 12), Path(cache), modes)
         resolved = resolved_quickstart("process", 1)
         instance = build_instance(resolved.datasets[0], planning.worlds(resolved, "test")[0].seed, Path(cache))
         contained = {label: how for label, (how, forked) in modes.items() if how is not None and forked}
         starts = {(label, forked): startup(how, instance, forked)
                   for label, how in contained.items() for forked in (True, False)}
     print_throughput(f"quickstart datasets, 6 policies, {count} timed episodes, 1 worker (episodes/s, best of 2):",
-                     figures)
+                     figures, cold)
     print("policy processes (rear_side_voxel, office desk; first steps load or run the compiled kernels), median of 5:")
     for (label, forked), values in starts.items():
         print(f"  {label}, {'forked from a fork server (the default)' if forked else 'each a process of its own'}:")
