@@ -1,8 +1,7 @@
-import os
-import sys
 import threading
 
 from .cli import main
+from .running.workers import exit_without_teardown
 
 code = main()
 if code in (2, 130):
@@ -10,16 +9,12 @@ if code in (2, 130):
     # committed. Leave now, without the interpreter's exit hooks, which would try to join
     # the process pool's manager thread after its workers were terminated and print a
     # traceback.
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(code)
+    exit_without_teardown(code)
 if threading.active_count() == 1:
     # Done, and nothing else runs: run the exit hooks, then leave without the interpreter's
     # teardown of every module and object (half a second after a run)
     import atexit
 
     atexit._run_exitfuncs()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(code)
+    exit_without_teardown(code)
 raise SystemExit(code)

@@ -150,15 +150,16 @@ def run_units(todo: list[Unit], plan: Plan, resolved: ResolvedSuite, executor, s
         training = (todo, resolved, plan.trainings, plan.test_keys, out_dir, cache_dir, say, executor,
                     outcome.training_seconds)
         advance = bar.task("episodes", len(todo))
-        untrained = [u for u in todo if not needs_model(resolved, u)]
-        alongside = getattr(executor, "workers", 1) > 1 and untrained and len(untrained) < len(todo)
+        needing = {u.unit_id for u in todo if needs_model(resolved, u)}
+        untrained = [u for u in todo if u.unit_id not in needing]
+        alongside = getattr(executor, "workers", 1) > 1 and untrained and needing
         try:
             if alongside:  # the main thread stores the episodes; the training thread only trains
                 trained = _in_background(train, *training)
                 outcome.failures += execute(untrained, resolved, executor, store, cache_dir, advance,
                                             frozenset(broken))
                 models, train_failures = trained()
-                todo = [u for u in todo if needs_model(resolved, u)]
+                todo = [u for u in todo if u.unit_id in needing]
             else:
                 models, train_failures = train(*training)
             outcome.failures += train_failures

@@ -71,16 +71,16 @@ def release_client(client) -> None:
     try:
         client.resetSimulation()
     except Exception:
-        try:
-            client.disconnect()
-        except Exception:
-            pass
-        return
-    with _IDLE_LOCK:
-        if len(_IDLE) < 4:
-            _IDLE.append(client)
-            return
-    client.disconnect()
+        pass
+    else:
+        with _IDLE_LOCK:
+            if len(_IDLE) < 4:
+                _IDLE.append(client)
+                return
+    try:
+        client.disconnect()
+    except Exception:
+        pass
 
 
 MAX_CHUNK_FACES = 40_000  # PyBullet takes at most 131,072 vertices and 524,288 indices per shape
