@@ -20,7 +20,8 @@ class TrainSplit:
     keys of the dataset's test worlds: any overlap is refused, so no training code can be
     handed a test world. `handles` (same order) let roll-ins load the worlds on other
     workers; `map` runs a task function over argument tuples there, returning results in
-    order; `dataset` is the `ResolvedDataset` the worlds were made from (world generator,
+    order; `shares` (with `map`) turns a large argument into what its tasks carry instead
+    (`share`); `dataset` is the `ResolvedDataset` the worlds were made from (world generator,
     parameters, sensor), for a learner that renders worlds of its own."""
 
     instances: tuple
@@ -28,6 +29,7 @@ class TrainSplit:
     handles: tuple | None = field(default=None, repr=False)
     map: object = field(default=None, repr=False, compare=False)
     dataset: object = field(default=None, repr=False, compare=False)
+    shares: object = field(default=None, repr=False, compare=False)
 
     def __post_init__(self):
         leaked = [i.key for i in self.instances if i.key in self.test_keys]
@@ -41,6 +43,13 @@ class TrainSplit:
     def handle(self, index: int):
         """What a roll-in task gets for world `index`: a handle when tasks run elsewhere."""
         return self.handles[index] if (self.handles is not None and self.map is not None) else self.instances[index]
+
+    def share(self, value):
+        """What to put in the argument tuples of `run` in place of `value`, a large object
+        that many of its tasks need (a trained policy): on an executor, a reference that each
+        worker loads once and keeps, so a task function gets the object itself without it
+        being sent with every task; in-process (or with no `shares`) the object."""
+        return self.shares(value) if (self.map is not None and self.shares is not None) else value
 
     def run(self, fn, arg_tuples: list) -> list:
         """`fn(*args)` for each tuple, in order, on the executor when there is one."""

@@ -162,8 +162,12 @@ class ImitationLearner(Learner):
         how = self.params.labelling(self.target, self._belief_spec)
         if not self.stationary:  # ForwardTraining labels step t of its loop, rolled in by the learner
             how = replace(how, rollin_step="drawn", mixture="rollin", prefix=self._prefix)
-        args = [(train.handle(r.world), problem_spec, r, oracle if r.use_oracle else policies[i], oracle, how)
-                for i, r in enumerate(rollins)]
+        shared = {}  # each distinct policy sent to the workers once (`TrainSplit.share`)
+        for policy in policies:
+            if id(policy) not in shared:
+                shared[id(policy)] = None if policy is None else train.share(policy)
+        args = [(train.handle(r.world), problem_spec, r, oracle if r.use_oracle else shared[id(policies[i])], oracle,
+                 how) for i, r in enumerate(rollins)]
         results = sorted(train.run(rollin_task, args), key=lambda item: item[0])
         features = [x for _, x, _, _ in results if x is not None]
         labels = [y for _, _, y, _ in results if y is not None]
@@ -184,7 +188,8 @@ class ImitationLearner(Learner):
         """`policy`'s episodes on the validation `worlds`: instances, or indices into the
         `TrainSplit` `train`, whose episodes then run on its executor. The i-th episode's
         seed is derived from i alone, so the episodes are the same wherever they run."""
-        args = [(train.handle(w) if train is not None else w, problem_spec, policy,
+        sent = train.share(policy) if train is not None else policy
+        args = [(train.handle(w) if train is not None else w, problem_spec, sent,
                  derive_seed(self._seed, "validate", index), self._belief_spec, clairvoyant)
                 for index, w in enumerate(worlds)]
         return train.run(validation_task, args) if train is not None else [validation_task(*a) for a in args]

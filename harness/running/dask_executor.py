@@ -89,6 +89,12 @@ class DaskExecutor:
             self.cluster.close()
         self.client = self.cluster = None
 
+    def share(self, value):
+        """What tasks get in place of `value`, a large argument many of them need: a future
+        of it scattered to every worker once (a task given the future gets the value)."""
+        [future] = self.client.scatter([value], broadcast=True, hash=False)  # a list: one future per item
+        return future
+
     def run(self, fn, arg_tuples):
         """Yield `fn(*args)` per tuple as they finish; a task whose worker dies is retried."""
         from dask.distributed import as_completed

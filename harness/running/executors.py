@@ -10,6 +10,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 
 from ..errors import RunAborted
+from .shared import SharedFiles
 from .workers import default_workers, prepare_pool_worker
 
 
@@ -22,6 +23,7 @@ class LocalExecutor:
         self.workers = workers or default_workers()
         self.plugins = plugins or ()
         self._pool = None
+        self._shared = SharedFiles()
 
     def __enter__(self):
         if self.workers > 1:
@@ -54,6 +56,13 @@ class LocalExecutor:
                     process.terminate()
             self._pool.shutdown(wait=exc_type is None, cancel_futures=True)
             self._pool = None
+        self._shared.close()
+
+    def share(self, value):
+        """What tasks get in place of `value`, a large argument many of them need: on
+        workers, a reference each worker process loads once (`shared.SharedFile`); in-process
+        the value itself."""
+        return value if self._pool is None else self._shared.share(value)
 
     def run(self, fn, arg_tuples):
         """Yield `fn(*args)` for each tuple, in completion order (in-process: in order)."""

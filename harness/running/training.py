@@ -107,7 +107,8 @@ def train(todo, resolved, trainings: dict, test_keys: set, out_dir: Path, cache_
                                frozenset(test_keys),
                                handles=tuple(InstanceHandle(dataset, w.seed, w.key, str(cache_dir))
                                              for w in training.train_worlds),
-                               map=_executor_map(executor), dataset=dataset)
+                               map=_executor_map(executor), dataset=dataset,
+                               shares=getattr(executor, "share", None))
             if is_tuned(spec):
                 learner = Tuner(spec.id, spec.params[TUNE_KEY], random_state=training.seed,
                                 containment=containment(resolved))
