@@ -107,3 +107,35 @@ def test_workers_with_several_threads_are_refused(write_suite, tmp_path, capsys)
     assert code == 2 and "runs 2 threads" in err and "--nthreads 1" in err, err
     assert len(err.strip().splitlines()) == 1
     assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.slow
+def test_a_learner_trains_the_same_on_dask_with_its_policy_scattered(tmp_path):
+    """The roll-ins and validation episodes on a Dask cluster get the trained policy as a
+    future scattered to every worker (`DaskExecutor.share`): the same forests and scores."""
+    import numpy as np
+
+    from harness.config import ProblemSpec
+    from harness.learner import TrainSplit
+    from harness.running.dask_executor import DaskExecutor
+    from harness.running.training import InstanceHandle, _executor_map
+    from harness.sensing.instance import build_instance
+    from learners.aggrevate import RewardAgg
+    from tests.conftest import dataset_2d
+
+    ds = dataset_2d("parallel_lines", 25, n_rays=61)
+    instances = tuple(build_instance(ds, seed, tmp_path) for seed in range(4))
+    handles = tuple(InstanceHandle(ds, seed, inst.key, str(tmp_path)) for seed, inst in zip(range(4), instances))
+    params = dict(iterations=3, rollins=6, regressor_params={"n_estimators": 5, "min_samples_leaf": 3},
+                  random_state=2)
+    serial = RewardAgg(**params).fit(TrainSplit(instances, frozenset()), ProblemSpec(T=4))
+    with DaskExecutor(workers=2) as executor:
+        shared = executor.share(serial.policy_)
+        assert type(shared).__name__ == "Future"
+        split = TrainSplit(instances, frozenset(), handles=handles, map=_executor_map(executor),
+                           shares=executor.share)
+        pooled = RewardAgg(**params).fit(split, ProblemSpec(T=4))
+    assert [h["validation"] for h in pooled.history_] == [h["validation"] for h in serial.history_]
+    assert [h["rows"] for h in pooled.history_] == [h["rows"] for h in serial.history_]
+    x = np.random.default_rng(0).uniform(size=(20, 15))
+    np.testing.assert_array_equal(pooled.policy_.regressors[0].predict(x), serial.policy_.regressors[0].predict(x))
