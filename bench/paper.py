@@ -3,12 +3,15 @@ train / 100 test worlds on two datasets) from an empty results folder and
 cache, and print the wall time of each stage (rendering, training per learner, episodes,
 report).
 Targets for that suite on 2 cores, its competitors and the clairvoyant oracle: the whole of
-it in 8 minutes or less, its training in 4. Its belief-only reference column
+it in 8 minutes or less, its learners' training alone in 4. Its belief-only reference column
 (`oracle_hallucinating`, whose bank of 50 worlds is rendered at each test world's pose
-graph: `bench/hallucinating.py` times it apart) is left out with `--without`. Another suite
-(say `suites/paper/spectrum_unc.yaml`) gets the same stages printed, without a target.
+graph: `bench/hallucinating.py` times it apart) is left out with `--without`. On several
+workers the episodes of the untrained policies run while the learners train, so the training
+stage of the whole suite holds them too; `--learners-only` runs the suite's learners alone
+(no other policy, no compared pairs), whose training stage is their training alone. Another
+suite (say `suites/paper/spectrum_unc.yaml`) gets the same stages printed, without a target.
 
-    .venv/bin/python bench/paper.py [suite.yaml] [--without POLICY ...]
+    .venv/bin/python bench/paper.py [suite.yaml] [--without POLICY ...] [--learners-only]
 """
 
 from __future__ import annotations
@@ -28,16 +31,22 @@ TRAINING_TARGET_MINUTES = 4
 DEFAULT_SUITE = ROOT / "suites" / "paper" / "fig3_2d.yaml"
 
 
-def load(suite: Path, without: list[str]):
-    """The suite resolved as `harness run` would, less the policies named in `without`."""
+def load(suite: Path, without: list[str], learners_only: bool = False):
+    """The suite resolved as `harness run` would, less the policies named in `without`
+    (with `learners_only`: its learners alone, and no compared pairs)."""
+    from harness import registry
+    from harness.learner import is_learner
     from harness.suite import Suite, load_suite, parse_yaml, resolve_suite
 
-    if not without:
+    if not without and not learners_only:
         return load_suite(suite)
     data = parse_yaml(suite.read_text(), str(suite))
     kept = [p for p in data["policies"] if p.get("name", p["id"]) not in without]
-    if len(kept) == len(data["policies"]):
+    if without and len(kept) == len(data["policies"]):
         sys.exit(f"{suite}: no policy named {', '.join(without)}")
+    if learners_only:
+        kept = [p for p in kept if is_learner(registry.resolve("policy", p["id"]))]
+        data["report"] = {k: v for k, v in (data.get("report") or {}).items() if k != "compare"}
     folder = str(suite.resolve().parent)
     return resolve_suite(Suite(**{**data, "policies": kept}), [folder], folder)
 
@@ -49,9 +58,11 @@ def main() -> None:
     parser.add_argument("suite", nargs="?", type=Path, default=DEFAULT_SUITE)
     parser.add_argument("--without", action="append", default=[], metavar="POLICY",
                         help="leave out the policy of this name (repeatable)")
+    parser.add_argument("--learners-only", action="store_true",
+                        help="run the suite's learners alone: its training stage is their training alone")
     args = parser.parse_args()
     suite = args.suite
-    resolved = load(suite, args.without)
+    resolved = load(suite, args.without, args.learners_only)
     with tempfile.TemporaryDirectory() as tmp:
         started = time.perf_counter()
         outcome = run(resolved, Path(tmp))
@@ -59,6 +70,7 @@ def main() -> None:
         manifest = json.loads((Path(tmp) / resolved.suite.name / "manifest.json").read_text())
     report = total - sum(outcome.seconds.values())
     left_out = f" (without {', '.join(args.without)})" if args.without else ""
+    left_out += " (its learners alone)" if args.learners_only else ""
     print(f"{suite.name}{left_out}: {outcome.planned} episodes, {outcome.rendered} worlds rendered, "
           f"{len(outcome.failures)} failures, {os.cpu_count()} cores")
     for stage, seconds in [*outcome.seconds.items(), ("report", report)]:
@@ -71,9 +83,12 @@ def main() -> None:
     if suite.resolve() != DEFAULT_SUITE.resolve():
         print(f"  {'total':<10} {total / 60:6.1f} min")
         return
+    # the training target is the learners' training alone (`--learners-only`); the whole
+    # suite's training stage also holds the untrained policies' episodes
     training = outcome.seconds.get("training", 0.0)
-    for what, seconds, target in [("training", training, TRAINING_TARGET_MINUTES),
-                                  ("total", total, TARGET_MINUTES)]:
+    targets = [("training", training, TRAINING_TARGET_MINUTES)] if args.learners_only else \
+        [("total", total, TARGET_MINUTES)]
+    for what, seconds, target in targets:
         verdict = "met" if seconds <= target * 60 else "NOT met"
         print(f"  {what:<10} {seconds / 60:6.1f} min (target <= {target} min: {verdict})")
 

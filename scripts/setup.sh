@@ -51,8 +51,15 @@ PY
 stamp="$VENV/.installed-$(sha256sum pyproject.toml | cut -c1-16)"
 if [ ! -f "$stamp" ]; then
   echo "setup: installing infogather-bench and its dependencies into $VENV"
-  "$VENV/bin/python" -m pip install -q --upgrade pip
-  "$VENV/bin/python" -m pip install -q -e ".[dev]"
+  # editable installs from pyproject.toml need pip 21.3 (Python 3.10's own is newer)
+  "$VENV/bin/python" - <<'PY' || "$VENV/bin/python" -m pip install -q --upgrade pip
+import sys
+from importlib.metadata import version
+sys.exit(0 if tuple(int(p) for p in version("pip").split(".")[:2]) >= (21, 3) else 1)
+PY
+  # pip byte-compiles one file after another; compileall does it on every core
+  "$VENV/bin/python" -m pip install -q --no-compile -e ".[dev]"
+  "$VENV/bin/python" -m compileall -q -j 0 "$("$VENV/bin/python" -c 'import sysconfig; print(sysconfig.get_path("purelib"))')" >/dev/null
   rm -f "$VENV"/.installed-*
   touch "$stamp"
 fi
