@@ -116,10 +116,12 @@ def plot_scores(rows, dataset, policies, styles: dict, ax=None):
     return ax
 
 
-def figure_png(fig) -> bytes:
-    """`fig` as PNG bytes (no timestamps in the metadata: the same figure, the same bytes)."""
+def figure_png(fig, tight: bool = True) -> bytes:
+    """`fig` as PNG bytes (no timestamps in the metadata: the same figure, the same bytes),
+    cropped to what it draws (`tight`: which draws the figure twice, once to measure it), or
+    at its own size for a figure laid out with fixed margins."""
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=120, bbox_inches="tight", metadata={"Software": None})
+    fig.savefig(buffer, format="png", dpi=120, bbox_inches="tight" if tight else None, metadata={"Software": None})
     return buffer.getvalue()
 
 

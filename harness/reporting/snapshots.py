@@ -171,6 +171,6 @@ def snapshot_png(dataset, world_seed: int, cache_dir: str, runs: dict, steps: li
     instance = build_instance(dataset, world_seed, Path(cache_dir))
     fig = snapshot_figure(instance, runs, steps, belief_spec, title, styles)
     try:
-        return figure_png(fig)
+        return figure_png(fig, tight=False)  # laid out with fixed margins: drawn once
     finally:
         plt.close(fig)
