@@ -11,6 +11,7 @@ from .ig_kernels import N_SUMS, ig_rays, ig_sequences, mark_dirty, reduce_views
 from .metrics import dilate, metric, plugin_names, ray_kernel, reduce_extras
 from .kernels import METRICS, integrate_marks
 from .node_rays import NodeRays, shared_node_rays
+from . import palette
 from .palette import Palette
 from . import scans
 from ..sensing.voxels import Grid
@@ -37,6 +38,26 @@ def entropy(p: np.ndarray) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         h = -p * np.log(p) - (1.0 - p) * np.log1p(-p)
     return np.where((p > 0.0) & (p < 1.0), h, 0.0)
+
+
+# a process's fresh (table, palette) per (voxels, prior, palette capacity), copied for each new belief: made
+# afresh they cost a 3D desk grid 45 ms per episode (the entropy of every voxel, its coding)
+_PRIORS: dict = {}
+_PRIORS_KEPT = 4
+
+
+def _prior_table(belief: "OccupancyBelief", size: int, prior: float) -> tuple[np.ndarray, Palette]:
+    """A copy of the IG table and palette of a belief of `size` voxels at its prior (every
+    voxel unknown): the same arrays `_refresh_table` and `Palette` make, made once."""
+    key = (size, prior, palette.CAPACITY)
+    if key not in _PRIORS:
+        belief.ig_table = np.empty((size, 2), np.float32)
+        belief._refresh_table(slice(None))
+        _PRIORS[key] = (belief.ig_table, Palette(belief.ig_table))
+        while len(_PRIORS) > _PRIORS_KEPT:
+            _PRIORS.pop(next(iter(_PRIORS)))
+    table, coded = _PRIORS[key]
+    return table.copy(), coded.copy()
 
 
 def subsample_directions(directions: np.ndarray, image_shape: tuple, ig_rays: tuple[int, int]) -> np.ndarray:
@@ -66,9 +87,9 @@ class OccupancyBelief:
         self.log_odds = np.full(size, logit(self.spec.prior))
         self.prob = np.full(size, self.spec.prior)
         self.known = np.zeros(size, bool)
-        self.ig_table = np.empty((size, 2), np.float32)  # (signed P_o, H) for the IG kernel
-        self._refresh_table(slice(None))
-        self.palette = Palette(self.ig_table)  # the table as codes, for the pose-graph kernel
+        # (signed P_o, H) for the IG kernel, and the table as codes for the pose-graph kernel:
+        # the prior's, the same for every belief of this size and prior, made once per process
+        self.ig_table, self.palette = _prior_table(self, size, float(self.spec.prior))
         self._scan_mark = np.zeros(size, np.int8)
         self._lo = np.asarray(grid.lo, float)
         self._shape = np.asarray(grid.shape, np.int64)

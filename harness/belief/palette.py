@@ -75,6 +75,13 @@ class Palette:
         size = _encode(_row_keys(table), self.codes, _row_keys(self._bits), self._slots)
         self.state = np.array([max(size, 0), size >= 0], np.int64)  # entries, valid (integrate_marks updates it)
 
+    def copy(self) -> "Palette":
+        """An independent palette of the same codes and rows."""
+        other = object.__new__(Palette)
+        other.codes, other._bits, other._slots, other.state = (self.codes.copy(), self._bits.copy(),
+                                                               self._slots.copy(), self.state.copy())
+        return other
+
     @property
     def rows(self) -> np.ndarray:
         """The (P_o, H) rows, float32: a view of the bits the update writes (made on each

@@ -243,3 +243,23 @@ def test_a_copied_belief_goes_on_as_the_original(desk, how):
         _scan(belief, desk, node)
         np.testing.assert_array_equal(twin.ig_nodes(np.arange(12)), belief.ig_nodes(np.arange(12)))
     np.testing.assert_array_equal(twin.palette.rows, belief.palette.rows)
+
+
+def test_a_new_belief_starts_at_the_prior_after_others_were_updated(desk, monkeypatch):
+    """A process makes the prior's table and palette once and copies them into each new
+    belief: one made after another was updated equals one made in an empty process."""
+    from harness.belief import occupancy
+
+    first = belief_factory(None)(desk)
+    for node in (0, 3, 5):
+        _scan(first, desk, node)
+    later = belief_factory(None)(desk)
+    monkeypatch.setattr(occupancy, "_PRIORS", {})
+    afresh = belief_factory(None)(desk)
+    np.testing.assert_array_equal(later.ig_table.view(np.uint32), afresh.ig_table.view(np.uint32))
+    for name in ("codes", "_bits", "_slots", "state"):
+        np.testing.assert_array_equal(getattr(later.palette, name), getattr(afresh.palette, name))
+    for belief in (later, afresh):
+        _scan(belief, desk, 3)
+    np.testing.assert_array_equal(later.ig_nodes(np.arange(desk.n_nodes)), afresh.ig_nodes(np.arange(desk.n_nodes)))
+    assert first.palette.size > later.palette.size  # the first went on with its own arrays
