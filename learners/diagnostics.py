@@ -16,7 +16,6 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
-from scipy.stats import spearmanr
 
 from harness.seeding import derive_seed
 
@@ -58,6 +57,8 @@ def state_share(states: list[tuple]) -> float:
 def ranking_scores(policy, states: list[tuple]) -> dict:
     """The within-state Spearman correlation and the regret of the learned policy's argmax
     (its regressor for each state's step)."""
+    from scipy.stats import spearmanr  # here: scipy.stats takes half a second to import
+
     rhos, regrets = [], []
     for features, labels, t in states:
         predicted = predict(policy.regressor_for(t), features)

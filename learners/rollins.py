@@ -14,7 +14,6 @@ from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import rankdata
 
 from harness.belief import belief_factory
 from harness.belief.features import default_penalty, feature_matrix, shares
@@ -191,6 +190,8 @@ def targets(labels: np.ndarray, label: str) -> np.ndarray:
     if label == "regret":
         return labels - labels.max()
     if label == "rank":
+        from scipy.stats import rankdata  # here: scipy.stats takes half a second to import
+
         if len(labels) < 2:
             return np.full(len(labels), 0.5)
         return (rankdata(labels) - 1.0) / (len(labels) - 1.0)
