@@ -8,8 +8,8 @@ sandboxed policy processes, which cannot write the cache, do not each compile th
 
 Numba compiles in one thread, so the information-gain kernels are compiled by a second
 process (`--part ig`: a belief on the tiny worlds' sensor geometry, no rendering) while
-this one renders the worlds and compiles the rest; the episodes that close the warm-up then
-load what the other compiled.
+this one renders the worlds and compiles the rest (the surface voxelisation, then the
+belief update's); the episodes that close the warm-up then load what the other compiled.
 
     python -m harness.warmup
 """
@@ -37,7 +37,7 @@ def warm_ig() -> None:
     geometry (the scene's grid, pose graph and sensor; nothing is rendered)."""
     import numpy as np
 
-    from .belief import belief_factory
+    from .belief import belief_factory, scans
     from .running.isolation import SensorGeometry
     from .sensing.instance import make_pose_graph, make_scene, make_sensor
     from .sensing.voxels import Grid
@@ -51,8 +51,19 @@ def warm_ig() -> None:
         geometry = SensorGeometry(Grid.for_scene(scene, dataset.voxel_size), np.asarray(sensor.directions, float),
                                   tuple(sensor.shape), float(sensor.max_range), graph.positions, graph.rotations)
         belief = belief_factory(None)(geometry)
+        for node in (0, 0):  # first: the scan marking kernel (twice: a large scan's marks are kept and
+            # unpacked), which the other process calls once it has rendered its worlds
+            ranges = np.full(len(geometry.directions), 0.9 * geometry.max_range)
+            ends = geometry.positions[node] + (geometry.directions @ geometry.rotations[node].T) * ranges[:, None]
+            scans.mark(np.zeros(geometry.grid.size, np.int8), geometry.positions[node], np.ascontiguousarray(ends),
+                       np.arange(len(ranges)) % 2 == 0, belief._lo, geometry.grid.voxel_size, belief._shape)
         belief.ig_nodes(np.arange(len(graph.positions)))
         belief.ig(graph.positions[:1], graph.rotations[:1])
+        # a changed belief asked again: the incremental path's kernels (the index of a 2D
+        # graph's rays by voxel, flagging the rays a change crosses); set by hand, so that the
+        # update's kernels stay with the other process
+        belief.set_probabilities(np.full(geometry.grid.size, 0.4), np.ones(geometry.grid.size, bool))
+        belief.ig_nodes(np.arange(len(graph.positions)))
 
 
 def warm() -> float:
@@ -73,6 +84,8 @@ def warm() -> float:
         from .suite import resolve_dataset
 
         instances = [render_instance(resolve_dataset(spec, None), 0) for spec in _tiny()]
+        for instance in instances:  # the update's kernels, while the other process compiles the IG's
+            warm_belief_kernels(sensor_geometry(instance), None, ig=False)
     finally:
         helper.wait()
     heuristic = registry.resolve("policy", "rear_side_voxel")

@@ -29,12 +29,13 @@ SERVER = "harness.running.forkserver:ForkServer"
 _WARMED: set = set()
 
 
-def warm_belief_kernels(geometry, belief_spec) -> None:
+def warm_belief_kernels(geometry, belief_spec, ig: bool = True) -> None:
     """Compile (or load) here, once per process and kind of grid, the belief's kernels a
     policy process will call: a sandboxed process cannot write the compiled-kernel cache
     (it sees the package read-only), so without this every policy process of every run
     would compile them anew on a machine whose cache is cold. Synthetic measurements
-    from two nodes, no world content."""
+    from two nodes, no world content. Without `ig`, the update's kernels only (the
+    warm-up's other process compiles the information gain's meanwhile)."""
     key = (geometry.grid.shape[2] == 1, repr(belief_spec))
     if key in _WARMED:
         return
@@ -47,9 +48,11 @@ def warm_belief_kernels(geometry, belief_spec) -> None:
         ranges = np.full(rays, 0.9 * geometry.max_range, np.float32)
         hit = np.arange(rays) % 2 == 0
         belief.update(geometry.positions[node], geometry.rotations[node], geometry.directions, ranges, hit)
-        belief.ig_nodes(np.arange(min(n, 4)))
-    belief.ig(geometry.positions[:1], geometry.rotations[:1])
-    _WARMED.add(key)
+        if ig:
+            belief.ig_nodes(np.arange(min(n, 4)))
+    if ig:
+        belief.ig(geometry.positions[:1], geometry.rotations[:1])
+        _WARMED.add(key)
 
 
 class ForkedChild(Child):
