@@ -8,10 +8,13 @@ it in 8 minutes or less, its learners' training alone in 4. Its belief-only refe
 graph: `bench/hallucinating.py` times it apart) is left out with `--without`. On several
 workers the episodes of the untrained policies run while the learners train, so the training
 stage of the whole suite holds them too; `--learners-only` runs the suite's learners alone
-(no other policy, no compared pairs), whose training stage is their training alone. Another
+(no other policy, no compared pairs), whose training stage is their training alone (with
+`--without oracle_hallucinating`: the belief-only reference is a learner too, trained on the
+train split's worlds, and its episodes render its bank). Another
 suite (say `suites/paper/spectrum_unc.yaml`) gets the same stages printed, without a target.
 
     .venv/bin/python bench/paper.py [suite.yaml] [--without POLICY ...] [--learners-only]
+    .venv/bin/python bench/paper.py --learners-only --without oracle_hallucinating
 """
 
 from __future__ import annotations
