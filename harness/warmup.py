@@ -37,7 +37,8 @@ def warm_ig() -> None:
     geometry (the scene's grid, pose graph and sensor; nothing is rendered)."""
     import numpy as np
 
-    from .belief import belief_factory, scans
+    from .belief import belief_factory
+    from .belief.occupancy import scan_ends
     from .running.isolation import SensorGeometry
     from .sensing.instance import make_pose_graph, make_scene, make_sensor
     from .sensing.voxels import Grid
@@ -51,12 +52,11 @@ def warm_ig() -> None:
         geometry = SensorGeometry(Grid.for_scene(scene, dataset.voxel_size), np.asarray(sensor.directions, float),
                                   tuple(sensor.shape), float(sensor.max_range), graph.positions, graph.rotations)
         belief = belief_factory(None)(geometry)
-        for node in (0, 0):  # first: the scan marking kernel (twice: a large scan's marks are kept and
+        ranges = np.full(len(geometry.directions), 0.9 * geometry.max_range)
+        ends = scan_ends(geometry.positions[0], geometry.rotations[0], geometry.directions, ranges)
+        for _ in range(2):  # first: the scan marking kernel (twice: a large scan's marks are kept and
             # unpacked), which the other process calls once it has rendered its worlds
-            ranges = np.full(len(geometry.directions), 0.9 * geometry.max_range)
-            ends = geometry.positions[node] + (geometry.directions @ geometry.rotations[node].T) * ranges[:, None]
-            scans.mark(np.zeros(geometry.grid.size, np.int8), geometry.positions[node], np.ascontiguousarray(ends),
-                       np.arange(len(ranges)) % 2 == 0, belief._lo, geometry.grid.voxel_size, belief._shape)
+            belief.mark(geometry.positions[0], ends, np.arange(len(ranges)) % 2 == 0)
         belief.ig_nodes(np.arange(len(graph.positions)))
         belief.ig(graph.positions[:1], graph.rotations[:1])
         # a changed belief asked again: the incremental path's kernels (the index of a 2D

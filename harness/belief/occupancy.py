@@ -46,10 +46,11 @@ _PRIORS: dict = {}
 _PRIORS_KEPT = 4
 
 
-def _prior_table(belief: "OccupancyBelief", size: int, prior: float) -> tuple[np.ndarray, Palette]:
-    """A copy of the IG table and palette of a belief of `size` voxels at its prior (every
-    voxel unknown): the same arrays `_refresh_table` and `Palette` make, made once."""
-    key = (size, prior, palette.CAPACITY)
+def _prior_table(belief: "OccupancyBelief") -> tuple[np.ndarray, Palette]:
+    """A copy of the IG table and palette of a new `belief` (every voxel unknown, at the
+    prior): the same arrays `_refresh_table` and `Palette` make, made once."""
+    size = belief.grid.size
+    key = (size, float(belief.spec.prior), palette.CAPACITY)
     if key not in _PRIORS:
         belief.ig_table = np.empty((size, 2), np.float32)
         belief._refresh_table(slice(None))
@@ -58,6 +59,13 @@ def _prior_table(belief: "OccupancyBelief", size: int, prior: float) -> tuple[np
             _PRIORS.pop(next(iter(_PRIORS)))
     table, coded = _PRIORS[key]
     return table.copy(), coded.copy()
+
+
+def scan_ends(position, rotation, directions, ranges) -> np.ndarray:
+    """The world points (R, 3) where a scan's rays `directions` (R, 3, in the sensor frame of
+    the pose `position`, `rotation`) end after `ranges` (R,) metres."""
+    return np.asarray(position, float) + (np.asarray(directions, float) @ np.asarray(rotation).T) \
+        * np.asarray(ranges, float)[:, None]
 
 
 def subsample_directions(directions: np.ndarray, image_shape: tuple, ig_rays: tuple[int, int]) -> np.ndarray:
@@ -89,7 +97,7 @@ class OccupancyBelief:
         self.known = np.zeros(size, bool)
         # (signed P_o, H) for the IG kernel, and the table as codes for the pose-graph kernel:
         # the prior's, the same for every belief of this size and prior, made once per process
-        self.ig_table, self.palette = _prior_table(self, size, float(self.spec.prior))
+        self.ig_table, self.palette = _prior_table(self)
         self._scan_mark = np.zeros(size, np.int8)
         self._lo = np.asarray(grid.lo, float)
         self._shape = np.asarray(grid.shape, np.int64)
@@ -109,19 +117,23 @@ class OccupancyBelief:
     def update(self, position, rotation, directions, ranges, hit) -> int:
         """Integrate one scan: rays `directions` (R, 3) in the sensor frame of the pose
         (`position`, `rotation`), `ranges` (R,) metres, `hit` (R,) bool. Returns voxels updated."""
-        ends = np.asarray(position, float) + (np.asarray(directions, float) @ np.asarray(rotation).T) \
-            * np.asarray(ranges, float)[:, None]
-        return self.integrate_points(position, ends, np.asarray(hit, bool))
+        return self.integrate_points(position, scan_ends(position, rotation, directions, ranges),
+                                     np.asarray(hit, bool))
 
     def integrate_points(self, origin, ends: np.ndarray, hit: np.ndarray) -> int:
         """Integrate rays from `origin` to world points `ends` (R, 3); `hit` marks returns."""
         self.version += 1
-        ends = np.ascontiguousarray(ends, dtype=float)
-        scans.mark(self._scan_mark, np.asarray(origin, float), ends, np.ascontiguousarray(hit, dtype=np.bool_),
-                   self._lo, self.grid.voxel_size, self._shape)
+        self.mark(origin, ends, hit)
         return integrate_marks(self.log_odds, self.prob, self.ig_table, self.known, self._scan_mark, self.stamps,
                                self.version, self.l_hit, self.l_miss, self.l_min, self.l_max,
                                *self.palette.kernel_arguments(self.ig_table))
+
+    def mark(self, origin, ends: np.ndarray, hit: np.ndarray) -> None:
+        """The voxels the rays from `origin` to `ends` mark (free along them, occupied at the
+        returns `hit`), into the buffer `integrate_points` then reads and clears; called on
+        its own (the warm-up), it compiles or loads the marking kernel and changes nothing."""
+        scans.mark(self._scan_mark, np.asarray(origin, float), np.ascontiguousarray(ends, dtype=float),
+                   np.ascontiguousarray(hit, dtype=np.bool_), self._lo, self.grid.voxel_size, self._shape)
 
     @property
     def entropy(self) -> np.ndarray:
