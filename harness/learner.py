@@ -79,6 +79,17 @@ class Learner:
     # processes imports them once, so each forked process only unpickles its model
     model_imports: tuple[str, ...] = ()
 
+    @classmethod
+    def warm_models(cls) -> None:
+        """Make this process ready to load and run this learner's trained policies: import
+        `model_imports` and compile (or load) the kernels they call. The warm-up calls it
+        for every registered learner (filling the kernel cache), a fork server for the
+        learners a run names (so that its policy processes start with them loaded)."""
+        import importlib
+
+        for module in cls.model_imports:
+            importlib.import_module(module)
+
     def __init__(self, **params):
         self.params = self.Params(**params) if self.Params is not None else None
 

@@ -1,6 +1,7 @@
 """Compile every compiled kernel a run uses, once per machine, into numba's on-disk cache
 (beside the sources): the surface voxelisation, the belief update and the information-gain
-kernels, for 3D and 2D grids, by rendering two tiny worlds and running a belief on them.
+kernels, for 3D and 2D grids, by rendering two tiny worlds and running a belief on them,
+and the kernels of the learners' trained policies.
 `scripts/setup.sh` runs it as its last step, so a newcomer's first run loads the kernels
 instead of compiling them; a run that finds them uncached (`cold`: a set-up without its
 last step, a changed kernel's source) runs it first, once, so that its workers, and their
@@ -66,6 +67,21 @@ def warm_ig() -> None:
         belief.ig_nodes(np.arange(len(graph.positions)))
 
 
+def warm_learners() -> None:
+    """The kernels of every registered learner's trained policies (`Learner.warm_models`)."""
+    from . import registry
+    from .errors import HarnessError
+    from .learner import is_learner
+
+    for policy_id in registry.ids("policy"):
+        try:
+            cls = registry.resolve("policy", policy_id)
+        except (HarnessError, ImportError):  # an optional dependency missing: nothing of it to run
+            continue
+        if is_learner(cls):
+            cls.warm_models()
+
+
 def warm() -> float:
     """Compile (or load) the kernels; returns the seconds it took."""
     started = time.perf_counter()
@@ -88,6 +104,7 @@ def warm() -> float:
             warm_belief_kernels(sensor_geometry(instance), None, ig=False)
     finally:
         helper.wait()
+    warm_learners()
     heuristic = registry.resolve("policy", "rear_side_voxel")
     for instance in instances:
         warm_belief_kernels(sensor_geometry(instance), None)  # a policy process's arrays

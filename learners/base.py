@@ -135,7 +135,14 @@ class ImitationLearner(Learner):
     Params = LearnerParams
     target = "reward"
     stationary = True
-    model_imports = ("joblib", "learners.policy", DEFAULT_REGRESSOR.split(":")[0])
+    model_imports = ("joblib", "learners.policy")  # a model file's forests are arrays (learners.forest)
+
+    @classmethod
+    def warm_models(cls) -> None:
+        super().warm_models()
+        from .forest import warm
+
+        warm()
 
     # -- pieces ---------------------------------------------------------------------
     def default_oracle(self):

@@ -234,8 +234,8 @@ class ForkServer:
                 cls = registry.resolve("policy", policy_id)  # a built-in's module; a plug-in's is not imported here
             except (HarnessError, KeyError, ImportError):
                 continue
-            for module in getattr(cls, "model_imports", ()):  # a built-in learner's trained policies'
-                importlib.import_module(module)
+            if hasattr(cls, "warm_models"):  # a built-in learner's trained policies' modules and kernels
+                cls.warm_models()
         if geometry is not None:
             warm_belief_kernels(geometry, belief_spec)
         return None

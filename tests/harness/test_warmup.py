@@ -32,6 +32,12 @@ print("COMPILED", sorted({name for name in compiled if name.startswith("harness.
 print("STAGES", sorted(outcome.seconds))
 """
 
+LEARNERS_COUNT = RUN_AND_COUNT.split("from harness.pipeline")[0] + """
+from harness import registry
+registry.resolve("policy", "reward_agg").warm_models()
+print("COMPILED", sorted({name for name in compiled if name.startswith("learners.")}))
+"""
+
 
 @pytest.mark.slow
 def test_a_run_on_a_cold_cache_warms_it_first_and_a_run_after_compiles_nothing(tmp_path):
@@ -61,3 +67,7 @@ def test_a_run_on_a_cold_cache_warms_it_first_and_a_run_after_compiles_nothing(t
     assert warm.returncode == 0 and "compiled kernels ready" in warm.stdout, warm.stderr
     second = run("second")
     assert "COMPILED []" in second and "'compiling'" not in second, second[-2000:]
+    # the learners' trained policies' kernels too (a forest's prediction, in a policy process)
+    learners = subprocess.run([sys.executable, "-c", LEARNERS_COUNT], env=env, capture_output=True, text=True, cwd=ROOT,
+                              timeout=300)
+    assert "COMPILED []" in learners.stdout, learners.stdout + learners.stderr[-2000:]

@@ -316,9 +316,11 @@ def test_a_fork_server_whose_children_do_not_start_is_retired(monkeypatch):
     assert not isolation._RETIRED
 
 
-def test_a_fork_server_prepared_for_a_learner_imports_what_its_models_need():
-    """A trained policy's regressor module is imported once, in the fork server, not in
-    every forked policy process as it unpickles its model (over a second each)."""
+def test_a_fork_server_prepared_for_a_learner_loads_what_its_models_need():
+    """What a trained policy loads and runs with is made ready once, in the fork server, not
+    in every forked policy process: the modules its model unpickles with and its forests'
+    compiled prediction; never scikit-learn, which its model files do not need (a second
+    of import)."""
     import subprocess
     import sys
 
@@ -326,10 +328,10 @@ def test_a_fork_server_prepared_for_a_learner_imports_what_its_models_need():
         import sys
         from harness.running.forkserver import ForkServer
         from harness.running.isolation import POLICY_SERVER
-        before = "sklearn.ensemble" in sys.modules
         ForkServer()._prepare(None, None, ["reward_agg"], POLICY_SERVER)
-        print(before, "sklearn.ensemble" in sys.modules, "learners.policy" in sys.modules)
+        from learners import forest
+        print("sklearn" in sys.modules, "learners.policy" in sys.modules, len(forest._predict.signatures))
     """)
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
-    assert done.stdout.split() == ["False", "True", "True"]
+    assert done.stdout.split() == ["False", "True", "1"]
