@@ -51,15 +51,23 @@ PY
 stamp="$VENV/.installed-$(sha256sum pyproject.toml | cut -c1-16)"
 if [ ! -f "$stamp" ]; then
   echo "setup: installing infogather-bench and its dependencies into $VENV"
-  # editable installs from pyproject.toml need pip 21.3 (Python 3.10's own is newer)
-  "$VENV/bin/python" - <<'PY' || "$VENV/bin/python" -m pip install -q --upgrade pip
+  # uv (installed into the venv) installs from its cache in seconds where pip takes about a
+  # minute, and byte-compiles on every core; pip where uv cannot be had or fails
+  if "$VENV/bin/python" -m pip install -q "uv>=0.5" >/dev/null 2>&1 &&
+     "$VENV/bin/uv" pip install -q --compile-bytecode --python "$VENV/bin/python" -e ".[dev]"; then
+    :
+  else
+    echo "setup: installing with pip (uv unavailable)"
+    # editable installs from pyproject.toml need pip 21.3 (Python 3.10's own is newer)
+    "$VENV/bin/python" - <<'PY' || "$VENV/bin/python" -m pip install -q --upgrade pip
 import sys
 from importlib.metadata import version
 sys.exit(0 if tuple(int(p) for p in version("pip").split(".")[:2]) >= (21, 3) else 1)
 PY
-  # pip byte-compiles one file after another; compileall does it on every core
-  "$VENV/bin/python" -m pip install -q --no-compile -e ".[dev]"
-  "$VENV/bin/python" -m compileall -q -j 0 "$("$VENV/bin/python" -c 'import sysconfig; print(sysconfig.get_path("purelib"))')" >/dev/null
+    # pip byte-compiles one file after another; compileall does it on every core
+    "$VENV/bin/python" -m pip install -q --no-compile -e ".[dev]"
+    "$VENV/bin/python" -m compileall -q -j 0 "$("$VENV/bin/python" -c 'import sysconfig; print(sysconfig.get_path("purelib"))')" >/dev/null
+  fi
   rm -f "$VENV"/.installed-*
   touch "$stamp"
 fi
