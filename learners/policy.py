@@ -6,33 +6,37 @@ numbers."""
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 
 from harness.belief.features import feature_matrix
 from harness.policy import Observation, Policy
 
-from .forest import FORESTS, Forest
+from .forest import Forest
 
 
 def predict(regressor, features: np.ndarray) -> np.ndarray:
-    """`regressor.predict(features)`. For a single-output scikit-learn forest predicting in
-    one thread, the same sum of its trees' predictions in the same order, then the same
-    division (so the same numbers), without joblib's per-call dispatch (about 5 ms for 40
-    trees, paid at every step) or each tree's fitted-state and tag checks (about 0.5 ms):
-    a tree's prediction is its `tree_.predict`'s single column, as `DecisionTreeRegressor.predict`
-    returns it. A `Forest` predicts with its arrays."""
-    if isinstance(regressor, Forest):
-        return regressor.predict(features)
-    if type(regressor).__name__ in FORESTS and getattr(regressor, "n_outputs_", 0) == 1 \
-            and regressor.n_jobs in (None, 1) and len(features):
-        x = np.ascontiguousarray(features, dtype=np.float32)
-        if np.isfinite(x).all() and x.shape[1] == regressor.n_features_in_:
-            total = np.zeros(len(x))
-            for tree in regressor.estimators_:
-                total += tree.tree_.predict(x)[:, 0]
-            total /= len(regressor.estimators_)
-            return total
-    return regressor.predict(features)
+    """`regressor.predict(features)`; a fitted single-output scikit-learn forest predicting
+    in one thread predicts with its `Forest` (`portable`): the same numbers, without
+    joblib's per-call dispatch (about 5 ms for 40 trees, paid at every step) or each tree's
+    checks."""
+    return portable(regressor).predict(features)
+
+
+_PORTABLE = weakref.WeakKeyDictionary()
+
+
+def portable(regressor):
+    """`regressor` as it is pickled: a fitted single-output forest as its `Forest`, made once
+    per forest and process (ForwardTraining's roll-in policy at step t holds the t forests
+    of the steps before, each sent again), anything else as it is."""
+    if not Forest.convertible(regressor):
+        return regressor
+    forest = _PORTABLE.get(regressor)
+    if forest is None:
+        forest = _PORTABLE[regressor] = Forest.from_sklearn(regressor)
+    return forest
 
 
 class LearnedPolicy(Policy):
@@ -54,14 +58,9 @@ class LearnedPolicy(Policy):
         self.motion_penalty = motion_penalty
 
     def __getstate__(self):
-        """The state pickled: each convertible forest as a `Forest` (converted once per
-        policy and list of regressors)."""
+        """The state pickled: each convertible forest as a `Forest`."""
         state = dict(self.__dict__)
-        ids, portable = state.pop("_portable", (None, None))
-        if ids != [id(r) for r in self.regressors]:
-            portable = [Forest.from_sklearn(r) if Forest.convertible(r) else r for r in self.regressors]
-            self._portable = ([id(r) for r in self.regressors], portable)
-        state["regressors"] = portable
+        state["regressors"] = [portable(r) for r in self.regressors]
         return state
 
     def regressor_for(self, t: int):
