@@ -33,8 +33,10 @@ class Forest:
     def convertible(cls, regressor) -> bool:
         """Whether `regressor` is a fitted single-output scikit-learn forest that predicts
         in one thread (with more threads its trees' sum is taken in no fixed order)."""
-        return type(regressor).__name__ in FORESTS and getattr(regressor, "n_outputs_", 0) == 1 \
-            and getattr(regressor, "n_jobs", 0) in (None, 1) and hasattr(regressor, "estimators_")
+        kind = type(regressor)
+        return kind.__module__.startswith("sklearn.") and kind.__name__ in FORESTS \
+            and getattr(regressor, "n_outputs_", 0) == 1 and getattr(regressor, "n_jobs", 0) in (None, 1) \
+            and hasattr(regressor, "estimators_")
 
     @classmethod
     def from_sklearn(cls, regressor) -> "Forest":

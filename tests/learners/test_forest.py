@@ -68,6 +68,8 @@ def test_only_single_output_one_thread_forests_are_converted():
     assert not Forest.convertible(sklearn.ensemble.RandomForestRegressor(n_estimators=3))  # not fitted
     assert not Forest.convertible(sklearn.ensemble.RandomForestRegressor(n_estimators=3, n_jobs=2).fit(x, y))
     assert not Forest.convertible(sklearn.ensemble.RandomForestRegressor(n_estimators=3).fit(x, np.c_[y, y]))
+    namesake = type("RandomForestRegressor", (), {"n_outputs_": 1, "n_jobs": None, "estimators_": []})
+    assert not Forest.convertible(namesake())  # another library's class of that name
     ridge = sklearn.linear_model.Ridge().fit(x, y)
     copy = pickle.loads(pickle.dumps(LearnedPolicy([ridge])))
     assert isinstance(copy.regressors[0], sklearn.linear_model.Ridge)
