@@ -13,6 +13,8 @@ and divides by their number, as `ForestRegressor.predict` does with `n_jobs=1`."
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 from numba import njit
 
@@ -65,6 +67,21 @@ class Forest:
         out = np.empty(len(x))
         _predict(x, self.feature, self.threshold, self.children, self.missing_left, self.value, self.roots, out)
         return out
+
+
+_PORTABLE = weakref.WeakKeyDictionary()
+
+
+def portable(regressor):
+    """`regressor` as it is pickled: a fitted single-output forest as its `Forest`, made once
+    per forest and process (ForwardTraining's roll-in policy at step t holds the t forests
+    of the steps before, each sent again), anything else as it is."""
+    if not Forest.convertible(regressor):
+        return regressor
+    forest = _PORTABLE.get(regressor)
+    if forest is None:
+        forest = _PORTABLE[regressor] = Forest.from_sklearn(regressor)
+    return forest
 
 
 @njit(cache=True, nogil=True)

@@ -6,37 +6,20 @@ numbers."""
 
 from __future__ import annotations
 
-import weakref
-
 import numpy as np
 
 from harness.belief.features import feature_matrix
 from harness.policy import Observation, Policy
 
-from .forest import Forest
+from .forest import portable
 
 
 def predict(regressor, features: np.ndarray) -> np.ndarray:
     """`regressor.predict(features)`; a fitted single-output scikit-learn forest predicting
-    in one thread predicts with its `Forest` (`portable`): the same numbers, without
+    in one thread predicts with its `Forest` (`learners.forest.portable`): the same numbers, without
     joblib's per-call dispatch (about 5 ms for 40 trees, paid at every step) or each tree's
     checks."""
     return portable(regressor).predict(features)
-
-
-_PORTABLE = weakref.WeakKeyDictionary()
-
-
-def portable(regressor):
-    """`regressor` as it is pickled: a fitted single-output forest as its `Forest`, made once
-    per forest and process (ForwardTraining's roll-in policy at step t holds the t forests
-    of the steps before, each sent again), anything else as it is."""
-    if not Forest.convertible(regressor):
-        return regressor
-    forest = _PORTABLE.get(regressor)
-    if forest is None:
-        forest = _PORTABLE[regressor] = Forest.from_sklearn(regressor)
-    return forest
 
 
 class LearnedPolicy(Policy):
