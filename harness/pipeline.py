@@ -77,7 +77,8 @@ def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = No
             outcome = RunOutcome(planned=len(the_plan.units), skipped=len(the_plan.units) - len(todo))
             if todo:
                 record_run(store)
-                compiling = warm_if_cold(console.print if console is not None else lambda message: None)
+                compiling = warm_if_cold(console.print if console is not None else lambda message: None,
+                                         executor.kernel_threads)
                 if compiling:
                     outcome.seconds["compiling"] = compiling
                 run_units(todo, the_plan, resolved, executor, store, out_dir, cache_dir, outcome, console)

@@ -157,6 +157,8 @@ class Child:
         self._scratch = None  # a plain child's working folder (a sandbox has its own /tmp)
         env = {k: os.environ[k] for k in _KEPT_ENV if k in os.environ}
         env.update(HOME="/tmp", PATH="/usr/bin:/bin", PYTHONHASHSEED="0")
+        if "numba" in sys.modules:  # the child's kernels get this thread's budget (and its variant: harness.compiled)
+            env["NUMBA_NUM_THREADS"] = str(sys.modules["numba"].get_num_threads())
         shown = plugin_files(plugins, folders)
         if sandbox:
             args, copies = _bwrap_args(shown, [Path(f) for f in files])

@@ -12,6 +12,10 @@ process (`--part ig`: a belief on the tiny worlds' sensor geometry, no rendering
 this one renders the worlds and compiles the rest (the surface voxelisation, then the
 belief update's); the episodes that close the warm-up then load what the other compiled.
 
+The kernels with a parallel loop come in a serial and a parallel variant
+(`harness.compiled`): a run warms the one of its workers' kernel budget, the set-up both
+(on a machine of one core, the serial one only).
+
     python -m harness.warmup
 """
 
@@ -82,11 +86,38 @@ def warm_learners() -> None:
             cls.warm_models()
 
 
-def warm() -> float:
-    """Compile (or load) the kernels; returns the seconds it took."""
+def budgets(threads: int | None = None) -> list[int]:
+    """The kernel budgets to warm: `threads`' alone (clamped to numba's threads), or, without
+    it, one thread and all of numba's (the serial and the parallel variants)."""
+    import numba
+
+    most = numba.config.NUMBA_NUM_THREADS
+    return [max(1, min(threads, most))] if threads is not None else sorted({1, most})
+
+
+def warm(threads: int | None = None) -> float:
+    """Compile (or load) the kernels of a kernel budget of `threads` threads (default: of
+    every budget, `budgets`); returns the seconds it took."""
     started = time.perf_counter()
+    for budget in budgets(threads):
+        _warm(budget)
+    return time.perf_counter() - started
+
+
+def _warm(threads: int) -> None:
+    import numba
+
+    before = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        _warm_here(threads)
+    finally:
+        numba.set_num_threads(before)
+
+
+def _warm_here(threads: int) -> None:
     # a helper that fails leaves its kernels to the episodes below, which compile what is missing
-    helper = subprocess.Popen([sys.executable, "-m", "harness.warmup", "--part", "ig"],
+    helper = subprocess.Popen([sys.executable, "-m", "harness.warmup", "--part", "ig", "--threads", str(threads)],
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         from . import registry
@@ -111,37 +142,48 @@ def warm() -> float:
         problem = Problem(ProblemSpec(kind="hidden_unc", T=3), instance.distances)
         for seed in (0, 1):  # an episode's read-only arrays; the second replays cached scans
             run_episode(heuristic(), instance, problem, seed, belief_factory(None))
-    return time.perf_counter() - started
 
 
-def cold() -> bool:
+def cold(threads: int | None = None) -> bool:
     """Whether a kernel a run compiles longest has no code in numba's cache for the
-    current sources (numba keeps one index per kernel, emptied when its source changes)."""
+    current sources (numba keeps one index per kernel, emptied when its source changes),
+    in the variant of a budget of `threads` (default: of any budget, `budgets`)."""
     from .belief import ig_kernels, kernels
+    from .compiled import ThreadedKernel
     from .sensing import surface
 
-    for kernel in (surface.surface_mask, kernels.integrate_marks, kernels.mark_scan, ig_kernels.ig_rays,
-                   ig_kernels.ray_sequences):
-        try:
-            if not kernel._cache._cache_file._load_index():
-                return True
-        except (AttributeError, OSError):  # a numba laid out otherwise: the run compiles as it goes
-            return False
+    for budget in budgets(threads):
+        for kernel in (surface.surface_mask, kernels.integrate_marks, kernels.mark_scan, ig_kernels.ig_rays,
+                       ig_kernels.ray_sequences):
+            dispatcher = kernel.dispatcher(budget) if isinstance(kernel, ThreadedKernel) else kernel
+            try:
+                if not dispatcher._cache._cache_file._load_index():
+                    return True
+            except (AttributeError, OSError):  # a numba laid out otherwise: the run compiles as it goes
+                return False
     return False
 
 
-def warm_if_cold(say) -> float:
+def warm_if_cold(say, threads: int | None = None) -> float:
     """Where the kernels are not cached (a set-up without its last step, a new checkout),
     compile them here, once and on two cores, before a run's workers would each compile
-    them; returns the seconds it took (0 when cached)."""
-    if not cold():
+    them: the variant of the workers' kernel budget of `threads` threads (None: this
+    thread's, for a run in this process). Returns the seconds it took (0 when cached)."""
+    if threads is None:
+        import numba
+
+        threads = numba.get_num_threads()
+    if not cold(threads):
         return 0.0
     say("compiling the kernels once for this machine (scripts/setup.sh does it in advance)")
-    return warm()
+    return warm(threads)
 
 
 def main() -> None:
-    if sys.argv[1:] == ["--part", "ig"]:
+    if sys.argv[1:3] == ["--part", "ig"]:
+        import numba
+
+        numba.set_num_threads(int(sys.argv[4]))
         warm_ig()
         return
     print(f"compiled kernels ready ({warm():.1f} s)")

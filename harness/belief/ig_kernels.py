@@ -21,13 +21,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from ..compiled import threaded
 from .kernels import N_METRICS, segment_next, segment_start
 
 N_SUMS = N_METRICS + 1
 _FAST = False  # strict IEEE: every kernel walks a ray through exactly the same voxels
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FAST)
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
 def _ray_start(v, k, origins, rotations, directions, max_range, lo, size, shape):
     """`segment_start` of ray k of view v: its direction rotated into the world frame."""
     ex, ey, ez = directions[k, 0], directions[k, 1], directions[k, 2]
@@ -83,7 +84,7 @@ def _voxel(p, h, unknown, rpg_ig, occupied_above, visibility_stop, visibility, r
 _START = (1.0, 0.0, False, False, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FAST)
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
 def _store(sums, r, rpg_ig, ended_occupied, count, entropy_sum, occlusion, unobserved, unobserved_entropy,
            rear_voxel, rear_entropy):
     """Row r of the sums: the six metrics' sums, then the voxels read. With `rpg_ig`, the
@@ -100,7 +101,7 @@ def _store(sums, r, rpg_ig, ended_occupied, count, entropy_sum, occlusion, unobs
     sums[r, 6] = count
 
 
-@njit(cache=True, parallel=True, nogil=True, error_model="numpy", fastmath=_FAST)
+@threaded(cache=True, nogil=True, error_model="numpy", fastmath=_FAST)
 def ig_rays(table, codes, palette, origins, rotations, directions, max_range, lo, size, shape, occupied_above,
             visibility_stop, rpg_ig, rays, dirty, sums):
     """Sums (`N_SUMS` columns) into `sums[r]` of each ray r of `rays` with `dirty[r]`, which
@@ -150,7 +151,7 @@ def ig_rays(table, codes, palette, origins, rotations, directions, max_range, lo
     return evaluated
 
 
-@njit(cache=True, parallel=True, nogil=True, error_model="numpy", fastmath=_FAST)
+@threaded(cache=True, nogil=True, error_model="numpy", fastmath=_FAST)
 def ig_sequences(codes, palette, offsets, first, steps, strides, occupied_above, visibility_stop, rpg_ig, rays,
                  dirty, sums):
     """`ig_rays` over rays whose voxels are known in advance (`ray_sequences`), reading the
@@ -183,7 +184,7 @@ def ig_sequences(codes, palette, offsets, first, steps, strides, occupied_above,
     return evaluated
 
 
-@njit(cache=True, parallel=True, nogil=True, error_model="numpy", fastmath=_FAST)
+@threaded(cache=True, nogil=True, error_model="numpy", fastmath=_FAST)
 def ray_sequences(origins, rotations, directions, max_range, lo, size, shape, offsets, first, steps):
     """The voxels of every ray of every view, as `ig_rays` walks them to max range or the
     grid's edge, one byte per voxel: with `steps` empty, counts each ray's voxels into
@@ -224,7 +225,7 @@ def sequence_strides(shape) -> np.ndarray:
     return np.array([ny * nz, -ny * nz, nz, -nz, 1, -1, 0], np.int64)
 
 
-@njit(cache=True, parallel=True, nogil=True)
+@threaded(cache=True, nogil=True)
 def index_sequences(ray_offsets, first, steps, strides, parts, offsets, ray_ids):
     """The inverted index of the rays of `ray_sequences`: with `ray_ids` empty, counts the
     rays crossing each voxel into `offsets[c + 1]`; otherwise (offsets then holding the
@@ -248,7 +249,7 @@ def index_sequences(ray_offsets, first, steps, strides, parts, offsets, ray_ids)
                         offsets[c + 1] += 1
 
 
-@njit(cache=True, parallel=True, nogil=True)
+@threaded(cache=True, nogil=True)
 def mark_dirty(changed, offsets, ray_ids, dirty, most):
     """Flag every ray that crosses one of the `changed` voxels, or every ray when the
     changed voxels have more than `most` crossings (flagging them would cost more than
@@ -266,7 +267,7 @@ def mark_dirty(changed, offsets, ray_ids, dirty, most):
             dirty[ray_ids[i]] = True
 
 
-@njit(cache=True, parallel=True, nogil=True)
+@threaded(cache=True, nogil=True)
 def reduce_views(sums, views, n_dirs):
     """Per-view metrics (len(views), 6) from the per-ray sums of view v (rows v * n_dirs ..
     v * n_dirs + n_dirs - 1); average entropy = entropy sum / voxels read."""

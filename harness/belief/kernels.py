@@ -2,6 +2,11 @@
 traversal (Amanatides-Woo) and the occupancy update of one measurement. The
 information-gain kernels are in `ig_kernels`.
 
+The per-voxel step (`segment_next`, and the information gain's `_read` and `_voxel`) is
+inlined in numba's IR (`inline="always"`), which its loops run measurably faster with; the
+helpers called once per ray or per kernel are left to LLVM to inline, which compiles in a
+fraction of the time (numba re-types an inlined function at every call site).
+
 Grid convention (as `harness.sensing.voxels.Grid`): voxel (i, j, k) spans `lo + [i, i+1) * size`
 on each axis; linear index `(i * ny + j) * nz + k`."""
 
@@ -14,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from ..compiled import threaded
 from .palette import SENTINEL, insert, probe
 
 INF = np.inf
@@ -25,7 +31,7 @@ METRICS = ("average_entropy", "occlusion_aware", "unobserved_voxel", "unobserved
            "rear_side_voxel", "rear_side_entropy")
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _axis_start(o, d, t0, lo, size, n):
     """(index, step, t of the next boundary, t per voxel) along one axis at entry `t0`."""
     i = min(max(int(np.floor((o + d * t0 - lo) / size)), 0), n - 1)
@@ -36,7 +42,7 @@ def _axis_start(o, d, t0, lo, size, n):
     return i, 0, INF, INF
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def segment_start(ox, oy, oz, dx, dy, dz, length, lo, size, shape):
     """The exact voxel walk (Amanatides-Woo) of the segment o + t d, t in [0, length]
     (d unit), at its first voxel in the grid: (inside, i, j, k, si, sj, sk, ti, tj, tk,
@@ -104,7 +110,7 @@ def traverse(o, d, length, lo, size, shape, out):
     return n
 
 
-@njit(cache=True, parallel=True, nogil=True)
+@threaded(cache=True, nogil=True)
 def mark_scan(scan_mark, origin, ends, hit, lo, size, shape):
     """Mark the voxels of one scan, OctoMap style, in `scan_mark` (all zero before): 2 at
     the voxel of each hit end point (occupied), 1 at the voxels a ray crosses before its
@@ -169,7 +175,7 @@ def unpack_marks(packed, scan_mark):
                 scan_mark[c] = (byte >> (2 * s)) & 3
 
 
-@njit(cache=True, parallel=True, nogil=True)
+@threaded(cache=True, nogil=True)
 def integrate_marks(log_odds, prob, table, known, scan_mark, stamps, version, l_hit, l_miss, l_min, l_max, rows,
                     codes, keys, slots, palette_state):
     """Update the belief from one scan's marks (`mark_scan`): each marked voxel once, by

@@ -13,9 +13,10 @@ import inspect
 import textwrap
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
 from .. import registry
+from ..compiled import threaded
 from ..errors import PluginError
 from ..metric import Metric
 from . import ig_kernels
@@ -81,8 +82,8 @@ def ray_kernel(extras: tuple[str, ...] = ()):
         namespace = dict(vars(ig_kernels))
         namespace.update({f"m{e}": metric(name).voxel for e, name in enumerate(extras)})
         exec(compile(_hooked_source(len(extras)), f"<ig_rays with {', '.join(extras)}>", "exec"), namespace)
-        _KERNELS[extras] = njit(parallel=True, nogil=True, error_model="numpy",
-                                fastmath=ig_kernels._FAST)(namespace["ig_rays_with_plugins"])
+        _KERNELS[extras] = threaded(nogil=True, error_model="numpy",
+                                    fastmath=ig_kernels._FAST)(namespace["ig_rays_with_plugins"])
     return _KERNELS[extras]
 
 
@@ -98,7 +99,7 @@ def dilate(cells: np.ndarray, shape, reach: int) -> np.ndarray:
     return np.unique(np.ravel_multi_index(near.T, tuple(shape)))
 
 
-@njit(cache=True, parallel=True, nogil=True)
+@threaded(cache=True, nogil=True)
 def reduce_extras(sums, views, n_dirs, means):
     """Per-view values (len(views), len(means)) of the plug-in metrics from the ray sums;
     `means[e]`: plug-in e is divided by the voxels read (column N_METRICS of the sums)."""

@@ -21,7 +21,7 @@ SENTINEL = 2**16 - 1  # "not coded yet" (the update's parallel pass leaves new r
 _GOLDEN = 0x9E3779B97F4A7C15
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def probe(keys, slots, key):
     """(code of the row `key` or -1, its hash slot): `slots[h]` holds code + 1 of the row
     hashed to h (0: empty), a power of two slots, open addressing."""
@@ -34,7 +34,7 @@ def probe(keys, slots, key):
         h = (h + uint64(1)) & mask
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def insert(keys, slots, key, n):
     """(code of `key`, entries now) with `n` entries, adding `key` if new; code -1 when
     the `keys` (capacity: its length) are full."""

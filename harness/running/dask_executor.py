@@ -40,6 +40,7 @@ class DaskExecutor:
         self.retries = retries
         self.cluster = None
         self.client = None
+        self.kernel_threads = None  # the workers' compiled-kernel threads, once started
 
     def __enter__(self):
         try:
@@ -64,6 +65,7 @@ class DaskExecutor:
                                             dashboard_address=None, silence_logs=logging.ERROR)
             self.client = Client(self.cluster)
             threads = max(1, default_workers() // self.workers)
+        self.kernel_threads = threads
         self.client.register_plugin(_ImportPlugins(self.plugins, threads))
         return self
 

@@ -24,10 +24,11 @@ class LocalExecutor:
         self.plugins = plugins or ()
         self._pool = None
         self._shared = SharedFiles()
+        self.kernel_threads = None  # the workers' compiled-kernel threads (None: in-process, this thread's)
 
     def __enter__(self):
         if self.workers > 1:
-            threads = max(1, default_workers() // self.workers)
+            threads = self.kernel_threads = max(1, default_workers() // self.workers)
             self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
                                              initializer=prepare_pool_worker,
                                              initargs=(self.plugins, threads, os.getpid()))

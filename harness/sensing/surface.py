@@ -13,22 +13,24 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from ..compiled import threaded
+
 MAX_LEVELS = 30  # as `surface_points`' max_iter
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _length(a, b):
     d0, d1, d2 = a[0] - b[0], a[1] - b[1], a[2] - b[2]
     return np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _squared(a, b):
     d0, d1, d2 = a[0] - b[0], a[1] - b[1], a[2] - b[2]
     return d0 * d0 + d1 * d1 + d2 * d2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _mark(p0, p1, p2, lo, size, shape, mask):
     i = int(np.floor((p0 - lo[0]) / size))
     j = int(np.floor((p1 - lo[1]) / size))
@@ -37,7 +39,7 @@ def _mark(p0, p1, p2, lo, size, shape, mask):
         mask[(i * shape[1] + j) * shape[2] + k] = True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _emit(t, inset, lo, size, shape, mask):
     """Mark the voxels of the face's four sample points."""
     c0 = (t[0, 0] + t[1, 0] + t[2, 0]) / 3
@@ -65,7 +67,7 @@ def _put(stack, row, a, b, c):
         stack[row, 2, k] = c[k]
 
 
-@njit(cache=True, parallel=True, nogil=True)
+@threaded(cache=True, nogil=True)
 def surface_mask(vertices, faces, max_edge, inset, lo, size, shape, mask):
     """Set `mask` (flat, grid size) at the voxels of the mesh's surface samples (faces in
     parallel: they only ever set True). Returns False if some face needs more than
@@ -86,13 +88,18 @@ def _refine_face(vertices, faces, f, max_edge, inset, lo, size, shape, mask):
     t = np.empty((3, 3))
     mid = np.empty((3, 3))
     split = np.empty(3, np.bool_)
+    # element by element, here and below: a slice assignment compiles numba's shape-mismatch
+    # message (string formatting), seconds of compiling for nothing
     for k in range(3):
-        stack[0, k, :] = vertices[faces[f, k]]
+        for x in range(3):
+            stack[0, k, x] = vertices[faces[f, k], x]
     depth[0] = 0
     top = 1
     while top > 0:
         top -= 1
-        t[:, :] = stack[top]
+        for k in range(3):
+            for x in range(3):
+                t[k, x] = stack[top, k, x]
         level = depth[top]
         count = 0
         for e in range(3):
@@ -137,5 +144,6 @@ def _refine_face(vertices, faces, f, max_edge, inset, lo, size, shape, mask):
             _put(stack, top + 2, mid[2], mid[1], t[2])
             _put(stack, top + 3, mid[0], mid[1], mid[2])
             top += 4
-        depth[first:top] = level + 1
+        for row in range(first, top):
+            depth[row] = level + 1
     return 0

@@ -1,6 +1,7 @@
 """`python -m harness.warmup` (the set-up's last step, and a run's first where the kernels
 are not cached) compiles what a run uses: a run after it, on the same kernel cache,
-compiles no kernel of ours; `cold()` tells the two caches apart."""
+compiles no kernel of ours; `cold()` tells the two caches apart; a run warms only the
+variant of its workers' kernel budget (`harness.compiled`)."""
 
 import os
 import subprocess
@@ -24,48 +25,72 @@ class Listener(event.Listener):
         compiled.append(ev.data["dispatcher"].py_func.__module__ + "." + ev.data["dispatcher"].py_func.__name__)
 event.register("numba:compile", Listener())
 
-from harness.pipeline import run
-from harness.suite import load_suite
-outcome = run(load_suite(Path(sys.argv[1])), Path(sys.argv[2]), workers=1)
-assert not outcome.failures, outcome.failures
-print("COMPILED", sorted({name for name in compiled if name.startswith("harness.")}))
-print("STAGES", sorted(outcome.seconds))
+if __name__ == "__main__":  # workers are spawned: they import this module
+    from harness.pipeline import run
+    from harness.suite import load_suite
+    outcome = run(load_suite(Path(sys.argv[1])), Path(sys.argv[2]), workers=int(sys.argv[3]))
+    assert not outcome.failures, outcome.failures
+    print("COMPILED", sorted({name for name in compiled if name.startswith("harness.")}))
+    print("STAGES", sorted(outcome.seconds))
 """
 
-LEARNERS_COUNT = RUN_AND_COUNT.split("from harness.pipeline")[0] + """
+LEARNERS_COUNT = RUN_AND_COUNT.split("if __name__")[0] + """
 from harness import registry
 registry.resolve("policy", "reward_agg").warm_models()
 print("COMPILED", sorted({name for name in compiled if name.startswith("learners.")}))
 """
 
 
+def _variants(cache) -> set[str]:
+    """The variants of `ig_rays` numba's cache folder holds ("parallel", "serial")."""
+    names = {path.name.split("-")[0] for path in cache.rglob("ig_kernels.ig_rays*.nbi")}
+    return {"serial" if name.endswith("__serial") else "parallel" for name in names}
+
+
 @pytest.mark.slow
 def test_a_run_on_a_cold_cache_warms_it_first_and_a_run_after_compiles_nothing(tmp_path):
-    """The first run on an empty kernel cache runs the warm-up (its "compiling" stage);
-    after it the cache is warm, `python -m harness.warmup` only loads, and a second run
-    compiles no kernel of ours."""
+    """The first run on an empty kernel cache runs the warm-up (its "compiling" stage) for
+    its workers' kernel budget alone (2 workers on 2 or 3 cores: one thread each, the
+    serial variants); after it that budget is warm, and `python -m harness.warmup`
+    compiles the other variant; a second run, in this process (all threads: the parallel
+    variants), compiles no kernel of ours."""
+    import numba
+
+    from harness.running.workers import default_workers
+
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "kernels"), PYTHONPATH=str(ROOT))
-    is_cold = [sys.executable, "-c", "from harness.warmup import cold; print('COLD', cold())"]
-    assert "COLD True" in subprocess.run(is_cold, env=env, capture_output=True, text=True, cwd=ROOT).stdout
+
+    def is_cold(threads: str) -> bool:
+        check = [sys.executable, "-c", f"from harness.warmup import cold; print('COLD', cold({threads}))"]
+        out = subprocess.run(check, env=env, capture_output=True, text=True, cwd=ROOT).stdout
+        assert "COLD" in out
+        return "COLD True" in out
+
+    assert is_cold("1") and is_cold("None")
     suite = tmp_path / "suite.yaml"
     suite.write_text(textwrap.dedent(TINY_SUITE).replace("  - id: random\n", "  - id: random\n  - id: rear_side_voxel\n")
                      + "isolation: none\n")
     (tmp_path / "count.py").write_text(RUN_AND_COUNT)
 
-    def run(results: str) -> str:
-        done = subprocess.run([sys.executable, str(tmp_path / "count.py"), str(suite), str(tmp_path / results)],
-                              env=env, capture_output=True, text=True, cwd=ROOT, timeout=900)
+    def run(results: str, workers: int) -> str:
+        done = subprocess.run([sys.executable, str(tmp_path / "count.py"), str(suite), str(tmp_path / results),
+                               str(workers)], env=env, capture_output=True, text=True, cwd=ROOT, timeout=900)
         assert done.returncode == 0, done.stderr[-2000:]
         return done.stdout
 
-    first = run("first")
+    first = run("first", 2)
     assert "'compiling'" in first, first[-2000:]
-    assert any((tmp_path / "kernels").rglob("*.nbc"))  # it compiled into the (empty) cache
-    assert "COLD False" in subprocess.run(is_cold, env=env, capture_output=True, text=True, cwd=ROOT).stdout
+    threads = max(1, default_workers() // 2)  # each of the 2 workers' kernel threads
+    several = numba.config.NUMBA_NUM_THREADS >= 2
+    assert _variants(tmp_path / "kernels") == {"parallel" if min(threads, numba.config.NUMBA_NUM_THREADS) > 1
+                                               else "serial"}
+    assert not is_cold(str(threads))
     warm = subprocess.run([sys.executable, "-m", "harness.warmup"], env=env, capture_output=True, text=True,
                           cwd=ROOT, timeout=900)
     assert warm.returncode == 0 and "compiled kernels ready" in warm.stdout, warm.stderr
-    second = run("second")
+    assert _variants(tmp_path / "kernels") == ({"serial", "parallel"} if several else {"serial"})
+    assert not is_cold("None")
+    second = run("second", 1)
     assert "COMPILED []" in second and "'compiling'" not in second, second[-2000:]
     # the learners' trained policies' kernels too (a forest's prediction, in a policy process)
     learners = subprocess.run([sys.executable, "-c", LEARNERS_COUNT], env=env, capture_output=True, text=True, cwd=ROOT,
