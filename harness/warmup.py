@@ -13,10 +13,10 @@ this one renders the worlds and compiles the rest (the surface voxelisation, the
 belief update's); the episodes that close the warm-up then load what the other compiled.
 
 The kernels with a parallel loop come in a serial and a parallel variant
-(`harness.compiled`): a run warms the one of its workers' kernel budget, the set-up both
-(on a machine of one core, the serial one only).
+(`harness.compiled`): a run warms the one of its workers' kernel budget; the set-up the
+one of a run with the default workers (one per core: the serial one), `--all` both.
 
-    python -m harness.warmup
+    python -m harness.warmup [--all]
 """
 
 from __future__ import annotations
@@ -86,21 +86,37 @@ def warm_learners() -> None:
             cls.warm_models()
 
 
-def budgets(threads: int | None = None) -> list[int]:
-    """The kernel budgets to warm: `threads`' alone (clamped to numba's threads), or, without
-    it, one thread and all of numba's (the serial and the parallel variants)."""
+def default_budget() -> int:
+    """The kernel threads of a run's workers with the default worker count (one per core):
+    one thread each, the serial variants (on one core the run is in-process, one thread too)."""
+    import numba
+
+    from .running.workers import default_workers, kernel_threads
+
+    workers = default_workers()
+    return kernel_threads(workers) or numba.get_num_threads()
+
+
+def every_budget() -> list[int]:
+    """One thread and all of numba's: both variants, for runs in one process too."""
+    import numba
+
+    return sorted({1, numba.config.NUMBA_NUM_THREADS})
+
+
+def _clamped(budgets) -> list[int]:
     import numba
 
     most = numba.config.NUMBA_NUM_THREADS
-    return [max(1, min(threads, most))] if threads is not None else sorted({1, most})
+    return sorted({max(1, min(threads, most)) for threads in budgets})
 
 
-def warm(threads: int | None = None) -> float:
-    """Compile (or load) the kernels of a kernel budget of `threads` threads (default: of
-    every budget, `budgets`); returns the seconds it took."""
+def warm(budgets: list[int] | None = None) -> float:
+    """Compile (or load) the kernels of each kernel budget of `budgets` (threads per
+    process; default: `default_budget()`'s); returns the seconds it took."""
     started = time.perf_counter()
-    for budget in budgets(threads):
-        _warm(budget)
+    for threads in _clamped(budgets or [default_budget()]):
+        _warm(threads)
     return time.perf_counter() - started
 
 
@@ -144,18 +160,18 @@ def _warm_here(threads: int) -> None:
             run_episode(heuristic(), instance, problem, seed, belief_factory(None))
 
 
-def cold(threads: int | None = None) -> bool:
+def cold(budgets: list[int] | None = None) -> bool:
     """Whether a kernel a run compiles longest has no code in numba's cache for the
     current sources (numba keeps one index per kernel, emptied when its source changes),
-    in the variant of a budget of `threads` (default: of any budget, `budgets`)."""
+    in the variant of a kernel budget of `budgets` (default: `default_budget()`'s)."""
     from .belief import ig_kernels, kernels
     from .compiled import ThreadedKernel
     from .sensing import surface
 
-    for budget in budgets(threads):
+    for threads in _clamped(budgets or [default_budget()]):
         for kernel in (surface.surface_mask, kernels.integrate_marks, kernels.mark_scan, ig_kernels.ig_rays,
                        ig_kernels.ray_sequences):
-            dispatcher = kernel.dispatcher(budget) if isinstance(kernel, ThreadedKernel) else kernel
+            dispatcher = kernel.dispatcher(threads) if isinstance(kernel, ThreadedKernel) else kernel
             try:
                 if not dispatcher._cache._cache_file._load_index():
                     return True
@@ -165,28 +181,38 @@ def cold(threads: int | None = None) -> bool:
 
 
 def warm_if_cold(say, threads: int | None = None) -> float:
-    """Where the kernels are not cached (a set-up without its last step, a new checkout),
-    compile them here, once and on two cores, before a run's workers would each compile
-    them: the variant of the workers' kernel budget of `threads` threads (None: this
-    thread's, for a run in this process). Returns the seconds it took (0 when cached)."""
+    """Where the kernels are not cached (a set-up without its last step, a new checkout,
+    a run in one process after a set-up that warmed the workers' variant), compile them
+    here, once and on two cores, before a run's workers would each compile them: the
+    variant of the workers' kernel budget of `threads` threads (None: this thread's, for a
+    run in this process). Returns the seconds it took (0 when cached)."""
     if threads is None:
         import numba
 
         threads = numba.get_num_threads()
-    if not cold(threads):
+    if not cold([threads]):
         return 0.0
     say("compiling the kernels once for this machine (scripts/setup.sh does it in advance)")
-    return warm(threads)
+    return warm([threads])
 
 
 def main() -> None:
-    if sys.argv[1:3] == ["--part", "ig"]:
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m harness.warmup", description=__doc__.splitlines()[0])
+    parser.add_argument("--all", action="store_true",
+                        help="both variants: also the parallel one of runs in one process (--workers 1, the "
+                             "Gymnasium environment) on a machine of several cores")
+    parser.add_argument("--part", choices=["ig"], help=argparse.SUPPRESS)  # the second process of the warm-up
+    parser.add_argument("--threads", type=int, default=1, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.part == "ig":
         import numba
 
-        numba.set_num_threads(int(sys.argv[4]))
+        numba.set_num_threads(args.threads)
         warm_ig()
         return
-    print(f"compiled kernels ready ({warm():.1f} s)")
+    print(f"compiled kernels ready ({warm(every_budget() if args.all else None):.1f} s)")
 
 
 if __name__ == "__main__":

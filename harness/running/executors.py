@@ -11,7 +11,7 @@ from concurrent.futures.process import BrokenProcessPool
 
 from ..errors import RunAborted
 from .shared import SharedFiles
-from .workers import default_workers, prepare_pool_worker
+from .workers import default_workers, kernel_threads, prepare_pool_worker
 
 
 def _noop() -> None:
@@ -28,7 +28,7 @@ class LocalExecutor:
 
     def __enter__(self):
         if self.workers > 1:
-            threads = self.kernel_threads = max(1, default_workers() // self.workers)
+            threads = self.kernel_threads = kernel_threads(self.workers)
             self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
                                              initializer=prepare_pool_worker,
                                              initargs=(self.plugins, threads, os.getpid()))

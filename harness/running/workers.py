@@ -15,6 +15,12 @@ def default_workers() -> int:
     return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
 
 
+def kernel_threads(workers: int) -> int | None:
+    """The compiled kernels' threads in each of `workers` local worker processes (so that
+    workers x threads fits the cores); None for one worker: the run is in-process."""
+    return max(1, default_workers() // workers) if workers > 1 else None
+
+
 def prepare_worker(plugins: list[str], threads: int | None = None, parent: int | None = None) -> None:
     """Worker initialiser: import the suite's plug-in modules so their ids resolve; give
     the compiled kernels `threads` threads (so workers x threads fits the cores); leave

@@ -51,9 +51,9 @@ def _variants(cache) -> set[str]:
 def test_a_run_on_a_cold_cache_warms_it_first_and_a_run_after_compiles_nothing(tmp_path):
     """The first run on an empty kernel cache runs the warm-up (its "compiling" stage) for
     its workers' kernel budget alone (2 workers on 2 or 3 cores: one thread each, the
-    serial variants); after it that budget is warm, and `python -m harness.warmup`
-    compiles the other variant; a second run, in this process (all threads: the parallel
-    variants), compiles no kernel of ours."""
+    serial variants); after it that budget is warm; `python -m harness.warmup` warms a
+    default run's (the serial variants), with `--all` the parallel ones too; a second run,
+    in this process (all threads: the parallel variants), compiles no kernel of ours."""
     import numba
 
     from harness.running.workers import default_workers
@@ -66,7 +66,7 @@ def test_a_run_on_a_cold_cache_warms_it_first_and_a_run_after_compiles_nothing(t
         assert "COLD" in out
         return "COLD True" in out
 
-    assert is_cold("1") and is_cold("None")
+    assert is_cold("None") and is_cold("[1]")
     suite = tmp_path / "suite.yaml"
     suite.write_text(textwrap.dedent(TINY_SUITE).replace("  - id: random\n", "  - id: random\n  - id: rear_side_voxel\n")
                      + "isolation: none\n")
@@ -78,18 +78,23 @@ def test_a_run_on_a_cold_cache_warms_it_first_and_a_run_after_compiles_nothing(t
         assert done.returncode == 0, done.stderr[-2000:]
         return done.stdout
 
+    def warmup(*args: str) -> None:
+        done = subprocess.run([sys.executable, "-m", "harness.warmup", *args], env=env, capture_output=True,
+                              text=True, cwd=ROOT, timeout=900)
+        assert done.returncode == 0 and "compiled kernels ready" in done.stdout, done.stderr
+
     first = run("first", 2)
     assert "'compiling'" in first, first[-2000:]
     threads = max(1, default_workers() // 2)  # each of the 2 workers' kernel threads
     several = numba.config.NUMBA_NUM_THREADS >= 2
-    assert _variants(tmp_path / "kernels") == {"parallel" if min(threads, numba.config.NUMBA_NUM_THREADS) > 1
-                                               else "serial"}
-    assert not is_cold(str(threads))
-    warm = subprocess.run([sys.executable, "-m", "harness.warmup"], env=env, capture_output=True, text=True,
-                          cwd=ROOT, timeout=900)
-    assert warm.returncode == 0 and "compiled kernels ready" in warm.stdout, warm.stderr
-    assert _variants(tmp_path / "kernels") == ({"serial", "parallel"} if several else {"serial"})
+    built = {"parallel" if min(threads, numba.config.NUMBA_NUM_THREADS) > 1 else "serial"}
+    assert _variants(tmp_path / "kernels") == built
+    assert not is_cold(f"[{threads}]")
+    warmup()  # the set-up's: a run with the default workers (one per core, one thread each)
+    assert _variants(tmp_path / "kernels") == built | {"serial"}
     assert not is_cold("None")
+    warmup("--all")
+    assert _variants(tmp_path / "kernels") == ({"serial", "parallel"} if several else {"serial"})
     second = run("second", 1)
     assert "COMPILED []" in second and "'compiling'" not in second, second[-2000:]
     # the learners' trained policies' kernels too (a forest's prediction, in a policy process)
