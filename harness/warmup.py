@@ -7,10 +7,11 @@ instead of compiling them; a run that finds them uncached (`cold`: a set-up with
 last step, a changed kernel's source) runs it first, once, so that its workers, and their
 sandboxed policy processes, which cannot write the cache, do not each compile them.
 
-Numba compiles in one thread, so the information-gain kernels are compiled by a second
-process (`--part ig`: a belief on the tiny worlds' sensor geometry, no rendering) while
-this one renders the worlds and compiles the rest (the surface voxelisation, then the
-belief update's); the episodes that close the warm-up then load what the other compiled.
+Numba compiles in one thread, so the information-gain kernels and the learners' are
+compiled by a second process (`--part ig`: a belief on the tiny worlds' sensor geometry,
+no rendering) while this one renders the worlds and compiles the rest (the surface
+voxelisation, then the belief update's); the episodes that close the warm-up then load
+what the other compiled.
 
 The kernels with a parallel loop come in a serial and a parallel variant
 (`harness.compiled`): a run warms the one of its workers' kernel budget; the set-up the
@@ -21,6 +22,7 @@ one of a run with the default workers (one per core: the serial one), `--all` bo
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import time
@@ -150,8 +152,9 @@ def _warm_here(threads: int) -> None:
         for instance in instances:  # the update's kernels, while the other process compiles the IG's
             warm_belief_kernels(sensor_geometry(instance), None, ig=False)
     finally:
-        helper.wait()
-    warm_learners()
+        failed = helper.wait() != 0
+    if failed:  # the helper's last part, done here
+        warm_learners()
     heuristic = registry.resolve("policy", "rear_side_voxel")
     for instance in instances:
         warm_belief_kernels(sensor_geometry(instance), None)  # a policy process's arrays
@@ -211,7 +214,9 @@ def main() -> None:
 
         numba.set_num_threads(args.threads)
         warm_ig()
-        return
+        warm_learners()
+        sys.stdout.flush()
+        os._exit(0)  # without the interpreter's teardown of numba and its compiled code (1-1.5 s)
     print(f"compiled kernels ready ({warm(every_budget() if args.all else None):.1f} s)")
 
 

@@ -198,13 +198,17 @@ def integrate_marks(log_odds, prob, table, known, scan_mark, stamps, version, l_
     fresh_rows = np.empty((n_blocks, _PENDING), np.uint64)
     coded = palette_state[1] != 0
     scale = (_CACHE_SLOTS - 1) / (l_max - l_min)
-    caches_value = np.full((n_blocks, _CACHE_SLOTS), np.nan)  # one allocation each, not one per block
+    # one allocation each, not one per block; element by element, here and below, not numpy's
+    # whole-array methods and masks: each compiles an implementation of its own (seconds)
+    caches_value = np.empty((n_blocks, _CACHE_SLOTS))
     caches_p = np.empty((n_blocks, _CACHE_SLOTS))
     caches_h = np.empty((n_blocks, _CACHE_SLOTS))
     caches_code = np.empty((n_blocks, _CACHE_SLOTS), np.int64)
     scratch_rows = np.empty((n_blocks, 2), np.float32)
     for b in prange(n_blocks):
         cached_value, cached_p, cached_h, cached_code = caches_value[b], caches_p[b], caches_h[b], caches_code[b]
+        for slot in range(_CACHE_SLOTS):
+            cached_value[slot] = np.nan
         row = scratch_rows[b]
         row_bits = row.view(np.uint64)
         updated = new = new_rows = 0
@@ -249,19 +253,26 @@ def integrate_marks(log_odds, prob, table, known, scan_mark, stamps, version, l_
         counts[b] = updated
         pending[b] = new
         fresh[b] = new_rows
-    touched = counts.sum()
-    if coded and pending.any():
+    touched = 0
+    any_pending = False
+    for b in range(n_blocks):
+        touched += counts[b]
+        any_pending = any_pending or pending[b] > 0
+    if coded and any_pending:
         # the rows new to the palette, serially in block order and first-seen order within
         # a block (so the codes do not depend on threads); a block that met more new rows
         # than it listed adds its voxels' rows in voxel order
         entries = palette_state[0]
         for b in range(n_blocks):
-            if fresh[b] <= _PENDING:
-                new_rows = fresh_rows[b, :fresh[b]]
-            else:
-                first, last = b * _UPDATE_BLOCK, min(n, (b + 1) * _UPDATE_BLOCK)
-                new_rows = rows[first:last][(codes[first:last] == SENTINEL) & (stamps[first:last] == version)]
-            for key in new_rows:
+            listed_only = fresh[b] <= _PENDING
+            first, last = b * _UPDATE_BLOCK, min(n, (b + 1) * _UPDATE_BLOCK)
+            for q in range(fresh[b] if listed_only else last - first):
+                if listed_only:
+                    key = fresh_rows[b, q]
+                elif codes[first + q] == SENTINEL and stamps[first + q] == version:
+                    key = rows[first + q]
+                else:
+                    continue
                 code, entries = insert(keys, slots, key, entries)
                 if code < 0:
                     palette_state[1] = 0  # more rows than codes: the belief is read from the table
