@@ -21,7 +21,6 @@ draw for every policy, from a generator seeded by the caller (the suite's root s
 from __future__ import annotations
 
 import numpy as np
-from scipy import stats as sps
 
 N_BOOT = 2000
 
@@ -38,6 +37,8 @@ def iqm(values: np.ndarray) -> float:
     """Interquartile mean: the mean of the middle 50% (25% cut at each end) of the finite values."""
     values = np.asarray(values, float).ravel()
     values = values[np.isfinite(values)]
+    from scipy import stats as sps  # here, not at import: scipy.stats takes most of a second to import
+
     return float(sps.trim_mean(values, 0.25)) if len(values) else float("nan")
 
 

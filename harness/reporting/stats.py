@@ -4,7 +4,7 @@ rewards over test worlds; `curves` is (n_worlds, T + 1)."""
 from __future__ import annotations
 
 import numpy as np
-from scipy import stats as sps
+from scipy.special import stdtrit  # Student's t quantile, what scipy.stats.t.ppf evaluates
 
 SATURATED = 0.10  # headroom (best oracle minus random) below which a dataset compares nothing
 MEASURES = {"final": "final cumulative reward", "auc": "coverage AUC (mean cumulative reward over steps 1..T)"}
@@ -26,7 +26,7 @@ def t_interval(scores: np.ndarray, confidence: float = 0.95) -> tuple[float, flo
     if len(scores) < 2:
         return mean, mean
     sem = float(scores.std(ddof=1) / np.sqrt(len(scores)))
-    half = float(sps.t.ppf(0.5 + confidence / 2, len(scores) - 1)) * sem
+    half = float(stdtrit(len(scores) - 1, 0.5 + confidence / 2)) * sem
     return mean - half, mean + half
 
 
@@ -65,7 +65,7 @@ def curve_band(curves: np.ndarray, confidence: float = 0.95):
     if len(curves) < 2:
         return mean, mean.copy(), mean.copy()
     sem = curves.std(axis=0, ddof=1) / np.sqrt(len(curves))
-    half = float(sps.t.ppf(0.5 + confidence / 2, len(curves) - 1)) * sem
+    half = float(stdtrit(len(curves) - 1, 0.5 + confidence / 2)) * sem
     return mean, mean - half, mean + half
 
 
