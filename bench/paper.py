@@ -13,7 +13,7 @@ stage of the whole suite holds them too; `--learners-only` runs the suite's lear
 train split's worlds, and its episodes render its bank). Another
 suite (say `suites/paper/spectrum_unc.yaml`) gets the same stages printed, without a target.
 
-    .venv/bin/python bench/paper.py [suite.yaml] [--without POLICY ...] [--learners-only]
+    .venv/bin/python bench/paper.py [suite.yaml] [--without POLICY ...] [--learners-only] [--results FOLDER]
     .venv/bin/python bench/paper.py --learners-only --without oracle_hallucinating
 """
 
@@ -63,14 +63,19 @@ def main() -> None:
                         help="leave out the policy of this name (repeatable)")
     parser.add_argument("--learners-only", action="store_true",
                         help="run the suite's learners alone: its training stage is their training alone")
+    parser.add_argument("--results", type=Path, default=None, metavar="FOLDER",
+                        help="keep the results here (an empty or new folder; default: a temporary one)")
     args = parser.parse_args()
+    if args.results is not None and args.results.exists() and any(args.results.iterdir()):
+        sys.exit(f"--results: {args.results} is not empty (the suite is timed from an empty folder)")
     suite = args.suite
     resolved = load(suite, args.without, args.learners_only)
     with tempfile.TemporaryDirectory() as tmp:
+        folder = args.results or Path(tmp)
         started = time.perf_counter()
-        outcome = run(resolved, Path(tmp))
+        outcome = run(resolved, folder)
         total = time.perf_counter() - started
-        manifest = json.loads((Path(tmp) / resolved.suite.name / "manifest.json").read_text())
+        manifest = json.loads((folder / resolved.suite.name / "manifest.json").read_text())
     report = total - sum(outcome.seconds.values())
     left_out = f" (without {', '.join(args.without)})" if args.without else ""
     left_out += " (its learners alone)" if args.learners_only else ""
