@@ -8,13 +8,12 @@ it in 8 minutes or less, its learners' training alone in 4. Its belief-only refe
 graph: `bench/hallucinating.py` times it apart) is left out with `--without`. On several
 workers the episodes of the untrained policies run while the learners train, so the training
 stage of the whole suite holds them too; `--learners-only` runs the suite's learners alone
-(no other policy, no compared pairs), whose training stage is their training alone (with
-`--without oracle_hallucinating`: the belief-only reference is a learner too, trained on the
-train split's worlds, and its episodes render its bank). Another
+(no other policy, no belief-only reference, no compared pairs), whose training stage is
+their training alone. Another
 suite (say `suites/paper/spectrum_unc.yaml`) gets the same stages printed, without a target.
 
     .venv/bin/python bench/paper.py [suite.yaml] [--without POLICY ...] [--learners-only] [--results FOLDER]
-    .venv/bin/python bench/paper.py --learners-only --without oracle_hallucinating
+    .venv/bin/python bench/paper.py --learners-only
 """
 
 from __future__ import annotations
@@ -37,8 +36,7 @@ DEFAULT_SUITE = ROOT / "suites" / "paper" / "fig3_2d.yaml"
 def load(suite: Path, without: list[str], learners_only: bool = False):
     """The suite resolved as `harness run` would, less the policies named in `without`
     (with `learners_only`: its learners alone, and no compared pairs)."""
-    from harness import registry
-    from harness.learner import is_learner
+    from harness.reporting.styles import policy_kind
     from harness.suite import Suite, load_suite, parse_yaml, resolve_suite
 
     if not without and not learners_only:
@@ -48,7 +46,9 @@ def load(suite: Path, without: list[str], learners_only: bool = False):
     if without and len(kept) == len(data["policies"]):
         sys.exit(f"{suite}: no policy named {', '.join(without)}")
     if learners_only:
-        kept = [p for p in kept if is_learner(registry.resolve("policy", p["id"]))]
+        # the learners that compete (a belief-only reference such as the hallucinating oracle
+        # trains too, but is not one of them)
+        kept = [p for p in kept if policy_kind(p["id"]) == "learner"]
         data["report"] = {k: v for k, v in (data.get("report") or {}).items() if k != "compare"}
     folder = str(suite.resolve().parent)
     return resolve_suite(Suite(**{**data, "policies": kept}), [folder], folder)
