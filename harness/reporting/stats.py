@@ -19,6 +19,11 @@ def score(row: dict, measure: str = "final") -> float:
     return float(row["final_reward"])
 
 
+def t_quantile(n: int, confidence: float) -> float:
+    """The Student-t quantile of a two-sided `confidence` interval over `n` values."""
+    return float(stdtrit(n - 1, 0.5 + confidence / 2))
+
+
 def t_interval(scores: np.ndarray, confidence: float = 0.95) -> tuple[float, float]:
     """Student-t confidence interval of the mean; a single score gives [x, x]."""
     scores = np.asarray(scores, float)
@@ -26,7 +31,7 @@ def t_interval(scores: np.ndarray, confidence: float = 0.95) -> tuple[float, flo
     if len(scores) < 2:
         return mean, mean
     sem = float(scores.std(ddof=1) / np.sqrt(len(scores)))
-    half = float(stdtrit(len(scores) - 1, 0.5 + confidence / 2)) * sem
+    half = t_quantile(len(scores), confidence) * sem
     return mean - half, mean + half
 
 
@@ -65,7 +70,7 @@ def curve_band(curves: np.ndarray, confidence: float = 0.95):
     if len(curves) < 2:
         return mean, mean.copy(), mean.copy()
     sem = curves.std(axis=0, ddof=1) / np.sqrt(len(curves))
-    half = float(stdtrit(len(curves) - 1, 0.5 + confidence / 2)) * sem
+    half = t_quantile(len(curves), confidence) * sem
     return mean, mean - half, mean + half
 
 
