@@ -3,7 +3,7 @@ policies (the learner left out: it needs training), one worker, instances cached
 policy's process already started (and, apart, the first episode of each policy, which
 starts them): in-process (`isolation: none`), in plain policy
 processes, and in bubblewrap sandboxes (the default where bwrap runs: forked from the
-worker's fork server, and each a process of its own). Also the start of policy processes,
+worker's fork server, and each a process of its own); every episode in a fresh process. Also the start of policy processes,
 sandboxed and plain: forked (the server's own start, the first fork with the server's
 preparation for it, a later fork) and each a process of its own, until each answers and
 for its first step. With `--suite`, the episodes per second on that suite's first dataset
@@ -86,16 +86,17 @@ def _first_step(how: Containment, instance) -> float:
     policy = IsolatedPolicy(spec, None, sensor_geometry(instance), None, how)
     episode = Episode(instance, Problem(ProblemSpec(kind="hidden_unc", T=4), instance.distances))
     start = time.perf_counter()
-    policy.reset(generator(0), episode.graph, episode.problem)
+    policy.reset(generator(0), episode.graph, episode.problem)  # starts the episode's process
     policy.act(episode.observation())
-    return time.perf_counter() - start
+    seconds = time.perf_counter() - start
+    policy.close()
+    return seconds
 
 
 def _close_children() -> None:
-    """Close the policy processes, keep the fork servers."""
-    for child in isolation._PROCESSES.values():
-        child.close()
-    isolation._PROCESSES.clear()
+    """End the policy processes, keep the fork servers."""
+    for child in list(isolation._PROCESSES.values()):
+        isolation.end_policy_process(child)
 
 
 def startup(how: Containment, instance, forked: bool, runs: int = 5) -> dict[str, float]:
@@ -114,16 +115,16 @@ def startup(how: Containment, instance, forked: bool, runs: int = 5) -> dict[str
                 isolation.fork_server(how)
                 figures.setdefault("fork server: until it answers", []).append(time.perf_counter() - start)
                 start = time.perf_counter()
-            policy_process(spec, None, how, geometry, None)
+            isolation.end_policy_process(policy_process(spec, None, how, geometry, None))
             label = "first policy process (server prepared for it)" if forked else "process of its own"
             figures.setdefault(f"{label}: until it answers", []).append(time.perf_counter() - start)
-            figures.setdefault(f"{label}: its first step", []).append(_first_step(how, instance))
+            figures.setdefault(f"{label}: an episode's start and first step", []).append(_first_step(how, instance))
             if forked:
                 _close_children()
                 start = time.perf_counter()
-                policy_process(spec, None, how, geometry, None)
+                isolation.end_policy_process(policy_process(spec, None, how, geometry, None))
                 figures.setdefault("a later fork: until it answers", []).append(time.perf_counter() - start)
-                figures.setdefault("a later fork: its first step", []).append(_first_step(how, instance))
+                figures.setdefault("a later fork: an episode's start and first step", []).append(_first_step(how, instance))
     finally:
         close_policy_processes()
         isolation.USE_FORK_SERVER = True
@@ -146,7 +147,7 @@ def print_throughput(title: str, figures: dict, cold: dict) -> None:
     base = figures["in-process (isolation: none)"]
     print(title)
     for label, rate in figures.items():
-        cost = "" if rate == base else f"  (cost {100 * (1 - rate / base):.0f}% of throughput)"
+        cost = "" if rate == base else f"  (episode time {100 * (base / rate - 1):+.0f}% against in-process)"
         print(f"  {label:48s} {rate:6.1f}{cost}")
     print(f"the first {WARM} episodes (each policy's first: its process, and the fork server, started for it), "
           "seconds, best of 2:")

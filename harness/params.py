@@ -3,14 +3,35 @@ unknown keys refused (a typo is an error, not a silent default), numbers finite.
 
 from __future__ import annotations
 
+import types
+import typing
 from pathlib import Path
 from typing import Annotated
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, PositiveFloat, ValidationInfo
+from pydantic import AfterValidator, BaseModel, ConfigDict, PositiveFloat, ValidationInfo, field_validator
+
+
+def _numeric(annotation) -> bool:
+    """Whether a field of this type takes numbers only (int or float, optional or not)."""
+    origin = typing.get_origin(annotation)
+    if origin is Annotated:
+        return _numeric(typing.get_args(annotation)[0])
+    if origin in (typing.Union, types.UnionType):
+        kinds = [a for a in typing.get_args(annotation) if a is not type(None)]
+        return bool(kinds) and all(_numeric(a) for a in kinds)
+    return annotation in (int, float)
 
 
 class Params(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_bool_for_a_number(cls, value, info: ValidationInfo):
+        """`true` is not 1 s: a number field refuses a boolean (pydantic would take it as 1)."""
+        if isinstance(value, bool) and _numeric(cls.model_fields[info.field_name].annotation):
+            raise ValueError("must be a number, not a boolean")
+        return value
 
 
 class NoParams(Params):

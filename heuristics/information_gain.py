@@ -8,15 +8,16 @@ here on first use (`module.__getattr__`), so it pickles by name like the built-i
 from __future__ import annotations
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import ConfigDict, Field
 
 from harness.belief.features import DEFAULT_CONSTRAINED_LAMBDA, default_penalty  # noqa: F401 (public name)
 from harness.belief.kernels import METRICS
 from harness.policy import Observation, Policy
+from harness.params import Params as PluginParams
 
 
-class Params(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+class Params(PluginParams):
+    model_config = ConfigDict(populate_by_name=True)
     motion_penalty: float | None = Field(None, alias="lambda", ge=0.0, le=100.0,
                                          description="weight of the normalised travel distance")
 

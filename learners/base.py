@@ -10,11 +10,12 @@ from dataclasses import replace
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_serializer
+from pydantic import ConfigDict, Field, ValidationInfo, field_validator, model_serializer
 
 from harness.belief import belief_factory
 from harness.episode import run_episode
 from harness.learner import Learner
+from harness.params import Params as PluginParams
 from harness.problem import Problem
 from harness.registry import load_entry_point
 from harness.seeding import derive_seed
@@ -26,8 +27,8 @@ DEFAULT_REGRESSOR = "sklearn.ensemble:RandomForestRegressor"
 DEFAULT_REGRESSOR_PARAMS = {"n_estimators": 40, "min_samples_leaf": 5, "max_features": 0.33}
 
 
-class LearnerParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+class LearnerParams(PluginParams):
+    model_config = ConfigDict(populate_by_name=True)
     iterations: int = Field(5, ge=1, le=500, description="N: iterations of Alg. 2 (Agg learners)")
     rollins: int = Field(20, ge=1, le=100_000, description="m: roll-ins per iteration (per time step for FT)")
     alpha: float = Field(0.5, ge=0.0, le=1.0, description="mixture schedule beta_i = (1 - alpha)^(i - 1)")

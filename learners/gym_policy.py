@@ -11,15 +11,15 @@ from __future__ import annotations
 import numpy as np
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import ConfigDict, Field, field_validator
 
 from harness.belief.features import gym_observation
 from harness.policy import Observation, Policy
+from harness.params import Params as PluginParams
 from harness.registry import load_entry_point
 
 
-class Params(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class Params(PluginParams):
     agent: str = Field(description="'module:attr' of the agent (a callable, an object with predict, or a class)")
     agent_params: dict = Field(default_factory=dict, description="keyword arguments when `agent` is a class")
     belief_grid: bool = Field(False, description="give the agent the belief grid too")

@@ -1,6 +1,5 @@
 """Policy isolation (`isolation: process` or `sandbox`): every non-clairvoyant policy runs
-in a process of its own (one per policy and worker, started on first use, replaced when it
-dies) that receives only what the observation holds: the pose graph geometry, the sensor
+in a process of its own (a fresh one for every episode, ended with it) that receives only what the observation holds: the pose graph geometry, the sensor
 geometry, the problem, the state and each measurement once it is made. It builds its own
 belief from those measurements (the same code, so the same numbers) and answers each step
 with a node index in a format that cannot execute code here (`harness.sandbox`). Nothing
@@ -13,19 +12,17 @@ from __future__ import annotations
 import atexit
 import sys
 import time
-from collections import OrderedDict
+from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import stable_hash
 from ..policy import Observation, Policy
 from ..sandbox import Child, ChildError
 from . import forkserver
 from .forkserver import warm_belief_kernels
 
 STARTUP_SECONDS = 300.0  # starting a policy process and importing its plug-ins (a cold numba cache compiles)
-MAX_PROCESSES = 32       # policy processes one worker keeps; the least recently used is closed past that
 POLICY_SERVER = "harness.running.policy_process:PolicyServer"  # what a policy process serves with
 USE_FORK_SERVER = True   # False: every policy process starts as a process of its own (benchmarks and tests compare)
 
@@ -78,7 +75,8 @@ class PolicyFailure(RuntimeError):
     """An isolated policy raised, ended its process, hung past a time limit or broke the protocol."""
 
 
-_PROCESSES: "OrderedDict[str, Child]" = OrderedDict()
+_PROCESSES: dict = {}  # id -> a policy process of an episode under way here
+STARTED: Counter = Counter()  # policy processes started here, by kind (ForkedChild or Child)
 _SERVERS: dict = {}  # repr(containment) -> this process's fork server for it (None: not available)
 _RETIRED: list = []  # fork servers no longer forked from, whose children still run
 
@@ -87,7 +85,8 @@ def close_policy_processes() -> None:
     """Close this process's policy processes and fork servers (at the end of a run's
     episodes; a worker's end their own way: a sandboxed one dies with its parent, a plain
     one sees its pipe close). All are told at once, then each is waited for."""
-    children = [_PROCESSES.popitem()[1] for _ in range(len(_PROCESSES))]
+    children = list(_PROCESSES.values())
+    _PROCESSES.clear()
     servers = [server for server in _SERVERS.values() if server is not None] + _RETIRED
     _SERVERS.clear()
     _RETIRED.clear()
@@ -146,15 +145,12 @@ def _forked(server, spec, files, containment: Containment, geometry, belief_spec
 
 
 def policy_process(spec, model_path, containment: Containment, geometry=None, belief_spec=None) -> Child:
-    """This worker's process for the policy `spec` (with its model), started if needed:
-    forked from this worker's fork server (prepared for `geometry`'s kernels) where it can
-    be, else a process of its own. A forked process that fails to start where a process of
-    its own starts retires the fork server: later policy processes start on their own."""
-    key = stable_hash({"spec": spec.model_dump(mode="json"), "model": model_path, "how": repr(containment)})
-    child = _PROCESSES.get(key)
-    if child is not None and child.alive():
-        _PROCESSES.move_to_end(key)
-        return child
+    """A new process for one episode of the policy `spec` (with its model): forked from
+    this worker's fork server (prepared for `geometry`'s kernels) where it can be, else a
+    process of its own. A forked process that fails to start where a process of its own
+    starts retires the fork server: later policy processes start on their own. Nothing of
+    an earlier episode is in it: no policy state can reach another world, and what a policy
+    scores cannot depend on which episodes a worker played before."""
     files = [model_path] if model_path else []
     server = fork_server(containment)
     child = _forked(server, spec, files, containment, geometry, belief_spec) if server is not None else None
@@ -171,15 +167,21 @@ def policy_process(spec, model_path, containment: Containment, geometry=None, be
                   "here", file=sys.stderr, flush=True)
             _RETIRED.append(server)  # its running children stay up until the run's end
             _SERVERS[repr(containment)] = None
-    _PROCESSES[key] = child
-    while len(_PROCESSES) > MAX_PROCESSES:
-        _PROCESSES.popitem(last=False)[1].close()
+    STARTED[type(child).__name__] += 1
+    _PROCESSES[id(child)] = child
     return child
 
 
+def end_policy_process(child: Child) -> None:
+    """End an episode's policy process (it is never reused)."""
+    _PROCESSES.pop(id(child), None)
+    child.kill()
+
+
 class IsolatedPolicy(Policy):
-    """The harness side of an isolated policy: forwards `reset` and each `act` (with the
-    measurements made since the last one) to the policy's process. Needs no belief here."""
+    """The harness side of an isolated policy: each `reset` starts a fresh policy process
+    for the episode (ended by `close`, or by the next `reset`), and each `act` forwards the
+    measurements made since the last one. Needs no belief here."""
 
     needs_belief = False
     clairvoyant = False
@@ -191,7 +193,7 @@ class IsolatedPolicy(Policy):
         self._containment = containment
         if containment.sandbox:
             warm_belief_kernels(geometry, belief_spec)
-        self._child = policy_process(policy_spec, model_path, containment, geometry, belief_spec)
+        self._child = None
         self._sent = 0
         self._deadline = None
 
@@ -206,12 +208,14 @@ class IsolatedPolicy(Policy):
             return self._child.call(request, limit, doing)
         except ChildError as exc:
             if exc.fatal:
-                self._child.kill()  # the next episode starts a fresh process
+                self.close()
             raise PolicyFailure(f"policy {self.display_name}: {exc}" if exc.fatal else
                                 f"policy {self.display_name} raised at step {t}: {exc}") from None
 
     def reset(self, rng, graph, problem) -> None:
         spec, model_path, geometry, belief_spec = self._start
+        self.close()
+        self._child = policy_process(spec, model_path, self._containment, geometry, belief_spec)
         self._sent = 0
         episode = self._containment.episode_seconds
         self._deadline = None if episode is None else time.monotonic() + episode
@@ -219,6 +223,8 @@ class IsolatedPolicy(Policy):
                     np.array(graph.distances)), "start an episode", 0)
 
     def act(self, obs: Observation, world=None) -> int:
+        if self._child is None:
+            raise PolicyFailure(f"policy {self.display_name}: asked to act before its episode started")
         fresh = [(m.node, np.array(m.ranges), np.array(m.hit)) for m in obs.measurements[self._sent:]]
         self._sent = len(obs.measurements)
         action = self._call(("act", fresh, obs.t, obs.visited, obs.travel, np.array(obs.feasible)),
@@ -227,3 +233,9 @@ class IsolatedPolicy(Policy):
             raise PolicyFailure(f"policy {self.display_name} answered {action!r:.80} at step {obs.t}, "
                                 "not a node index")
         return action
+
+    def close(self) -> None:
+        """End this episode's policy process, if one runs."""
+        if self._child is not None:
+            end_policy_process(self._child)
+            self._child = None

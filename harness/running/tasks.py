@@ -90,7 +90,11 @@ def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, be
             from ..belief import belief_factory
 
             factory = belief_factory(belief_spec)
-        result = run_episode(policy, instance, problem, unit.episode_seed, factory, clairvoyant=clairvoyant)
+        try:
+            result = run_episode(policy, instance, problem, unit.episode_seed, factory, clairvoyant=clairvoyant)
+        finally:
+            if containment is not None and not clairvoyant:
+                policy.close()  # its process played this episode only
     except BaseException as exc:  # noqa: BLE001: a policy's SystemExit or KeyboardInterrupt is its unit's failure
         if isinstance(exc, KeyboardInterrupt) and workers.INTERRUPTED:  # the user's Ctrl-C, not a policy's
             raise

@@ -88,7 +88,11 @@ def tune_task(world, problem_spec, policy, seed: int, belief_spec) -> float:
 
     instance = world.load() if hasattr(world, "load") else world
     factory = belief_factory(belief_spec) if policy.needs_belief else None
-    return run_episode(policy, instance, Problem(problem_spec, instance.distances), seed, factory).final_reward
+    try:
+        return run_episode(policy, instance, Problem(problem_spec, instance.distances), seed, factory).final_reward
+    finally:
+        if hasattr(policy, "close"):  # an isolated candidate: its process played this episode only
+            policy.close()
 
 
 class Chosen:

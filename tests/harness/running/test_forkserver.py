@@ -266,13 +266,15 @@ def _episodes(tmp_path, name, how, fork_server: bool):
         with LocalExecutor(1) as executor:
             store = Store(tmp_path / name, resolved.suite.name)
             runner.render(runner.missing_worlds(units, cache), resolved, executor, cache)
+            before = dict(isolation.STARTED)
             assert not runner.execute(units, resolved, executor, store, cache)
-            forked = [type(child).__name__ for child in isolation._PROCESSES.values()]
+            forked = {kind: n - before.get(kind, 0) for kind, n in isolation.STARTED.items() if n > before.get(kind, 0)}
+            assert not isolation._PROCESSES  # each episode's process ended with it
             store.close()
     finally:
         runner.containment, isolation.USE_FORK_SERVER = original
         isolation.close_policy_processes()
-    assert forked and set(forked) == {"ForkedChild" if fork_server else "Child"}, forked
+    assert forked == {"ForkedChild" if fork_server else "Child": len(units)}, forked  # one process per episode
     return _rows(tmp_path / name, "random") + _rows(tmp_path / name, "rear_side_voxel")
 
 

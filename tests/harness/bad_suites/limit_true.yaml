@@ -1,0 +1,8 @@
+# expect: limits.step_seconds: must be a number, not a boolean
+name: bad
+seed: 1
+problem: {kind: hidden_unc, T: 3}
+datasets:
+  - {name: lines, world: parallel_lines, dimension: 2, pose_graph: {kind: uniform, n: 10}, train: 1, test: 2}
+policies: [{id: random}]
+limits: {step_seconds: true}
