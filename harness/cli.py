@@ -27,6 +27,11 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--results", default="results", help="results root (default: results/)")
     run.add_argument("--cache", default=None, help="instance cache (default: <results>/.cache/instances)")
     run.add_argument("--quiet", action="store_true", help="no progress bars")
+    run.add_argument("--sealed", action="store_true", help="seal the test worlds (as 'sealed: true' in the suite): "
+                                                          "their seeds also depend on a secret key")
+    run.add_argument("--seal-key", default=None, metavar="FILE",
+                     help="the seal key to use (implies --sealed; default: <results>/<suite>/seal.key, made by the "
+                          "first sealed run)")
     listing = sub.add_parser("list", help="registered worlds, policies and sensors")
     _plugins_option(listing)
     preview = sub.add_parser("preview", help="picture of one world and its pose graph (or of each dataset of a "
@@ -138,9 +143,10 @@ def cmd_run(args) -> int:
 
     if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
         raise HarnessError(f"--workers: must be from 1 to {MAX_WORKERS} (got {args.workers})")
-    resolved = load_suite(args.suite)
+    resolved = load_suite(args.suite, sealed=args.sealed or args.seal_key is not None)
     console = _console(args.quiet)
-    outcome = run(resolved, Path(args.results), args.cache, args.workers, None if args.quiet else console)
+    outcome = run(resolved, Path(args.results), args.cache, args.workers, None if args.quiet else console,
+                  args.seal_key)
     out = Console()
     print_summary(outcome.records, out)
     spent = ", ".join(f"{stage} {seconds:.0f} s" for stage, seconds in outcome.seconds.items())
@@ -288,11 +294,13 @@ def cmd_report(args) -> int:
     from .pipeline import default_cache, report
     from .results import opened
     from .running.planning import make_plan
+    from .running.sealing import stored_seal
 
     with opened(args.folder) as (store, resolved):
         if args.ci is not None:
             suite = resolved.suite.model_copy(update={"report": resolved.suite.report.model_copy(update={"ci": args.ci})})
             resolved = resolved.model_copy(update={"suite": suite})
-        records = report(resolved, make_plan(resolved), store, store.folder, default_cache(store.folder.parent))
+        records = report(resolved, make_plan(resolved, stored_seal(store)), store, store.folder,
+                         default_cache(store.folder.parent))
     print_summary(records, Console())
     return 0

@@ -233,13 +233,19 @@ class Suite(Strict):
                                "only the observation, sandboxed by bubblewrap where it can run (else said so); "
                                "sandbox: the same, and refused where bubblewrap cannot run; none: in-process")
     limits: LimitsSpec = LimitsSpec()
+    sealed: bool = Field(False, description="test-world seeds also depend on a secret key in the results folder "
+                                            "(<results>/<suite>/seal.key): no plug-in can rebuild the test worlds "
+                                            "(docs/isolation.md)")
 
     @model_serializer(mode="wrap")
     def _default_limits_unsaid(self, handler):
-        """The default limits leave no trace in dumps, so hashes of suites that do not set them stay."""
+        """The default limits and an unsealed run leave no trace in dumps, so hashes of
+        suites that do not set them stay."""
         data = handler(self)
         if isinstance(data, dict) and data.get("limits") == LimitsSpec().model_dump():
             data.pop("limits", None)
+        if isinstance(data, dict) and data.get("sealed") is False:
+            data.pop("sealed", None)
         return data
 
     _name = field_validator("name")(_not_reserved)

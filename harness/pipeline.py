@@ -15,6 +15,7 @@ from .reporting.report import write_report
 from .running.executors import make_executor
 from .running.planning import Plan, make_plan
 from .running.runner import RunOutcome, run_units, skip_done
+from .running.sealing import check_store_seal, open_seal
 from .running.store import STORE_NAME, Store, check_writable, remove_store
 from .suite import plugin_set
 from .warmup import warm_if_cold
@@ -58,21 +59,48 @@ def report(resolved: ResolvedSuite, plan: Plan, store: Store, out_dir: Path, cac
                         json.loads(store.get_meta("revisions") or "[]"), executor.run if pooled else None)
 
 
+def _seal(resolved: ResolvedSuite, out_dir: Path, key_file):
+    """A sealed run's seal (its key made in the results folder on the first run), checked
+    against the store's, before anything starts; None for an unsealed run. Returns (seal,
+    whether the key is new)."""
+    recorded, episodes = None, False
+    if (out_dir / STORE_NAME).exists():
+        store = Store(out_dir, resolved.suite.name, create=False)
+        try:
+            recorded, episodes = store.get_meta("seal"), store.count() > 0
+        finally:
+            store.close()
+    seal, made = open_seal(out_dir, key_file) if resolved.suite.sealed else (None, False)
+    try:
+        check_store_seal(json.loads(recorded) if recorded else None, seal, out_dir / STORE_NAME, episodes)
+    except HarnessError:
+        if made:
+            Path(seal.path).unlink(missing_ok=True)
+        raise
+    return seal, made
+
+
 def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = None, workers: int | None = None,
-        console=None) -> RunOutcome:
-    """Plan, skip what is stored, render / train / execute the rest, report."""
+        console=None, seal_key: str | None = None) -> RunOutcome:
+    """Plan, skip what is stored, render / train / execute the rest, report. A sealed
+    suite's key is `seal_key` (a file), else `<results>/<suite>/seal.key`."""
     # absolute: isolated policies run in another working directory and load models by path
     results_root = Path(results_root).absolute()
     out_dir = results_root / resolved.suite.name
     cache_dir = Path(cache_dir).absolute() if cache_dir else default_cache(results_root)
     check_writable(results_root)
     check_writable(cache_dir)
+    # sealed runs are refused dask executors: nothing is written before an unreachable cluster is
+    seal, made = _seal(resolved, out_dir, seal_key)
+    made_key = Path(seal.path) if made else None
     # the executor first: an unreachable cluster is refused before anything is written
     with make_executor(resolved.suite.executor, workers, plugin_set(resolved.suite)) as executor:
         new_store = not (out_dir / STORE_NAME).exists()
         store = Store(out_dir, resolved.suite.name)
         try:
-            the_plan = make_plan(resolved)
+            if seal is not None:
+                store.set_meta("seal", json.dumps(seal.record()))
+            the_plan = make_plan(resolved, seal)
             todo = skip_done(the_plan.units, store)
             outcome = RunOutcome(planned=len(the_plan.units), skipped=len(the_plan.units) - len(todo))
             if todo:
@@ -91,6 +119,8 @@ def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = No
             if new_store and store.count() == 0:  # refused before any episode: leave nothing behind
                 store.close()
                 remove_store(out_dir)
+                if made_key is not None:
+                    made_key.unlink(missing_ok=True)
             raise
         finally:
             store.close()

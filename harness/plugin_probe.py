@@ -23,6 +23,7 @@ class PluginSet(NamedTuple):
 
     modules: tuple
     contained: bool | None = None
+    sealed: bool = False  # learners too stay out of the harness (they train and play contained)
 
 
 def load_plugins(plugins, where: str = "plugins", keep_probe: bool = False):
@@ -38,7 +39,9 @@ def load_plugins(plugins, where: str = "plugins", keep_probe: bool = False):
     probe = Probe(modules, registry.plugin_dirs(), plugins.contained)
     try:
         for index, item in enumerate(probe.described):
-            if harness_side(item["entries"]):
+            if plugins.sealed:
+                check_sealed_module(item, where, index)
+            if harness_side(item["entries"], plugins.sealed):
                 registry.import_plugins([item["module"]], where, index)
             else:
                 for entry in item["entries"]:
@@ -96,10 +99,24 @@ class Describer:
         raise ValueError(f"unexpected request {request[0]!r}")
 
 
-def harness_side(entries: list[dict]) -> bool:
-    """Whether the harness must import the module that registered `entries` itself."""
-    return any(e["kind"] != "policy" or e.get("clairvoyant") or e.get("learner") or e.get("error")
+def harness_side(entries: list[dict], sealed: bool = False) -> bool:
+    """Whether the harness must import the module that registered `entries` itself (in a
+    sealed run, a learner's is not: it trains in a sandbox and plays in policy processes)."""
+    return any(e["kind"] != "policy" or e.get("clairvoyant") or (e.get("learner") and not sealed) or e.get("error")
                or not e.get("policy_class", True) for e in entries)
+
+
+def check_sealed_module(item: dict, where: str, index: int) -> None:
+    """In a sealed run, a module that registers a learner or a belief-only policy registers
+    nothing the harness imports (a world, sensor or metric, a clairvoyant policy): the
+    harness holds the key, and that code would run beside it."""
+    entries = item["entries"]
+    contained = [e["id"] for e in entries if e["kind"] == "policy" and not e.get("clairvoyant")]
+    trusted = [f"{e['kind']} {e['id']!r}" for e in entries if e["kind"] != "policy" or e.get("clairvoyant")]
+    if contained and trusted:
+        raise ConfigError(f"{where}[{index}]: module {item['module']!r} registers the policy {contained[0]!r} and "
+                          f"the {trusted[0]}: a sealed run imports the second in the harness, which holds the key; "
+                          "put policies and learners in a module of their own")
 
 
 class Probe:

@@ -149,7 +149,8 @@ def register_remote(entry: dict, probe) -> None:
                             "the harness)")
 
     _REMOTE[entry["id"]] = type(f"Remote[{entry['id']}]", (Policy,), {
-        "clairvoyant": False, "needs_belief": entry["needs_belief"], "remote": probe, "__init__": refuse})
+        "clairvoyant": False, "needs_belief": entry["needs_belief"], "is_learner": bool(entry.get("learner")),
+        "remote": probe, "__init__": refuse})
     _REGISTRY["policy"][entry["id"]] = Entry("policy", entry["id"], entry["entry_point"], entry["description"])
 
 

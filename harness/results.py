@@ -66,9 +66,10 @@ def _stored(folder: Path):
     """(resolved suite, the planned units' rows, labelled by the suite entries that ran them)."""
     from .pipeline import labelled_rows
     from .running.planning import make_plan
+    from .running.sealing import stored_seal
 
     with opened(folder) as (store, resolved):
-        units = make_plan(resolved).units
+        units = make_plan(resolved, stored_seal(store)).units
         rows = labelled_rows(store.rows({u.unit_id for u in units}), resolved, units, store.path)
     return resolved, rows
 

@@ -104,7 +104,7 @@ def plugin_files(modules, folders) -> list[Path]:
     return found
 
 
-def _bwrap_args(plugins: list[Path], files: list[Path]) -> tuple[list[str], list[tuple[str, str]]]:
+def _bwrap_args(plugins: list[Path], files: list[Path], writable=()) -> tuple[list[str], list[tuple[str, str]]]:
     """bwrap's arguments, and the (source, destination) copies the child makes at start:
     each package's compiled caches (Python's and numba's) are copied into a private tmpfs
     at their own path, so the child loads them without being able to write the host's."""
@@ -131,6 +131,8 @@ def _bwrap_args(plugins: list[Path], files: list[Path]) -> tuple[list[str], list
         args += ["--ro-bind", str(path), f"/plugins/{path.name}"]
     for path in files:
         args += ["--ro-bind", str(path), str(path)]
+    for path in writable:
+        args += ["--bind", str(path), str(path)]
     return args + ["--chdir", "/tmp", "--clearenv"], copies
 
 
@@ -152,7 +154,9 @@ class Child:
     """One contained child process. `call(request, timeout)` returns its reply (a JSON
     value) or raises `ChildError`."""
 
-    def __init__(self, plugins=(), folders=(), files=(), sandbox: bool = True, keep_fds=()):
+    def __init__(self, plugins=(), folders=(), files=(), sandbox: bool = True, keep_fds=(), writable=()):
+        """`files`: files or folders the child sees read-only; `writable`: folders it may
+        write (a sandbox sees nothing else of the host's but the system and the packages)."""
         self.sandboxed = sandbox
         self._scratch = None  # a plain child's working folder (a sandbox has its own /tmp)
         env = {k: os.environ[k] for k in _KEPT_ENV if k in os.environ}
@@ -161,7 +165,7 @@ class Child:
             env["NUMBA_NUM_THREADS"] = str(sys.modules["numba"].get_num_threads())
         shown = plugin_files(plugins, folders)
         if sandbox:
-            args, copies = _bwrap_args(shown, [Path(f) for f in files])
+            args, copies = _bwrap_args(shown, [Path(f) for f in files], [Path(f) for f in writable])
             args += [arg for k, v in env.items() for arg in ("--setenv", k, v)]
             extra, cwd = ["/plugins"], "/"
         else:

@@ -105,13 +105,28 @@ def plugin_set(suite: Suite) -> PluginSet:
     """The suite's plug-ins and how they are imported: in-process without isolation, else
     described in a contained child first (sandboxed where bubblewrap runs; `isolation:
     sandbox` is refused where it cannot, and `process` says once that it runs unsandboxed)."""
+    if suite.sealed:
+        _check_sealable(suite)
     if suite.isolation == "none":
         return PluginSet(tuple(suite.plugins), None)
     why = check_sandbox(required=suite.isolation == "sandbox")
     if why is not None and why not in _SAID:
         _SAID.add(why)
         print(f"warning: isolation: policies run in plain processes, not sandboxed: {why}", file=sys.stderr)
-    return PluginSet(tuple(suite.plugins), why is None)
+    return PluginSet(tuple(suite.plugins), why is None, suite.sealed)
+
+
+def _check_sealable(suite: Suite) -> None:
+    """A sealed run keeps plug-in code from the key and the test split: its policies and
+    its training run sandboxed, on this machine."""
+    if suite.isolation == "none":
+        raise ConfigError("sealed", "a sealed run needs isolated policies (isolation: process or sandbox, not "
+                                    "none)", True)
+    why = check_sandbox(required=False)
+    if why is not None:
+        raise ConfigError("sealed", f"a sealed run needs the sandbox: {why}", True)
+    if suite.executor.kind != "local":
+        raise ConfigError("sealed", "a sealed run trains and plays on the local executor only", True)
 
 
 def _resolve(suite: Suite, base_dir: str | None) -> ResolvedSuite:
@@ -234,8 +249,9 @@ def parse_yaml(text: str, where: str):
         raise ConfigError(where, f"not valid YAML{at}: {getattr(exc, 'problem', exc)}") from None
 
 
-def load_suite(path: str | Path) -> ResolvedSuite:
-    """Read, validate and resolve a suite file; raises `HarnessError` with one line."""
+def load_suite(path: str | Path, sealed: bool = False) -> ResolvedSuite:
+    """Read, validate and resolve a suite file (with `sealed`, as if it said `sealed:
+    true`); raises `HarnessError` with one line."""
     path = Path(path)
     if not path.exists():
         raise ConfigError(str(path), "no such suite file")
@@ -255,6 +271,8 @@ def load_suite(path: str | Path) -> ResolvedSuite:
                                      f"got {type(data).__name__}")
     try:
         suite = Suite(**{str(k): v for k, v in data.items()})
+        if sealed:
+            suite = suite.model_copy(update={"sealed": True})
     except ValidationError as exc:
         raise ConfigError(str(path), format_validation_error(exc)) from None
     try:

@@ -93,8 +93,19 @@ def manifest(resolved: ResolvedSuite, plan, out_dir: Path | None = None, run_rev
                      "episode_format": EPISODE_VERSION, **package_versions()},
         "git_revision": git_revision(),
         "isolation": isolation_record(resolved.suite.isolation),
-        "units": [asdict(u) for u in units],
+        **({"sealed": {"key_sha256": plan.sealed_with, "test_world_seeds": "secret (derived with the key)"}}
+           if plan.sealed_with else {}),
+        "units": [_unit_record(u, bool(plan.sealed_with)) for u in units],
     }
+
+
+def _unit_record(unit, sealed: bool) -> dict:
+    """A unit as the manifest lists it; a sealed run's test-world seeds are left out (with
+    them anyone could rebuild the sealed worlds)."""
+    record = asdict(unit)
+    if sealed:
+        record["world_seed"] = None
+    return record
 
 
 def isolation_record(level: str) -> dict:

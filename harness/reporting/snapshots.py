@@ -157,7 +157,8 @@ def snapshot_job(resolved, d_index: int, units: list, by_unit: dict, cache_dir: 
         return None
     runs = {u.policy: by_unit[u.unit_id]["nodes"] for u in sorted(first, key=lambda u: u.policy_index)}
     steps = snapshot_steps(resolved.suite.report.snapshots, dataset.problem.T)
-    title = f"{dataset.name}: test world 0 (seed {first[0].world_seed})"
+    seed = "sealed" if resolved.suite.sealed else f"seed {first[0].world_seed}"
+    title = f"{dataset.name}: test world 0 ({seed})"
     return dataset, first[0].world_seed, str(cache_dir), runs, steps, resolved.suite.belief, title
 
 

@@ -73,6 +73,7 @@ class Plan:
     trainings: dict
     train_worlds: tuple
     test_worlds: tuple
+    sealed_with: str | None = None  # a sealed run's key's SHA-256 (never the key)
 
     @property
     def test_keys(self) -> frozenset:
@@ -87,13 +88,17 @@ def model_key(dataset, train_keys: list[str], policy_spec, belief_spec, seed: in
                         "seed": seed, "version": LEARNER_VERSION})
 
 
-def worlds(resolved: ResolvedSuite, split: str) -> list[PlannedWorld]:
-    """The worlds of `split` for every dataset, seeds derived by name from the root seed."""
+def worlds(resolved: ResolvedSuite, split: str, seal=None) -> list[PlannedWorld]:
+    """The worlds of `split` for every dataset, seeds derived by name from the root seed
+    (test worlds under a `seal`: from the root seed and its secret key, `harness.running.sealing`)."""
     out = []
     root = resolved.suite.seed
     for d_index, dataset in enumerate(resolved.datasets):
         for index in range(getattr(dataset, split)):
-            seed = derive_seed(root, "world", dataset.name, split, index)
+            if split == "test" and seal is not None:
+                seed = seal.world_seed(root, dataset.name, index)
+            else:
+                seed = derive_seed(root, "world", dataset.name, split, index)
             out.append(PlannedWorld(d_index, dataset.name, split, index, seed, instance_key(dataset, seed)))
     return out
 
@@ -119,17 +124,20 @@ def trainings(resolved: ResolvedSuite, train_worlds: list | None = None) -> dict
     return out
 
 
-def make_plan(resolved: ResolvedSuite) -> Plan:
+def make_plan(resolved: ResolvedSuite, seal=None) -> Plan:
     """The run's plan: every evaluation episode (dataset x test world x policy), every
-    learner to train, every world."""
-    train_worlds, test_worlds = worlds(resolved, "train"), worlds(resolved, "test")
+    learner to train, every world (the test worlds sealed by `seal`, if given)."""
+    if resolved.suite.sealed and seal is None:
+        raise ValueError("a sealed suite's plan needs its seal")
+    train_worlds, test_worlds = worlds(resolved, "train"), worlds(resolved, "test", seal)
     models = trainings(resolved, train_worlds)
-    return Plan(tuple(_units(resolved, test_worlds, models)), models, tuple(train_worlds), tuple(test_worlds))
+    return Plan(tuple(_units(resolved, test_worlds, models)), models, tuple(train_worlds), tuple(test_worlds),
+                seal.digest if seal is not None else None)
 
 
-def plan(resolved: ResolvedSuite) -> list[Unit]:
+def plan(resolved: ResolvedSuite, seal=None) -> list[Unit]:
     """Every evaluation episode: dataset x test world x policy (`make_plan(...).units`)."""
-    return list(make_plan(resolved).units)
+    return list(make_plan(resolved, seal).units)
 
 
 def _units(resolved: ResolvedSuite, test_worlds: list, models: dict) -> list[Unit]:

@@ -147,21 +147,28 @@ def run_units(todo: list[Unit], plan: Plan, resolved: ResolvedSuite, executor, s
             outcome.rendered = len(missing) - len(broken)
             outcome.failures += list(broken.values())
         outcome.seconds["rendering"], clock = time.perf_counter() - clock, time.perf_counter()
-        training = (todo, resolved, plan.trainings, plan.test_keys, out_dir, cache_dir, say, executor,
-                    outcome.training_seconds)
+        needed = {(u.dataset_index, u.policy_index) for u in todo}
+        if resolved.suite.sealed:  # in a sandbox that holds no test world, no key and no test seed
+            from .contained_training import train_contained
+
+            trainer, training = train_contained, (needed, resolved, plan.trainings, out_dir, cache_dir, say,
+                                                  getattr(executor, "workers", 1), outcome.training_seconds)
+        else:
+            trainer, training = train, (needed, resolved, plan.trainings, plan.test_keys, out_dir, cache_dir, say,
+                                        executor, outcome.training_seconds)
         advance = bar.task("episodes", len(todo))
         needing = {u.unit_id for u in todo if needs_model(resolved, u)}
         untrained = [u for u in todo if u.unit_id not in needing]
         alongside = getattr(executor, "workers", 1) > 1 and untrained and needing
         try:
             if alongside:  # the main thread stores the episodes; the training thread only trains
-                trained = _in_background(train, *training)
+                trained = _in_background(trainer, *training)
                 outcome.failures += execute(untrained, resolved, executor, store, cache_dir, advance,
                                             frozenset(broken))
                 models, train_failures = trained()
                 todo = [u for u in todo if u.unit_id in needing]
             else:
-                models, train_failures = train(*training)
+                models, train_failures = trainer(*training)
             outcome.failures += train_failures
             outcome.seconds["training"], clock = time.perf_counter() - clock, time.perf_counter()
             outcome.failures += execute(todo, resolved, executor, store, cache_dir, advance, frozenset(broken),

@@ -87,11 +87,11 @@ def _executor_map(executor):
     return run_map
 
 
-def train(todo, resolved, trainings: dict, test_keys: set, out_dir: Path, cache_dir: Path, say=print,
+def train(needed: set, resolved, trainings: dict, test_keys: set, out_dir: Path, cache_dir: Path, say=print,
           executor=None, seconds: dict | None = None):
-    """Train every learner the units `todo` need (stored models are reused). Returns
-    ({(dataset, policy): model path}, failures); `seconds` gets each model's wall time."""
-    needed = {(u.dataset_index, u.policy_index) for u in todo}
+    """Train every learner that the (dataset index, policy index) keys `needed` name
+    (stored models are reused). Returns ({(dataset, policy): model path}, failures);
+    `seconds` gets each model's wall time."""
     models, failures = {}, []
     for (d_index, p_index), training in sorted(trainings.items()):
         if (d_index, p_index) not in needed:

@@ -1,4 +1,4 @@
-# expect: problem.T: Input should be a valid integer
+# expect: problem.T: must be a number, not a boolean
 name: bad
 seed: 1
 problem: {kind: hidden_unc, T: true}

@@ -1,0 +1,88 @@
+"""Training in a sandbox (sealed runs, docs/isolation.md): the learners' `fit` and their
+roll-ins run in one bubblewrap sandbox with a process pool of its own, handed the suite
+(no key in it), the trainings (train worlds only) and nothing else. It sees the system,
+the installed packages, the suite's plug-in modules, the cached instances of its train
+worlds (read-only) and the models folder (to store what it trains); not the results
+folder, the store, the key's file, any test instance or the harness's processes. What a
+learner finds there by searching its memory, its processes or the disk holds no test
+seed to rebuild a test world from."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from .. import registry
+from ..sandbox import Child, ChildError
+from .tasks import TaskFailure
+from .training import model_path, stored_model_ok
+
+SERVER = "harness.running.contained_training:TrainingServer"
+STARTUP_SECONDS = 300.0
+
+
+def train_contained(needed: set, resolved, trainings: dict, out_dir: Path, cache_dir: Path, say=print,
+                    workers: int = 1, seconds: dict | None = None):
+    """`training.train` in a sandbox: every learner the keys `needed` name that is not
+    stored yet is trained there. Returns ({(dataset, policy): model path}, failures)."""
+    models, todo = {}, {}
+    for key, training in sorted(trainings.items()):
+        if key not in needed:
+            continue
+        path = model_path(out_dir, training.key)
+        if stored_model_ok(path):
+            models[key] = str(path)
+        else:
+            todo[key] = training
+    if not todo:
+        return models, []
+    shown = sorted({str(Path(cache_dir) / w.key) for training in todo.values() for w in training.train_worlds})
+    folder = Path(out_dir) / "models"
+    folder.mkdir(parents=True, exist_ok=True)
+    say(f"training {len(todo)} model(s) in a sandbox that holds no test world (sealed run)")
+    child = Child(resolved.suite.plugins, registry.plugin_dirs(), shown, sandbox=True, writable=[folder])
+    try:
+        child.call(SERVER, STARTUP_SECONDS, "start training")
+        child.call(("plugins", list(resolved.suite.plugins)), STARTUP_SECONDS, "import the plug-ins for training")
+        reply = child.call(("train", resolved, todo, str(out_dir), str(cache_dir), int(workers)), None, "train")
+    except ChildError as exc:
+        child.kill()
+        names = ", ".join(f"{resolved.policies[p].label}@{resolved.datasets[d].name}" for d, p in todo)
+        return models, [TaskFailure(f"training {names}", f"the training sandbox failed: {exc}", exc.detail)]
+    finally:
+        child.close()
+    for d_index, p_index, path in reply["models"]:
+        models[(d_index, p_index)] = path
+    if seconds is not None:
+        seconds.update(reply["seconds"])
+    return models, [TaskFailure(*failure) for failure in reply["failures"]]
+
+
+class TrainingServer:
+    """The sandbox's side. Requests: ("plugins", modules), then ("train", resolved suite,
+    trainings, results folder, instance cache, workers) -> {"models": [[dataset index,
+    policy index, path]], "failures": [[unit, error, detail]], "seconds": {name: s}}."""
+
+    def __call__(self, request):
+        kind, args = request[0], request[1:]
+        if kind == "plugins":
+            registry.import_plugins(args[0])
+            return None
+        if kind == "train":
+            return self._train(*args)
+        raise ValueError(f"unexpected request {kind!r}")
+
+    @staticmethod
+    def _train(resolved, trainings: dict, out_dir: str, cache_dir: str, workers: int) -> dict:
+        from .executors import LocalExecutor
+        from .training import train
+
+        def say(message: str) -> None:
+            print(message, file=sys.stderr, flush=True)
+
+        seconds: dict = {}
+        with LocalExecutor(workers, list(resolved.suite.plugins)) as executor:
+            models, failures = train(set(trainings), resolved, trainings, frozenset(), Path(out_dir), Path(cache_dir),
+                                     say, executor, seconds)
+        return {"models": [[d, p, path] for (d, p), path in sorted(models.items())],
+                "failures": [[f.unit, f.error, f.detail] for f in failures], "seconds": seconds}
