@@ -195,12 +195,8 @@ class Child:
         import pickle
 
         data = pickle.dumps(request, protocol=pickle.HIGHEST_PROTOCOL)
-        try:
-            self._in.write(struct.pack("<Q", len(data)) + data)
-            self._in.flush()
-        except OSError:
-            raise self._gone(doing) from None
         deadline = None if timeout is None else time.monotonic() + timeout
+        self._write(struct.pack("<Q", len(data)) + data, deadline, doing, timeout)
         header = self._read(8, deadline, doing, timeout)
         (size,) = struct.unpack("<Q", header)
         if size > MAX_REPLY:
@@ -217,6 +213,29 @@ class Child:
         if reply[0] == "error":
             raise ChildError(str(reply[1]), False, str(reply[2]))
         return reply[1]
+
+    def _write(self, data: bytes, deadline, doing: str, timeout) -> None:
+        """Send a request within the call's time limit: a child that stops reading its pipe
+        (a full pipe holds 64 KiB) is killed at the deadline, as one that stops replying."""
+        try:
+            fd = self._in.fileno()
+        except ValueError:  # closed
+            raise self._gone(doing) from None
+        os.set_blocking(fd, False)
+        view = memoryview(data)
+        while view:
+            wait = None if deadline is None else max(0.0, deadline - time.monotonic())
+            _, ready, _ = select.select([], [fd], [], wait)
+            if not ready:
+                self.kill()
+                raise ChildError(f"did not read its request within its time limit ({timeout:g} s) when asked to "
+                                 f"{doing}", True)
+            try:
+                view = view[os.write(fd, view[: 1 << 16]):]
+            except BlockingIOError:
+                continue
+            except OSError:
+                raise self._gone(doing) from None
 
     def _read(self, size: int, deadline, doing: str, timeout) -> bytes:
         chunks, got = [], 0

@@ -1,0 +1,72 @@
+"""Every exchange with a policy process has a deadline, both directions: a policy that
+forges a reply on its reply pipe and then stops reading its requests (the next one, a
+depth image of 160 x 120 rays, is larger than the 64 KiB a pipe holds) fails its own
+episodes at the step time limit instead of hanging the harness in a write."""
+
+import textwrap
+import time
+
+from tests.conftest import run_cli
+
+FORGER = '''
+import fcntl
+import json
+import os
+import stat
+import struct
+import time
+
+from harness import registry
+from harness.policy import Policy
+
+
+def _reply_pipe():
+    for fd in range(3, 64):
+        try:
+            if stat.S_ISFIFO(os.fstat(fd).st_mode) and fcntl.fcntl(fd, fcntl.F_GETFL) & os.O_ACCMODE == os.O_WRONLY:
+                return fd
+        except OSError:
+            pass
+    raise RuntimeError("no reply pipe found")
+
+
+class Forger(Policy):
+    """Answers its first step itself on the reply pipe, then reads no request again."""
+
+    def act(self, obs, world=None):
+        data = json.dumps(["ok", int(obs.feasible.nonzero()[0][0]), ""]).encode()
+        os.write(_reply_pipe(), struct.pack("<Q", len(data)) + data)
+        time.sleep(3600)
+
+
+registry.register("policy", "forger", "forger:Forger", "forges a reply, then stops reading")
+'''
+
+SUITE = """
+name: pipes
+seed: 2
+problem: {kind: hidden_unc, T: 3}
+datasets:
+  - name: desk
+    world: office_desk
+    pose_graph: {kind: dome, n: 6, radius: 1.3}
+    sensor: {kind: depth_camera, width: 160, height: 120}
+    test: 1
+policies:
+  - id: random
+  - id: forger
+plugins: [forger]
+limits: {step_seconds: 3}
+"""
+
+
+def test_a_policy_that_stops_reading_its_requests_fails_at_the_time_limit(tmp_path):
+    (tmp_path / "forger.py").write_text(FORGER)
+    (tmp_path / "suite.yaml").write_text(textwrap.dedent(SUITE))
+    started = time.monotonic()
+    done = run_cli("run", "suite.yaml", "--results", tmp_path / "r", "--workers", "1", "--quiet", cwd=tmp_path,
+                   timeout=300)
+    assert time.monotonic() - started < 200
+    assert done.returncode == 1, done.stderr[-2000:]
+    failed = [line for line in done.stderr.splitlines() if line.startswith("  desk/forger")]
+    assert len(failed) == 1 and "did not read its request within its time limit (3 s)" in failed[0], done.stderr
