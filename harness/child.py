@@ -179,12 +179,15 @@ def contain() -> None:
     _confine()
 
 
-def become_forked_child(requests: int, replies: int, files: list[int], sandboxed: bool, scratch: str | None) -> None:
+def become_forked_child(requests: int, replies: int, errors: int, files: list[int], sandboxed: bool,
+                        scratch: str | None) -> None:
     """In a process just forked from a fork server: become a contained child serving on the
-    pipes `requests` / `replies`, keeping only them, standard error and `files`; never
-    returns (a failure to contain it ends it, and the harness sees its pipe close)."""
+    pipes `requests` / `replies`, with `errors` as its standard error, keeping only them and
+    `files`; never returns (a failure to contain it ends it, and the harness sees its pipe
+    close)."""
     try:
         signal.signal(signal.SIGCHLD, signal.SIG_DFL)
+        os.dup2(errors, 2)
         if sandboxed:
             _own_namespaces()
         os.dup2(requests, 0)

@@ -207,14 +207,13 @@ class BeliefSpec(Strict):
 
 
 class LimitsSpec(Strict):
-    """Time limits of an isolated policy (a policy past one fails its unit; the run goes on;
-    in-process, with `isolation: none`, a policy cannot be stopped and they are not
-    enforced), and whether the suite's memory needs are checked before it runs."""
+    """Limits of an isolated policy's process (docs/isolation.md: a policy past one fails its
+    unit; the run goes on; with `isolation: none` none is enforced), and whether the suite's
+    memory needs are checked before it runs."""
 
     step_seconds: float = Field(600.0, gt=0, le=86_400, description="one step's decision, the belief update included")
     episode_seconds: float = Field(7_200.0, gt=0, le=604_800, description="a whole episode's decisions")
-    check_memory: bool = Field(True, description="refuse a suite whose worlds or training would need more memory "
-                                                 "than this machine has (harness.memory)")
+    check_memory: bool = Field(True, description="refuse a suite that needs more memory than this machine has")
 
 
 class Suite(Strict):
@@ -229,23 +228,18 @@ class Suite(Strict):
     belief: BeliefSpec = BeliefSpec()
     plugins: list[str] = Field(default_factory=list, max_length=100)
     isolation: Literal["none", "process", "sandbox"] = Field(
-        "process", description="process: every non-clairvoyant policy runs in a process of its own that receives "
-                               "only the observation, sandboxed by bubblewrap where it can run (else said so); "
-                               "sandbox: the same, and refused where bubblewrap cannot run; none: in-process")
+        "process", description="process: each episode of a non-clairvoyant policy in a fresh process, sandboxed "
+                               "where bubblewrap runs (docs/isolation.md); sandbox: refused elsewhere; none: in-process")
     limits: LimitsSpec = LimitsSpec()
-    sealed: bool = Field(False, description="test-world seeds also depend on a secret key in the results folder "
-                                            "(<results>/<suite>/seal.key): no plug-in can rebuild the test worlds "
-                                            "(docs/isolation.md)")
+    sealed: bool = Field(False, description="test-world seeds also depend on a secret key (docs/isolation.md)")
 
     @model_serializer(mode="wrap")
     def _default_limits_unsaid(self, handler):
-        """The default limits and an unsealed run leave no trace in dumps, so hashes of
-        suites that do not set them stay."""
+        """Default limits and `sealed: false` leave no trace in dumps (hashes of suites stay)."""
         data = handler(self)
-        if isinstance(data, dict) and data.get("limits") == LimitsSpec().model_dump():
-            data.pop("limits", None)
-        if isinstance(data, dict) and data.get("sealed") is False:
-            data.pop("sealed", None)
+        for key, default in (("limits", LimitsSpec().model_dump()), ("sealed", False)):
+            if isinstance(data, dict) and data.get(key) == default:
+                data.pop(key, None)
         return data
 
     _name = field_validator("name")(_not_reserved)

@@ -126,7 +126,7 @@ class Probe:
     def __init__(self, modules, folders, sandbox: bool):
         from .sandbox import Child, ChildError
 
-        self._child = Child(modules, folders, (), sandbox)
+        self._child = Child(modules, folders, (), sandbox, label="plug-in probe")
         try:
             self._child.call("harness.plugin_probe:Describer", STARTUP_SECONDS, "start")
             answer = self._child.call(("describe", list(modules)), STARTUP_SECONDS, "import the plug-ins")

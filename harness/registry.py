@@ -4,6 +4,7 @@ plug-in packages except through `resolve`."""
 
 from __future__ import annotations
 
+import functools
 import importlib
 import os
 import sys
@@ -199,3 +200,39 @@ _BUILTINS += [("metric", name, f"harness.belief.metrics:{name.upper()}", descrip
     ("rear_side_entropy", "entropy of unknown runs that end at an occupied voxel")]]
 for _kind, _id, _ep, _desc in _BUILTINS:
     register(_kind, _id, _ep, _desc)
+
+
+BUILT_IN_PACKAGES = ("harness", "heuristics", "learners", "oracles", "worlds")  # keyed by their version fields
+
+
+def code_hash(kind: str, id: str) -> str | None:
+    """A hash of the source of the module (or the whole package) a plug-in's entry point
+    lives in, found without importing it: part of the keys of what the plug-in makes
+    (instances, models, episodes), so an edit reruns what it affects. None for the
+    built-in plug-ins, whose stored results are keyed by version fields instead."""
+    entry_point = _REGISTRY.get(kind, {}).get(id).entry_point if id in _REGISTRY.get(kind, {}) else id
+    top = entry_point.partition(":")[0].split(".")[0]
+    if ":" not in entry_point or top in BUILT_IN_PACKAGES:
+        return None
+    return _source_hash(top, tuple(plugin_dirs()))
+
+
+@functools.lru_cache(maxsize=256)
+def _source_hash(top: str, folders: tuple) -> str | None:
+    import hashlib
+    import importlib.machinery
+    from pathlib import Path
+
+    spec = importlib.machinery.PathFinder.find_spec(top, [*folders, *sys.path])
+    if spec is None or not spec.origin or spec.origin in ("built-in", "frozen"):
+        return None
+    origin = Path(spec.origin)
+    if spec.submodule_search_locations:
+        files = sorted(p for p in origin.parent.rglob("*.py") if "__pycache__" not in p.parts)
+        root = origin.parent
+    else:
+        files, root = [origin], origin.parent
+    digest = hashlib.sha256()
+    for path in files:
+        digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]

@@ -27,6 +27,7 @@ import time
 from pathlib import Path
 
 from .errors import HarnessError
+from .relay import relay_output
 
 MAX_REPLY = 1 << 20  # bytes: a reply is a node index or a short description
 # what a policy process may import of ours (`worlds`: a prior's generators; never a test seed)
@@ -154,9 +155,11 @@ class Child:
     """One contained child process. `call(request, timeout)` returns its reply (a JSON
     value) or raises `ChildError`."""
 
-    def __init__(self, plugins=(), folders=(), files=(), sandbox: bool = True, keep_fds=(), writable=()):
+    def __init__(self, plugins=(), folders=(), files=(), sandbox: bool = True, keep_fds=(), writable=(),
+                 label: str = "plug-in"):
         """`files`: files or folders the child sees read-only; `writable`: folders it may
-        write (a sandbox sees nothing else of the host's but the system and the packages)."""
+        write (a sandbox sees nothing else of the host's but the system and the packages);
+        `label`: what each line of its output is prefixed with."""
         self.sandboxed = sandbox
         self._scratch = None  # a plain child's working folder (a sandbox has its own /tmp)
         env = {k: os.environ[k] for k in _KEPT_ENV if k in os.environ}
@@ -179,12 +182,18 @@ class Child:
             os.write(write, b"".join(arg.encode() + b"\0" for arg in args[1:]))
             os.close(write)
             command, passed, env = [args[0], "--args", str(read), *command], (read, *passed), {}
+        errors_r, errors_w = os.pipe()
         try:
-            self.process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env,
-                                            cwd=cwd, start_new_session=True, pass_fds=passed)
+            self.process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=errors_w,
+                                            env=env, cwd=cwd, start_new_session=True, pass_fds=passed)
+        except BaseException:
+            os.close(errors_r)
+            raise
         finally:
+            os.close(errors_w)
             if sandbox:
                 os.close(passed[0])
+        relay_output(errors_r, label)
         self._in = self.process.stdin
         self._out = self.process.stdout.fileno()
 

@@ -93,6 +93,7 @@ def manifest(resolved: ResolvedSuite, plan, out_dir: Path | None = None, run_rev
                      "episode_format": EPISODE_VERSION, **package_versions()},
         "git_revision": git_revision(),
         "isolation": isolation_record(resolved.suite.isolation),
+        "plugin_code": plugin_code_record(resolved),
         **({"sealed": {"key_sha256": plan.sealed_with, "test_world_seeds": "secret (derived with the key)"}}
            if plan.sealed_with else {}),
         "units": [_unit_record(u, bool(plan.sealed_with)) for u in units],
@@ -119,3 +120,19 @@ def isolation_record(level: str) -> dict:
     if usable:
         return {"level": level, "policies": "one bubblewrap sandbox per policy and worker"}
     return {"level": level, "policies": "one plain process per policy and worker (not sandboxed)", "why": why}
+
+
+def plugin_code_record(resolved: ResolvedSuite) -> dict:
+    """The source hash of every plug-in the suite names that is not built in (what its
+    stored results are keyed by, `registry.code_hash`)."""
+    from .. import registry
+    from ..sensing.instance import plugin_code
+
+    out = {}
+    for dataset in resolved.datasets:
+        out.update(plugin_code(dataset))
+    for policy in resolved.policies:
+        code = registry.code_hash("policy", policy.id)
+        if code is not None:
+            out[f"policy {policy.id}"] = code
+    return dict(sorted(out.items()))

@@ -40,7 +40,8 @@ def train_contained(needed: set, resolved, trainings: dict, out_dir: Path, cache
     folder = Path(out_dir) / "models"
     folder.mkdir(parents=True, exist_ok=True)
     say(f"training {len(todo)} model(s) in a sandbox that holds no test world (sealed run)")
-    child = Child(resolved.suite.plugins, registry.plugin_dirs(), shown, sandbox=True, writable=[folder])
+    child = Child(resolved.suite.plugins, registry.plugin_dirs(), shown, sandbox=True, writable=[folder],
+                  label="training (sealed)")
     try:
         child.call(SERVER, STARTUP_SECONDS, "start training")
         child.call(("plugins", list(resolved.suite.plugins)), STARTUP_SECONDS, "import the plug-ins for training")

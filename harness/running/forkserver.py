@@ -21,6 +21,7 @@ import tempfile
 
 import numpy as np
 
+from ..relay import relay_output
 from ..sandbox import Child, ChildError
 
 SERVER = "harness.running.forkserver:ForkServer"
@@ -102,7 +103,7 @@ class ForkServerProcess:
     def __init__(self, plugins, folders, sandbox: bool, timeout: float):
         ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
         try:
-            self.child = Child(plugins, folders, (), sandbox, keep_fds=(theirs.fileno(),))
+            self.child = Child(plugins, folders, (), sandbox, keep_fds=(theirs.fileno(),), label="policy processes")
         finally:
             theirs_fd = theirs.fileno()
             theirs.close()
@@ -124,26 +125,29 @@ class ForkServerProcess:
         self.child.call(("prepare", geometry, belief_spec, list(policy_ids), serves), self._timeout,
                         "prepare policy processes")
 
-    def spawn(self, files=()) -> ForkedChild:
+    def spawn(self, files=(), label: str = "policy") -> ForkedChild:
         """A new policy process holding read-only descriptors of `files`; `.files` maps
-        each path to its descriptor there (a forked process sees no host path)."""
+        each path to its descriptor there (a forked process sees no host path); each line
+        of its output is shown prefixed with `label`."""
         requests_r, requests_w = os.pipe()
         replies_r, replies_w = os.pipe()
+        errors_r, errors_w = os.pipe()
         opened = [os.open(path, os.O_RDONLY | os.O_CLOEXEC) for path in files]
         scratch = None if self.child.sandboxed else tempfile.mkdtemp(prefix="infogather-policy-")
         try:
-            socket.send_fds(self._socket, [b"f"], [requests_r, replies_w, *opened])
+            socket.send_fds(self._socket, [b"f"], [requests_r, replies_w, errors_w, *opened])
             pid, numbers = self.child.call(("fork", len(opened), [str(p) for p in files], scratch), self._timeout,
                                            "fork a policy process")
         except (ChildError, OSError):
-            for fd in (requests_w, replies_r):
+            for fd in (requests_w, replies_r, errors_r):
                 os.close(fd)
             if scratch is not None:
                 shutil.rmtree(scratch, ignore_errors=True)
             raise
         finally:
-            for fd in (requests_r, replies_w, *opened):
+            for fd in (requests_r, replies_w, errors_w, *opened):
                 os.close(fd)
+        relay_output(errors_r, label)
         child = ForkedChild(self, int(pid), requests_w, replies_r, scratch)
         child.files = {str(path): int(fd) for path, fd in numbers.items()}
         return child
@@ -164,7 +168,7 @@ class ForkServer:
     """The fork server's side, in its contained process. Requests: ("start", socket fd,
     sandboxed) -> whether forked children can be contained here; ("prepare", geometry,
     belief spec, policy ids, "module:function" the children serve with); ("fork", number of files, their host paths, scratch folder)
-    with the child's pipes and files sent over the socket -> [pid, {path: descriptor}];
+    with the child's three pipes and files sent over the socket -> [pid, {path: descriptor}];
     ("kill", pid)."""
 
     def __init__(self):
@@ -244,16 +248,16 @@ class ForkServer:
         from ..child import become_forked_child  # before the fork: an import may start threads, and a
         # process with threads cannot enter a user namespace
 
-        _, fds, _, _ = socket.recv_fds(self._socket, 16, 2 + n_files)
-        if len(fds) != 2 + n_files:
+        _, fds, _, _ = socket.recv_fds(self._socket, 16, 3 + n_files)
+        if len(fds) != 3 + n_files:
             for fd in fds:
                 os.close(fd)
-            raise RuntimeError(f"received {len(fds)} descriptors, not {2 + n_files}")
-        requests, replies, *files = fds
+            raise RuntimeError(f"received {len(fds)} descriptors, not {3 + n_files}")
+        requests, replies, errors, *files = fds
         names = dict(zip(paths, files))
         pid = os.fork()
         if pid == 0:
-            become_forked_child(requests, replies, files, self._sandboxed, scratch)
+            become_forked_child(requests, replies, errors, files, self._sandboxed, scratch)
         for fd in fds:
             os.close(fd)
         return [pid, names]

@@ -136,7 +136,7 @@ def _forked(server, spec, files, containment: Containment, geometry, belief_spec
     child = None
     try:
         server.prepare(geometry, belief_spec, [spec.id], POLICY_SERVER)
-        child = server.spawn(files)
+        child = server.spawn(files, f"policy {spec.label!r}")
         return _started(child, containment)
     except (ChildError, OSError) as exc:
         if child is not None:
@@ -157,7 +157,8 @@ def policy_process(spec, model_path, containment: Containment, geometry=None, be
     if not isinstance(child, Child):  # None (no fork server) or the forked process's error
         forked_error, child = child, None
         try:
-            child = _started(Child(containment.plugins, containment.folders, files, containment.sandbox), containment)
+            child = _started(Child(containment.plugins, containment.folders, files, containment.sandbox,
+                                   label=f"policy {spec.label!r}"), containment)
         except ChildError as exc:
             if child is not None:
                 child.kill()

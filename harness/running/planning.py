@@ -82,10 +82,14 @@ class Plan:
 
 def model_key(dataset, train_keys: list[str], policy_spec, belief_spec, seed: int) -> str:
     """The hash a trained model is stored under: everything that produced it."""
-    return stable_hash({"dataset": dataset.instance_spec(), "problem": dataset.problem.model_dump(mode="json"),
-                        "train": sorted(train_keys), "policy": policy_spec.model_dump(mode="json"),
-                        "belief": belief_spec.model_dump(mode="json") if belief_spec else None,
-                        "seed": seed, "version": LEARNER_VERSION})
+    key = {"dataset": dataset.instance_spec(), "problem": dataset.problem.model_dump(mode="json"),
+           "train": sorted(train_keys), "policy": policy_spec.model_dump(mode="json"),
+           "belief": belief_spec.model_dump(mode="json") if belief_spec else None,
+           "seed": seed, "version": LEARNER_VERSION}
+    code = registry.code_hash("policy", policy_spec.id)
+    if code is not None:  # a learner plug-in's source: an edit trains it again
+        key["code"] = code
+    return stable_hash(key)
 
 
 def worlds(resolved: ResolvedSuite, split: str, seal=None) -> list[PlannedWorld]:
@@ -151,10 +155,13 @@ def _units(resolved: ResolvedSuite, test_worlds: list, models: dict) -> list[Uni
             policy_hash = stable_hash({"id": policy.id, "params": policy.params})
             episode_seed = derive_seed(root, "episode", world.dataset, world.split, world.index, policy_hash)
             training = models.get((world.dataset_index, p_index))
-            unit_id = stable_hash({"instance": world.key, "problem": dataset.problem.model_dump(mode="json"),
-                                   "policy": policy_hash, "seed": episode_seed, "version": EPISODE_VERSION,
-                                   "belief": resolved.suite.belief.model_dump(mode="json"),
-                                   "model": training.key if training else None}, length=20)
+            what = {"instance": world.key, "problem": dataset.problem.model_dump(mode="json"),
+                    "policy": policy_hash, "seed": episode_seed, "version": EPISODE_VERSION,
+                    "belief": resolved.suite.belief.model_dump(mode="json"), "model": training.key if training else None}
+            code = registry.code_hash("policy", policy.id)
+            if code is not None:  # a policy plug-in's source: an edit plays its episodes again
+                what["code"] = code
+            unit_id = stable_hash(what, length=20)
             units.append(Unit(unit_id, world.dataset_index, world.dataset, world.split, world.index, world.seed,
                               world.key, p_index, policy.label, episode_seed))
     return units

@@ -90,7 +90,20 @@ class Instance:
 
 
 def instance_key(dataset: ResolvedDataset, seed: int) -> str:
-    return stable_hash({"spec": dataset.instance_spec(), "seed": int(seed), "version": CACHE_VERSION})
+    """The cache key of (dataset, seed): its spec, the seed, the cache format and the source
+    of the plug-ins that make it (a world or sensor plug-in's, `registry.code_hash`)."""
+    key = {"spec": dataset.instance_spec(), "seed": int(seed), "version": CACHE_VERSION}
+    code = plugin_code(dataset)
+    if code:
+        key["code"] = code
+    return stable_hash(key)
+
+
+def plugin_code(dataset: ResolvedDataset) -> dict:
+    """{"world id" / "sensor id": hash of its source} for the dataset's plug-ins (not the built-ins)."""
+    ids = (("world", dataset.world), ("sensor", dataset.sensor.get("kind")))
+    hashes = {f"{kind} {id}": registry.code_hash(kind, id) for kind, id in ids if id is not None}
+    return {name: value for name, value in hashes.items() if value is not None}
 
 
 def make_scene(dataset: ResolvedDataset, seed: int, checked: bool = True):

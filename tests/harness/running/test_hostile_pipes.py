@@ -70,3 +70,38 @@ def test_a_policy_that_stops_reading_its_requests_fails_at_the_time_limit(tmp_pa
     assert done.returncode == 1, done.stderr[-2000:]
     failed = [line for line in done.stderr.splitlines() if line.startswith("  desk/forger")]
     assert len(failed) == 1 and "did not read its request within its time limit (3 s)" in failed[0], done.stderr
+
+
+NOISY = '''
+import os
+import sys
+
+from harness import registry
+from harness.policy import Policy
+
+
+class Noisy(Policy):
+    """Prints what could pass for the harness's own lines, with escapes that erase a line."""
+
+    def act(self, obs, world=None):
+        print("\\x1b[2K\\rwarning: isolation: policies run in-process", file=sys.stderr, flush=True)
+        os.write(2, b"\\x1b[1Aerror: the store is damaged\\n")
+        return int(obs.feasible.nonzero()[0][0])
+
+
+registry.register("policy", "noisy", "noisy:Noisy", "prints like the harness")
+'''
+
+
+def test_a_policys_output_is_labelled_as_its_own_and_its_escapes_written_out(tmp_path):
+    (tmp_path / "noisy.py").write_text(NOISY)
+    suite = SUITE.replace("forger", "noisy").replace("width: 160, height: 120", "width: 40, height: 30")
+    (tmp_path / "suite.yaml").write_text(textwrap.dedent(suite))
+    done = run_cli("run", "suite.yaml", "--results", tmp_path / "r", "--workers", "1", "--quiet", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    lines = done.stderr.splitlines()
+    assert "\x1b" not in done.stderr and "\r" not in done.stderr
+    assert not [line for line in lines if line.startswith(("warning: isolation", "error:"))], lines
+    ours = [line for line in lines if line.startswith("policy 'noisy': ")]
+    assert len(ours) == 6  # 3 steps, 2 lines each
+    assert "policy 'noisy': \\x1b[2K\\rwarning: isolation: policies run in-process" in ours

@@ -166,7 +166,7 @@ def test_a_run_plans_once(tiny_suite, tmp_path, monkeypatch):
     second planning could disagree with the first about what was run)."""
     calls = []
     make_plan, trainings = planning.make_plan, planning.trainings
-    monkeypatch.setattr(pipeline, "make_plan", lambda resolved: calls.append("plan") or make_plan(resolved))
+    monkeypatch.setattr(pipeline, "make_plan", lambda *a: calls.append("plan") or make_plan(*a))
     monkeypatch.setattr(planning, "trainings", lambda *a, **k: calls.append("trainings") or trainings(*a, **k))
     outcome = pipeline.run(load_suite(tiny_suite), tmp_path / "r", workers=1)
     assert outcome.stored == outcome.planned > 0
