@@ -96,9 +96,9 @@ def _make_read_only(libc, point: str) -> None:
            f"make {point} read-only")
 
 
-def _private_mounts() -> None:
-    """Everything the sandbox shares read-only; a private /tmp and /dev/shm, private
-    copies of the compiled caches."""
+def _private_mounts(tmpfs: str = "") -> None:
+    """Everything the sandbox shares read-only; a private /tmp and /dev/shm (with the
+    `tmpfs` size option), private copies of the compiled caches."""
     libc = _libc()
     _check(libc.mount(b"none", b"/", None, _MS_REC | _MS_PRIVATE, None), "make / private")
     for point in _mount_points():
@@ -108,14 +108,14 @@ def _private_mounts() -> None:
     points = _mount_points()
     for where in ("/tmp", "/dev/shm"):
         if os.path.isdir(where):
-            _fresh_tmpfs(libc, where, [p for p in points if p.startswith(where + "/")])
+            _fresh_tmpfs(libc, where, [p for p in points if p.startswith(where + "/")], tmpfs)
     for hidden, cache in CACHE_COPIES:
         _check(libc.mount(b"tmpfs", cache.encode(), b"tmpfs", _MS_NOSUID | _MS_NODEV, b"mode=755"), f"mount {cache}")
         for name in os.listdir(hidden):
             shutil.copy2(os.path.join(hidden, name), cache)
 
 
-def _fresh_tmpfs(libc, where: str, below: list[str]) -> None:
+def _fresh_tmpfs(libc, where: str, below: list[str], options: str = "") -> None:
     """A new, empty tmpfs at `where` that still shows the (read-only) mounts `below` it, as
     where the project or its interpreter lives under /tmp: each is detached as a copy
     (open_tree), then attached at its place in the new tmpfs (move_mount)."""
@@ -126,7 +126,8 @@ def _fresh_tmpfs(libc, where: str, below: list[str]) -> None:
         if fd < 0:
             _check(-1, f"open_tree {point}")
         trees.append((point, fd, os.path.isdir(point)))
-    _check(libc.mount(b"tmpfs", where.encode(), b"tmpfs", _MS_NOSUID | _MS_NODEV, b"mode=1777"), f"mount {where}")
+    _check(libc.mount(b"tmpfs", where.encode(), b"tmpfs", _MS_NOSUID | _MS_NODEV, f"mode=1777{options}".encode()),
+           f"mount {where}")
     for point, fd, is_dir in trees:
         if is_dir:
             os.makedirs(point, exist_ok=True)
@@ -166,8 +167,8 @@ def _drop_privileges() -> None:
     _check(libc.prctl(_PR_SET_DUMPABLE, 0, 0, 0, 0), "prctl(DUMPABLE)")
 
 
-def _confine() -> None:
-    _private_mounts()
+def _confine(tmpfs: str = "") -> None:
+    _private_mounts(tmpfs)
     _hide_proc()
     _drop_privileges()
 
@@ -180,7 +181,7 @@ def contain() -> None:
 
 
 def become_forked_child(requests: int, replies: int, errors: int, files: list[int], sandboxed: bool,
-                        scratch: str | None) -> None:
+                        scratch: str | None, tmpfs: str = "") -> None:
     """In a process just forked from a fork server: become a contained child serving on the
     pipes `requests` / `replies`, with `errors` as its standard error, keeping only them and
     `files`; never returns (a failure to contain it ends it, and the harness sees its pipe
@@ -194,7 +195,7 @@ def become_forked_child(requests: int, replies: int, errors: int, files: list[in
         os.dup2(replies, 1)
         _close_all_but({0, 1, 2, *files})
         if sandboxed:
-            _confine()
+            _confine(tmpfs)
         if scratch is not None or sandboxed:
             os.chdir(scratch or "/tmp")  # a sandbox's: its own /tmp, not the one it was forked in
         child_main()

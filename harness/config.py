@@ -26,6 +26,16 @@ RESERVED_NAMES = {"con", "prn", "aux", "nul", *(f"com{i}" for i in range(1, 10))
 Strict = Params  # the suite schema's base is the plug-ins' (frozen, unknown keys refused, finite)
 
 
+def _unsaid(data, defaults: dict):
+    """A dump without the keys that hold their default (so that hashes made before a key
+    existed stay the same)."""
+    if isinstance(data, dict):
+        for key, default in defaults.items():
+            if key in data and data[key] == default:
+                data.pop(key)
+    return data
+
+
 def _not_reserved(name: str | None) -> str | None:
     if name is not None and name.split(".")[0].lower() in RESERVED_NAMES:
         raise ValueError(f"{name!r} is a reserved file name")
@@ -117,10 +127,7 @@ class DatasetSpec(Strict):
     @model_serializer(mode="wrap")
     def _own_training_unsaid(self, handler):
         """Training on its own split (the default) leaves no trace in dumps and hashes."""
-        data = handler(self)
-        if isinstance(data, dict) and data.get("train_from") is None:
-            data.pop("train_from", None)
-        return data
+        return _unsaid(handler(self), {"train_from": None})
 
 
 class PolicySpec(Strict):
@@ -135,10 +142,7 @@ class PolicySpec(Strict):
     @model_serializer(mode="wrap")
     def _all_datasets_unsaid(self, handler):
         """Running everywhere (the default) leaves no trace in dumps and model hashes."""
-        data = handler(self)
-        if isinstance(data, dict) and data.get("datasets") is None:
-            data.pop("datasets", None)
-        return data
+        return _unsaid(handler(self), {"datasets": None})
 
     @property
     def label(self) -> str:
@@ -183,10 +187,7 @@ class BeliefSpec(Strict):
     @model_serializer(mode="wrap")
     def _default_semantics_unsaid(self, handler):
         """The default leaves no trace in dumps, so hashes of suites that do not set it stay."""
-        data = handler(self)
-        if isinstance(data, dict) and data.get("semantics") is None:
-            data.pop("semantics", None)
-        return data
+        return _unsaid(handler(self), {"semantics": None})
 
     @property
     def rpg_ig(self) -> bool:
@@ -214,6 +215,9 @@ class LimitsSpec(Strict):
     step_seconds: float = Field(600.0, gt=0, le=86_400, description="one step's decision, the belief update included")
     episode_seconds: float = Field(7_200.0, gt=0, le=604_800, description="a whole episode's decisions")
     check_memory: bool = Field(True, description="refuse a suite that needs more memory than this machine has")
+    memory_gib: float = Field(8.0, gt=0, le=1024, description="a policy process's address space (RLIMIT_AS)")
+    tmp_mib: int = Field(1024, ge=1, le=1_048_576, description="its private /tmp and /dev/shm (sandboxed)")
+    tasks: int = Field(256, ge=8, le=65_536, description="its processes and threads at once (a pids cgroup)")
 
 
 class Suite(Strict):
@@ -236,11 +240,7 @@ class Suite(Strict):
     @model_serializer(mode="wrap")
     def _default_limits_unsaid(self, handler):
         """Default limits and `sealed: false` leave no trace in dumps (hashes of suites stay)."""
-        data = handler(self)
-        for key, default in (("limits", LimitsSpec().model_dump()), ("sealed", False)):
-            if isinstance(data, dict) and data.get(key) == default:
-                data.pop(key, None)
-        return data
+        return _unsaid(handler(self), {"limits": LimitsSpec().model_dump(), "sealed": False})
 
     _name = field_validator("name")(_not_reserved)
 
@@ -265,12 +265,7 @@ class ResolvedDataset(Strict):
     def _defaults_unsaid(self, handler):
         """A world without input files, trained on its own split, leaves no trace in dumps
         and hashes."""
-        data = handler(self)
-        if isinstance(data, dict):
-            for name in ("data", "train_from"):
-                if data.get(name) is None:
-                    data.pop(name, None)
-        return data
+        return _unsaid(handler(self), {"data": None, "train_from": None})
 
     def instance_spec(self) -> dict:
         """Everything that determines an instance except the world seed (and the contents

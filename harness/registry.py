@@ -217,21 +217,29 @@ def code_hash(kind: str, id: str) -> str | None:
     return _source_hash(top, tuple(plugin_dirs()))
 
 
-@functools.lru_cache(maxsize=256)
-def _source_hash(top: str, folders: tuple) -> str | None:
-    import hashlib
+def module_location(top: str, folders=()):
+    """The file of the top-level module `top`, or its package's folder, as found in
+    `folders`, then on this process's path, without importing it; None if not a file."""
     import importlib.machinery
     from pathlib import Path
 
-    spec = importlib.machinery.PathFinder.find_spec(top, [*folders, *sys.path])
+    spec = importlib.machinery.PathFinder.find_spec(top, [*map(str, folders), *sys.path])
     if spec is None or not spec.origin or spec.origin in ("built-in", "frozen"):
         return None
-    origin = Path(spec.origin)
-    if spec.submodule_search_locations:
-        files = sorted(p for p in origin.parent.rglob("*.py") if "__pycache__" not in p.parts)
-        root = origin.parent
+    return Path(spec.origin).parent if spec.submodule_search_locations else Path(spec.origin)
+
+
+@functools.lru_cache(maxsize=256)
+def _source_hash(top: str, folders: tuple) -> str | None:
+    import hashlib
+
+    location = module_location(top, folders)
+    if location is None:
+        return None
+    if location.is_dir():
+        files, root = sorted(p for p in location.rglob("*.py") if "__pycache__" not in p.parts), location
     else:
-        files, root = [origin], origin.parent
+        files, root = [location], location.parent
     digest = hashlib.sha256()
     for path in files:
         digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes() + b"\0")

@@ -15,6 +15,7 @@ standard library first and plug-in folders last on its path, in an emptied envir
 from __future__ import annotations
 
 import functools
+import importlib.util
 import json
 import os
 import select
@@ -27,11 +28,13 @@ import time
 from pathlib import Path
 
 from .errors import HarnessError
+from .limits import ResourceLimits, enter_cgroup_command, pids_cgroup, remove_cgroup
+from .registry import BUILT_IN_PACKAGES, module_location
 from .relay import relay_output
 
 MAX_REPLY = 1 << 20  # bytes: a reply is a node index or a short description
 # what a policy process may import of ours (`worlds`: a prior's generators; never a test seed)
-POLICY_PACKAGES = ("harness", "heuristics", "learners", "oracles", "worlds")
+POLICY_PACKAGES = BUILT_IN_PACKAGES
 _KEPT_ENV = ("LANG", "LC_ALL", "OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE", "NUMBA_THREADING_LAYER", "NUMBA_NUM_THREADS",
              "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
@@ -77,39 +80,27 @@ def _namespace_args() -> list[str]:
             "--new-session"]
 
 
-def _package_dir(name: str) -> Path:
-    import importlib.util
-
-    spec = importlib.util.find_spec(name)
-    return Path(spec.origin).parent if spec is not None and spec.origin else Path()
-
-
 def plugin_files(modules, folders) -> list[Path]:
-    """The file or package folder of each plug-in module, looked for in `folders` (the
-    suite's folder), then on this process's path, without importing it: what a contained
-    child is shown of them. Installed packages are visible there already and are left out."""
-    import importlib.machinery
-
+    """The file or package folder of each plug-in module (`registry.module_location`): what
+    a contained child is shown of them. Installed packages are visible there already."""
     installed = {Path(p).resolve() for p in (sys.prefix, sys.base_prefix, sys.exec_prefix)}
     found = []
     for name in modules:
-        top = name.split(".")[0]
-        spec = importlib.machinery.PathFinder.find_spec(top, [*map(str, folders), *sys.path])
-        if spec is None or not spec.origin or spec.origin in ("built-in", "frozen"):
-            continue
-        path = Path(spec.origin).parent if spec.submodule_search_locations else Path(spec.origin)
-        if any(parent in installed for parent in path.resolve().parents):
+        path = module_location(name.split(".")[0], folders)
+        if path is None or any(parent in installed for parent in path.resolve().parents):
             continue
         if path not in found:
             found.append(path)
     return found
 
 
-def _bwrap_args(plugins: list[Path], files: list[Path], writable=()) -> tuple[list[str], list[tuple[str, str]]]:
+def _bwrap_args(plugins: list[Path], files: list[Path], writable=(), tmp_bytes: int | None = None):
     """bwrap's arguments, and the (source, destination) copies the child makes at start:
     each package's compiled caches (Python's and numba's) are copied into a private tmpfs
     at their own path, so the child loads them without being able to write the host's."""
-    args = [shutil.which("bwrap"), *_namespace_args(), "--proc", "/proc", "--dev", "/dev", "--tmpfs", "/tmp"]
+    size = ["--size", str(tmp_bytes)] if tmp_bytes else []
+    args = [shutil.which("bwrap"), *_namespace_args(), "--proc", "/proc", "--dev", "/dev", *size, "--tmpfs", "/tmp",
+            *size, "--tmpfs", "/dev/shm"]
     for system in ("/usr", "/lib", "/lib32", "/lib64", "/bin", "/sbin", "/etc"):
         if os.path.islink(system):
             args += ["--symlink", os.readlink(system), system]
@@ -120,8 +111,9 @@ def _bwrap_args(plugins: list[Path], files: list[Path], writable=()) -> tuple[li
             args += ["--ro-bind", prefix, prefix]
     copies = []
     for name in POLICY_PACKAGES:
-        folder = _package_dir(name)
-        if not folder.name:
+        spec = importlib.util.find_spec(name)  # installed, editable installs included (not only sys.path)
+        folder = Path(spec.origin).parent if spec is not None and spec.origin else None
+        if folder is None:
             continue
         args += ["--ro-bind", str(folder), str(folder)]
         for index, cache in enumerate(sorted(folder.rglob("__pycache__"))):
@@ -143,6 +135,8 @@ for src, dst in {copies!r}:
     for name in os.listdir(src):
         shutil.copy2(os.path.join(src, name), dst)
 sys.path += {extra!r}
+from harness.limits import ResourceLimits, apply_in_child
+apply_in_child({limits!r})
 from harness import child
 child.CACHE_COPIES = {copies!r}
 child.child_main()
@@ -156,32 +150,38 @@ class Child:
     value) or raises `ChildError`."""
 
     def __init__(self, plugins=(), folders=(), files=(), sandbox: bool = True, keep_fds=(), writable=(),
-                 label: str = "plug-in"):
+                 label: str = "plug-in", limits: ResourceLimits | None = None):
         """`files`: files or folders the child sees read-only; `writable`: folders it may
         write (a sandbox sees nothing else of the host's but the system and the packages);
-        `label`: what each line of its output is prefixed with."""
+        `label`: what each line of its output is prefixed with; `limits`: its resources'."""
         self.sandboxed = sandbox
         self._scratch = None  # a plain child's working folder (a sandbox has its own /tmp)
         env = {k: os.environ[k] for k in _KEPT_ENV if k in os.environ}
         env.update(HOME="/tmp", PATH="/usr/bin:/bin", PYTHONHASHSEED="0")
         if "numba" in sys.modules:  # the child's kernels get this thread's budget (and its variant: harness.compiled)
             env["NUMBA_NUM_THREADS"] = str(sys.modules["numba"].get_num_threads())
+        self._cgroup = pids_cgroup(limits.tasks if limits is not None else None)
+        if self._cgroup is not None:
+            env["INFOGATHER_TASKS_CGROUP"] = "1"
         shown = plugin_files(plugins, folders)
         if sandbox:
-            args, copies = _bwrap_args(shown, [Path(f) for f in files], [Path(f) for f in writable])
+            args, copies = _bwrap_args(shown, [Path(f) for f in files], [Path(f) for f in writable],
+                                       limits.tmp_bytes if limits is not None else None)
             args += [arg for k, v in env.items() for arg in ("--setenv", k, v)]
             extra, cwd = ["/plugins"], "/"
         else:
             args, copies = [], []
             extra = list(dict.fromkeys([*map(str, folders), *(str(p.parent) for p in shown)]))
             cwd = self._scratch = tempfile.mkdtemp(prefix="infogather-policy-")
-        command = [sys.executable, "-I", "-c", _BOOTSTRAP.format(copies=copies, extra=extra)]
+        command = [sys.executable, "-I", "-c", _BOOTSTRAP.format(copies=copies, extra=extra, limits=limits)]
         passed = tuple(keep_fds)  # descriptors the child keeps (a fork server's control socket)
         if sandbox:  # bwrap reads its options from a pipe: its /proc/1/cmdline names no host path
             read, write = os.pipe()
             os.write(write, b"".join(arg.encode() + b"\0" for arg in args[1:]))
             os.close(write)
             command, passed, env = [args[0], "--args", str(read), *command], (read, *passed), {}
+        if self._cgroup is not None:
+            command = enter_cgroup_command(self._cgroup, command)
         errors_r, errors_w = os.pipe()
         try:
             self.process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=errors_w,
@@ -270,6 +270,7 @@ class Child:
         if self.process.poll() is None:
             self.process.kill()
         self.process.wait()
+        remove_cgroup(self._cgroup)
         for stream in (self.process.stdin, self.process.stdout):
             try:
                 stream.close()

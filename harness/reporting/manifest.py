@@ -92,7 +92,7 @@ def manifest(resolved: ResolvedSuite, plan, out_dir: Path | None = None, run_rev
         "versions": {"python": platform.python_version(), "cache_format": CACHE_VERSION,
                      "episode_format": EPISODE_VERSION, **package_versions()},
         "git_revision": git_revision(),
-        "isolation": isolation_record(resolved.suite.isolation),
+        "isolation": isolation_record(resolved.suite.isolation, resolved.suite.limits),
         "plugin_code": plugin_code_record(resolved),
         **({"sealed": {"key_sha256": plan.sealed_with, "test_world_seeds": "secret (derived with the key)"}}
            if plan.sealed_with else {}),
@@ -109,17 +109,20 @@ def _unit_record(unit, sealed: bool) -> dict:
     return record
 
 
-def isolation_record(level: str) -> dict:
+def isolation_record(level: str, limits=None) -> dict:
     """How non-clairvoyant policies ran: in-process, in plain processes, or sandboxed (and
-    why not, where bubblewrap could not run)."""
+    why not, where bubblewrap could not run), each episode in a fresh process; the limits
+    of those processes."""
+    from ..limits import ResourceLimits, limits_record
     from ..sandbox import bwrap_status
 
     if level == "none":
         return {"level": level, "policies": "in the harness's processes"}
+    bounds = {"limits": limits_record(ResourceLimits.from_spec(limits))} if limits is not None else {}
     usable, why = bwrap_status()
     if usable:
-        return {"level": level, "policies": "one bubblewrap sandbox per policy and worker"}
-    return {"level": level, "policies": "one plain process per policy and worker (not sandboxed)", "why": why}
+        return {"level": level, "policies": "a fresh bubblewrap sandbox per episode", **bounds}
+    return {"level": level, "policies": "a fresh plain process per episode (not sandboxed)", "why": why, **bounds}
 
 
 def plugin_code_record(resolved: ResolvedSuite) -> dict:

@@ -21,6 +21,7 @@ import tempfile
 
 import numpy as np
 
+from ..limits import tmpfs_options
 from ..relay import relay_output
 from ..sandbox import Child, ChildError
 
@@ -100,10 +101,11 @@ class ForkedChild(Child):
 class ForkServerProcess:
     """The harness's side of one fork server."""
 
-    def __init__(self, plugins, folders, sandbox: bool, timeout: float):
+    def __init__(self, plugins, folders, sandbox: bool, timeout: float, limits=None):
         ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
-        try:
-            self.child = Child(plugins, folders, (), sandbox, keep_fds=(theirs.fileno(),), label="policy processes")
+        try:  # its limits hold it and the episode's policy process forked from it (one at a time)
+            self.child = Child(plugins, folders, (), sandbox, keep_fds=(theirs.fileno(),), label="policy processes",
+                               limits=limits)
         finally:
             theirs_fd = theirs.fileno()
             theirs.close()
@@ -111,7 +113,8 @@ class ForkServerProcess:
         self._timeout = timeout
         try:
             self.child.call(SERVER, timeout, "start a fork server")
-            self.available = bool(self.child.call(("start", theirs_fd, sandbox), timeout, "start a fork server"))
+            self.available = bool(self.child.call(("start", theirs_fd, sandbox, tmpfs_options(limits)), timeout,
+                                                  "start a fork server"))
         except ChildError:
             self.child.kill()
             self.available = False
@@ -166,7 +169,7 @@ class ForkServerProcess:
 
 class ForkServer:
     """The fork server's side, in its contained process. Requests: ("start", socket fd,
-    sandboxed) -> whether forked children can be contained here; ("prepare", geometry,
+    sandboxed, its children's /tmp size option) -> whether forked children can be contained here; ("prepare", geometry,
     belief spec, policy ids, "module:function" the children serve with); ("fork", number of files, their host paths, scratch folder)
     with the child's three pipes and files sent over the socket -> [pid, {path: descriptor}];
     ("kill", pid)."""
@@ -177,13 +180,14 @@ class ForkServer:
         signal.signal(signal.SIGCHLD, signal.SIG_IGN)  # forked children are reaped by the kernel
         self._socket = None
         self._sandboxed = False
+        self._tmpfs = ""  # the size option of a forked child's private /tmp
         self._prepared = set()
 
     def __call__(self, request):
         kind, args = request[0], request[1:]
         if kind == "start":
             self._socket = socket.socket(fileno=args[0])
-            self._sandboxed = bool(args[1])
+            self._sandboxed, self._tmpfs = bool(args[1]), str(args[2])
             return self._can_contain()
         if kind == "prepare":
             return self._prepare(*args)
@@ -257,7 +261,7 @@ class ForkServer:
         names = dict(zip(paths, files))
         pid = os.fork()
         if pid == 0:
-            become_forked_child(requests, replies, errors, files, self._sandboxed, scratch)
+            become_forked_child(requests, replies, errors, files, self._sandboxed, scratch, self._tmpfs)
         for fd in fds:
             os.close(fd)
         return [pid, names]

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..limits import ResourceLimits
 from ..policy import Observation, Policy
 from ..sandbox import Child, ChildError
 from . import forkserver
@@ -55,6 +56,7 @@ class Containment:
     folders: tuple = ()
     step_seconds: float | None = None
     episode_seconds: float | None = None
+    limits: ResourceLimits | None = None  # memory, /tmp, tasks (harness.limits)
 
 
 def containment(resolved):
@@ -68,7 +70,8 @@ def containment(resolved):
     if suite.isolation == "none":
         return None
     return Containment(sandbox=bwrap_status()[0], plugins=tuple(suite.plugins), folders=tuple(registry.plugin_dirs()),
-                       step_seconds=suite.limits.step_seconds, episode_seconds=suite.limits.episode_seconds)
+                       step_seconds=suite.limits.step_seconds, episode_seconds=suite.limits.episode_seconds,
+                       limits=ResourceLimits.from_spec(suite.limits))
 
 
 class PolicyFailure(RuntimeError):
@@ -114,7 +117,8 @@ def fork_server(containment: Containment):
         return server
     if key in _SERVERS and server is None:
         return None
-    server = forkserver.ForkServerProcess(containment.plugins, containment.folders, containment.sandbox, STARTUP_SECONDS)
+    server = forkserver.ForkServerProcess(containment.plugins, containment.folders, containment.sandbox, STARTUP_SECONDS,
+                                          containment.limits)
     _SERVERS[key] = server if server.available else None
     if not server.available:
         server.close()
@@ -158,7 +162,7 @@ def policy_process(spec, model_path, containment: Containment, geometry=None, be
         forked_error, child = child, None
         try:
             child = _started(Child(containment.plugins, containment.folders, files, containment.sandbox,
-                                   label=f"policy {spec.label!r}"), containment)
+                                   label=f"policy {spec.label!r}", limits=containment.limits), containment)
         except ChildError as exc:
             if child is not None:
                 child.kill()
