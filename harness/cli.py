@@ -65,6 +65,7 @@ def _parser() -> argparse.ArgumentParser:
     export = sub.add_parser("export", help="a results folder's episodes and steps as Parquet tables")
     export.add_argument("folder")
     export.add_argument("-o", "--output", required=True, help="the episodes' .parquet file (steps go beside it)")
+    export.add_argument("--force", action="store_true", help="replace existing files")
     report = sub.add_parser("report", help="re-render tables and plots from a results folder")
     report.add_argument("folder")
     report.add_argument("--ci", choices=("t", "bootstrap"), default=None)
@@ -207,7 +208,7 @@ def cmd_aggregate(args) -> int:
 def cmd_export(args) -> int:
     from .results import export
 
-    for path in export(args.folder, args.output):
+    for path in export(args.folder, args.output, args.force):
         print(path)
     return 0
 

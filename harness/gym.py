@@ -21,7 +21,8 @@ Worlds are the harness's: world i of `split` has the seed the harness derives fr
 `root_seed` (a suite's `seed`), so `reset(options={"world": i})` is the same world a
 suite evaluates; without the option the world is drawn from the environment's generator
 (seeded by `reset(seed=...)`). The default split is `train`: an agent trained on the test
-split would break the benchmark's fairness rule."""
+split would break the benchmark's fairness rule, so `split="test"` is refused unless
+`allow_test=True` says that a finished agent is being evaluated."""
 
 from __future__ import annotations
 
@@ -67,9 +68,13 @@ class InfoGatherEnv(gymnasium.Env):
 
     def __init__(self, data: ResolvedDataset, split: str = "train", root_seed: int = 0, worlds: int | None = None,
                  cache_dir: str | Path | None = None, belief: BeliefSpec | dict | None = None,
-                 belief_grid: bool = False, relative_features: bool = False, features: str = "paper"):
+                 belief_grid: bool = False, relative_features: bool = False, features: str = "paper",
+                 allow_test: bool = False):
         if split not in ("train", "test"):
             raise ValueError(f"split must be 'train' or 'test' (got {split!r})")
+        if split == "test" and not allow_test:
+            raise ValueError("split='test' hands an agent the test worlds, which nothing trained may see; pass "
+                             "allow_test=True to evaluate a finished agent there")
         if isinstance(root_seed, bool) or not isinstance(root_seed, (int, np.integer)) or \
                 not 0 <= int(root_seed) < 2**63:
             raise ValueError(f"root_seed must be an integer in 0..2**63-1 (got {root_seed!r})")
@@ -161,6 +166,8 @@ def make_from_suite(suite: str | Path, dataset: str, split: str = "train", **kwa
     names = [d.name for d in resolved.datasets]
     if dataset not in names:
         raise ValueError(f"suite {str(suite)!r} has no dataset {dataset!r} (it has {names})")
+    if resolved.suite.sealed and split == "test":
+        raise ValueError(f"suite {str(suite)!r} is sealed: its test worlds depend on a secret key (docs/isolation.md)")
     kwargs.setdefault("belief", resolved.suite.belief)
     return InfoGatherEnv(resolved.datasets[names.index(dataset)], split=split, root_seed=resolved.suite.seed,
                          **kwargs)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -101,19 +102,28 @@ def load(folder) -> Results:
     return Results(pd.DataFrame(episodes, columns=list(EPISODE_COLUMNS)), pd.DataFrame(steps), resolved)
 
 
-def export(folder, out) -> list[Path]:
-    """Write the episodes to `out` (Parquet) and the steps beside it (`<stem>.steps.parquet`)."""
+def export(folder, out, force: bool = False) -> list[Path]:
+    """Write the episodes to `out` (Parquet) and the steps beside it (`<stem>.steps.parquet`);
+    existing files are replaced only with `force`."""
+    from .files import atomic_path
+    from .running.store import check_writable
+
     out = Path(out)
     if out.suffix != ".parquet":
         raise ConfigError("-o", "must name a .parquet file", str(out))
-    tables = load(folder)
-    from .files import atomic_path
-
     paths = [out, out.with_name(out.stem + ".steps.parquet")]
-    for frame, path in zip((tables.episodes, tables.steps), paths):
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with atomic_path(path) as tmp:
-            frame.to_parquet(tmp, index=False)
+    there = [str(p) for p in paths if p.exists()]
+    if there and not force:
+        raise ConfigError("-o", "exists already (--force replaces it)", there[0])
+    check_writable(out.parent)
+    tables = load(folder)
+    try:
+        for frame, path in zip((tables.episodes, tables.steps), paths):
+            path.parent.mkdir(parents=True, exist_ok=True)
+            with atomic_path(path) as tmp:
+                frame.to_parquet(tmp, index=False)
+    except OSError as exc:
+        raise ConfigError("-o", f"cannot write it there ({exc.strerror or type(exc).__name__})", str(out)) from None
     return paths
 
 
@@ -124,13 +134,16 @@ def aggregate(folders, out, measure: str = "final", n_boot: int = 2000) -> dict:
     from .reporting.verdicts import aggregate_csv, aggregate_md, aggregate_tex, save_plots, verdicts
     from .seeding import derive_seed
 
+    stored = [(Path(folder), *_stored(Path(folder))) for folder in folders]
+    names = [resolved.suite.name for _, resolved, _ in stored]
+    if len(set(names)) < len(names):  # two runs of one suite (two seeds, say): told apart by folder
+        names = _folder_names([folder for folder, _, _ in stored])
     rows, strata, seeds = [], [], []
-    for folder in folders:
-        resolved, mine = _stored(Path(folder))
+    for name, (folder, resolved, mine) in zip(names, stored):
         seeds.append(resolved.suite.seed)
         for d in resolved.datasets:
-            strata.append((f"{resolved.suite.name}/{d.name}", d.name, d.problem.kind))
-        rows += [dict(r, stratum=f"{resolved.suite.name}/{r['dataset']}") for r in mine]
+            strata.append((f"{name}/{d.name}", d.name, d.problem.kind))
+        rows += [dict(r, stratum=f"{name}/{r['dataset']}") for r in mine]
     result = verdicts(rows, strata, 0.95, derive_seed(seeds[0] if seeds else 0, "aggregate", *map(str, seeds)),
                       measure, n_boot)
     out = Path(out)
@@ -143,3 +156,12 @@ def aggregate(folders, out, measure: str = "final", n_boot: int = 2000) -> dict:
     matplotlib.use("Agg")
     save_plots(result, out)
     return result
+
+
+def _folder_names(folders: list[Path]) -> list[str]:
+    """Distinct names of results folders: their paths from the deepest folder they share."""
+    resolved = [folder.resolve() for folder in folders]
+    if len(set(resolved)) < len(resolved):
+        raise ConfigError("aggregate", "a results folder is named twice", str(folders[0]))
+    common = Path(os.path.commonpath(resolved))
+    return [str(folder.relative_to(common)) if folder != common else folder.name for folder in resolved]

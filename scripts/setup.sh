@@ -33,8 +33,13 @@ fi
 if [ ${#need_apt[@]} -gt 0 ]; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
     echo "setup: installing system packages: ${need_apt[*]}"
-    apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need_apt[@]}" >/dev/null
+    # another apt (an unattended upgrade, say) may hold the lock: wait for it, up to 10 min
+    lock=(-o DPkg::Lock::Timeout=600)
+    if command -v fuser >/dev/null && fuser /var/lib/dpkg/lock-frontend /var/lib/apt/lists/lock >/dev/null 2>&1; then
+      echo "setup: another apt holds its lock; waiting for it (up to 10 min)"
+    fi
+    apt-get "${lock[@]}" update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get "${lock[@]}" install -y -qq "${need_apt[@]}" >/dev/null
   else
     echo "setup: missing system packages: ${need_apt[*]}" >&2
     echo "setup: install them first, e.g.  sudo apt-get install ${need_apt[*]}" >&2

@@ -70,6 +70,7 @@ def verdicts(rows: list[dict], strata: list[tuple[str, str, str]], confidence: f
         missing = [p for p in policies if p not in present]
         if missing:
             notes.append(f"{name}: {', '.join(missing)} did not run there (their aggregates leave it out)")
+    notes += _apart(policies, [v[0] for v in used.values()])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # a policy absent from a whole dataset
         return {"policies": policies, "datasets": list(used), "notes": notes, "measure": measure,
@@ -77,6 +78,18 @@ def verdicts(rows: list[dict], strata: list[tuple[str, str, str]], confidence: f
                 "aggregates": agg.aggregates(normal, policies, confidence, n_boot, seed),
                 "improvements": agg.improvements(raw, policies, confidence, n_boot, seed),
                 "profiles": agg.profiles(normal, policies, TAUS, confidence, n_boot, seed)}
+
+
+def _apart(policies: list[str], present: list[list[str]]) -> list[str]:
+    """A note for each pair of policies that never ran on one dataset together: their
+    aggregates rest on different datasets, and nothing pairs them."""
+    notes = []
+    for i, a in enumerate(policies):
+        for b in policies[i + 1:]:
+            if not any(a in names and b in names for names in present):
+                notes.append(f"{a} and {b} never ran on a common dataset: they are not compared, and their "
+                             "aggregates rest on different datasets")
+    return notes
 
 
 def _cell(value: tuple) -> str:

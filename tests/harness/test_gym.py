@@ -57,7 +57,9 @@ def test_check_env_on_mesh_and_recorded_worlds(recorded_desk):
 
 def test_random_agent_matches_the_harness_random_policy(tiny_suite):
     resolved = load_suite(tiny_suite)
-    env = gymnasium.make("infogather/Suite-v0", suite=str(tiny_suite), dataset="lines", split="test")
+    with pytest.raises(ValueError, match="allow_test=True"):
+        gymnasium.make("infogather/Suite-v0", suite=str(tiny_suite), dataset="lines", split="test")
+    env = gymnasium.make("infogather/Suite-v0", suite=str(tiny_suite), dataset="lines", split="test", allow_test=True)
     units = [u for u in plan(resolved) if u.policy == "random" and u.dataset == "lines"]
     assert len(units) == 3
     for unit in units:

@@ -153,3 +153,32 @@ def test_the_auc_measure_scores_tables_comparisons_and_aggregates(two_stores, tm
     assert any(float(r["mean"]) < float(r["final_mean"]) - 1e-6 for r in table)  # a different measure, really
     assert "coverage AUC" in (tmp_path / "r" / "tiny" / "compare.md").read_text()
     assert "coverage AUC" in (tmp_path / "r" / "tiny" / "aggregate.md").read_text()
+
+
+def test_two_runs_of_one_suite_are_two_strata_and_policies_never_paired_are_named(tmp_path):
+    from tests.conftest import run_cli
+
+    base = """
+name: twice
+seed: {seed}
+problem: {{kind: hidden_unc, T: 3}}
+datasets:
+  - name: lines
+    world: parallel_lines
+    dimension: 2
+    pose_graph: {{kind: uniform, n: 12, look: random, lo: [-4, -4, 0.5], hi: [4, 4, 0.5]}}
+    sensor: {{kind: planar_laser, n_rays: 31}}
+    test: 3
+policies: [{{id: random}}, {{id: oracle_greedy}}, {{id: {own}}}]
+report: {{snapshots: [], compare: []}}
+"""
+    for seed, own in ((3, "average_entropy"), (4, "rear_side_voxel")):
+        (tmp_path / f"s{seed}.yaml").write_text(base.format(seed=seed, own=own))
+        done = run_cli("run", tmp_path / f"s{seed}.yaml", "--results", tmp_path / f"r{seed}", "--quiet", cwd=tmp_path)
+        assert done.returncode == 0, done.stderr[-2000:]
+    done = run_cli("aggregate", tmp_path / "r3" / "twice", tmp_path / "r4" / "twice", "-o", tmp_path / "agg",
+                   cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    text = (tmp_path / "agg" / "aggregate.md").read_text()
+    assert "over 2 dataset(s)" in text
+    assert "average_entropy and rear_side_voxel never ran on a common dataset" in text
