@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import os
 
+from . import registry
 from .candidates import TUNE_KEY
 from .errors import ConfigError
 
@@ -56,12 +57,24 @@ def _rays(ds) -> tuple[int, float, str]:
         "sensor.width x sensor.height"
 
 
+def _fusion_needs(voxel: float, far: float) -> tuple[str, int]:
+    """The TSDF fusion of a recorded sequence, at least: the surface one 640 x 480 frame
+    (fx, fy about 525) sees at its far range, in blocks of 8^3 voxels (8 bytes each) about
+    two blocks deep, and the extracted cloud's points (24 bytes each)."""
+    area = far * far * (640 / 525) * (480 / 525)
+    blocks = 2 * area / (8 * voxel) ** 2
+    return (f"voxel_size / 3 ({voxel:g}): the fused surface of one frame at {far:g} m",
+            int(blocks * 8**3 * 8 + area / voxel**2 * 24))
+
+
 def dataset_needs(ds, belief, extent=None) -> list[tuple[str, int]]:
     """(setting, bytes) of the large arrays one worker holds for one world of `ds`;
     `extent` is the world's workspace size when its generator declares one."""
     nodes, node_setting = _nodes(ds)
     rays, max_range, ray_setting = _rays(ds)
     needs = [(f"{node_setting} ({nodes}) x {ray_setting} ({rays:,} rays)", nodes * rays * 5)]
+    if "fusion_frames" in (ds.params or {}):  # a recorded sequence's surface, fused at a third of voxel_size
+        needs.append(_fusion_needs(ds.voxel_size / 3, max_range))
     along = CROSSINGS_PER_VOXEL * max_range / float(ds.voxel_size)
     ig_rays = int(belief.ig_rays[0] * belief.ig_rays[1]) if ds.dimension == 3 else rays
     crossings = nodes * ig_rays * along
@@ -77,13 +90,19 @@ def dataset_needs(ds, belief, extent=None) -> list[tuple[str, int]]:
     return needs
 
 
-def learner_needs(params: dict) -> list[tuple[str, int]]:
-    """(setting, bytes) of a learner's aggregated training rows (all iterations)."""
-    iterations = int(params.get("iterations", 1))
+def learner_needs(params: dict, nodes: int = 1, labels_all: bool = False, horizon: int | None = None) \
+        -> list[tuple[str, int]]:
+    """(setting, bytes) of a learner's aggregated training rows (all iterations): per roll-in
+    `q_actions` labelled actions, or each of the `nodes` where it labels every feasible one
+    (`labels_all`: the one-step reward, `actions: all`); a non-stationary learner rolls in
+    `rollins` per step of the `horizon` instead of per iteration."""
+    iterations = int(params.get("iterations", 1)) if horizon is None else int(horizon)
     rollins = int(params.get("rollins", 1))
-    actions = int(params.get("q_actions", 1))
+    actions = nodes if labels_all or params.get("actions") == "all" else int(params.get("q_actions", 1))
     rows = iterations * rollins * max(actions, 1)
-    needs = [(f"iterations ({iterations}) x rollins ({rollins}) x q_actions ({actions})", rows * FEATURES_BOUND * 8)]
+    counted = f"{'T' if horizon is not None else 'iterations'} ({iterations}) x rollins ({rollins}) x " + \
+        (f"nodes ({nodes})" if actions == nodes else f"q_actions ({actions})")
+    needs = [(counted, rows * FEATURES_BOUND * 8)]
     regressor = params.get("regressor_params") or {}
     trees = regressor.get("n_estimators")
     if isinstance(trees, int):  # a forest: about two nodes a leaf, a leaf per min_samples_leaf rows
@@ -107,10 +126,15 @@ def check_memory(resolved, extents: dict, limit: int | None = None) -> None:
                                                     f"{_gib(size)} (set limits: {{check_memory: false}} to run "
                                                     "anyway)")
     for index, policy in enumerate(resolved.policies):
+        cls = registry.resolve("policy", policy.id)
+        labels_all = getattr(cls, "target", None) == "reward"
+        mine = [ds for ds in resolved.datasets if policy.runs_on(ds.name)] or resolved.datasets
+        nodes = max(_nodes(ds)[0] for ds in mine)
+        horizon = max(ds.problem.T for ds in mine) if getattr(cls, "stationary", True) is False else None
         for params in policy.params.get(TUNE_KEY) or [policy.params]:  # candidates train one after another
             if not isinstance(params, dict) or "rollins" not in params:
                 continue
-            for setting, size in learner_needs(params):
+            for setting, size in learner_needs(params, nodes, labels_all, horizon):
                 if size > limit:
                     raise ConfigError(f"policies[{index}].params", f"training would need about {_gib(size)} "
                                                                    f"({setting}), this machine has {_gib(limit)} "

@@ -155,3 +155,26 @@ def test_preview_bad_arguments(args, expect, tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2 and len(err.strip().splitlines()) == 1 and expect in err, err
     assert (tmp_path / "file").read_text() == "x" and not any((tmp_path / "folder").iterdir())
+
+
+def test_a_recording_fused_too_finely_is_refused_before_it_is_read(recorded_desk, tmp_path, capsys):
+    """The fusion grid of a recorded sequence counts: a voxel size that would fuse its
+    surface into tens of GiB is refused in one line, before any frame is fused."""
+    import time
+
+    suite = tmp_path / "fine.yaml"
+    suite.write_text(f"""
+name: fine
+seed: 1
+problem: {{kind: hidden_unc, T: 3}}
+datasets:
+  - {{name: desk, world: tum_rgbd, params: {{path: "{recorded_desk}", poses: 20}}, voxel_size: 0.0005, test: 1}}
+policies: [{{id: random}}]
+""")
+    started = time.monotonic()
+    code = main(["run", str(suite), "--results", str(tmp_path / "results"), "--quiet"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1, err
+    assert "voxel_size / 3" in err and "fused surface" in err, err
+    assert time.monotonic() - started < 20
+    assert not (tmp_path / "results").exists()
