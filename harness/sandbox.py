@@ -76,7 +76,11 @@ def check_sandbox(required: bool) -> str | None:
 
 
 def _namespace_args() -> list[str]:
-    return ["--unshare-all", "--uid", "65534", "--gid", "65534", "--cap-drop", "ALL", "--die-with-parent",
+    if os.geteuid() == 0:  # setpriv (in the child) needs to change its user, then drops every capability
+        return ["--unshare-pid", "--unshare-ipc", "--unshare-net", "--unshare-uts", "--unshare-cgroup-try",
+                "--cap-drop", "ALL", *(a for cap in ("SETUID", "SETGID", "SETPCAP") for a in ("--cap-add", f"CAP_{cap}")),
+                "--die-with-parent", "--new-session"]
+    return ["--unshare-all", "--uid", str(NOBODY), "--gid", str(NOBODY), "--cap-drop", "ALL", "--die-with-parent",
             "--new-session"]
 
 
@@ -99,8 +103,8 @@ def _bwrap_args(plugins: list[Path], files: list[Path], writable=(), tmp_bytes: 
     each package's compiled caches (Python's and numba's) are copied into a private tmpfs
     at their own path, so the child loads them without being able to write the host's."""
     size = ["--size", str(tmp_bytes)] if tmp_bytes else []
-    args = [shutil.which("bwrap"), *_namespace_args(), "--proc", "/proc", "--dev", "/dev", *size, "--tmpfs", "/tmp",
-            *size, "--tmpfs", "/dev/shm"]
+    args = [shutil.which("bwrap"), *_namespace_args(), "--proc", "/proc", "--dev", "/dev",
+            *size, "--perms", "1777", "--tmpfs", "/tmp", *size, "--perms", "1777", "--tmpfs", "/dev/shm"]
     for system in ("/usr", "/lib", "/lib32", "/lib64", "/bin", "/sbin", "/etc"):
         if os.path.islink(system):
             args += ["--symlink", os.readlink(system), system]
@@ -118,7 +122,7 @@ def _bwrap_args(plugins: list[Path], files: list[Path], writable=(), tmp_bytes: 
         args += ["--ro-bind", str(folder), str(folder)]
         for index, cache in enumerate(sorted(folder.rglob("__pycache__"))):
             hidden = f"/.host-caches/{name}/{index}"
-            args += ["--ro-bind", str(cache), hidden, "--tmpfs", str(cache)]
+            args += ["--ro-bind", str(cache), hidden, "--perms", "0777", "--tmpfs", str(cache)]
             copies.append((hidden, str(cache)))
     for path in plugins:
         args += ["--ro-bind", str(path), f"/plugins/{path.name}"]
@@ -126,7 +130,35 @@ def _bwrap_args(plugins: list[Path], files: list[Path], writable=(), tmp_bytes: 
         args += ["--ro-bind", str(path), str(path)]
     for path in writable:
         args += ["--bind", str(path), str(path)]
-    return args + ["--chdir", "/tmp", "--clearenv"], copies
+    return _open_parents(args) + ["--chdir", "/tmp", "--clearenv"], copies
+
+
+def _open_parents(args: list[str]) -> list[str]:
+    """`args` with each bind's missing parent folders made first, open to all (bwrap makes
+    them 0700 for root, whom the sandbox's process is not)."""
+    out, made, bound, index = [], {"/"}, [], 0
+    while index < len(args):
+        if args[index] in ("--ro-bind", "--bind"):
+            dest = args[index + 2]
+            for parent in map(str, reversed(Path(dest).parents)):
+                inside = any(parent == b or parent.startswith(b.rstrip("/") + "/") for b in bound)
+                if parent not in made and not inside:
+                    out += ["--perms", "0755", "--dir", parent]
+                made.add(parent)
+            bound.append(dest)
+            out += args[index:index + 3]
+            index += 3
+        else:
+            out.append(args[index])
+            index += 1
+    return out
+
+
+NOBODY = 65534  # the host user a sandbox's process runs as
+# as root, bwrap makes the namespaces with root's own privileges (no user namespace: it would
+# map the sandbox's user onto host root), and the child becomes NOBODY before it runs
+_AS_NOBODY = ["/usr/bin/setpriv", f"--reuid={NOBODY}", f"--regid={NOBODY}", "--clear-groups", "--inh-caps=-all",
+              "--bounding-set=-all", "--no-new-privs", "--"]
 
 
 _BOOTSTRAP = """
@@ -160,13 +192,18 @@ class Child:
         env.update(HOME="/tmp", PATH="/usr/bin:/bin", PYTHONHASHSEED="0")
         if "numba" in sys.modules:  # the child's kernels get this thread's budget (and its variant: harness.compiled)
             env["NUMBA_NUM_THREADS"] = str(sys.modules["numba"].get_num_threads())
+        unprivileged = sandbox and os.geteuid() == 0
         self._cgroup = pids_cgroup(limits.tasks if limits is not None else None)
         if self._cgroup is not None:
             env["INFOGATHER_TASKS_CGROUP"] = "1"
         shown = plugin_files(plugins, folders)
+        # a sandbox never holds host privileges: as root, its process becomes NOBODY, so a file only
+        # root may read (a model, written 0600) is handed to it open (`self.files`)
+        handed = [Path(f) for f in files if unprivileged and Path(f).is_file()]
+        self.files = {str(f): os.open(f, os.O_RDONLY) for f in handed}
         if sandbox:
-            args, copies = _bwrap_args(shown, [Path(f) for f in files], [Path(f) for f in writable],
-                                       limits.tmp_bytes if limits is not None else None)
+            args, copies = _bwrap_args(shown, [Path(f) for f in files if Path(f) not in handed],
+                                       [Path(f) for f in writable], limits.tmp_bytes if limits is not None else None)
             args += [arg for k, v in env.items() for arg in ("--setenv", k, v)]
             extra, cwd = ["/plugins"], "/"
         else:
@@ -174,7 +211,9 @@ class Child:
             extra = list(dict.fromkeys([*map(str, folders), *(str(p.parent) for p in shown)]))
             cwd = self._scratch = tempfile.mkdtemp(prefix="infogather-policy-")
         command = [sys.executable, "-I", "-c", _BOOTSTRAP.format(copies=copies, extra=extra, limits=limits)]
-        passed = tuple(keep_fds)  # descriptors the child keeps (a fork server's control socket)
+        if unprivileged:
+            command = [*_AS_NOBODY, *command]
+        passed = (*keep_fds, *self.files.values())  # what the child keeps (a fork server's socket, a model)
         if sandbox:  # bwrap reads its options from a pipe: its /proc/1/cmdline names no host path
             read, write = os.pipe()
             os.write(write, b"".join(arg.encode() + b"\0" for arg in args[1:]))
@@ -190,9 +229,8 @@ class Child:
             os.close(errors_r)
             raise
         finally:
-            os.close(errors_w)
-            if sandbox:
-                os.close(passed[0])
+            for fd in (errors_w, *self.files.values(), *(passed[:1] if sandbox else ())):
+                os.close(fd)
         relay_output(errors_r, label)
         self._in = self.process.stdin
         self._out = self.process.stdout.fileno()

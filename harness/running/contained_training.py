@@ -2,18 +2,23 @@
 roll-ins run in one bubblewrap sandbox with a process pool of its own, handed the suite
 (no key in it), the trainings (train worlds only) and nothing else. It sees the system,
 the installed packages, the suite's plug-in modules, the cached instances of its train
-worlds (read-only) and the models folder (to store what it trains); not the results
-folder, the store, the key's file, any test instance or the harness's processes. What a
+worlds (read-only) and an empty folder for what it trains; not the results
+folder, the store, the key's file, any test instance or the harness's processes; it
+stores models in a folder of its own, which the harness moves into `models/`. What a
 learner finds there by searching its memory, its processes or the disk holds no test
 seed to rebuild a test world from."""
 
 from __future__ import annotations
 
+import contextlib
+import os
+import shutil
 import sys
+import tempfile
 from pathlib import Path
 
 from .. import registry
-from ..sandbox import Child, ChildError
+from ..sandbox import NOBODY, Child, ChildError
 from .tasks import TaskFailure
 from .training import model_path, stored_model_ok
 
@@ -37,26 +42,46 @@ def train_contained(needed: set, resolved, trainings: dict, out_dir: Path, cache
     if not todo:
         return models, []
     shown = sorted({str(Path(cache_dir) / w.key) for training in todo.values() for w in training.train_worlds})
-    folder = Path(out_dir) / "models"
-    folder.mkdir(parents=True, exist_ok=True)
     say(f"training {len(todo)} model(s) in a sandbox that holds no test world (sealed run)")
-    child = Child(resolved.suite.plugins, registry.plugin_dirs(), shown, sandbox=True, writable=[folder],
-                  label="training (sealed)")
-    try:
-        child.call(SERVER, STARTUP_SECONDS, "start training")
-        child.call(("plugins", list(resolved.suite.plugins)), STARTUP_SECONDS, "import the plug-ins for training")
-        reply = child.call(("train", resolved, todo, str(out_dir), str(cache_dir), int(workers)), None, "train")
-    except ChildError as exc:
-        child.kill()
-        names = ", ".join(f"{resolved.policies[p].label}@{resolved.datasets[d].name}" for d, p in todo)
-        return models, [TaskFailure(f"training {names}", f"the training sandbox failed: {exc}", exc.detail)]
-    finally:
-        child.close()
-    for d_index, p_index, path in reply["models"]:
-        models[(d_index, p_index)] = path
+    with _outbox(Path(out_dir)) as outbox:
+        child = Child(resolved.suite.plugins, registry.plugin_dirs(), shown, sandbox=True, writable=[outbox],
+                      label="training (sealed)")
+        try:
+            child.call(SERVER, STARTUP_SECONDS, "start training")
+            child.call(("plugins", list(resolved.suite.plugins)), STARTUP_SECONDS, "import the plug-ins for training")
+            reply = child.call(("train", resolved, todo, str(outbox), str(cache_dir), int(workers)), None, "train")
+        except ChildError as exc:
+            child.kill()
+            names = ", ".join(f"{resolved.policies[p].label}@{resolved.datasets[d].name}" for d, p in todo)
+            return models, [TaskFailure(f"training {names}", f"the training sandbox failed: {exc}", exc.detail)]
+        finally:
+            child.close()
+        for d_index, p_index, _ in reply["models"]:
+            key = trainings[(d_index, p_index)].key
+            stored = model_path(out_dir, key)
+            stored.parent.mkdir(parents=True, exist_ok=True)
+            for suffix in (".joblib", ".json"):  # the history last: a model without one is not complete
+                os.replace(model_path(outbox, key).with_suffix(suffix), stored.with_suffix(suffix))
+            models[(d_index, p_index)] = str(stored)
     if seconds is not None:
         seconds.update(reply["seconds"])
     return models, [TaskFailure(*failure) for failure in reply["failures"]]
+
+
+@contextlib.contextmanager
+def _outbox(out_dir: Path):
+    """A folder the sandbox stores its models in (its own user's, where that is not ours),
+    moved into the results folder's models by the harness, then removed."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    outbox = Path(tempfile.mkdtemp(prefix=".training-", dir=out_dir))
+    try:
+        (outbox / "models").mkdir()
+        if os.geteuid() == 0:
+            for folder in (outbox, outbox / "models"):
+                os.chown(folder, NOBODY, NOBODY)
+        yield outbox
+    finally:
+        shutil.rmtree(outbox, ignore_errors=True)
 
 
 class TrainingServer:

@@ -300,8 +300,8 @@ def test_a_fork_server_whose_children_do_not_start_is_retired(monkeypatch):
     how = Containment(False, step_seconds=60.0, episode_seconds=600.0)  # plain: runs anywhere
     spawn = forkserver.ForkServerProcess.spawn
 
-    def dies_at_once(self, files=()):
-        child = spawn(self, files)
+    def dies_at_once(self, files=(), label="policy"):
+        child = spawn(self, files, label)
         self.kill(child._pid)
         return child
 

@@ -210,7 +210,8 @@ def test_a_learner_that_searches_memory_and_disk_finds_no_key_and_no_test_seed_i
     assert not _test_seeds(sealed) & set(found["ints"])
     assert found["files"][str(key)] == "FileNotFoundError"
     assert found["files"][str(sealed / "episodes.sqlite")] == "FileNotFoundError"
-    assert found["files"][str(sealed)] == ["models"]  # of the results folder, only the models
+    listing = found["files"][str(sealed)]  # of the results folder, only the folder it stores models in
+    assert len(listing) == 1 and listing[0].startswith(".training-"), listing
     assert found["processes"] and not [p for p in found["processes"] if "suite.yaml" in p]  # no harness process
     manifest = (sealed / "manifest.json").read_text()
     assert key.read_text().strip() not in manifest
