@@ -1,11 +1,13 @@
-"""Policy isolation (`isolation: process` or `sandbox`): every non-clairvoyant policy runs
-in a process of its own (a fresh one for every episode, ended with it) that receives only what the observation holds: the pose graph geometry, the sensor
-geometry, the problem, the state and each measurement once it is made. It builds its own
+"""Policy isolation (`isolation: process` or `sandbox`): every episode of a non-clairvoyant
+policy runs in a fresh process of its own, ended with it, that receives only what the
+observation holds: the pose graph geometry, the sensor geometry, the problem, the state and
+each measurement once it is made. It builds its own
 belief from those measurements (the same code, so the same numbers) and answers each step
 with a node index in a format that cannot execute code here (`harness.sandbox`). Nothing
 of the harness's memory (instance, world, store) exists in that process; with the sandbox
 (bubblewrap) it cannot see the results folder, the instance cache, the suite file, the
-harness's /proc or the network either. Every step has a time limit, and so has the episode."""
+harness's /proc or the network either. Every exchange has a time limit, and so has the
+episode; its resources are bounded (`harness.limits`)."""
 
 from __future__ import annotations
 

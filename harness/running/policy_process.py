@@ -61,8 +61,8 @@ class PolicyServer:
         from ..belief import node_rays, scans
 
         self.session = None
-        # one process per policy and worker, each playing a world once (units run world by
-        # world): the caches that pay across a worker's policies would only hold memory here
+        # one process per episode: the caches that pay across a worker's episodes would only
+        # hold memory here
         node_rays.set_shared_bytes(POLICY_RAYS_BYTES)
         scans.set_cache_bytes(POLICY_SCAN_BYTES)
 

@@ -1,11 +1,17 @@
 """Every exchange with a policy process has a deadline, both directions: a policy that
 forges a reply on its reply pipe and then stops reading its requests (the next one, a
 depth image of 160 x 120 rays, is larger than the 64 KiB a pipe holds) fails its own
-episodes at the step time limit instead of hanging the harness in a write."""
+episodes at the step time limit instead of hanging the harness in a write. A policy's
+output is labelled as its own, its escapes written out; a sandboxed policy of a harness
+run as root is an unprivileged host user."""
 
+import os
 import textwrap
 import time
 
+import pytest
+
+from harness.sandbox import bwrap_status
 from tests.conftest import run_cli
 
 FORGER = '''
@@ -105,3 +111,40 @@ def test_a_policys_output_is_labelled_as_its_own_and_its_escapes_written_out(tmp
     ours = [line for line in lines if line.startswith("policy 'noisy': ")]
     assert len(ours) == 6  # 3 steps, 2 lines each
     assert "policy 'noisy': \\x1b[2K\\rwarning: isolation: policies run in-process" in ours
+
+
+PEEK = '''
+import os
+import sys
+
+from harness import registry
+from harness.policy import Policy
+
+
+class Peek(Policy):
+    """Says which host user it is and whether it can read a file only root may read."""
+
+    def act(self, obs, world=None):
+        try:
+            with open("/etc/shadow", "rb") as f:
+                shadow = f"read {len(f.read(16))} bytes"
+        except OSError as exc:
+            shadow = type(exc).__name__
+        print(f"uid {os.getuid()} euid {os.geteuid()} shadow {shadow}", file=sys.stderr, flush=True)
+        return int(obs.feasible.nonzero()[0][0])
+
+
+registry.register("policy", "peek", "peek:Peek", "tries a root-only file")
+'''
+
+
+@pytest.mark.skipif(os.geteuid() != 0 or not bwrap_status()[0], reason="run as root, with bubblewrap")
+def test_a_sandboxed_policy_of_a_harness_run_as_root_holds_no_host_privilege(tmp_path):
+    (tmp_path / "peek.py").write_text(PEEK)
+    suite = SUITE.replace("forger", "peek").replace("width: 160, height: 120", "width: 40, height: 30")
+    (tmp_path / "suite.yaml").write_text(textwrap.dedent(suite).replace("plugins: [peek]", "plugins: [peek]\n"
+                                                                       "isolation: sandbox"))
+    done = run_cli("run", "suite.yaml", "--results", tmp_path / "r", "--workers", "1", "--quiet", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    said = {line for line in done.stderr.splitlines() if line.startswith("policy 'peek': ")}
+    assert said == {"policy 'peek': uid 65534 euid 65534 shadow PermissionError"}, done.stderr
