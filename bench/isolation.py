@@ -34,7 +34,7 @@ from harness.running.executors import LocalExecutor  # noqa: E402
 from harness.running.isolation import (Containment, IsolatedPolicy, close_policy_processes,  # noqa: E402
                                        policy_process, sensor_geometry)
 from harness.running.store import Store  # noqa: E402
-from harness.sandbox import bwrap_status  # noqa: E402
+from harness.bwrap import bwrap_status  # noqa: E402
 from harness.seeding import generator  # noqa: E402
 from harness.sensing.instance import build_instance  # noqa: E402
 from harness.suite import load_suite, resolve_suite  # noqa: E402

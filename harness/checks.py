@@ -96,7 +96,7 @@ def policy_problems(policy_id: str, params: dict | None = None, seed: int = 0) -
     Params; run on tiny 2D worlds (unconstrained and budgeted) it returns feasible integer
     nodes without being handed the world (unless clairvoyant), the same ones for the same
     episode seed. A learner is checked by `learner_problems`."""
-    from .config import PoseGraphSpec, ProblemSpec
+    from .config import ProblemSpec
     from .episode import run_episode
     from .learner import Learner, is_learner
     from .policy import Policy

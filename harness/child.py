@@ -205,6 +205,18 @@ def become_forked_child(requests: int, replies: int, errors: int, files: list[in
     os._exit(0)
 
 
+class Server:
+    """The base of a contained child's request handler (what `child_main` serves with): a
+    request is (kind, *args), answered by the method `on_<kind>`; any other is refused."""
+
+    def __call__(self, request):
+        kind, args = request[0], request[1:]
+        handler = getattr(self, f"on_{kind}", None) if isinstance(kind, str) else None
+        if handler is None:
+            raise ValueError(f"unexpected request {kind!r}")
+        return handler(*args)
+
+
 def child_main() -> None:
     """The child's loop: the first request names the server (`"module:function"`), which
     then takes each request and returns a JSON value. The pipes move to private

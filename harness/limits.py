@@ -28,16 +28,17 @@ class ResourceLimits:
         return cls(int(spec.memory_gib * 2**30), int(spec.tmp_mib * 2**20), int(spec.tasks))
 
 
-def apply_in_child(limits: ResourceLimits | None) -> None:
+def apply_in_child(limits: ResourceLimits | None, in_cgroup: bool = False) -> None:
     """In the child itself, before any plug-in code runs: the address space, and the task
-    count where no cgroup holds it and RLIMIT_NPROC counts only this user's processes."""
+    count where no cgroup holds it (`in_cgroup`) and RLIMIT_NPROC counts only this user's
+    processes (not root's)."""
     import resource
 
     if limits is None:
         return
     if limits.memory_bytes is not None:
         resource.setrlimit(resource.RLIMIT_AS, (limits.memory_bytes, limits.memory_bytes))
-    if limits.tasks is not None and os.environ.get("INFOGATHER_TASKS_CGROUP") != "1" and os.getuid() != 0:
+    if limits.tasks is not None and not in_cgroup and os.getuid() != 0:
         resource.setrlimit(resource.RLIMIT_NPROC, (limits.tasks, limits.tasks))
 
 

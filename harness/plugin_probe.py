@@ -11,9 +11,9 @@ from __future__ import annotations
 from typing import NamedTuple
 
 from . import registry
+from .child import Server
 from .errors import ConfigError, PluginError
 
-STARTUP_SECONDS = 300.0
 
 
 class PluginSet(NamedTuple):
@@ -60,43 +60,40 @@ def _flags(cls) -> dict:
             "policy_class": isinstance(cls, type)}
 
 
-class Describer:
+class Describer(Server):
     """The child's side. Requests: ("describe", modules) -> per module the entries it added
     (kind, id, entry point, description, and a policy's flags); ("validate", id, params,
     where) -> {"params": ...} or {"error": message}."""
 
-    def __call__(self, request):
-        if request[0] == "describe":
-            out = []
-            for index, name in enumerate(request[1]):
-                before = {kind: set(registry.ids(kind)) for kind in registry.KINDS}
-                try:
-                    registry.import_plugins([name], where="plugins", first=index)
-                except PluginError as exc:
-                    return {"error": str(exc)}
-                added = []
-                for kind in registry.KINDS:
-                    for id in sorted(set(registry.ids(kind)) - before[kind]):
-                        entry = registry.entry(kind, id)
-                        item = {"kind": kind, "id": id, "entry_point": entry.entry_point,
-                                "description": entry.description}
-                        if kind == "policy":
-                            try:
-                                item.update(_flags(registry.resolve("policy", id)))
-                            except Exception as exc:  # noqa: BLE001: reported where the suite names the id
-                                item["error"] = f"{type(exc).__name__}: {exc}"
-                        added.append(item)
-                out.append({"module": name, "entries": added})
-            return {"modules": out}
-        if request[0] == "validate":
-            from .validation import policy_params
-
-            _, policy_id, params, where = request
+    def on_describe(self, modules):
+        out = []
+        for index, name in enumerate(modules):
+            before = {kind: set(registry.ids(kind)) for kind in registry.KINDS}
             try:
-                return {"params": policy_params(registry.resolve("policy", policy_id), policy_id, params, where)}
-            except (ConfigError, PluginError) as exc:
+                registry.import_plugins([name], where="plugins", first=index)
+            except PluginError as exc:
                 return {"error": str(exc)}
-        raise ValueError(f"unexpected request {request[0]!r}")
+            added = []
+            for kind in registry.KINDS:
+                for id in sorted(set(registry.ids(kind)) - before[kind]):
+                    entry = registry.entry(kind, id)
+                    item = {"kind": kind, "id": id, "entry_point": entry.entry_point, "description": entry.description}
+                    if kind == "policy":
+                        try:
+                            item.update(_flags(registry.resolve("policy", id)))
+                        except Exception as exc:  # noqa: BLE001: reported where the suite names the id
+                            item["error"] = f"{type(exc).__name__}: {exc}"
+                    added.append(item)
+            out.append({"module": name, "entries": added})
+        return {"modules": out}
+
+    def on_validate(self, policy_id, params, where):
+        from .validation import policy_params
+
+        try:
+            return {"params": policy_params(registry.resolve("policy", policy_id), policy_id, params, where)}
+        except (ConfigError, PluginError) as exc:
+            return {"error": str(exc)}
 
 
 def harness_side(entries: list[dict], sealed: bool = False) -> bool:
@@ -124,7 +121,7 @@ class Probe:
     validates parameters of the policies it described; closed with `close`."""
 
     def __init__(self, modules, folders, sandbox: bool):
-        from .sandbox import Child, ChildError
+        from .sandbox import STARTUP_SECONDS, Child, ChildError
 
         self._child = Child(modules, folders, (), sandbox, label="plug-in probe")
         try:
@@ -139,7 +136,7 @@ class Probe:
         self.described = answer["modules"]
 
     def validate(self, policy_id: str, params: dict, where: str) -> dict:
-        from .sandbox import ChildError
+        from .sandbox import STARTUP_SECONDS, ChildError
 
         try:
             answer = self._child.call(("validate", policy_id, params, where), STARTUP_SECONDS,

@@ -21,7 +21,7 @@ from .errors import ConfigError, HarnessError, UnknownId, shorten
 from .learner import is_learner
 from .memory import check_memory
 from .plugin_probe import PluginSet, load_plugins
-from .sandbox import check_sandbox
+from .bwrap import check_sandbox
 from .validation import LOOSE_PARAMS, format_validation_error, is_loose, policy_params, validate_params, warn_if_loose
 
 __all__ = ["LOOSE_PARAMS", "format_validation_error", "is_loose", "load_suite", "policy_params", "resolve_dataset",

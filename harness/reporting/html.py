@@ -5,7 +5,6 @@ network to view."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from ..config import ResolvedSuite

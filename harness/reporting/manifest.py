@@ -114,7 +114,7 @@ def isolation_record(level: str, limits=None) -> dict:
     why not, where bubblewrap could not run), each episode in a fresh process; the limits
     of those processes."""
     from ..limits import ResourceLimits, limits_record
-    from ..sandbox import bwrap_status
+    from ..bwrap import bwrap_status
 
     if level == "none":
         return {"level": level, "policies": "in the harness's processes"}

@@ -18,12 +18,13 @@ import tempfile
 from pathlib import Path
 
 from .. import registry
-from ..sandbox import NOBODY, Child, ChildError
+from ..bwrap import NOBODY
+from ..child import Server
+from ..sandbox import STARTUP_SECONDS, Child, ChildError
 from .tasks import TaskFailure
 from .training import model_path, stored_model_ok
 
 SERVER = "harness.running.contained_training:TrainingServer"
-STARTUP_SECONDS = 300.0
 
 
 def train_contained(needed: set, resolved, trainings: dict, out_dir: Path, cache_dir: Path, say=print,
@@ -84,22 +85,16 @@ def _outbox(out_dir: Path):
         shutil.rmtree(outbox, ignore_errors=True)
 
 
-class TrainingServer:
+class TrainingServer(Server):
     """The sandbox's side. Requests: ("plugins", modules), then ("train", resolved suite,
     trainings, results folder, instance cache, workers) -> {"models": [[dataset index,
     policy index, path]], "failures": [[unit, error, detail]], "seconds": {name: s}}."""
 
-    def __call__(self, request):
-        kind, args = request[0], request[1:]
-        if kind == "plugins":
-            registry.import_plugins(args[0])
-            return None
-        if kind == "train":
-            return self._train(*args)
-        raise ValueError(f"unexpected request {kind!r}")
+    def on_plugins(self, modules):
+        registry.import_plugins(modules)
 
     @staticmethod
-    def _train(resolved, trainings: dict, out_dir: str, cache_dir: str, workers: int) -> dict:
+    def on_train(resolved, trainings: dict, out_dir: str, cache_dir: str, workers: int) -> dict:
         from .executors import LocalExecutor
         from .training import train
 

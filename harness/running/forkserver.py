@@ -21,6 +21,7 @@ import tempfile
 
 import numpy as np
 
+from ..child import Server
 from ..limits import tmpfs_options
 from ..relay import relay_output
 from ..sandbox import Child, ChildError
@@ -167,7 +168,7 @@ class ForkServerProcess:
         self.child.close()
 
 
-class ForkServer:
+class ForkServer(Server):
     """The fork server's side, in its contained process. Requests: ("start", socket fd,
     sandboxed, its children's /tmp size option) -> whether forked children can be contained here; ("prepare", geometry,
     belief spec, policy ids, "module:function" the children serve with); ("fork", number of files, their host paths, scratch folder)
@@ -183,25 +184,24 @@ class ForkServer:
         self._tmpfs = ""  # the size option of a forked child's private /tmp
         self._prepared = set()
 
-    def __call__(self, request):
-        kind, args = request[0], request[1:]
-        if kind == "start":
-            self._socket = socket.socket(fileno=args[0])
-            self._sandboxed, self._tmpfs = bool(args[1]), str(args[2])
-            return self._can_contain()
-        if kind == "prepare":
-            return self._prepare(*args)
-        if kind == "fork":
-            return self._fork(*args)
-        if kind == "kill":
-            import signal
+    def on_start(self, socket_fd, sandboxed, tmpfs):
+        self._socket = socket.socket(fileno=socket_fd)
+        self._sandboxed, self._tmpfs = bool(sandboxed), str(tmpfs)
+        return self._can_contain()
 
-            try:
-                os.kill(int(args[0]), signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-            return None
-        raise ValueError(f"unexpected request {kind!r}")
+    def on_prepare(self, *args):
+        return self._prepare(*args)
+
+    def on_fork(self, *args):
+        return self._fork(*args)
+
+    def on_kill(self, pid):
+        import signal
+
+        try:
+            os.kill(int(pid), signal.SIGKILL)
+        except ProcessLookupError:
+            pass
 
     def _can_contain(self) -> bool:
         """Whether a forked child can be contained here: a trial fork takes namespaces of

@@ -21,11 +21,10 @@ import numpy as np
 
 from ..limits import ResourceLimits
 from ..policy import Observation, Policy
-from ..sandbox import Child, ChildError
+from ..sandbox import STARTUP_SECONDS, Child, ChildError
 from . import forkserver
 from .forkserver import warm_belief_kernels
 
-STARTUP_SECONDS = 300.0  # starting a policy process and importing its plug-ins (a cold numba cache compiles)
 POLICY_SERVER = "harness.running.policy_process:PolicyServer"  # what a policy process serves with
 USE_FORK_SERVER = True   # False: every policy process starts as a process of its own (benchmarks and tests compare)
 
@@ -66,7 +65,7 @@ def containment(resolved):
     can run (`harness.suite.plugin_set` says once when it cannot, and refuses `isolation:
     sandbox` there)."""
     from .. import registry
-    from ..sandbox import bwrap_status
+    from ..bwrap import bwrap_status
 
     suite = resolved.suite
     if suite.isolation == "none":

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..child import Server
 from ..policy import GraphView, Measurement, Observation
 
 
@@ -53,7 +54,7 @@ POLICY_RAYS_BYTES = 64 * 2**20  # a policy process's pose-graph rays (the curren
 POLICY_SCAN_BYTES = 16 * 2**20  # and its cached scan marks
 
 
-class PolicyServer:
+class PolicyServer(Server):
     """Requests: ("files", {path: descriptor}) and ("plugins", modules) once, then
     ("reset", ...) per episode and ("act", ...) per step."""
 
@@ -66,20 +67,19 @@ class PolicyServer:
         node_rays.set_shared_bytes(POLICY_RAYS_BYTES)
         scans.set_cache_bytes(POLICY_SCAN_BYTES)
 
-    def __call__(self, request):
-        kind, args = request[0], request[1:]
-        if kind == "plugins":
-            from .. import registry
+    def on_plugins(self, modules):
+        from .. import registry
 
-            registry.import_plugins(args[0])
-            return None
-        if kind == "files":  # a forked process's model: its host path -> the descriptor it holds of it
-            PASSED_FILES.update(args[0])
-            return None
-        if kind == "reset":
-            self.session = None
-            self.session = _Session(*args)
-            return None
-        if kind == "act" and self.session is not None:
-            return self.session.act(*args)
-        raise ValueError(f"unexpected request {kind!r}")
+        registry.import_plugins(modules)
+
+    def on_files(self, descriptors):  # a forked process's model: its host path -> the descriptor it holds of it
+        PASSED_FILES.update(descriptors)
+
+    def on_reset(self, *args):
+        self.session = None
+        self.session = _Session(*args)
+
+    def on_act(self, *args):
+        if self.session is None:
+            raise ValueError("unexpected request 'act' before 'reset'")
+        return self.session.act(*args)

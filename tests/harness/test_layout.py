@@ -14,7 +14,7 @@ PACKAGES = ("harness", "worlds", "heuristics", "oracles", "learners")
 PLUGIN_PACKAGES = PACKAGES[1:]
 MAX_LINES = 300
 
-CORE = {"errors", "seeding", "registry", "config", "suite", "files", "params", "candidates", "sandbox", "child", "relay", "plugin_probe", "memory", "validation", "scene", "meshes", "world", "policy", "metric",
+CORE = {"errors", "seeding", "registry", "config", "suite", "files", "params", "candidates", "sandbox", "bwrap", "child", "relay", "limits", "plugin_probe", "memory", "validation", "scene", "meshes", "world", "policy", "metric",
         "problem", "learner", "compiled"}
 ENTRY = {"pipeline", "cli", "__main__", "checks", "gym", "results", "warmup"}
 # which stages a stage may import (besides itself); the order of the pipeline

@@ -8,7 +8,7 @@ import textwrap
 
 import pytest
 
-from harness.sandbox import bwrap_status
+from harness.bwrap import bwrap_status
 from tests.conftest import TINY_SUITE, run_cli
 from tests.harness.running.test_isolation import _nodes, _rows
 

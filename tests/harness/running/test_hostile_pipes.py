@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from harness.sandbox import bwrap_status
+from harness.bwrap import bwrap_status
 from tests.conftest import run_cli
 
 FORGER = '''

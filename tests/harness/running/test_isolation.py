@@ -185,7 +185,7 @@ registry.register("policy", "blind", "escapes:Blind", "the first feasible node")
 
 
 def test_escapes_find_nothing_under_the_default_isolation(tmp_path):
-    from harness.sandbox import bwrap_status
+    from harness.bwrap import bwrap_status
 
     results = tmp_path / "results"
     secrets = [str(tmp_path / "suite.yaml"), str(results), str(results / ".cache" / "instances"), str(tmp_path)]

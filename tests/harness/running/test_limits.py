@@ -8,7 +8,7 @@ import textwrap
 
 import pytest
 
-from harness.sandbox import bwrap_status
+from harness.bwrap import bwrap_status
 from tests.conftest import run_cli
 
 GREEDY = '''

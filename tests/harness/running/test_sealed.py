@@ -12,7 +12,7 @@ import textwrap
 
 import pytest
 
-from harness.sandbox import bwrap_status
+from harness.bwrap import bwrap_status
 from tests.conftest import run_cli
 from tests.harness.running.test_isolation import _nodes
 
