@@ -34,6 +34,38 @@ class Params(BaseModel):
         return value
 
 
+def added(default, **field_kwargs):
+    """A parameter added to a released plug-in: while it holds `default`, it is left out of
+    the parameters that key stored results (`validation.validate_params`), so that episodes
+    and models stored before it existed are reused; set to anything else, it keys them.
+    Use it only where the default acts as the plug-in did without the parameter."""
+    from pydantic import Field
+
+    extra = dict(field_kwargs.pop("json_schema_extra", None) or {}, keyed_when_set=True)
+    return Field(default, json_schema_extra=extra, **field_kwargs)
+
+
+def keyed(model: type[BaseModel], dumped: dict) -> dict:
+    """`dumped` (a validated dump of `model`) without the `added` parameters that hold
+    their default."""
+    out = dict(dumped)
+    for name, field in model.model_fields.items():
+        extra = field.json_schema_extra if isinstance(field.json_schema_extra, dict) else {}
+        key = field.alias or name
+        if extra.get("keyed_when_set") and key in out and out[key] == _as_json(field):
+            out.pop(key)
+    return out
+
+
+def _as_json(field):
+    from pydantic import TypeAdapter
+
+    try:
+        return TypeAdapter(field.annotation).dump_python(field.default, mode="json")
+    except Exception:  # noqa: BLE001: a default pydantic cannot dump is compared as it is
+        return field.default
+
+
 class NoParams(Params):
     """The schema of a plug-in that takes no parameters."""
 

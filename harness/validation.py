@@ -10,6 +10,7 @@ from pydantic import BaseModel, ValidationError
 from .candidates import MAX_CANDIDATES, TUNE_KEY, candidate_grid
 from .errors import MAX_ECHO, ConfigError, shorten
 from .learner import Learner
+from .params import keyed
 from .policy import Policy
 
 
@@ -59,7 +60,8 @@ def warn_if_loose(model, kind: str, id: str) -> None:
 
 def validate_params(model: type[BaseModel], params: dict, where: str, base_dir: str | None = None) -> dict:
     try:
-        return model.model_validate(dict(params), context={"base_dir": base_dir}).model_dump(mode="json")
+        dumped = model.model_validate(dict(params), context={"base_dir": base_dir}).model_dump(mode="json")
+        return keyed(model, dumped)  # an `added` parameter at its default keys nothing
     except ValidationError as exc:
         raise ConfigError(format_validation_error(exc, where + ".")) from None
     except TypeError as exc:
