@@ -9,7 +9,7 @@ import numpy as np
 from ..config import BeliefSpec
 from .ig_kernels import N_SUMS, ig_rays, ig_sequences, mark_dirty, reduce_views
 from .metrics import dilate, metric, plugin_names, ray_kernel, reduce_extras
-from .kernels import METRICS, integrate_marks
+from .kernels import METRICS, integrate_marks, unpack_marks
 from .node_rays import NodeRays, shared_node_rays
 from . import palette
 from .palette import Palette
@@ -124,6 +124,16 @@ class OccupancyBelief:
         """Integrate rays from `origin` to world points `ends` (R, 3); `hit` marks returns."""
         self.version += 1
         self.mark(origin, ends, hit)
+        return self._integrate_marked()
+
+    def integrate_packed(self, packed: np.ndarray) -> int:
+        """Integrate one scan from its packed marks (`scans.packed_marks`): the same update
+        as `update` with the scan they were made from. Returns voxels updated."""
+        self.version += 1
+        unpack_marks(packed, self._scan_mark)
+        return self._integrate_marked()
+
+    def _integrate_marked(self) -> int:
         return integrate_marks(self.log_odds, self.prob, self.ig_table, self.known, self._scan_mark, self.stamps,
                                self.version, self.l_hit, self.l_miss, self.l_min, self.l_max,
                                *self.palette.kernel_arguments(self.ig_table))

@@ -79,6 +79,40 @@ def mark(scan_mark: np.ndarray, origin, ends, hit, lo, size, shape) -> None:
             _stored -= _CACHE.popitem(last=False)[1].nbytes
 
 
+_SCRATCH: dict = {}  # voxel count -> a marking buffer of this process (`packed_marks`)
+
+
+def packed_marks(origin, ends, hit, lo, size, shape) -> np.ndarray | None:
+    """A measurement's marks packed (`kernels.pack_marks`), from this process's cache, else
+    traversed and kept: what a process that integrates the measurement elsewhere (a
+    policy's, `harness.running.isolation`) is sent, so the traversal is made once per world
+    here. None for a measurement too small to be worth it (as `mark` counts)."""
+    global _stored
+    origin, hit = np.array(origin, np.float64), np.array(hit, np.bool_)
+    ends = np.ascontiguousarray(ends, dtype=float)
+    if np.abs(ends - origin).sum() < MIN_CROSSINGS * size:
+        return None
+    key = measurement_key(origin, ends, hit, lo, size, shape)
+    with _LOCK:
+        packed = _CACHE.get(key)
+        if packed is not None:
+            _CACHE.move_to_end(key)
+            return packed
+    n = int(np.prod(shape))
+    scan_mark = _SCRATCH.setdefault(n, np.zeros(n, np.int8))
+    mark_scan(scan_mark, origin, ends, hit, lo, size, shape)
+    packed = np.empty((n + 3) // 4, np.uint8)
+    pack_marks(scan_mark, packed)
+    scan_mark[:] = 0
+    with _LOCK:
+        if key not in _CACHE and packed.nbytes <= CACHE_BYTES:
+            _CACHE[key] = packed
+            _stored += packed.nbytes
+        while _stored > CACHE_BYTES:
+            _stored -= _CACHE.popitem(last=False)[1].nbytes
+    return packed
+
+
 def clear() -> None:
     """Forget every measurement's marks."""
     global _stored

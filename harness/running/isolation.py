@@ -192,8 +192,12 @@ class IsolatedPolicy(Policy):
     needs_belief = False
     clairvoyant = False
 
-    def __init__(self, policy_spec, model_path, geometry: SensorGeometry, belief_spec, containment: Containment):
+    def __init__(self, policy_spec, model_path, geometry: SensorGeometry, belief_spec, containment: Containment,
+                 with_marks: bool = False):
+        """`with_marks`: the policy keeps a belief, so each measurement is sent with its
+        belief marks (made here, once per world, instead of in every episode's process)."""
         self.params = None
+        self._with_marks = with_marks
         self.display_name = f"{policy_spec.label!r} (isolated)"
         self._start = (policy_spec, model_path, geometry, belief_spec)
         self._containment = containment
@@ -228,10 +232,25 @@ class IsolatedPolicy(Policy):
         self._call(("reset", spec, model_path, geometry, belief_spec, rng, graph.start, problem.spec,
                     np.array(graph.distances)), "start an episode", 0)
 
+    def _marks(self, measurement):
+        """The measurement's packed belief marks, traversed here once per world and kept
+        (`belief.scans.packed_marks`: the policies that play a world share them), or None."""
+        if not self._with_marks:
+            return None
+        from ..belief.occupancy import scan_ends
+        from ..belief.scans import packed_marks
+
+        geometry = self._start[2]
+        origin = geometry.positions[measurement.node]
+        ends = scan_ends(origin, geometry.rotations[measurement.node], geometry.directions, measurement.ranges)
+        grid = geometry.grid
+        return packed_marks(origin, ends, measurement.hit, np.asarray(grid.lo, float), grid.voxel_size,
+                            np.asarray(grid.shape, np.int64))
+
     def act(self, obs: Observation, world=None) -> int:
         if self._child is None:
             raise PolicyFailure(f"policy {self.display_name}: asked to act before its episode started")
-        fresh = [(m.node, np.array(m.ranges), np.array(m.hit)) for m in obs.measurements[self._sent:]]
+        fresh = [(m.node, np.array(m.ranges), np.array(m.hit), self._marks(m)) for m in obs.measurements[self._sent:]]
         self._sent = len(obs.measurements)
         action = self._call(("act", fresh, obs.t, obs.visited, obs.travel, np.array(obs.feasible)),
                             f"choose a node at step {obs.t}", obs.t)

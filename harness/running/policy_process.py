@@ -34,9 +34,13 @@ class _Session:
         self.policy.reset(rng, self.graph, self.problem)
 
     def act(self, fresh, t, visited, travel, feasible) -> int:
-        for node, ranges, hit in fresh:
+        for node, ranges, hit, packed in fresh:
             self.measurements.append(Measurement(int(node), ranges, hit))
-            if self.belief is not None:
+            if self.belief is None:
+                continue
+            if packed is not None and hasattr(self.belief, "integrate_packed"):  # the harness traversed its rays
+                self.belief.integrate_packed(packed)
+            else:
                 self.belief.update(self.graph.positions[node], self.graph.rotations[node], self.geometry.directions,
                                    ranges, hit)
         obs = Observation(t=t, horizon=self.problem.horizon, budget=self.problem.budget, visited=tuple(visited),

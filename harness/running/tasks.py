@@ -77,11 +77,15 @@ def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, be
     try:
         apply_thread_budget()
         instance = cached_instance(dataset, unit.world_seed, unit.instance_key, Path(cache_dir))
-        clairvoyant = getattr(registry.resolve("policy", policy_spec.id), "clairvoyant", False) is True
+        cls = registry.resolve("policy", policy_spec.id)
+        clairvoyant = getattr(cls, "clairvoyant", False) is True
         if containment is not None and not clairvoyant:
+            from ..learner import is_learner
             from .isolation import IsolatedPolicy, sensor_geometry
 
-            policy = IsolatedPolicy(policy_spec, model_path, sensor_geometry(instance), belief_spec, containment)
+            keeps_belief = getattr(cls, "needs_belief", False) is True or is_learner(cls)
+            policy = IsolatedPolicy(policy_spec, model_path, sensor_geometry(instance), belief_spec, containment,
+                                    with_marks=keeps_belief)
         else:
             policy = make_policy(policy_spec, model_path)
         problem = Problem(dataset.problem, instance.distances)

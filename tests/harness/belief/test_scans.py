@@ -110,7 +110,7 @@ def test_an_isolated_episode_starts_without_other_marks(desk):
     session = _Session(PolicySpec(id="rear_side_voxel"), None, geometry, None, np.random.default_rng(0), 0,
                        ProblemSpec(kind="hidden_unc", T=3), desk.distances)
     assert scans.cached() == 0
-    session.act([(2, desk.ranges[2], desk.hit_kind[2] != HIT_NONE)], 1, (0, 2), 0.0, np.ones(12, np.bool_))
+    session.act([(2, desk.ranges[2], desk.hit_kind[2] != HIT_NONE, None)], 1, (0, 2), 0.0, np.ones(12, np.bool_))
     assert scans.cached() == 1  # its own measurement only
 
 
@@ -126,3 +126,23 @@ def test_a_cheap_measurement_is_traversed_every_time(desk, monkeypatch):
     assert scans.cached() == 2
     for a, b in zip(_state(kept), _state(traversed)):
         np.testing.assert_array_equal(a, b)
+
+
+def test_a_belief_integrated_from_packed_marks_equals_one_that_traversed_the_rays(desk):
+    """What a policy process is sent (the marks the harness traversed once per world)
+    updates its belief exactly as the traversal would, step after step."""
+    from harness.belief.occupancy import scan_ends
+
+    traversed, sent = belief_factory(None)(desk), belief_factory(None)(desk)
+    grid = desk.grid
+    for node in (0, 5, 2, 5):
+        _scan(traversed, desk, node)
+        hit = desk.hit_kind[node] != HIT_NONE
+        ends = scan_ends(desk.positions[node], desk.rotations[node], desk.directions, desk.ranges[node])
+        packed = scans.packed_marks(desk.positions[node], ends, hit, np.asarray(grid.lo, float), grid.voxel_size,
+                                    np.asarray(grid.shape, np.int64))
+        assert packed is not None
+        sent.integrate_packed(packed)
+        for a, b in zip(_state(traversed), _state(sent)):
+            np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(traversed.ig_nodes(np.arange(desk.n_nodes)), sent.ig_nodes(np.arange(desk.n_nodes)))
