@@ -78,6 +78,10 @@ class Policy:
 
     clairvoyant: bool = False
     needs_belief: bool = False
+    # a built-in policy whose process only memoizes what its parameters, model and pose graph
+    # determine (never what an episode saw) may keep it across a worker's episodes; a
+    # plug-in's process is always fresh per episode (docs/isolation.md)
+    reuses_process: bool = False
     Params = None
 
     def __init__(self, **params):

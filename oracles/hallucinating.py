@@ -168,6 +168,8 @@ class HallucinatingPolicy(Policy):
 class HallucinatingOracle(Learner):
     """Trained like a learner: `fit` draws the bank from the train split (or fresh seeds)."""
 
+    reuses_process = True  # its process keeps the rendered bank: its model's train worlds at each pose graph
+
     Params = HallucinatingParams
     kind = "reference"
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 import atexit
 import sys
 import time
-from collections import Counter
+from collections import Counter, OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -81,6 +81,8 @@ class PolicyFailure(RuntimeError):
 
 _PROCESSES: dict = {}  # id -> a policy process of an episode under way here
 STARTED: Counter = Counter()  # policy processes started here, by kind (ForkedChild or Child)
+_KEPT: "OrderedDict[tuple, Child]" = OrderedDict()  # built-in memoizing policies' processes (`kept_policy_process`)
+MAX_KEPT = 8
 _SERVERS: dict = {}  # repr(containment) -> this process's fork server for it (None: not available)
 _RETIRED: list = []  # fork servers no longer forked from, whose children still run
 
@@ -91,6 +93,7 @@ def close_policy_processes() -> None:
     one sees its pipe close). All are told at once, then each is waited for."""
     children = list(_PROCESSES.values())
     _PROCESSES.clear()
+    _KEPT.clear()
     servers = [server for server in _SERVERS.values() if server is not None] + _RETIRED
     _SERVERS.clear()
     _RETIRED.clear()
@@ -179,9 +182,24 @@ def policy_process(spec, model_path, containment: Containment, geometry=None, be
 
 
 def end_policy_process(child: Child) -> None:
-    """End an episode's policy process (it is never reused)."""
+    """End an episode's policy process."""
     _PROCESSES.pop(id(child), None)
     child.kill()
+
+
+def kept_policy_process(spec, model_path, containment: Containment, geometry=None, belief_spec=None) -> Child:
+    """A built-in memoizing policy's process (`Policy.reuses_process`), kept across this
+    worker's episodes of that policy and model; started like any other where none runs."""
+    key = (spec.model_dump_json(), model_path, repr(containment))
+    child = _KEPT.get(key)
+    if child is not None and child.alive():
+        _KEPT.move_to_end(key)
+        return child
+    child = policy_process(spec, model_path, containment, geometry, belief_spec)
+    _KEPT[key] = child
+    while len(_KEPT) > MAX_KEPT:
+        end_policy_process(_KEPT.popitem(last=False)[1])
+    return child
 
 
 class IsolatedPolicy(Policy):
@@ -193,11 +211,12 @@ class IsolatedPolicy(Policy):
     clairvoyant = False
 
     def __init__(self, policy_spec, model_path, geometry: SensorGeometry, belief_spec, containment: Containment,
-                 with_marks: bool = False):
+                 with_marks: bool = False, kept: bool = False):
         """`with_marks`: the policy keeps a belief, so each measurement is sent with its
-        belief marks (made here, once per world, instead of in every episode's process)."""
+        belief marks (made here, once per world, instead of in every episode's process);
+        `kept`: a built-in memoizing policy, whose process is kept across episodes."""
         self.params = None
-        self._with_marks = with_marks
+        self._with_marks, self._kept = with_marks, kept
         self.display_name = f"{policy_spec.label!r} (isolated)"
         self._start = (policy_spec, model_path, geometry, belief_spec)
         self._containment = containment
@@ -218,14 +237,16 @@ class IsolatedPolicy(Policy):
             return self._child.call(request, limit, doing)
         except ChildError as exc:
             if exc.fatal:
-                self.close()
+                end_policy_process(self._child)  # a kept one too: the next episode starts a fresh process
+                self._child = None
             raise PolicyFailure(f"policy {self.display_name}: {exc}" if exc.fatal else
                                 f"policy {self.display_name} raised at step {t}: {exc}") from None
 
     def reset(self, rng, graph, problem) -> None:
         spec, model_path, geometry, belief_spec = self._start
         self.close()
-        self._child = policy_process(spec, model_path, self._containment, geometry, belief_spec)
+        start = kept_policy_process if self._kept else policy_process
+        self._child = start(spec, model_path, self._containment, geometry, belief_spec)
         self._sent = 0
         episode = self._containment.episode_seconds
         self._deadline = None if episode is None else time.monotonic() + episode
@@ -260,7 +281,7 @@ class IsolatedPolicy(Policy):
         return action
 
     def close(self) -> None:
-        """End this episode's policy process, if one runs."""
-        if self._child is not None:
+        """End this episode's policy process, if one runs (a kept one stays for the next)."""
+        if self._child is not None and not self._kept:
             end_policy_process(self._child)
-            self._child = None
+        self._child = None

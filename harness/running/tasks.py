@@ -84,8 +84,9 @@ def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, be
             from .isolation import IsolatedPolicy, sensor_geometry
 
             keeps_belief = getattr(cls, "needs_belief", False) is True or is_learner(cls)
+            kept = getattr(cls, "reuses_process", False) is True and registry.code_hash("policy", policy_spec.id) is None
             policy = IsolatedPolicy(policy_spec, model_path, sensor_geometry(instance), belief_spec, containment,
-                                    with_marks=keeps_belief)
+                                    with_marks=keeps_belief, kept=kept)
         else:
             policy = make_policy(policy_spec, model_path)
         problem = Problem(dataset.problem, instance.distances)

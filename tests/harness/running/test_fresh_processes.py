@@ -1,7 +1,8 @@
 """One episode, one policy process: a policy that keeps state in its module (how many
 episodes it has played, what it saw on earlier worlds) starts every episode from nothing,
 so its scores do not depend on how many workers ran the suite or which episodes a worker
-played before."""
+played before. Only a built-in memoizing policy (`reuses_process`, the hallucinating
+oracle's rendered bank) keeps its process; a plug-in that asks for it is not granted it."""
 
 import json
 import textwrap
@@ -20,6 +21,8 @@ _PLAYED = []  # module state: the episodes this process has started
 
 class Stateful(Policy):
     """Takes the first feasible node on its process's first episode, the last on any later one."""
+
+    reuses_process = True  # asks to keep its process: a plug-in is not granted it
 
     def reset(self, rng, graph, problem):
         _PLAYED.append(graph.start)
