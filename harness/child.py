@@ -14,10 +14,13 @@ from __future__ import annotations
 import ctypes
 import json
 import os
+import shutil
 import signal
 import struct
 import sys
 
+
+CACHE_COPIES: list = []  # in a sandboxed child: (hidden host cache, its private copy) pairs, made at start
 
 _NEWNS, _NEWUTS, _NEWIPC, _NEWUSER, _NEWPID, _NEWNET = 0x20000, 0x4000000, 0x8000000, 0x10000000, 0x20000000, 0x40000000
 _MS_RDONLY, _MS_NOSUID, _MS_NODEV, _MS_NOEXEC, _MS_REMOUNT, _MS_BIND = 1, 2, 4, 8, 32, 4096
@@ -95,9 +98,10 @@ def _make_read_only(libc, point: str) -> None:
 
 
 def _private_mounts(tmpfs: str = "") -> None:
-    """Everything the sandbox shares read-only, the compiled caches included (the child
-    loads its kernels from them and can leave nothing there for a later episode); a private
-    /tmp and /dev/shm (with the `tmpfs` size option)."""
+    """Everything the sandbox shares read-only; a private /tmp and /dev/shm (with the
+    `tmpfs` size option); private, writable copies of the compiled caches (a kernel the
+    fork server did not compile, a plug-in metric's, is compiled and cached there, and
+    nothing written there reaches a later episode)."""
     libc = _libc()
     _check(libc.mount(b"none", b"/", None, _MS_REC | _MS_PRIVATE, None), "make / private")
     for point in _mount_points():
@@ -108,6 +112,10 @@ def _private_mounts(tmpfs: str = "") -> None:
     for where in ("/tmp", "/dev/shm"):
         if os.path.isdir(where):
             _fresh_tmpfs(libc, where, [p for p in points if p.startswith(where + "/")], tmpfs)
+    for hidden, cache in CACHE_COPIES:
+        _check(libc.mount(b"tmpfs", cache.encode(), b"tmpfs", _MS_NOSUID | _MS_NODEV, b"mode=755"), f"mount {cache}")
+        for name in os.listdir(hidden):
+            shutil.copy2(os.path.join(hidden, name), cache)
 
 
 def _fresh_tmpfs(libc, where: str, below: list[str], options: str = "") -> None:

@@ -54,6 +54,7 @@ sys.path += {extra!r}
 from harness.limits import ResourceLimits, apply_in_child
 apply_in_child({limits!r}, {in_cgroup!r})
 from harness import child
+child.CACHE_COPIES = {copies!r}
 child.child_main()
 sys.stderr.flush()
 os._exit(0)
