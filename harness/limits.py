@@ -47,9 +47,8 @@ def tmpfs_options(limits: ResourceLimits | None) -> str:
     return f",size={limits.tmp_bytes}" if limits is not None and limits.tmp_bytes else ""
 
 
-def pids_cgroup(tasks: int | None, owner: int | None = None) -> Path | None:
-    """A new pids cgroup allowing `tasks` tasks, or None where none can be made here; its
-    process list is `owner`'s to join (the user a child starts as)."""
+def pids_cgroup(tasks: int | None) -> Path | None:
+    """A new pids cgroup allowing `tasks` tasks, or None where none can be made here."""
     if tasks is None or os.geteuid() != 0:
         return None
     for root in PIDS_HIERARCHIES:
@@ -63,8 +62,6 @@ def pids_cgroup(tasks: int | None, owner: int | None = None) -> Path | None:
             continue
         try:
             (folder / "pids.max").write_text(str(tasks))
-            if owner is not None:
-                os.chown(folder / "cgroup.procs", owner, owner)
             return folder
         except OSError:
             remove_cgroup(folder)

@@ -51,7 +51,6 @@ def mark(scan_mark: np.ndarray, origin, ends, hit, lo, size, shape) -> None:
     """`kernels.mark_scan` into `scan_mark` (all zero), from the cache when this
     measurement was marked before on this grid (measurements of at least `MIN_CROSSINGS`
     voxel boundaries, as the rays' L1 lengths count them, are kept)."""
-    global _stored
     # plain (writable) copies: an episode's arrays are read-only, a policy process's are not,
     # and numba would compile the kernel once for each
     origin, hit = np.array(origin, np.float64), np.array(hit, np.bool_)
@@ -59,24 +58,34 @@ def mark(scan_mark: np.ndarray, origin, ends, hit, lo, size, shape) -> None:
         mark_scan(scan_mark, origin, ends, hit, lo, size, shape)
         return
     key = measurement_key(origin, ends, hit, lo, size, shape)
-    with _LOCK:
-        packed = _CACHE.get(key)
-        if packed is not None:
-            _CACHE.move_to_end(key)
+    packed = _cached(key)
     if packed is not None:
         unpack_marks(packed, scan_mark)
         return
     mark_scan(scan_mark, origin, ends, hit, lo, size, shape)
-    if (len(scan_mark) + 3) // 4 > CACHE_BYTES:
-        return
+    _keep(key, scan_mark)
+
+
+def _cached(key: bytes) -> np.ndarray | None:
+    with _LOCK:
+        packed = _CACHE.get(key)
+        if packed is not None:
+            _CACHE.move_to_end(key)
+        return packed
+
+
+def _keep(key: bytes, scan_mark: np.ndarray) -> np.ndarray:
+    """`scan_mark` packed and kept under `key` (the least recently used dropped past the budget)."""
+    global _stored
     packed = np.empty((len(scan_mark) + 3) // 4, np.uint8)
     pack_marks(scan_mark, packed)
     with _LOCK:
-        if key not in _CACHE:
+        if key not in _CACHE and packed.nbytes <= CACHE_BYTES:
             _CACHE[key] = packed
             _stored += packed.nbytes
         while _stored > CACHE_BYTES:
             _stored -= _CACHE.popitem(last=False)[1].nbytes
+    return packed
 
 
 _SCRATCH: dict = {}  # voxel count -> a marking buffer of this process (`packed_marks`)
@@ -87,29 +96,19 @@ def packed_marks(origin, ends, hit, lo, size, shape) -> np.ndarray | None:
     traversed and kept: what a process that integrates the measurement elsewhere (a
     policy's, `harness.running.isolation`) is sent, so the traversal is made once per world
     here. None for a measurement too small to be worth it (as `mark` counts)."""
-    global _stored
     origin, hit = np.array(origin, np.float64), np.array(hit, np.bool_)
     ends = np.ascontiguousarray(ends, dtype=float)
     if np.abs(ends - origin).sum() < MIN_CROSSINGS * size:
         return None
     key = measurement_key(origin, ends, hit, lo, size, shape)
-    with _LOCK:
-        packed = _CACHE.get(key)
-        if packed is not None:
-            _CACHE.move_to_end(key)
-            return packed
+    packed = _cached(key)
+    if packed is not None:
+        return packed
     n = int(np.prod(shape))
     scan_mark = _SCRATCH.setdefault(n, np.zeros(n, np.int8))
     mark_scan(scan_mark, origin, ends, hit, lo, size, shape)
-    packed = np.empty((n + 3) // 4, np.uint8)
-    pack_marks(scan_mark, packed)
+    packed = _keep(key, scan_mark)
     scan_mark[:] = 0
-    with _LOCK:
-        if key not in _CACHE and packed.nbytes <= CACHE_BYTES:
-            _CACHE[key] = packed
-            _stored += packed.nbytes
-        while _stored > CACHE_BYTES:
-            _stored -= _CACHE.popitem(last=False)[1].nbytes
     return packed
 
 

@@ -58,25 +58,6 @@ def warm_belief_kernels(geometry, belief_spec, ig: bool = True) -> None:
         _WARMED.add(key)
 
 
-_READY: set = set()
-
-
-def ready_node_rays(geometry, belief_spec) -> None:
-    """Build here, once per pose graph, the rays a belief's information gain walks
-    (`belief.node_rays`: fixed by the geometry, no world content): every policy process
-    forked after it inherits them, instead of building them again for each episode."""
-    from ..belief import belief_factory
-    from ..belief.node_rays import geometry_key
-
-    key = (geometry_key(geometry.positions, geometry.rotations, geometry.directions, geometry.max_range,
-                        geometry.grid), repr(belief_spec))
-    if key in _READY:
-        return
-    belief = belief_factory(belief_spec)(geometry)
-    belief.ig_nodes(np.arange(min(len(geometry.positions), 4)))
-    _READY.add(key)
-
-
 class ForkedChild(Child):
     """A policy process forked by a fork server: the same protocol as `Child` over two pipes
     of its own; killed by its fork server (it lives in the server's namespaces)."""
@@ -265,7 +246,6 @@ class ForkServer(Server):
                 cls.warm_models()
         if geometry is not None:
             warm_belief_kernels(geometry, belief_spec)
-            ready_node_rays(geometry, belief_spec)
         return None
 
     def _fork(self, n_files: int, paths: list, scratch):
