@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from .errors import HarnessError
+from .measures import MEASURES
 
 QUICKSTART = Path(__file__).resolve().parents[1] / "suites" / "quickstart.yaml"
 
@@ -60,7 +61,7 @@ def _parser() -> argparse.ArgumentParser:
     aggregate = sub.add_parser("aggregate", help="verdicts across the datasets of one or more results folders")
     aggregate.add_argument("folders", nargs="+", metavar="RESULTS_DIR", help="results/<suite> folders")
     aggregate.add_argument("-o", "--output", required=True, help="folder for aggregate.md/csv/tex and the profiles")
-    aggregate.add_argument("--measure", choices=("final", "auc"), default="final",
+    aggregate.add_argument("--measure", choices=tuple(MEASURES), default="final",
                            help="final reward, or coverage AUC (mean cumulative reward over the steps)")
     export = sub.add_parser("export", help="a results folder's episodes and steps as Parquet tables")
     export.add_argument("folder")

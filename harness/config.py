@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StrictInt, field_validator, model_serializer, model_validator
 
@@ -34,6 +34,17 @@ def _unsaid(data, defaults: dict):
             if key in data and data[key] == default:
                 data.pop(key)
     return data
+
+
+class Unsaid(Strict):
+    """A spec whose keys in `UNSAID` leave no trace in its dumps and hashes while they hold
+    the value given there: a key added later keeps the hashes made before it existed."""
+
+    UNSAID: ClassVar[dict] = {}
+
+    @model_serializer(mode="wrap")
+    def _defaults_unsaid(self, handler):
+        return _unsaid(handler(self), self.UNSAID)
 
 
 def _not_reserved(name: str | None) -> str | None:
@@ -107,7 +118,7 @@ class PoseGraphSpec(Strict):
         return self.n
 
 
-class DatasetSpec(Strict):
+class DatasetSpec(Unsaid):
     name: str = Field(pattern=NAME_PATTERN, max_length=64)
     world: str
     params: dict[str, Any] = Field(default_factory=dict)
@@ -124,25 +135,21 @@ class DatasetSpec(Strict):
 
     _name = field_validator("name")(_not_reserved)
 
-    @model_serializer(mode="wrap")
-    def _own_training_unsaid(self, handler):
-        """Training on its own split (the default) leaves no trace in dumps and hashes."""
-        return _unsaid(handler(self), {"train_from": None})
+    UNSAID: ClassVar[dict] = {"train_from": None}
 
 
-class PolicySpec(Strict):
+class PolicySpec(Unsaid):
     id: str
     name: str | None = Field(None, pattern=NAME_PATTERN, max_length=64)
     params: dict[str, Any] = Field(default_factory=dict)
     datasets: list[str] | None = Field(None, min_length=1, max_length=1000,
                                        description="run only on these datasets (names); default: all")
+    seeds: StrictInt = Field(1, ge=1, le=100, description="replicates of a trained policy: models trained "
+                                                         "independently, each with a seed of its own")
 
     _name = field_validator("name")(_not_reserved)
 
-    @model_serializer(mode="wrap")
-    def _all_datasets_unsaid(self, handler):
-        """Running everywhere (the default) leaves no trace in dumps and model hashes."""
-        return _unsaid(handler(self), {"datasets": None})
+    UNSAID: ClassVar[dict] = {"datasets": None, "seeds": 1}
 
     @property
     def label(self) -> str:
@@ -164,12 +171,20 @@ class ReportSpec(Strict):
     snapshots: list[StrictInt] | None = Field(None, description="steps to show; default 1, T/2, T; [] for none")
     compare: list[tuple[str, str]] = Field(default_factory=list, max_length=200,
                                            description="pairs of policy names to compare on paired differences")
-    measure: Literal["final", "auc"] = Field("final", description="what tables, comparisons and aggregates score: "
-                                                                  "the final cumulative reward, or coverage AUC (its "
-                                                                  "mean over steps 1..T)")
+    measure: str = Field("final", description="what tables, comparisons and aggregates score: a measure of "
+                                              "docs/results.md (final, auc)")
+
+    @field_validator("measure")
+    @classmethod
+    def _known_measure(cls, value: str) -> str:
+        from .measures import MEASURES
+
+        if value not in MEASURES:
+            raise ValueError(f"unknown measure {value!r} (known: {', '.join(MEASURES)})")
+        return value
 
 
-class BeliefSpec(Strict):
+class BeliefSpec(Unsaid):
     """Occupancy belief and information-gain settings (docs/design.md, "The belief and the information-gain metrics"; OctoMap's defaults)."""
 
     prior: float = Field(0.5, gt=0.0, lt=1.0)
@@ -184,10 +199,7 @@ class BeliefSpec(Strict):
         None, description="rpg_ig: the metrics as Isler et al.'s implementation computes them (unknown while "
                           "0.2 <= P_o <= 0.8, occupied above 0.8, ...); default: docs/design.md")
 
-    @model_serializer(mode="wrap")
-    def _default_semantics_unsaid(self, handler):
-        """The default leaves no trace in dumps, so hashes of suites that do not set it stay."""
-        return _unsaid(handler(self), {"semantics": None})
+    UNSAID: ClassVar[dict] = {"semantics": None}
 
     @property
     def rpg_ig(self) -> bool:
@@ -220,7 +232,7 @@ class LimitsSpec(Strict):
     tasks: int = Field(256, ge=8, le=65_536, description="its processes and threads at once (a pids cgroup)")
 
 
-class Suite(Strict):
+class Suite(Unsaid):
     name: str = Field(pattern=NAME_PATTERN, max_length=64)
     seed: StrictInt = Field(0, ge=0, le=2**63 - 1)
     problem: ProblemSpec
@@ -237,15 +249,12 @@ class Suite(Strict):
     limits: LimitsSpec = LimitsSpec()
     sealed: bool = Field(False, description="test-world seeds also depend on a secret key (docs/isolation.md)")
 
-    @model_serializer(mode="wrap")
-    def _default_limits_unsaid(self, handler):
-        """Default limits and `sealed: false` leave no trace in dumps (hashes of suites stay)."""
-        return _unsaid(handler(self), {"limits": LimitsSpec().model_dump(), "sealed": False})
+    UNSAID: ClassVar[dict] = {"limits": LimitsSpec().model_dump(), "sealed": False}
 
     _name = field_validator("name")(_not_reserved)
 
 
-class ResolvedDataset(Strict):
+class ResolvedDataset(Unsaid):
     """A dataset with every default filled in: what determines its instances."""
 
     name: str
@@ -261,11 +270,7 @@ class ResolvedDataset(Strict):
     data: str | None = None  # fingerprint of the world's input files (mesh, recording), if any
     train_from: str | None = None  # the dataset whose train split its learners are trained on
 
-    @model_serializer(mode="wrap")
-    def _defaults_unsaid(self, handler):
-        """A world without input files, trained on its own split, leaves no trace in dumps
-        and hashes."""
-        return _unsaid(handler(self), {"data": None, "train_from": None})
+    UNSAID: ClassVar[dict] = {"data": None, "train_from": None}
 
     def instance_spec(self) -> dict:
         """Everything that determines an instance except the world seed (and the contents

@@ -20,7 +20,7 @@ from pathlib import Path
 from .errors import ConfigError, StoreError
 
 EPISODE_COLUMNS = ("suite", "dataset", "world", "dimension", "kind", "T", "budget", "nodes_in_graph", "policy",
-                   "policy_id", "policy_params", "split", "world_index", "world_seed", "episode_seed", "final_reward",
+                   "policy_id", "policy_params", "replicate", "split", "world_index", "world_seed", "episode_seed", "final_reward",
                    "auc", "travel", "steps", "wall_time", "unit_id")
 
 
@@ -79,7 +79,7 @@ def load(folder) -> Results:
     """The tidy tables of a results folder (`results/<suite>`)."""
     import pandas as pd
 
-    from .reporting.verdicts import measure_of
+    from .measures import score
 
     resolved, rows = _stored(Path(folder))
     datasets = {d.name: d for d in resolved.datasets}
@@ -90,13 +90,14 @@ def load(folder) -> Results:
             "suite": resolved.suite.name, "dataset": r["dataset"], "world": d.world, "dimension": d.dimension,
             "kind": r["problem"]["kind"], "T": r["problem"]["T"], "budget": r["problem"].get("budget"),
             "nodes_in_graph": d.pose_graph.node_count, "policy": r["policy"], "policy_id": r["policy_spec"]["id"],
-            "policy_params": json.dumps(r["policy_spec"]["params"], sort_keys=True), "split": r["split"],
+            "policy_params": json.dumps(r["policy_spec"]["params"], sort_keys=True),
+            "replicate": r.get("replicate", 0), "split": r["split"],
             "world_index": r["world_index"], "world_seed": r["world_seed"], "episode_seed": r["episode_seed"],
-            "final_reward": r["final_reward"], "auc": measure_of(r, "auc"), "travel": r["travel"],
+            "final_reward": r["final_reward"], "auc": score(r, "auc"), "travel": r["travel"],
             "steps": r["steps"], "wall_time": r["wall_time"], "unit_id": r["unit_id"]})
         for t, cumulative in enumerate(r["cumulative"]):
             steps.append({"suite": resolved.suite.name, "dataset": r["dataset"], "policy": r["policy"],
-                          "world_index": r["world_index"], "t": t,
+                          "replicate": r.get("replicate", 0), "world_index": r["world_index"], "t": t,
                           "node": r["nodes"][t] if t < len(r["nodes"]) else None,
                           "reward": r["rewards"][t - 1] if t else 0.0, "cumulative": cumulative})
     return Results(pd.DataFrame(episodes, columns=list(EPISODE_COLUMNS)), pd.DataFrame(steps), resolved)

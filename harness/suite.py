@@ -177,9 +177,14 @@ def _resolve(suite: Suite, base_dir: str | None) -> ResolvedSuite:
                 if dataset.train < 1:
                     raise ConfigError(f"datasets[{d_index}].train", f"{spec.label!r} is trained or tuned: it needs "
                                                                      "at least one train world", dataset.train)
+        elif spec.seeds > 1:
+            raise ConfigError(f"{where}.seeds", f"{spec.label!r} is not trained: its replicates would be one "
+                                                "policy played again (seeds is for learners and tuned policies)",
+                              spec.seeds)
         labels.append(spec.label)
         specs[same] = i
-        policies.append(PolicySpec(id=spec.id, name=spec.name, params=params, datasets=spec.datasets))
+        policies.append(PolicySpec(id=spec.id, name=spec.name, params=params, datasets=spec.datasets,
+                                   seeds=spec.seeds))
     for i, pair in enumerate(suite.report.compare):
         for name in pair:
             if name not in labels:

@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .stats import percentile
+
 N_BOOT = 2000
 
 
@@ -89,61 +91,137 @@ def stratified_draws(sizes: list[int], n_boot: int = N_BOOT, seed: int = 0) -> l
     return [rng.integers(0, n, size=(n_boot, n)) if n else np.zeros((n_boot, 0), int) for n in sizes]
 
 
+def as_runs(matrix) -> list[np.ndarray]:
+    """A dataset's per-policy (n_replicates, n_worlds) runs: given as such a list, or as a
+    (n_policies, n_worlds) matrix (one replicate each)."""
+    if isinstance(matrix, np.ndarray):
+        return [row[None, :] for row in np.asarray(matrix, float)]
+    return [np.asarray(r, float).reshape(-1, np.shape(r)[-1]) for r in matrix]
+
+
+def replicate_draws(n_replicates: int, n_boot: int, seed: int, dataset: int, policy: int) -> np.ndarray | None:
+    """(n_boot, n_replicates) draws of one policy's replicates on one dataset (a model of
+    each replicate is trained per dataset: drawn independently per dataset), or None for
+    one replicate."""
+    if n_replicates < 2:
+        return None
+    return np.random.default_rng([seed, 1, dataset, policy]).integers(0, n_replicates, size=(n_boot, n_replicates))
+
+
+def resampled(runs: np.ndarray, worlds: np.ndarray, replicates: np.ndarray | None) -> np.ndarray:
+    """(n_boot, n_replicates * n_worlds): each draw's scores of the drawn replicates at the
+    drawn worlds (rliable's runs x tasks, tasks as worlds paired across policies)."""
+    if replicates is None:
+        return runs[0][worlds]
+    picked = runs[replicates]  # (n_boot, R, W)
+    return np.take_along_axis(picked, worlds[:, None, :], axis=2).reshape(len(worlds), -1)
+
+
+def _pooled(datasets: list[list[np.ndarray]], p: int, draws: list, n_boot: int, seed: int):
+    """Policy p's scores pooled over datasets, replicates and worlds, and their draws."""
+    pooled = np.concatenate([runs[p].ravel() for runs in datasets])
+    boot = np.concatenate([resampled(runs[p], idx, replicate_draws(len(runs[p]), n_boot, seed, d, p))
+                           for d, (runs, idx) in enumerate(zip(datasets, draws))], axis=1)
+    return pooled, boot
+
+
+def _mean_rows(rows: np.ndarray, finite: np.ndarray, count: np.ndarray) -> np.ndarray:
+    return np.where(finite, rows, 0.0).sum(axis=1) / count
+
+
+def _gap_rows(rows: np.ndarray, finite: np.ndarray, count: np.ndarray) -> np.ndarray:
+    return np.where(finite, np.maximum(1.0 - rows, 0.0), 0.0).sum(axis=1) / count
+
+
+def _iqm_rows(rows: np.ndarray, finite: np.ndarray, count: np.ndarray) -> np.ndarray:
+    ordered = np.sort(np.where(finite, rows, np.inf), axis=1)  # the undefined last
+    cumulative = np.concatenate([np.zeros((len(rows), 1)), np.cumsum(np.where(np.isfinite(ordered), ordered, 0.0),
+                                                                     axis=1)], axis=1)
+    lower = (0.25 * count).astype(int)  # as scipy.stats.trim_mean cuts
+    upper = count - lower
+    picked = np.arange(len(rows))
+    return (cumulative[picked, upper] - cumulative[picked, lower]) / (upper - lower)
+
+
+# the aggregate statistics: name -> (of a vector of normalised scores, of each row of an
+# (n_boot, N) array of draws, NaNs left out); a new statistic is one entry
+STATISTICS = {"mean": (mean, _mean_rows), "iqm": (iqm, _iqm_rows), "optimality_gap": (optimality_gap, _gap_rows)}
+
+
 def _rows_stat(rows: np.ndarray, name: str) -> np.ndarray:
-    """The statistic `name` of each row of `rows` (n_boot, N), NaNs left out: the
-    vectorised form of `mean`, `iqm` and `optimality_gap`."""
+    """The statistic `name` of each row of `rows` (n_boot, N), NaNs left out."""
     finite = np.isfinite(rows)
-    count = finite.sum(axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
-        if name == "mean":
-            return np.where(finite, rows, 0.0).sum(axis=1) / count
-        if name == "optimality_gap":
-            return np.where(finite, np.maximum(1.0 - rows, 0.0), 0.0).sum(axis=1) / count
-        ordered = np.sort(np.where(finite, rows, np.inf), axis=1)  # the undefined last
-        cumulative = np.concatenate([np.zeros((len(rows), 1)), np.cumsum(np.where(np.isfinite(ordered), ordered, 0.0),
-                                                                         axis=1)], axis=1)
-        lower = (0.25 * count).astype(int)  # as scipy.stats.trim_mean cuts
-        upper = count - lower
-        picked = np.arange(len(rows))
-        return (cumulative[picked, upper] - cumulative[picked, lower]) / (upper - lower)
+        return STATISTICS[name][1](rows, finite, finite.sum(axis=1))
 
 
 def _interval(point: float, draws: np.ndarray, confidence: float) -> tuple[float, float, float]:
-    draws = draws[np.isfinite(draws)]
-    if not len(draws):
-        return point, float("nan"), float("nan")
-    alpha = (1 - confidence) / 2
-    return point, float(np.quantile(draws, alpha)), float(np.quantile(draws, 1 - alpha))
+    return (point, *percentile(draws, confidence))
 
 
-def aggregates(normalised: list[np.ndarray], policies: list[str], confidence: float = 0.95,
+def aggregates(normalised: list, policies: list[str], confidence: float = 0.95,
                n_boot: int = N_BOOT, seed: int = 0) -> list[dict]:
-    """Per policy: mean, IQM and optimality gap of normalised scores, each (point, lo, hi).
-    `normalised[d]` is dataset d's (n_policies, n_worlds) matrix."""
-    draws = stratified_draws([m.shape[1] for m in normalised], n_boot, seed)
+    """Per policy: mean, IQM and optimality gap of normalised scores, each (point, lo, hi),
+    over every (replicate, world) of every dataset. `normalised[d]` is dataset d's
+    (n_policies, n_worlds) matrix or per-policy (n_replicates, n_worlds) list (`as_runs`)."""
+    datasets = [as_runs(m) for m in normalised]
+    draws = stratified_draws([runs[0].shape[1] if runs else 0 for runs in datasets], n_boot, seed)
     out = []
     for p, policy in enumerate(policies):
-        pooled = np.concatenate([m[p] for m in normalised])
-        resampled = np.concatenate([m[p][idx] for m, idx in zip(normalised, draws)], axis=1)
+        pooled, boot = _pooled(datasets, p, draws, n_boot, seed)
         record = {"policy": policy, "n": int(np.isfinite(pooled).sum())}
-        for name, fn in (("mean", mean), ("iqm", iqm), ("optimality_gap", optimality_gap)):
-            record[name] = _interval(fn(pooled), _rows_stat(resampled, name), confidence)
+        for name, (point, _) in STATISTICS.items():
+            record[name] = _interval(point(pooled), _rows_stat(boot, name), confidence)
         out.append(record)
     return out
 
 
-def improvements(raw: list[np.ndarray], policies: list[str], confidence: float = 0.95, n_boot: int = N_BOOT,
+def _pair_shares(a: np.ndarray, b: np.ndarray):
+    """(wins, valid): per (replicate of a, replicate of b, world), a > b (ties one half),
+    and whether both ran the world."""
+    a, b = a[:, None, :], b[None, :, :]
+    valid = np.isfinite(a) & np.isfinite(b)
+    return (valid & (a > b)) + 0.5 * (valid & (a == b)), valid
+
+
+def _dataset_share(a: np.ndarray, b: np.ndarray, worlds: np.ndarray, draws_a, draws_b) -> np.ndarray:
+    """(n_boot,) share of a > b on one dataset under the draws: worlds shared, each
+    policy's replicates its own."""
+    if draws_a is None and draws_b is None:
+        return _shares(a[0][worlds], b[0][worlds])
+    wins, valid = _pair_shares(a, b)
+    count = lambda draws, n: (np.ones((len(worlds), 1)) if draws is None  # noqa: E731
+                              else np.apply_along_axis(np.bincount, 1, draws, minlength=n).astype(float))
+    ca, cb = count(draws_a, len(a)), count(draws_b, len(b))
+    won = np.einsum("bi,ijw,bj->bw", ca, wins, cb)
+    held = np.einsum("bi,ijw,bj->bw", ca, valid.astype(float), cb)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.take_along_axis(won, worlds, 1).sum(axis=1) / np.take_along_axis(held, worlds, 1).sum(axis=1)
+
+
+def improvements(raw: list, policies: list[str], confidence: float = 0.95, n_boot: int = N_BOOT,
                  seed: int = 0) -> list[dict]:
     """P(A > B) with its interval for every ordered pair of distinct policies, from the
-    raw (not normalised) per-dataset (n_policies, n_worlds) score matrices."""
-    draws = stratified_draws([m.shape[1] for m in raw], n_boot, seed)
+    raw (not normalised) per-dataset scores (`aggregates`' shapes). On a dataset it is the
+    share of (world, replicate of A, replicate of B) with A ahead on that world (ties one
+    half): paired by world, every replicate against every replicate."""
+    datasets = [as_runs(m) for m in raw]
+    draws = stratified_draws([runs[0].shape[1] if runs else 0 for runs in datasets], n_boot, seed)
     out = []
     for i, a in enumerate(policies):
         for j, b in enumerate(policies):
             if i == j:
                 continue
-            point = improvement([m[i] for m in raw], [m[j] for m in raw])
-            shares = np.array([_shares(m[i][idx], m[j][idx]) for m, idx in zip(raw, draws) if m.shape[1]])
+            points = []
+            for runs in datasets:
+                wins, valid = _pair_shares(runs[i], runs[j])
+                if valid.any():
+                    points.append(float(wins.sum() / valid.sum()))
+            point = float(np.mean(points)) if points else float("nan")
+            shares = np.array([_dataset_share(runs[i], runs[j], idx,
+                                              replicate_draws(len(runs[i]), n_boot, seed, d, i),
+                                              replicate_draws(len(runs[j]), n_boot, seed, d, j))
+                               for d, (runs, idx) in enumerate(zip(datasets, draws)) if runs[i].shape[1]])
             with np.errstate(invalid="ignore"):
                 boot = np.nanmean(shares, axis=0) if len(shares) else np.full(n_boot, np.nan)
             value, lo, hi = _interval(point, boot, confidence)
@@ -151,18 +229,19 @@ def improvements(raw: list[np.ndarray], policies: list[str], confidence: float =
     return out
 
 
-def profiles(normalised: list[np.ndarray], policies: list[str], taus: np.ndarray, confidence: float = 0.95,
+def profiles(normalised: list, policies: list[str], taus: np.ndarray, confidence: float = 0.95,
              n_boot: int = N_BOOT, seed: int = 0) -> dict:
     """{policy: (curve, lo, hi)}: each a (len(taus),) array; the band is the bootstrap interval."""
-    draws = stratified_draws([m.shape[1] for m in normalised], n_boot, seed)
+    datasets = [as_runs(m) for m in normalised]
+    draws = stratified_draws([runs[0].shape[1] if runs else 0 for runs in datasets], n_boot, seed)
     taus = np.asarray(taus, float)
     alpha = (1 - confidence) / 2
     out = {}
     for p, policy in enumerate(policies):
-        curve = profile([m[p] for m in normalised], taus)
+        curve = profile([runs[p].ravel() for runs in datasets], taus)
         per_dataset = []
-        for m, idx in zip(normalised, draws):
-            values = m[p][idx]  # (n_boot, n_worlds)
+        for d, (runs, idx) in enumerate(zip(datasets, draws)):
+            values = resampled(runs[p], idx, replicate_draws(len(runs[p]), n_boot, seed, d, p))
             finite = np.isfinite(values).sum(axis=1)
             if not finite.any():
                 continue

@@ -18,9 +18,13 @@ import numpy as np
 from ..errors import HarnessError
 from ..seeding import derive_seed
 from .scores import score_matrix
-from .stats import MEASURES, SATURATED, bootstrap_indices, t_interval
+from . import stats
+from .stats import SATURATED, bootstrap_indices, describe, t_interval
 
 
+REPLICATES_NOTE = (" Where a side has replicates (models trained with several seeds), the interval and p resample "
+                   "its replicates as well as the worlds (a percentile bootstrap), and 'by replicate' gives how "
+                   "many of its replicates, each against the other side's replicate mean, get each verdict.")
 INFORMATION = "information gap (clairvoyant - hallucinating)"
 FEATURES = "feature gap (hallucinating - best learner)"
 
@@ -47,6 +51,39 @@ def paired(scores: dict, other: dict, confidence: float = 0.95, method: str = "t
     verdict = "better" if lo > 0 else ("worse" if hi < 0 else "inconclusive")
     return {"n": len(worlds), "mean": float(differences.mean()), "ci_lo": lo, "ci_hi": hi, "verdict": verdict,
             "p": p}
+
+
+def paired_runs(a: np.ndarray, b: np.ndarray, confidence: float = 0.95, method: str = "t", seed: int = 0) -> dict:
+    """`paired` for policies with replicates: `a`, `b` are (n_replicates, n_worlds) scores
+    over the same worlds. The interval resamples both levels (`stats.drawn`): one draw of
+    worlds shared by a and b, and each one's replicates by a draw of its own, whatever
+    `method` says; p is the bootstrap's two-sided percentile p. `replicates` is the number
+    of replicates of the side that has more (a's where equal), and `better_on` / `worse_on`
+    how many of them, each alone against the other side's replicate mean, get that verdict
+    (`paired` under `method`)."""
+    worlds = bootstrap_indices(a.shape[1], seed=seed)
+    draws = stats.nan_means(stats.drawn(a, worlds, bootstrap_indices(len(a), len(worlds), derive_seed(seed, "a")))
+                            - stats.drawn(b, worlds, bootstrap_indices(len(b), len(worlds), derive_seed(seed, "b"))))
+    lo, hi = stats.percentile(draws, confidence)
+    differences = stats.replicate_means(a)[0] - stats.replicate_means(b)[0]
+    mean = float(np.nanmean(differences))
+    p = float(min(1.0, 2 * min((draws <= 0).mean(), (draws >= 0).mean())))
+    verdict = "better" if lo > 0 else ("worse" if hi < 0 else "inconclusive")
+    alone = [paired(*pair, confidence, method, derive_seed(seed, "replicate", k))
+             for k, pair in enumerate(_one_replicate_each(a, b))]
+    return {"n": int(np.isfinite(differences).sum()), "mean": mean, "ci_lo": lo, "ci_hi": hi, "verdict": verdict,
+            "p": p, "replicates": len(alone), "better_on": sum(r["verdict"] == "better" for r in alone),
+            "worse_on": sum(r["verdict"] == "worse" for r in alone)}
+
+
+def _one_replicate_each(a: np.ndarray, b: np.ndarray):
+    """({world: a}, {world: b}) per replicate of the side with more replicates (a's where
+    equal), the other side as its replicate mean, over the worlds both ran."""
+    mean_a, mean_b = stats.replicate_means(a)[0], stats.replicate_means(b)[0]
+    for k in range(max(len(a), len(b))):
+        left, right = (a[k], mean_b) if len(a) >= len(b) else (mean_a, b[k])
+        ok = np.isfinite(left) & np.isfinite(right)
+        yield dict(enumerate(left[ok])), dict(enumerate(right[ok]))
 
 
 def _t_p_value(differences: np.ndarray) -> float:
@@ -116,8 +153,12 @@ def comparisons(rows, datasets: list[str], styles: dict, named=(), confidence=0.
             try:
                 if not scores.get(a) or not scores.get(b):
                     raise ValueError("no stored episodes for " + (a if not scores.get(a) else b))
-                record.update(paired(scores[a], scores[b], confidence, method,
-                                     derive_seed(seed, "compare", dataset, a, b)))
+                pair_seed = derive_seed(seed, "compare", dataset, a, b)
+                record.update(paired(scores[a], scores[b], confidence, method, pair_seed))  # the worlds checked
+                worlds = sorted(scores[a])
+                runs_a, runs_b = matrix.runs(dataset, a, measure, worlds), matrix.runs(dataset, b, measure, worlds)
+                if len(runs_a) > 1 or len(runs_b) > 1:
+                    record.update(paired_runs(runs_a, runs_b, confidence, method, pair_seed))
             except ValueError as exc:
                 if refuse:
                     raise ComparisonError(f"report.compare: cannot pair {a!r} with {b!r} on {dataset!r}: {exc}") \
@@ -138,27 +179,45 @@ def headroom(records: list[dict]) -> dict:
     return {r["dataset"]: r for r in records if r["what"] == "headroom" and r["n"]}
 
 
+def by_replicate(r: dict) -> tuple[int, int, int]:
+    """(replicates, better on, worse on) of a comparison record (1 and its own verdict where
+    neither side has replicates)."""
+    if "replicates" in r:
+        return r["replicates"], r["better_on"], r["worse_on"]
+    return 1, int(r["verdict"] == "better"), int(r["verdict"] == "worse")
+
+
+def _replicate_cell(r: dict) -> str:
+    count, better, worse = by_replicate(r)
+    if count == 1 or not r["n"]:
+        return "-"
+    return f"better on {better} of {count}" + (f", worse on {worse}" if worse else "")
+
+
 def compare_csv(records) -> str:
-    lines = ["dataset,comparison,a,b,n,mean_difference,ci_lo,ci_hi,verdict,p,p_holm,verdict_holm"]
+    lines = ["dataset,comparison,a,b,n,mean_difference,ci_lo,ci_hi,verdict,p,p_holm,verdict_holm,replicates,"
+             "better_on,worse_on"]
     for r in records:
+        count, better, worse = by_replicate(r)
         lines.append(f"{r['dataset']},{r['what']},{r['a']},{r['b']},{r['n']},{r['mean']:.6f},{r['ci_lo']:.6f},"
-                     f"{r['ci_hi']:.6f},{r['verdict']},{r['p']:.6f},{r['p_holm']:.6f},{r['verdict_holm']}")
+                     f"{r['ci_hi']:.6f},{r['verdict']},{r['p']:.6f},{r['p_holm']:.6f},{r['verdict_holm']},"
+                     f"{count},{better},{worse}")
     return "\n".join(lines) + "\n"
 
 
 def compare_md(records, confidence, measure: str = "final") -> str:
-    lines = [f"Paired differences of {MEASURES[measure]} (a minus b) over the test worlds both ran, paired by world id; "
+    lines = [f"Paired differences of {describe(measure)} (a minus b) over the test worlds both ran, paired by world id; "
              f"{confidence:.0%} CI. better / worse: the interval excludes 0. Holm: the verdict after Holm's "
              f"adjustment for the {sum(1 for r in records if r['n'])} comparisons of this table (the family), at "
-             f"level {1 - confidence:.2g}.", "",
-             "| dataset | comparison | a | b | n | a - b | CI | verdict | Holm p | Holm verdict |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             f"level {1 - confidence:.2g}." + (REPLICATES_NOTE if any(by_replicate(r)[0] > 1 for r in records) else ""),
+             "", "| dataset | comparison | a | b | n | a - b | CI | verdict | Holm p | Holm verdict | by replicate |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in records:
         cell = f"[{r['ci_lo']:+.3f}, {r['ci_hi']:+.3f}]" if r["n"] else "-"
         mean = f"{r['mean']:+.3f}" if r["n"] else "-"
         holm_p = f"{r['p_holm']:.3g}" if r["n"] else "-"
         lines.append(f"| {r['dataset']} | {r['what']} | {r['a']} | {r['b']} | {r['n']} | {mean} | {cell} | "
-                     f"{r['verdict']} | {holm_p} | {r['verdict_holm']} |")
+                     f"{r['verdict']} | {holm_p} | {r['verdict_holm']} | {_replicate_cell(r)} |")
     gaps = gap_md(records)
     return "\n".join(lines) + "\n" + ("\n" + gaps if gaps else "")
 

@@ -62,12 +62,13 @@ def stored_trainings(resolved: ResolvedSuite, plan, out_dir: Path) -> list[dict]
     dataset names, the model key and what `models/<key>.json` holds (its history: every
     iteration's or candidate's validation score, the best iteration, the diagnostics)."""
     out = []
-    for (d_index, p_index), training in sorted(plan.trainings.items()):
+    for (d_index, p_index, replicate), training in sorted(plan.trainings.items()):
         try:
             data = json.loads(model_path(Path(out_dir), training.key).with_suffix(".json").read_text())
         except (OSError, ValueError):
             continue
         out.append({"policy": resolved.policies[p_index].label, "dataset": resolved.datasets[d_index].name,
+                    "replicate": replicate,
                     "model": training.key, "best_iteration": data.get("best_iteration"),
                     "diagnostics": data.get("diagnostics") or {}, "history": data.get("history", [])})
     return out
@@ -75,7 +76,7 @@ def stored_trainings(resolved: ResolvedSuite, plan, out_dir: Path) -> list[dict]
 
 def training_records(resolved: ResolvedSuite, plan, out_dir: Path | None) -> dict:
     """{"policy@dataset": {"model": key, "best_iteration": ..., "diagnostics": ..., "history": [...]}}."""
-    return {f"{t['policy']}@{t['dataset']}": {k: t[k] for k in ("model", "best_iteration", "diagnostics", "history")}
+    return {f"{t['policy']}@{t['dataset']}" + (f"#{t['replicate']}" if t["replicate"] else ""): {k: t[k] for k in ("model", "best_iteration", "diagnostics", "history")}
             for t in stored_trainings(resolved, plan, out_dir or ".")}
 
 

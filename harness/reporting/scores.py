@@ -1,5 +1,6 @@
-"""The one score matrix every report part reads: per dataset, policies x test world ids,
-built once from the store's rows. Tables, comparisons, figures and the page take their
+"""The one score matrix every report part reads: per dataset and policy, every measure of
+`stats.MEASURES` by (replicate, test world id), and the cumulative-reward curves, built
+once from the store's rows. Tables, comparisons, aggregates and figures take their
 numbers from it, and pair policies by world id everywhere (a policy that misses a world
 is missing there, never shifted onto another world)."""
 
@@ -9,33 +10,64 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .stats import score
+from .stats import MEASURES
 
 
 @dataclass
 class ScoreMatrix:
-    """Test-split scores by (dataset, policy) and world id: the final reward, the coverage
-    AUC and the cumulative-reward curve of each stored episode."""
+    """Test-split scores: (dataset, policy) -> {measure: {(replicate, world id): value}},
+    and (dataset, policy) -> {(replicate, world id): (T + 1,) curve}."""
 
-    final: dict = field(default_factory=dict)    # (dataset, policy) -> {world id: final reward}
-    auc: dict = field(default_factory=dict)      # (dataset, policy) -> {world id: coverage AUC}
-    curves: dict = field(default_factory=dict)   # (dataset, policy) -> {world id: (T + 1,) curve}
+    scores: dict = field(default_factory=dict)
+    curves: dict = field(default_factory=dict)
+
+    def add(self, dataset: str, policy: str, replicate: int, world: int, values: dict, curve=None) -> None:
+        mine = self.scores.setdefault((dataset, policy), {})
+        for measure, value in values.items():
+            mine.setdefault(measure, {})[(replicate, world)] = float(value)
+        if curve is not None:
+            self.curves.setdefault((dataset, policy), {})[(replicate, world)] = np.asarray(curve, float)
+
+    def _cell(self, dataset: str, policy: str, measure: str) -> dict:
+        return self.scores.get((dataset, policy), {}).get(measure, {})
+
+    def replicates(self, dataset: str, policy: str) -> list[int]:
+        """The replicates of `policy` stored on `dataset`, sorted ([0] for an untrained one)."""
+        return sorted({r for r, _ in self._cell(dataset, policy, "final")})
 
     def values(self, dataset: str, policy: str, measure: str = "final") -> dict:
-        """{world id: score} of `policy` on `dataset` under `measure` ("final" or "auc")."""
-        return (self.auc if measure == "auc" else self.final).get((dataset, policy), {})
+        """{world id: score} of `policy` on `dataset` under `measure`: a trained policy's
+        mean over the replicates that ran the world."""
+        sums: dict = {}
+        for (_, world), value in sorted(self._cell(dataset, policy, measure).items()):
+            total, count = sums.get(world, (0.0, 0))
+            sums[world] = (total + value, count + 1)
+        return {w: (t if c == 1 else t / c) for w, (t, c) in sorted(sums.items())}
+
+    def runs(self, dataset: str, policy: str, measure: str = "final", worlds=None) -> np.ndarray:
+        """(n_replicates, len(worlds)) scores, replicates in order, NaN where missing
+        (`worlds`: default the dataset's)."""
+        worlds = self.worlds(dataset) if worlds is None else worlds
+        mine = self._cell(dataset, policy, measure)
+        replicates = self.replicates(dataset, policy)
+        out = np.full((len(replicates), len(worlds)), np.nan)
+        for i, r in enumerate(replicates):
+            out[i] = [mine.get((r, w), np.nan) for w in worlds]
+        return out
+
+    def policies(self, dataset: str) -> list[str]:
+        return sorted(p for d, p in self.scores if d == dataset)
 
     def by_policy(self, dataset: str, measure: str = "final") -> dict:
-        """{policy: {world id: score}} of every policy stored on `dataset`."""
-        table = self.auc if measure == "auc" else self.final
-        return {p: v for (d, p), v in table.items() if d == dataset}
+        """{policy: {world id: score}} of every policy stored on `dataset` (`values`)."""
+        return {p: self.values(dataset, p, measure) for p in self.policies(dataset)}
 
     def worlds(self, dataset: str) -> list[int]:
         """Every test world id stored on `dataset` for any policy, sorted."""
-        return sorted({w for (d, _), v in self.final.items() if d == dataset for w in v})
+        return sorted({w for (d, _), cell in self.scores.items() if d == dataset for _, w in cell.get("final", {})})
 
     def column(self, dataset: str, policy: str, measure: str = "final", worlds=None) -> np.ndarray:
-        """The policy's scores aligned to `worlds` (default: the dataset's), NaN where missing."""
+        """The policy's scores (`values`) aligned to `worlds` (default: the dataset's), NaN where missing."""
         worlds = self.worlds(dataset) if worlds is None else worlds
         mine = self.values(dataset, policy, measure)
         return np.array([mine.get(w, np.nan) for w in worlds], float)
@@ -43,12 +75,15 @@ class ScoreMatrix:
     def subset(self, dataset: str) -> "ScoreMatrix":
         """The matrix of `dataset` alone (what its figures read, sent to a worker)."""
         part = lambda table: {k: v for k, v in table.items() if k[0] == dataset}  # noqa: E731
-        return ScoreMatrix(part(self.final), part(self.auc), part(self.curves))
+        return ScoreMatrix(part(self.scores), part(self.curves))
 
     def curve_list(self, dataset: str, policy: str) -> list:
-        """The policy's curves on `dataset`, in world id order."""
-        mine = self.curves.get((dataset, policy), {})
-        return [mine[w] for w in sorted(mine)]
+        """The policy's curves on `dataset` in world id order: per world, the mean curve
+        over the replicates that ran it."""
+        by_world: dict = {}
+        for (_, world), curve in sorted(self.curves.get((dataset, policy), {}).items()):
+            by_world.setdefault(world, []).append(curve)
+        return [curves[0] if len(curves) == 1 else np.mean(curves, axis=0) for _, curves in sorted(by_world.items())]
 
 
 def score_matrix(rows) -> ScoreMatrix:
@@ -59,44 +94,48 @@ def score_matrix(rows) -> ScoreMatrix:
     for r in rows:
         if r["split"] != "test":
             continue
-        key, world = (r["dataset"], r["policy"]), r["world_index"]
-        out.final.setdefault(key, {})[world] = score(r, "final")
-        out.auc.setdefault(key, {})[world] = score(r, "auc")
-        if "cumulative" in r:
-            out.curves.setdefault(key, {})[world] = np.asarray(r["cumulative"], float)
+        out.add(r["dataset"], r["policy"], int(r.get("replicate", 0)), r["world_index"],
+                {name: m.of(r) for name, m in MEASURES.items()}, r.get("cumulative"))
     return out
 
 
-SCORES_HEADER = "dataset,policy,world_index,final_reward,coverage_auc"
+KEYS = ("dataset", "policy", "replicate", "world_index")
+SCORES_HEADER = ",".join(KEYS + tuple(m.column for m in MEASURES.values()))
+# the header before replicates: read as replicate 0
+_OLD_HEADER = ",".join(("dataset", "policy", "world_index") + tuple(m.column for m in MEASURES.values()))
 
 
 def scores_csv(matrix: ScoreMatrix) -> str:
-    """`scores.csv`: every test episode's scores, a row per (dataset, policy, world id), in
-    full precision, so any paired comparison of the report can be recomputed without the
-    store (`read_scores`)."""
+    """`scores.csv`: every test episode's scores, a row per (dataset, policy, replicate,
+    world id) with a column per measure, in full precision, so any statistic of the report
+    can be recomputed without the store (`read_scores`)."""
     lines = [SCORES_HEADER]
-    for (dataset, policy), finals in sorted(matrix.final.items()):
-        aucs = matrix.auc.get((dataset, policy), {})
-        for world in sorted(finals):
-            lines.append(f"{dataset},{policy},{world},{float(finals[world])!r},{float(aucs[world])!r}")
+    for (dataset, policy), cell in sorted(matrix.scores.items()):
+        for replicate, world in sorted(cell.get("final", {})):
+            values = ",".join(repr(float(cell[m][(replicate, world)])) for m in MEASURES)
+            lines.append(f"{dataset},{policy},{replicate},{world},{values}")
     return "\n".join(lines) + "\n"
 
 
 def read_scores(path) -> ScoreMatrix:
-    """The score matrix (final reward and coverage AUC, no curves) of a report's `scores.csv`."""
+    """The score matrix (every measure, no curves) of a report's `scores.csv`."""
     from pathlib import Path
 
     text = Path(path).read_text().splitlines()
-    if not text or text[0] != SCORES_HEADER:
+    if not text or text[0] not in (SCORES_HEADER, _OLD_HEADER):
         raise ValueError(f"{path}: not a scores.csv (first line {text[0] if text else ''!r}, "
                          f"expected {SCORES_HEADER!r})")
+    old = text[0] == _OLD_HEADER
     out = ScoreMatrix()
     for number, line in enumerate(text[1:], start=2):
         try:
-            dataset, policy, world, final, auc = line.split(",")
-            key, world = (dataset, policy), int(world)
-            out.final.setdefault(key, {})[world] = float(final)
-            out.auc.setdefault(key, {})[world] = float(auc)
+            fields = line.split(",")
+            if old:
+                fields.insert(2, "0")
+            dataset, policy, replicate, world, *values = fields
+            if len(values) != len(MEASURES):
+                raise ValueError
+            out.add(dataset, policy, int(replicate), int(world), {m: float(v) for m, v in zip(MEASURES, values)})
         except ValueError:
             raise ValueError(f"{path}:{number}: not a row of {SCORES_HEADER!r}: {line[:80]!r}") from None
     return out

@@ -1,26 +1,23 @@
-"""Statistics as small pure functions. `scores` is a 1-D array of final cumulative
-rewards over test worlds; `curves` is (n_worlds, T + 1)."""
+"""Statistics as small pure functions over the measures of `harness.measures`. A policy's scores on one dataset
+are `runs`: an (n_replicates, n_worlds) array over the dataset's test worlds, NaN where
+an episode is missing; an untrained policy has one replicate. Every interval of a report
+is a percentile interval (`percentile`) of bootstrap draws, or a Student-t interval over
+worlds where the suite asks for one (`ci: t`) and the policy has one replicate."""
 
 from __future__ import annotations
 
 import numpy as np
-from scipy.special import stdtrit  # Student's t quantile, what scipy.stats.t.ppf evaluates
+
+from ..measures import MEASURES, Measure, describe, score  # noqa: F401 (the statistics' home names them too)
 
 SATURATED = 0.10  # headroom (best oracle minus random) below which a dataset compares nothing
-MEASURES = {"final": "final cumulative reward", "auc": "coverage AUC (mean cumulative reward over steps 1..T)"}
-
-
-def score(row: dict, measure: str = "final") -> float:
-    """A stored episode's score: its final cumulative reward, or ("auc") the mean of its
-    cumulative reward over steps 1..T (what next-best-view papers report as coverage AUC:
-    it rewards gathering early)."""
-    if measure == "auc" and len(row.get("cumulative", ())) > 1:
-        return float(np.mean(row["cumulative"][1:]))
-    return float(row["final_reward"])
+N_BOOT = 2000
 
 
 def t_quantile(n: int, confidence: float) -> float:
     """The Student-t quantile of a two-sided `confidence` interval over `n` values."""
+    from scipy.special import stdtrit  # what scipy.stats.t.ppf evaluates; imported here: the CLI reads MEASURES
+
     return float(stdtrit(n - 1, 0.5 + confidence / 2))
 
 
@@ -35,30 +32,70 @@ def t_interval(scores: np.ndarray, confidence: float = 0.95) -> tuple[float, flo
     return mean - half, mean + half
 
 
-def bootstrap_indices(n: int, n_boot: int = 2000, seed: int = 0) -> np.ndarray:
-    """(n_boot, n) resampling indices from a seeded `numpy.random.Generator`."""
+def percentile(draws: np.ndarray, confidence: float = 0.95) -> tuple[float, float]:
+    """The percentile interval of bootstrap `draws` (their finite values; NaN if none):
+    the one interval every bootstrap of the report ends in."""
+    draws = np.asarray(draws, float)
+    draws = draws[np.isfinite(draws)]
+    if not len(draws):
+        return float("nan"), float("nan")
+    alpha = (1 - confidence) / 2
+    return float(np.quantile(draws, alpha)), float(np.quantile(draws, 1 - alpha))
+
+
+def bootstrap_indices(n: int, n_boot: int = N_BOOT, seed: int = 0) -> np.ndarray:
+    """(n_boot, n) resampling indices from a seeded `numpy.random.Generator`: the draws of
+    world positions (shared by every policy on a dataset) or of one policy's replicates."""
     return np.random.default_rng(seed).integers(0, n, size=(n_boot, n))
 
 
-def bootstrap_interval(scores: np.ndarray, confidence: float = 0.95, n_boot: int = 2000,
-                       seed: int = 0, indices: np.ndarray | None = None) -> tuple[float, float]:
-    """Percentile bootstrap CI of the mean. `indices` (n_boot, n) lets several score
-    vectors over the same worlds share one resampling (a paired, stratified bootstrap)."""
-    scores = np.asarray(scores, float)
-    if len(scores) < 2:
-        return float(scores.mean()), float(scores.mean())
-    if indices is None or indices.shape[1] != len(scores):
-        indices = bootstrap_indices(len(scores), n_boot, seed)
-    means = scores[indices].mean(axis=1)
-    alpha = (1 - confidence) / 2
-    return float(np.quantile(means, alpha)), float(np.quantile(means, 1 - alpha))
+def replicate_means(runs: np.ndarray, replicates: np.ndarray | None = None) -> np.ndarray:
+    """Per world, the mean over replicates of `runs` (R, W): (1, W) undrawn, or (n_boot, W)
+    under `replicates` (n_boot, R) draws of replicate positions; NaN where no drawn replicate
+    ran the world."""
+    runs = np.asarray(runs, float)
+    if len(runs) == 1:
+        return runs[:1]
+    finite = np.isfinite(runs)
+    if replicates is None:
+        weights = np.ones((1, len(runs)))
+    else:  # how often each replicate was drawn
+        weights = np.zeros((len(replicates), len(runs)))
+        np.add.at(weights, (np.arange(len(replicates))[:, None], replicates), 1.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return (weights @ np.where(finite, runs, 0.0)) / (weights @ finite)
+
+
+def drawn(runs: np.ndarray, worlds: np.ndarray, replicates: np.ndarray | None = None) -> np.ndarray:
+    """(n_boot, W) each draw's per-world replicate mean at its drawn world positions
+    `worlds` (n_boot, W): the two-level resampling (worlds paired across policies by the
+    shared `worlds`, replicates by the policy's own `replicates`)."""
+    per_world = replicate_means(runs, replicates)
+    if len(per_world) == 1:
+        return per_world[0][worlds]
+    return np.take_along_axis(per_world, worlds, axis=1)
+
+
+def nan_means(values: np.ndarray) -> np.ndarray:
+    """Each row's mean over its finite values (draws without one left out)."""
+    present = ~np.isnan(values)
+    if present.all():
+        return values.mean(axis=1)
+    counts = present.sum(axis=1)
+    return np.nansum(values, axis=1)[counts > 0] / counts[counts > 0]
 
 
 def summarize(scores: np.ndarray, confidence: float = 0.95, method: str = "t", seed: int = 0,
               indices: np.ndarray | None = None) -> dict:
+    """n, mean, median and CI of one vector of scores (t, or a percentile bootstrap of the
+    mean under `indices` or draws seeded by `seed`)."""
     scores = np.asarray(scores, float)
-    lo, hi = (t_interval(scores, confidence) if method == "t"
-              else bootstrap_interval(scores, confidence, seed=seed, indices=indices))
+    if method == "t" or len(scores) < 2:
+        lo, hi = t_interval(scores, confidence)
+    else:
+        if indices is None or indices.shape[1] != len(scores):
+            indices = bootstrap_indices(len(scores), seed=seed)
+        lo, hi = percentile(scores[indices].mean(axis=1), confidence)
     return {"n": len(scores), "mean": float(scores.mean()), "median": float(np.median(scores)),
             "ci_lo": lo, "ci_hi": hi}
 

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..seeding import derive_seed
 from .scores import score_matrix
-from .stats import MEASURES, SATURATED, bootstrap_indices, summarize
+from .stats import SATURATED, bootstrap_indices, describe, drawn, nan_means, percentile, replicate_means, summarize
 
 
 def summary_table(rows, datasets: list[str], policies: list[str], confidence: float = 0.95,
@@ -17,7 +17,10 @@ def summary_table(rows, datasets: list[str], policies: list[str], confidence: fl
     their `ScoreMatrix`); intervals are clipped to [0, 1], the range of the cumulative
     reward. The bootstrap is stratified by dataset and paired across policies by world id:
     within a dataset, one draw of world ids (from a generator seeded by the root seed and the
-    dataset name) resamples every policy, each over the drawn worlds it ran."""
+    dataset name) resamples every policy, each over the drawn worlds it ran. A policy of
+    several replicates is resampled at two levels (its replicates, with a generator of its
+    own, and the shared worlds) whatever `method` says; its record has each replicate's
+    mean (`replicate_means`) beside the interval."""
     scores = score_matrix(rows)
     out = []
     for dataset in datasets:
@@ -25,15 +28,19 @@ def summary_table(rows, datasets: list[str], policies: list[str], confidence: fl
         if not worlds:
             continue
         dataset_seed = derive_seed(seed, "bootstrap", dataset)
-        indices = bootstrap_indices(len(worlds), seed=dataset_seed) if method == "bootstrap" else None
+        indices = None
         for policy in policies:
+            runs = scores.runs(dataset, policy, measure, worlds)
             column = scores.column(dataset, policy, measure, worlds)
             present = ~np.isnan(column)
             if not present.any():
                 continue
             record = summarize(column[present], confidence, "t")
-            if method == "bootstrap":
-                record["ci_lo"], record["ci_hi"] = paired_bootstrap(column, indices, confidence)
+            if method == "bootstrap" or len(runs) > 1:
+                indices = bootstrap_indices(len(worlds), seed=dataset_seed) if indices is None else indices
+                record["ci_lo"], record["ci_hi"] = resampled_interval(runs, indices, confidence,
+                                                                     derive_seed(dataset_seed, "replicates", policy))
+            record["replicate_means"] = [float(np.nanmean(run)) for run in runs]
             record["final_mean"] = float(np.mean(list(scores.values(dataset, policy, "final").values())))
             record["auc_mean"] = float(np.mean(list(scores.values(dataset, policy, "auc").values())))
             # the cumulative reward lies in [0, 1]: so does its interval
@@ -42,22 +49,17 @@ def summary_table(rows, datasets: list[str], policies: list[str], confidence: fl
     return out
 
 
-def paired_bootstrap(column: np.ndarray, indices: np.ndarray, confidence: float) -> tuple[float, float]:
-    """Percentile interval of the mean of `column` (NaN where the policy has no episode)
-    under the shared draws `indices` of world positions: each draw's mean over the drawn
-    worlds the policy ran."""
-    present = ~np.isnan(column)
-    if present.sum() < 2:
+def resampled_interval(runs: np.ndarray, indices: np.ndarray, confidence: float, seed: int) -> tuple[float, float]:
+    """Percentile interval of the mean of `runs` ((n_replicates, n_worlds), NaN where an
+    episode is missing) under the shared draws `indices` of world positions and, with
+    several replicates, draws of replicate positions seeded by `seed`: each draw's mean over
+    the drawn worlds the policy ran of its per-world mean over the drawn replicates."""
+    column = replicate_means(runs)[0]
+    if np.isfinite(column).sum() < 2 and len(runs) < 2:
         value = float(np.nanmean(column))
         return value, value
-    drawn = column[indices]
-    if present.all():
-        means = drawn.mean(axis=1)
-    else:
-        counts = (~np.isnan(drawn)).sum(axis=1)
-        means = np.nansum(drawn, axis=1)[counts > 0] / counts[counts > 0]
-    alpha = (1 - confidence) / 2
-    return float(np.quantile(means, alpha)), float(np.quantile(means, 1 - alpha))
+    replicates = bootstrap_indices(len(runs), len(indices), seed) if len(runs) > 1 else None
+    return percentile(nan_means(drawn(runs, indices, replicates)), confidence)
 
 
 def _best(records, dataset, reference=()):
@@ -67,11 +69,23 @@ def _best(records, dataset, reference=()):
 
 
 def table_csv(records) -> str:
-    lines = ["dataset,policy,n,mean,median,ci_lo,ci_hi,final_mean,auc_mean"]
+    """`table.csv`: a record per cell; `replicates` and the least and greatest replicate
+    mean (for an untrained policy: 1 and its mean)."""
+    lines = ["dataset,policy,n,mean,median,ci_lo,ci_hi,final_mean,auc_mean,replicates,replicate_min,replicate_max"]
     for r in records:
+        spread = r.get("replicate_means") or [r["mean"]]
         lines.append(f"{r['dataset']},{r['policy']},{r['n']},{r['mean']:.6f},{r['median']:.6f},"
-                     f"{r['ci_lo']:.6f},{r['ci_hi']:.6f},{r['final_mean']:.6f},{r['auc_mean']:.6f}")
+                     f"{r['ci_lo']:.6f},{r['ci_hi']:.6f},{r['final_mean']:.6f},{r['auc_mean']:.6f},"
+                     f"{len(spread)},{min(spread):.6f},{max(spread):.6f}")
     return "\n".join(lines) + "\n"
+
+
+REPLICATES_NOTE = (" `(k seeds: lo-hi)`: a trained policy of k replicates (models trained with k seeds); its "
+                   "interval resamples replicates and test worlds, lo-hi the least and greatest replicate mean.")
+
+
+def replicated(records) -> bool:
+    return any(len(r.get("replicate_means", ())) > 1 for r in records)
 
 
 INCOMPLETE_NOTE = " `(n/N)`: only n of the N planned test worlds are stored (run the suite again)."
@@ -98,6 +112,9 @@ def _rows_of_cells(records, datasets, policies, bold, missing, reference=(), hea
             text = f"[{record['ci_lo']:.3f}, {record['ci_hi']:.3f}]"
             if record["n"] < record.get("planned", record["n"]):
                 text += f" ({record['n']}/{record['planned']})"  # an incomplete cell says so
+            spread = record.get("replicate_means", ())
+            if len(spread) > 1:  # the spread across training seeds, beside the interval
+                text += f" ({len(spread)} seeds: {min(spread):.3f}-{max(spread):.3f})"
             texts.append(bold(text) if policy == best else text)
         if headroom is not None:
             room = headroom.get(dataset)
@@ -128,8 +145,9 @@ def table_md(records, datasets, policies, confidence, reference=(), headroom=Non
     if headroom is not None:
         note += (f"; headroom: oracle minus random, paired by test world (saturated: mean below {SATURATED:.2f}, "
                  "where no comparison means much)")
-    lines = [f"{MEASURES[measure].capitalize()} on the test worlds, {confidence:.0%} CI `[lo, hi]`; {note}."
-             + (INCOMPLETE_NOTE if incomplete(records) else ""), "", head, rule]
+    lines = [f"{describe(measure).capitalize()} on the test worlds, {confidence:.0%} CI `[lo, hi]`; {note}."
+             + (INCOMPLETE_NOTE if incomplete(records) else "") + (REPLICATES_NOTE if replicated(records) else ""),
+             "", head, rule]
     for dataset, texts in _rows_of_cells(records, datasets, policies, lambda t: f"**{t}**", "-", reference, headroom):
         lines.append(f"| {dataset} | " + " | ".join(texts) + " |")
     return "\n".join(lines) + "\n"
@@ -155,7 +173,7 @@ def table_tex(records, datasets, policies, confidence, reference=(), headroom=No
                                          headroom):
         lines.append(_tex_escape(dataset) + " & " + " & ".join(texts) + r" \\")
     lines += [r"\bottomrule", r"\end{tabular}",
-              f"% cells: {confidence:.0%} CI of the {MEASURES[measure]} on the test worlds; "
+              f"% cells: {confidence:.0%} CI of the {describe(measure)} on the test worlds; "
               "bold: best median" + (" without the world" if reference else "")
               + ("; headroom: oracle minus random, paired by test world" if extra else "")]
     return "\n".join(lines) + "\n"

@@ -16,61 +16,66 @@ import warnings
 import numpy as np
 
 from . import aggregate as agg
-from .stats import MEASURES, score
+from .scores import score_matrix
+from .stats import describe
 
 ORACLES = ("oracle_gcb", "oracle_greedy")
 TAUS = np.linspace(0.0, 1.0, 51)
 
 
-def measure_of(row: dict, measure: str) -> float:
-    """A stored episode's score under `measure` ("final" or "auc": `stats.score`)."""
-    return score(row, measure)
-
-
 def matrices(rows: list[dict], strata: list[tuple[str, str, str]], measure: str = "final") -> dict:
-    """{stratum: (policies, world ids, (n_policies, n_worlds) raw scores, the oracle)} for
-    each (stratum name, dataset name, problem kind); a policy that did not run a world is NaN."""
+    """{stratum: (policies, world ids, {policy: (n_replicates, n_worlds) raw scores}, the
+    oracle, random, the oracles)} for each (stratum name, dataset name, problem kind), read
+    from one `ScoreMatrix` keyed by stratum; a policy that did not run a world is NaN there."""
+    names = {dataset: [] for _, dataset, _ in strata}
+    for name, dataset, _ in strata:
+        names[dataset].append(name)
+    ids, mine = {}, []
+    for r in rows:
+        for name in names.get(r["dataset"], ()):
+            if r.get("stratum", name) == name:
+                mine.append(dict(r, dataset=name))
+                ids.setdefault(name, {})[r["policy"]] = r.get("policy_spec", {}).get("id", r["policy"])
+    table = score_matrix(mine)
     out = {}
-    for name, dataset, kind in strata:
-        scores, ids = {}, {}
-        for r in rows:
-            if r["dataset"] == dataset and r["split"] == "test" and r.get("stratum", name) == name:
-                scores.setdefault(r["policy"], {})[r["world_index"]] = measure_of(r, measure)
-                ids[r["policy"]] = r.get("policy_spec", {}).get("id", r["policy"])
-        by_id = {policy_id: label for label, policy_id in sorted(ids.items())}  # random and the oracles by id
+    for name, _, kind in strata:
+        labels = ids.get(name, {})
+        by_id = {policy_id: label for label, policy_id in sorted(labels.items())}  # random and the oracles by id
         preferred = ORACLES if kind.endswith("_con") else ORACLES[::-1]
         oracle = next((by_id[o] for o in preferred if o in by_id), None)
         low = by_id.get("random")
-        worlds = sorted(set(scores.get(oracle, {})) & set(scores.get(low, {}))) if oracle and low else []
-        policies = sorted(scores)
-        matrix = np.array([[scores[p].get(w, np.nan) for w in worlds] for p in policies], float).reshape(
-            len(policies), len(worlds))
-        out[name] = (policies, worlds, matrix, oracle, low, {p for p in policies if ids[p] in ORACLES})
+        worlds = (sorted(set(table.values(name, oracle, measure)) & set(table.values(name, low, measure)))
+                  if oracle and low else [])
+        policies = table.policies(name)
+        runs = {p: table.runs(name, p, measure, worlds) for p in policies}
+        out[name] = (policies, worlds, runs, oracle, low, {p for p in policies if labels[p] in ORACLES})
     return out
 
 
 def verdicts(rows: list[dict], strata: list[tuple[str, str, str]], confidence: float = 0.95, seed: int = 0,
              measure: str = "final", n_boot: int = agg.N_BOOT) -> dict:
     """Everything the aggregate section shows: per-policy aggregates, P(A > B), profiles,
-    and notes (left-out datasets, policies absent from some)."""
+    and notes (left-out datasets, policies absent from some). A trained policy's replicates
+    are its runs (rliable's layout: runs x tasks, with test worlds as the tasks)."""
     built = matrices(rows, strata, measure)
     used = {k: v for k, v in built.items() if v[3] is not None and v[1]}
     notes = [f"{k}: left out (no {'random' if v[3] else 'oracle'} episodes to normalise by)"
              for k, v in built.items() if k not in used]
     policies = sorted({p for v in used.values() for p in v[0]} - {p for v in built.values() for p in v[5]})
     raw, normal = [], []
-    for name, (present, worlds, matrix, oracle, random, _) in used.items():
-        full = np.full((len(policies), len(worlds)), np.nan)
-        for i, policy in enumerate(policies):
-            if policy in present:
-                full[i] = matrix[present.index(policy)]
-        low, high = matrix[present.index(random)], matrix[present.index(oracle)]
+    for name, (present, worlds, runs, oracle, random, _) in used.items():
+        full = [runs[p] if p in present else np.full((1, len(worlds)), np.nan) for p in policies]
+        low, high = runs[random][0], runs[oracle][0]
         raw.append(full)
-        normal.append(agg.normalized(full, low[None, :], high[None, :]))
+        normal.append([agg.normalized(r, low[None, :], high[None, :]) for r in full])
         missing = [p for p in policies if p not in present]
         if missing:
             notes.append(f"{name}: {', '.join(missing)} did not run there (their aggregates leave it out)")
     notes += _apart(policies, [v[0] for v in used.values()])
+    replicated = sorted({p for v in used.values() for p, r in v[2].items() if len(r) > 1 and p in policies})
+    if replicated:
+        notes.append(f"{', '.join(replicated)}: several replicates (training seeds); their intervals resample "
+                     "replicates within each dataset as well as worlds, and their scores pool every replicate")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # a policy absent from a whole dataset
         return {"policies": policies, "datasets": list(used), "notes": notes, "measure": measure,
@@ -98,7 +103,7 @@ def _cell(value: tuple) -> str:
 
 
 def aggregate_md(result: dict) -> str:
-    what = MEASURES[result["measure"]]
+    what = describe(result["measure"])
     lines = [f"Normalised {what} over {len(result['datasets'])} dataset(s): (policy - random) / (oracle - random) "
              f"per test world; {result['confidence']:.0%} stratified bootstrap intervals ({result['n_boot']} draws, "
              "worlds resampled within datasets).", "",
@@ -122,7 +127,7 @@ def aggregate_md(result: dict) -> str:
 def aggregate_csv(result: dict) -> str:
     lines = ["kind,policy,other,n,value,ci_lo,ci_hi"]
     for r in result["aggregates"]:
-        for name in ("mean", "iqm", "optimality_gap"):
+        for name in agg.STATISTICS:
             lines.append(f"{name},{r['policy']},,{r['n']},{r[name][0]:.6f},{r[name][1]:.6f},{r[name][2]:.6f}")
     for r in result["improvements"]:
         lines.append(f"probability_of_improvement,{r['a']},{r['b']},,{r['probability']:.6f},{r['ci_lo']:.6f},"
@@ -136,7 +141,7 @@ def aggregate_tex(result: dict) -> str:
     lines = [r"\begin{tabular}{lrccc}", r"\toprule", r"Policy & Worlds & Mean & IQM & Optimality gap \\", r"\midrule"]
     for r in result["aggregates"]:
         lines.append(f"{_tex_escape(r['policy'])} & {r['n']} & " + " & ".join(
-            _cell(r[k]).replace("[", "{[}").replace("]", "{]}") for k in ("mean", "iqm", "optimality_gap")) + r" \\")
+            _cell(r[k]).replace("[", "{[}").replace("]", "{]}") for k in agg.STATISTICS) + r" \\")
     lines += [r"\bottomrule", r"\end{tabular}",
               f"% normalised scores; {result['confidence']:.0%} stratified bootstrap intervals"]
     return "\n".join(lines) + "\n"

@@ -22,7 +22,7 @@ from ..bwrap import NOBODY
 from ..child import Server
 from ..sandbox import STARTUP_SECONDS, Child, ChildError
 from .tasks import TaskFailure
-from .training import model_path, stored_model_ok
+from .training import model_path, stored_model_ok, training_name
 
 SERVER = "harness.running.contained_training:TrainingServer"
 
@@ -30,7 +30,7 @@ SERVER = "harness.running.contained_training:TrainingServer"
 def train_contained(needed: set, resolved, trainings: dict, out_dir: Path, cache_dir: Path, say=print,
                     workers: int = 1, seconds: dict | None = None):
     """`training.train` in a sandbox: every learner the keys `needed` name that is not
-    stored yet is trained there. Returns ({(dataset, policy): model path}, failures)."""
+    stored yet is trained there. Returns ({slot: model path}, failures)."""
     models, todo = {}, {}
     for key, training in sorted(trainings.items()):
         if key not in needed:
@@ -53,17 +53,18 @@ def train_contained(needed: set, resolved, trainings: dict, out_dir: Path, cache
             reply = child.call(("train", resolved, todo, str(outbox), str(cache_dir), int(workers)), None, "train")
         except ChildError as exc:
             child.kill()
-            names = ", ".join(f"{resolved.policies[p].label}@{resolved.datasets[d].name}" for d, p in todo)
+            names = ", ".join(training_name(resolved, t) for t in todo.values())
             return models, [TaskFailure(f"training {names}", f"the training sandbox failed: {exc}", exc.detail)]
         finally:
             child.close()
-        for d_index, p_index, _ in reply["models"]:
-            key = trainings[(d_index, p_index)].key
+        for d_index, p_index, replicate, _ in reply["models"]:
+            slot = (d_index, p_index, replicate)
+            key = trainings[slot].key
             stored = model_path(out_dir, key)
             stored.parent.mkdir(parents=True, exist_ok=True)
             for suffix in (".joblib", ".json"):  # the history last: a model without one is not complete
                 os.replace(model_path(outbox, key).with_suffix(suffix), stored.with_suffix(suffix))
-            models[(d_index, p_index)] = str(stored)
+            models[slot] = str(stored)
     if seconds is not None:
         seconds.update(reply["seconds"])
     return models, [TaskFailure(*failure) for failure in reply["failures"]]
@@ -88,7 +89,7 @@ def _outbox(out_dir: Path):
 class TrainingServer(Server):
     """The sandbox's side. Requests: ("plugins", modules), then ("train", resolved suite,
     trainings, results folder, instance cache, workers) -> {"models": [[dataset index,
-    policy index, path]], "failures": [[unit, error, detail]], "seconds": {name: s}}."""
+    policy index, replicate, path]], "failures": [[unit, error, detail]], "seconds": {name: s}}."""
 
     def on_plugins(self, modules):
         registry.import_plugins(modules)
@@ -105,5 +106,5 @@ class TrainingServer(Server):
         with LocalExecutor(workers, list(resolved.suite.plugins)) as executor:
             models, failures = train(set(trainings), resolved, trainings, frozenset(), Path(out_dir), Path(cache_dir),
                                      say, executor, seconds)
-        return {"models": [[d, p, path] for (d, p), path in sorted(models.items())],
+        return {"models": [[*slot, path] for slot, path in sorted(models.items())],
                 "failures": [[f.unit, f.error, f.detail] for f in failures], "seconds": seconds}

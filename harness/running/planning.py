@@ -49,25 +49,33 @@ class Unit:
     policy_index: int
     policy: str
     episode_seed: int
+    replicate: int = 0  # which of a trained policy's models plays it (0 for an untrained policy)
+
+    @property
+    def slot(self) -> tuple[int, int, int]:
+        """(dataset index, policy index, replicate): the key of the model it plays, if any."""
+        return self.dataset_index, self.policy_index, self.replicate
 
 
 @dataclass(frozen=True)
 class Training:
-    """One learner to train on one dataset's train split (once; the model is stored).
-    `dataset_index` is the dataset whose train split it learns from (for a dataset with
-    `train_from`, the one it names)."""
+    """One model of a learner (replicate `replicate` of its `seeds`) to train on one
+    dataset's train split (once; the model is stored). `dataset_index` is the dataset whose
+    train split it learns from (for a dataset with `train_from`, the one it names)."""
 
     dataset_index: int
     policy_index: int
     key: str
     seed: int
     train_worlds: tuple
+    replicate: int = 0
 
 
 @dataclass(frozen=True)
 class Plan:
-    """Everything a run is made of, computed once: the episodes (`units`), the learners to
-    train (`trainings`, keyed by (dataset index, policy index)) and the worlds of each split."""
+    """Everything a run is made of, computed once: the episodes (`units`), the models to
+    train (`trainings`, keyed by (dataset index, policy index, replicate): `Unit.slot`) and
+    the worlds of each split."""
 
     units: tuple
     trainings: dict
@@ -83,7 +91,7 @@ class Plan:
 def model_key(dataset, train_keys: list[str], policy_spec, belief_spec, seed: int) -> str:
     """The hash a trained model is stored under: everything that produced it."""
     key = {"dataset": dataset.instance_spec(), "problem": dataset.problem.model_dump(mode="json"),
-           "train": sorted(train_keys), "policy": policy_spec.model_dump(mode="json"),
+           "train": sorted(train_keys), "policy": policy_spec.model_dump(mode="json", exclude={"seeds"}),
            "belief": belief_spec.model_dump(mode="json") if belief_spec else None,
            "seed": seed, "version": LEARNER_VERSION}
     code = registry.code_hash("policy", policy_spec.id)
@@ -107,8 +115,22 @@ def worlds(resolved: ResolvedSuite, split: str, seal=None) -> list[PlannedWorld]
     return out
 
 
-def trainings(resolved: ResolvedSuite, train_worlds: list | None = None) -> dict[tuple[int, int], Training]:
-    """(dataset index, policy index) -> Training, for every learner policy."""
+def training_seed(resolved: ResolvedSuite, dataset: str, policy, replicate: int) -> int:
+    """The seed replicate `replicate` of a trained `policy` is trained with on `dataset`'s
+    train split: derived by name from the root seed (replicate 0 as before replicates
+    existed), or, where the suite gives the policy a `random_state`, that value plus the
+    replicate."""
+    given = policy.params.get("random_state")
+    if given is not None:
+        return int(given) + replicate
+    if replicate == 0:
+        return derive_seed(resolved.suite.seed, "learner", dataset, policy.label)
+    return derive_seed(resolved.suite.seed, "learner", dataset, policy.label, "replicate", replicate)
+
+
+def trainings(resolved: ResolvedSuite, train_worlds: list | None = None) -> dict[tuple[int, int, int], Training]:
+    """(dataset index, policy index, replicate) -> Training, for every replicate of every
+    trained policy."""
     out = {}
     train_worlds = worlds(resolved, "train") if train_worlds is None else train_worlds
     for p_index, policy in enumerate(resolved.policies):
@@ -122,9 +144,10 @@ def trainings(resolved: ResolvedSuite, train_worlds: list | None = None) -> dict
             source = names.index(evaluated.train_from) if evaluated.train_from else d_index
             dataset = resolved.datasets[source]
             mine = tuple(w for w in train_worlds if w.dataset_index == source)
-            seed = derive_seed(resolved.suite.seed, "learner", dataset.name, policy.label)
-            key = model_key(dataset, [w.key for w in mine], policy, resolved.suite.belief, seed)
-            out[(d_index, p_index)] = Training(source, p_index, key, seed, mine)
+            for replicate in range(policy.seeds):
+                seed = training_seed(resolved, dataset.name, policy, replicate)
+                key = model_key(dataset, [w.key for w in mine], policy, resolved.suite.belief, seed)
+                out[(d_index, p_index, replicate)] = Training(source, p_index, key, seed, mine, replicate)
     return out
 
 
@@ -154,16 +177,17 @@ def _units(resolved: ResolvedSuite, test_worlds: list, models: dict) -> list[Uni
                 continue
             policy_hash = stable_hash({"id": policy.id, "params": policy.params})
             episode_seed = derive_seed(root, "episode", world.dataset, world.split, world.index, policy_hash)
-            training = models.get((world.dataset_index, p_index))
-            what = {"instance": world.key, "problem": dataset.problem.model_dump(mode="json"),
-                    "policy": policy_hash, "seed": episode_seed, "version": EPISODE_VERSION,
-                    "belief": resolved.suite.belief.model_dump(mode="json"), "model": training.key if training else None}
             code = registry.code_hash("policy", policy.id)
-            if code is not None:  # a policy plug-in's source: an edit plays its episodes again
-                what["code"] = code
-            unit_id = stable_hash(what, length=20)
-            units.append(Unit(unit_id, world.dataset_index, world.dataset, world.split, world.index, world.seed,
-                              world.key, p_index, policy.label, episode_seed))
+            for replicate in range(policy.seeds):  # every replicate plays the same worlds, same episode seeds
+                training = models.get((world.dataset_index, p_index, replicate))
+                what = {"instance": world.key, "problem": dataset.problem.model_dump(mode="json"),
+                        "policy": policy_hash, "seed": episode_seed, "version": EPISODE_VERSION,
+                        "belief": resolved.suite.belief.model_dump(mode="json"),
+                        "model": training.key if training else None}
+                if code is not None:  # a policy plug-in's source: an edit plays its episodes again
+                    what["code"] = code
+                units.append(Unit(stable_hash(what, length=20), world.dataset_index, world.dataset, world.split,
+                                  world.index, world.seed, world.key, p_index, policy.label, episode_seed, replicate))
     return units
 
 

@@ -56,7 +56,7 @@ def worlds_to_render(todo: list[Unit], plan: Plan, out_dir: Path, cache_dir: Pat
     """Test worlds the units need, plus the train worlds of learners still to train, that
     are not in the cache yet."""
     missing = missing_worlds(todo, cache_dir)
-    needed = {(u.dataset_index, u.policy_index) for u in todo}
+    needed = {u.slot for u in todo}
     for key, training in plan.trainings.items():
         if key in needed and not stored_model_ok(model_path(out_dir, training.key), quiet=True):
             missing += [w for w in training.train_worlds if w not in missing and not _cached(cache_dir, w.key)]
@@ -83,15 +83,16 @@ def render(missing: list[PlannedWorld], resolved: ResolvedSuite, executor, cache
 def execute(units: list[Unit], resolved: ResolvedSuite, executor, store: Store, cache_dir: Path,
             progress=None, broken_worlds=frozenset(), models: dict | None = None):
     """Run the units, storing each finished episode at once; returns the failures.
-    `models` maps (dataset index, policy index) to a trained model's path."""
+    `models` maps a unit's `slot` (dataset index, policy index, replicate) to its trained
+    model's path."""
     failures = []
     models = models or {}
     belief = resolved.suite.belief
     runnable = [u for u in units if u.instance_key not in broken_worlds
-                and ((u.dataset_index, u.policy_index) in models or not needs_model(resolved, u))]
+                and (u.slot in models or not needs_model(resolved, u))]
     how = containment(resolved)
     args = [(u, resolved.datasets[u.dataset_index], resolved.policies[u.policy_index], str(cache_dir), belief,
-             models.get((u.dataset_index, u.policy_index)), how)
+             models.get(u.slot), how)
             for u in sorted(runnable, key=lambda u: (u.instance_key, u.policy_index))]
     for result in executor.run(episode_task, args):
         if isinstance(result, TaskFailure):
@@ -147,7 +148,7 @@ def run_units(todo: list[Unit], plan: Plan, resolved: ResolvedSuite, executor, s
             outcome.rendered = len(missing) - len(broken)
             outcome.failures += list(broken.values())
         outcome.seconds["rendering"], clock = time.perf_counter() - clock, time.perf_counter()
-        needed = {(u.dataset_index, u.policy_index) for u in todo}
+        needed = {u.slot for u in todo}
         if resolved.suite.sealed:  # in a sandbox that holds no test world, no key and no test seed
             from .contained_training import train_contained
 

@@ -39,6 +39,7 @@ class EpisodeRow:
     travel: float
     steps: int
     wall_time: float
+    replicate: int = 0  # which model of a trained policy played it (last: a store made before it gains it)
 
     def as_dict(self) -> dict:
         return {c: getattr(self, c) for c in COLUMNS}
@@ -51,6 +52,15 @@ _SCHEMA = ("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NO
            "CREATE TABLE IF NOT EXISTS episodes (\n"
            + ",\n".join(f"    {f.name} {_SQL[f.type]}{' PRIMARY KEY' if f.name == 'unit_id' else ' NOT NULL'}"
                         for f in fields(EpisodeRow)) + "\n);\n")
+
+
+def _add_missing_columns(db) -> None:
+    """Give a store made before a column existed that column (with its default), so that
+    its rows read as they were written."""
+    have = {row[1] for row in db.execute("PRAGMA table_info(episodes)")}
+    for f in fields(EpisodeRow):
+        if f.name not in have:
+            db.execute(f"ALTER TABLE episodes ADD COLUMN {f.name} {_SQL[f.type]} NOT NULL DEFAULT {f.default!r}")
 
 
 def check_writable(folder: Path) -> None:
@@ -103,6 +113,8 @@ class Store:
                 self.db.executemany("INSERT OR IGNORE INTO meta VALUES (?, ?)",
                                     [("format", str(FORMAT_VERSION)), ("suite", suite_name)])
                 meta = {"format": str(FORMAT_VERSION), "suite": suite_name}
+            elif problem is None:
+                _add_missing_columns(self.db)
             if problem is None:
                 self.db.commit()
             else:

@@ -111,4 +111,5 @@ def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, be
         policy_spec=policy_spec.model_dump(mode="json"), problem=dataset.problem.model_dump(mode="json"),
         episode_seed=unit.episode_seed, nodes=result.nodes, rewards=result.rewards, cumulative=result.cumulative,
         final_reward=result.final_reward, travel=result.travel, steps=result.steps, wall_time=result.wall_time,
+        replicate=unit.replicate,
     ).as_dict()

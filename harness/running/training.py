@@ -22,6 +22,7 @@ from ..learner import TrainSplit
 from .isolation import containment
 from .planning import LEARNER_VERSION, model_key  # noqa: F401 (public names here too)
 from .tasks import TaskFailure, budgeted, cached_instance, one_line
+from .workers import apply_thread_budget
 from .tuning import Tuner
 
 
@@ -87,43 +88,94 @@ def _executor_map(executor):
     return run_map
 
 
+def training_name(resolved, training) -> str:
+    """"policy@dataset" of a model, "#k" after it for replicate k > 0 (the training records'
+    and the progress lines' name)."""
+    name = f"{resolved.policies[training.policy_index].label}@{resolved.datasets[training.dataset_index].name}"
+    return name + (f"#{training.replicate}" if training.replicate else "")
+
+
 def train(needed: set, resolved, trainings: dict, test_keys: set, out_dir: Path, cache_dir: Path, say=print,
           executor=None, seconds: dict | None = None):
-    """Train every learner that the (dataset index, policy index) keys `needed` name
-    (stored models are reused). Returns ({(dataset, policy): model path}, failures);
-    `seconds` gets each model's wall time."""
-    models, failures = {}, []
-    for (d_index, p_index), training in sorted(trainings.items()):
-        if (d_index, p_index) not in needed:
+    """Train every model that the slots `needed` ((dataset index, policy index, replicate))
+    name (stored models are reused). Returns ({slot: model path}, failures); `seconds` gets
+    each model's wall time. With several models to train and several workers, each worker
+    fits one model at a time, its roll-ins in that worker (replicates train side by side);
+    a single model fits here, its roll-ins on the workers."""
+    models, failures, todo = {}, [], []
+    for slot, training in sorted(trainings.items()):
+        if slot not in needed:
             continue
         path = model_path(out_dir, training.key)
         if stored_model_ok(path):
-            models[(d_index, p_index)] = str(path)
-            continue
-        dataset, spec = resolved.datasets[training.dataset_index], resolved.policies[p_index]
-        name = f"{spec.label}@{dataset.name}"
-        try:
-            split = TrainSplit(tuple(cached_instance(dataset, w.seed, w.key, cache_dir) for w in training.train_worlds),
-                               frozenset(test_keys),
-                               handles=tuple(InstanceHandle(dataset, w.seed, w.key, str(cache_dir))
-                                             for w in training.train_worlds),
-                               map=_executor_map(executor), dataset=dataset,
-                               shares=getattr(executor, "share", None))
-            if is_tuned(spec):
-                learner = Tuner(spec.id, spec.params[TUNE_KEY], random_state=training.seed,
-                                containment=containment(resolved))
-            else:
-                learner = registry.resolve("policy", spec.id)(**{**spec.params, "random_state": training.seed})
-            say(f"training {name} on {len(split)} train worlds")
-            started = time.perf_counter()
-            learner.fit(split, dataset.problem, belief_spec=resolved.suite.belief,
-                        progress=lambda message: say(f"  {name}: {message}"))
-            save_model(learner, path)
+            models[slot] = str(path)
+        else:
+            todo.append((slot, training))
+    workers = getattr(executor, "workers", 1) if executor is not None else 1
+    if workers > 1 and len(todo) > 1:
+        say(f"training {len(todo)} models on {workers} workers, one model per worker at a time")
+        args = [(slot, training, resolved, frozenset(test_keys), str(out_dir), str(cache_dir)) for slot, training in
+                sorted(todo, key=lambda item: -_expected_work(resolved, item[1]))]
+        for slot, name, result, wall in executor.run(training_task, args):
+            if isinstance(result, TaskFailure):
+                failures.append(result)
+                continue
+            models[slot] = result
+            say(f"trained {name} ({wall:.0f} s)")
             if seconds is not None:
-                seconds[name] = time.perf_counter() - started
-            models[(d_index, p_index)] = str(path)
-        except FairnessError:
-            raise
-        except Exception as exc:
-            failures.append(TaskFailure(name, one_line(exc), traceback.format_exc()))
+                seconds[name] = wall
+        return models, failures
+    for slot, training in todo:
+        name, result, wall = fit_one(training, resolved, test_keys, Path(out_dir), Path(cache_dir), say, executor)
+        if isinstance(result, TaskFailure):
+            failures.append(result)
+            continue
+        models[slot] = result
+        if seconds is not None:
+            seconds[name] = wall
     return models, failures
+
+
+def _expected_work(resolved, training) -> float:
+    """A rough size of a training, to start the longest first: train worlds times the
+    learner's iterations."""
+    params = resolved.policies[training.policy_index].params
+    return len(training.train_worlds) * float(params.get("iterations", 1) or 1)
+
+
+def training_task(slot, training, resolved, test_keys: frozenset, out_dir: str, cache_dir: str):
+    """One model fitted in a worker, its roll-ins there: (slot, name, model path or
+    `TaskFailure`, seconds)."""
+    apply_thread_budget()
+    name, result, wall = fit_one(training, resolved, test_keys, Path(out_dir), Path(cache_dir),
+                                 lambda message: None, None)
+    return slot, name, result, wall
+
+
+def fit_one(training, resolved, test_keys, out_dir: Path, cache_dir: Path, say, executor):
+    """Fit and store one model: (name, its path or a `TaskFailure`, seconds). Its roll-ins
+    run on `executor`'s workers where it has several, else here."""
+    dataset, spec = resolved.datasets[training.dataset_index], resolved.policies[training.policy_index]
+    name = training_name(resolved, training)
+    path = model_path(out_dir, training.key)
+    started = time.perf_counter()
+    try:
+        split = TrainSplit(tuple(cached_instance(dataset, w.seed, w.key, cache_dir) for w in training.train_worlds),
+                           frozenset(test_keys),
+                           handles=tuple(InstanceHandle(dataset, w.seed, w.key, str(cache_dir))
+                                         for w in training.train_worlds),
+                           map=_executor_map(executor), dataset=dataset, shares=getattr(executor, "share", None))
+        if is_tuned(spec):
+            learner = Tuner(spec.id, spec.params[TUNE_KEY], random_state=training.seed,
+                            containment=containment(resolved))
+        else:
+            learner = registry.resolve("policy", spec.id)(**{**spec.params, "random_state": training.seed})
+        say(f"training {name} on {len(split)} train worlds")
+        learner.fit(split, dataset.problem, belief_spec=resolved.suite.belief,
+                    progress=lambda message: say(f"  {name}: {message}"))
+        save_model(learner, path)
+    except FairnessError:
+        raise
+    except Exception as exc:
+        return name, TaskFailure(name, one_line(exc), traceback.format_exc()), 0.0
+    return name, str(path), time.perf_counter() - started

@@ -124,7 +124,7 @@ def test_policy_restricted_to_datasets_plans_only_there(write_suite):
     for u in units:
         by_policy.setdefault(u.policy, set()).add(u.dataset)
     assert by_policy == {"random": {"desk"}, "oracle_greedy": {"lines", "desk"}, "reward_agg": {"lines"}}
-    assert [resolved.datasets[d].name for d, _ in trainings(resolved)] == ["lines"]
+    assert [resolved.datasets[d].name for d, _, _ in trainings(resolved)] == ["lines"]
     # a policy on every dataset keeps the unit ids it had before the field existed
     plain = {u.unit_id for u in plan(load_suite(write_suite(TINY_SUITE)))}
     assert {u.unit_id for u in units if u.policy == "oracle_greedy"} <= plain

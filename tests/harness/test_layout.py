@@ -15,7 +15,7 @@ PLUGIN_PACKAGES = PACKAGES[1:]
 MAX_LINES = 300
 
 CORE = {"errors", "seeding", "registry", "config", "suite", "files", "params", "candidates", "sandbox", "bwrap", "child", "relay", "limits", "plugin_probe", "memory", "validation", "scene", "meshes", "world", "policy", "metric",
-        "problem", "learner", "compiled"}
+        "problem", "learner", "compiled", "measures"}
 ENTRY = {"pipeline", "cli", "__main__", "checks", "gym", "results", "warmup"}
 # which stages a stage may import (besides itself); the order of the pipeline
 ALLOWED = {

@@ -59,7 +59,7 @@ def test_scores_csv_gives_back_every_score_bit_for_bit_and_the_same_comparisons(
     matrix = score_matrix(rows)
     (tmp_path / "scores.csv").write_text(scores_csv(matrix))
     back = read_scores(tmp_path / "scores.csv")
-    assert back.final == matrix.final and back.auc == matrix.auc  # exact floats, world ids kept (3 missing)
+    assert back.scores == matrix.scores  # every measure, exact floats, world ids kept (3 missing)
     styles = policy_styles([("a", "random"), ("b", "average_entropy")])
     assert comparisons(back, ["d1"], styles, named=[("b", "a")]) == comparisons(matrix, ["d1"], styles,
                                                                               named=[("b", "a")])
@@ -71,7 +71,7 @@ def test_a_file_that_is_not_a_scores_csv_is_refused_naming_the_line(tmp_path):
     (tmp_path / "table.csv").write_text("dataset,policy,n,mean\n")
     with pytest.raises(ValueError, match="not a scores.csv"):
         read_scores(tmp_path / "table.csv")
-    (tmp_path / "scores.csv").write_text(SCORES_HEADER + "\nd,a,0,0.5,0.4\nd,a,one,0.5,0.4\n")
+    (tmp_path / "scores.csv").write_text(SCORES_HEADER + "\nd,a,0,0,0.5,0.4\nd,a,0,one,0.5,0.4\n")
     with pytest.raises(ValueError, match=r"scores.csv:3"):
         read_scores(tmp_path / "scores.csv")
 
@@ -80,10 +80,25 @@ def test_a_datasets_subset_holds_all_of_its_scores_and_curves_and_nothing_else()
     rows = rows_of({"a": {0: 0.4, 1: 0.6}, "b": {0: 0.5}}, "d") + rows_of({"a": {0: 0.9}}, "e")
     whole = score_matrix(rows)
     part = whole.subset("d")  # what a worker drawing d's figures is sent
-    for table in ("final", "auc", "curves"):
+    for table in ("scores", "curves"):
         mine = {k: v for k, v in getattr(whole, table).items() if k[0] == "d"}
         assert getattr(part, table).keys() == mine.keys() == {("d", "a"), ("d", "b")}
         for key, by_world in mine.items():
-            assert {w: np.asarray(v).tolist() for w, v in getattr(part, table)[key].items()} == \
-                   {w: np.asarray(v).tolist() for w, v in by_world.items()}
+            assert str(getattr(part, table)[key]) == str(by_world)
     assert part.curve_list("d", "a")[1].tolist() == [0.0, 0.6]
+
+
+def test_a_scores_csv_written_before_replicates_reads_as_replicate_zero(tmp_path):
+    from harness.reporting.scores import read_scores
+
+    (tmp_path / "scores.csv").write_text("dataset,policy,world_index,final_reward,coverage_auc\nd,a,4,0.5,0.25\n")
+    back = read_scores(tmp_path / "scores.csv")
+    assert back.replicates("d", "a") == [0] and back.values("d", "a", "auc") == {4: 0.25}
+
+
+def test_replicates_are_kept_apart_and_a_world_scores_their_mean():
+    rows = [dict(r, replicate=k) for k, shift in ((0, 0.0), (1, 0.2)) for r in rows_of({"a": {0: 0.4 + shift, 1: 0.6}})]
+    matrix = score_matrix(rows)
+    assert matrix.replicates("d", "a") == [0, 1]
+    np.testing.assert_allclose(matrix.runs("d", "a"), [[0.4, 0.6], [0.6, 0.6]])
+    assert matrix.values("d", "a") == pytest.approx({0: 0.5, 1: 0.6})

@@ -2,7 +2,12 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
-from harness.reporting.stats import bootstrap_interval, curve_band, summarize, t_interval
+from harness.reporting.stats import curve_band, summarize, t_interval
+
+
+def bootstrap_interval(scores, seed=0):
+    record = summarize(scores, method="bootstrap", seed=seed)
+    return record["ci_lo"], record["ci_hi"]
 
 
 @pytest.mark.parametrize("seed", range(5))

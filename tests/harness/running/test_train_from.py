@@ -46,7 +46,7 @@ def test_recorded_dataset_uses_the_synthetic_model(write_suite, recorded_desk):
     resolved = load_suite(suite(write_suite, recorded_desk))
     models = trainings(resolved)
     for p_index in (1, 2):  # the learner and the tuned heuristic
-        synthetic, recorded = models[(0, p_index)], models[(1, p_index)]
+        synthetic, recorded = models[(0, p_index, 0)], models[(1, p_index, 0)]
         assert recorded.key == synthetic.key and recorded.dataset_index == 0
         assert recorded.train_worlds == synthetic.train_worlds and len(recorded.train_worlds) == 2
     units = [u for u in plan(resolved) if u.dataset == "recorded"]

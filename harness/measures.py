@@ -1,0 +1,45 @@
+"""The per-episode measures a report scores policies by: one table (`MEASURES`), each a
+function of a stored episode's row, with its name in `report.measure` and `--measure`, its
+column in `scores.csv`, and what it is. A new measure is one entry here."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Measure:
+    """A per-episode measure: `of(row)` is its value for a stored episode."""
+
+    name: str
+    column: str
+    description: str
+    of: Callable[[dict], float]
+
+
+def _final(row: dict) -> float:
+    return float(row["final_reward"])
+
+
+def _auc(row: dict) -> float:
+    cumulative = row.get("cumulative", ())
+    return float(np.mean(cumulative[1:])) if len(cumulative) > 1 else float(row["final_reward"])
+
+
+MEASURES = {m.name: m for m in (
+    Measure("final", "final_reward", "final cumulative reward", _final),
+    # what next-best-view papers report as coverage AUC: it rewards gathering early
+    Measure("auc", "coverage_auc", "coverage AUC (mean cumulative reward over steps 1..T)", _auc),
+)}
+
+
+def score(row: dict, measure: str = "final") -> float:
+    """A stored episode's value under `measure` (a key of `MEASURES`)."""
+    return MEASURES[measure].of(row)
+
+
+def describe(measure: str) -> str:
+    return MEASURES[measure].description
