@@ -82,6 +82,11 @@ class Policy:
     # determine (never what an episode saw) may keep it across a worker's episodes; a
     # plug-in's process is always fresh per episode (docs/isolation.md)
     reuses_process: bool = False
+    # roles in a report (docs/results.md): the floor normalised scores start from (0) and
+    # the headroom is measured above; the problem kinds a clairvoyant oracle is the ceiling
+    # (1) of, first choice for those, any other oracle's fallback elsewhere
+    floor: bool = False
+    normalises: tuple = ()
     Params = None
 
     def __init__(self, **params):

@@ -10,6 +10,7 @@ from harness.policy import Observation, Policy
 
 class RandomPolicy(Policy):
     Params = NoParams
+    floor = True  # the normalised scores' 0 and the headroom's base
 
     def act(self, obs: Observation, world=None) -> int:
         candidates = np.flatnonzero(obs.feasible)

@@ -140,6 +140,7 @@ class GCBOracle(Policy):
 
     Params = NoParams
     clairvoyant = True
+    normalises = ("hidden_con", "known_con")  # the budgeted kinds: it plans within the budget
 
     def act(self, obs: Observation, world: GroundTruth | None = None) -> int:
         state = world.state

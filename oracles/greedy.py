@@ -13,6 +13,7 @@ from harness.sensing.voxels import marginal_gains
 class GreedyOracle(Policy):
     Params = NoParams
     clairvoyant = True
+    normalises = ("hidden_unc", "known_unc")
 
     def act(self, obs: Observation, world: GroundTruth | None = None) -> int:
         gains = marginal_gains(world.node_bits, world.covered).astype(np.float64)

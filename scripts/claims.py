@@ -309,7 +309,8 @@ def gap_rows(reports: Path) -> list[str]:
     """Per dataset of every paper suite where the hallucinating oracle ran: the clairvoyant
     oracle's lead over the best learner split into information and features, as the report's
     gap table computes it (the suite file gives each label's policy id)."""
-    from harness.reporting.compare import comparisons, gaps
+    from harness.reporting.compare import comparisons
+    from harness.reporting.gaps import gaps
     from harness.reporting.scores import read_scores
     from harness.reporting.styles import policy_styles
     from harness.suite import load_suite

@@ -1,7 +1,8 @@
 """Paired comparisons. Every policy runs on the same test worlds, so two policies are
 compared by their per-world differences of final reward, paired by world id (never by
 position): a Student-t interval on the differences, or a bootstrap that resamples world
-ids. Per dataset: the best learner against the best heuristic, the headroom (the best
+ids. Per dataset: the learner of best validation score (chosen on the train split's
+validation worlds, never on the test worlds) against every heuristic, the headroom (the best
 oracle against `random`), and every pair the suite names under `report.compare`. Where a
 belief-only reference runs (the hallucinating oracle), the gap between the clairvoyant
 oracle and the learner is split in two: the best oracle against the reference (the
@@ -19,14 +20,13 @@ from ..errors import HarnessError
 from ..seeding import derive_seed
 from .scores import score_matrix
 from . import stats
+from .gaps import FEATURES, INFORMATION, LEARNER_VS, gap_md
 from .stats import SATURATED, bootstrap_indices, describe, t_interval
 
 
 REPLICATES_NOTE = (" Where a side has replicates (models trained with several seeds), the interval and p resample "
                    "its replicates as well as the worlds (a percentile bootstrap), and 'by replicate' gives how "
                    "many of its replicates, each against the other side's replicate mean, get each verdict.")
-INFORMATION = "information gap (clairvoyant - hallucinating)"
-FEATURES = "feature gap (hallucinating - best learner)"
 
 
 class ComparisonError(HarnessError):
@@ -122,13 +122,25 @@ def best_by_mean(scores: dict, members) -> str | None:
     return max(means, key=means.get) if means else None
 
 
+def chosen_learner(scores: dict, learners, validation: dict) -> tuple[str | None, str]:
+    """The learner a dataset's learner-vs-heuristic rows are about, and how it was chosen:
+    the best validation score (`validation`: {policy: score on its training's validation
+    worlds, from the train split}), else (no learner has one) the best test mean."""
+    scored = {p: validation[p] for p in learners if scores.get(p) and p in validation}
+    if scored:
+        return max(scored, key=scored.get), "validation"
+    return best_by_mean(scores, learners), "test mean"
+
+
 def comparisons(rows, datasets: list[str], styles: dict, named=(), confidence=0.95, method="t", seed=0,
-                absent=None, strict: bool = True, measure: str = "final") -> list[dict]:
+                absent=None, strict: bool = True, measure: str = "final", validation=None) -> list[dict]:
     """One record per (dataset, pair): what, a, b, n, mean, ci_lo, ci_hi, verdict (a vs b).
-    A named pair whose test worlds differ raises `ComparisonError`; an automatic one is
-    recorded as incomplete. `absent` ({dataset: policies}) names the policies a suite does
-    not run on a dataset (a policy's `datasets`): named pairs with one of them are skipped there.
-    With `strict` off, named pairs are recorded as incomplete too."""
+    The learner of best validation score (`validation`: {dataset: {policy: score}}) is
+    compared with every heuristic (`chosen_learner`); its record's `chosen_by` says how it
+    was chosen. A named pair whose test worlds differ raises `ComparisonError`; an automatic
+    one is recorded as incomplete. `absent` ({dataset: policies}) names the policies a suite
+    does not run on a dataset (a policy's `datasets`): named pairs with one of them are
+    skipped there. With `strict` off, named pairs are recorded as incomplete too."""
     absent = absent or {}
     matrix = score_matrix(rows)
     out = []
@@ -136,12 +148,13 @@ def comparisons(rows, datasets: list[str], styles: dict, named=(), confidence=0.
         scores = matrix.by_policy(dataset, measure)
         of_kind = lambda kind: [p for p in styles if styles[p].kind == kind]  # noqa: E731
         pairs = []
-        learner, heuristic = best_by_mean(scores, of_kind("learner")), best_by_mean(scores, of_kind("heuristic"))
-        if learner and heuristic:
-            pairs.append(("best learner vs best heuristic", learner, heuristic, False))
+        learner, chosen_by = chosen_learner(scores, of_kind("learner"), (validation or {}).get(dataset, {}))
+        if learner:
+            pairs += [(LEARNER_VS, learner, h, False) for h in of_kind("heuristic") if scores.get(h)]
         oracle = best_by_mean(scores, of_kind("oracle"))
-        if oracle and scores.get("random"):
-            pairs.append(("headroom", oracle, "random", False))
+        floor = next((p for p in styles if styles[p].floor and scores.get(p)), None)
+        if oracle and floor:
+            pairs.append(("headroom", oracle, floor, False))
         reference = best_by_mean(scores, of_kind("reference"))
         if reference and oracle:
             pairs.append((INFORMATION, oracle, reference, False))
@@ -150,6 +163,8 @@ def comparisons(rows, datasets: list[str], styles: dict, named=(), confidence=0.
         pairs += [("named", a, b, strict) for a, b in named if not {a, b} & set(absent.get(dataset, ()))]
         for what, a, b, refuse in pairs:
             record = {"dataset": dataset, "what": what, "a": a, "b": b}
+            if what in (LEARNER_VS, FEATURES):
+                record["chosen_by"] = chosen_by
             try:
                 if not scores.get(a) or not scores.get(b):
                     raise ValueError("no stored episodes for " + (a if not scores.get(a) else b))
@@ -206,10 +221,15 @@ def compare_csv(records) -> str:
 
 
 def compare_md(records, confidence, measure: str = "final") -> str:
+    chosen = {r["chosen_by"] for r in records if r["what"] == LEARNER_VS}
+    how = ("" if not chosen else " 'learner vs heuristic': the learner of best validation score (on its training's "
+           "validation worlds, from the train split) against every heuristic"
+           + ("" if chosen == {"validation"} else "; where no learner has a validation score, the best by test mean")
+           + ".")
     lines = [f"Paired differences of {describe(measure)} (a minus b) over the test worlds both ran, paired by world id; "
              f"{confidence:.0%} CI. better / worse: the interval excludes 0. Holm: the verdict after Holm's "
              f"adjustment for the {sum(1 for r in records if r['n'])} comparisons of this table (the family), at "
-             f"level {1 - confidence:.2g}." + (REPLICATES_NOTE if any(by_replicate(r)[0] > 1 for r in records) else ""),
+             f"level {1 - confidence:.2g}." + how + (REPLICATES_NOTE if any(by_replicate(r)[0] > 1 for r in records) else ""),
              "", "| dataset | comparison | a | b | n | a - b | CI | verdict | Holm p | Holm verdict | by replicate |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in records:
@@ -220,45 +240,6 @@ def compare_md(records, confidence, measure: str = "final") -> str:
                      f"{r['verdict']} | {holm_p} | {r['verdict_holm']} | {_replicate_cell(r)} |")
     gaps = gap_md(records)
     return "\n".join(lines) + "\n" + ("\n" + gaps if gaps else "")
-
-
-def gaps(records) -> list[dict]:
-    """Per dataset with a belief-only reference: the clairvoyant oracle's lead over the best
-    learner split into information (oracle - reference) and features (reference - learner),
-    with the learner's own lead over the best heuristic; `information_share` is the first
-    part's share of the whole (NaN unless both parts are positive: a reference below the
-    learner splits nothing)."""
-    out = []
-    for dataset in dict.fromkeys(r["dataset"] for r in records):
-        mine = {r["what"]: r for r in records if r["dataset"] == dataset and r["n"]}
-        if INFORMATION not in mine or FEATURES not in mine:
-            continue
-        info, feat = mine[INFORMATION], mine[FEATURES]
-        whole = info["mean"] + feat["mean"]
-        out.append({"dataset": dataset, "information": info, "features": feat,
-                    "learner": mine.get("best learner vs best heuristic"),
-                    "information_share": (info["mean"] / whole if min(info["mean"], feat["mean"]) > 0
-                                          else float("nan"))})
-    return out
-
-
-def gap_md(records) -> str:
-    """The gap table (markdown), or "" where no belief-only reference ran."""
-    rows = gaps(records)
-    if not rows:
-        return ""
-    cell = lambda r: f"{r['mean']:+.3f} [{r['ci_lo']:+.3f}, {r['ci_hi']:+.3f}]" if r else "-"  # noqa: E731
-    lines = ["Where the clairvoyant oracle's lead over the best learner comes from (paired by test world, "
-             "mean [CI]): the information the robot does not have (clairvoyant - hallucinating) and what the "
-             "learner's features do not express (hallucinating - best learner); share: the information part of "
-             "the sum.", "",
-             "| dataset | clairvoyant - hallucinating | hallucinating - best learner | best learner - best heuristic "
-             "| information share |", "|---|---|---|---|---|"]
-    for g in rows:
-        share = "-" if not np.isfinite(g["information_share"]) else f"{g['information_share']:.0%}"
-        lines.append(f"| {g['dataset']} | {cell(g['information'])} | {cell(g['features'])} | {cell(g['learner'])} "
-                     f"| {share} |")
-    return "\n".join(lines) + "\n"
 
 
 def compare_tex(records, confidence) -> str:

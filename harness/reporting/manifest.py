@@ -74,6 +74,19 @@ def stored_trainings(resolved: ResolvedSuite, plan, out_dir: Path) -> list[dict]
     return out
 
 
+def validation_scores(trainings: list[dict]) -> dict:
+    """{dataset: {policy: validation score}} of `stored_trainings`: the kept iteration's (or
+    candidate's) score on the training's validation worlds (from the train split), the mean
+    over a policy's replicates."""
+    scores: dict = {}
+    for t in trainings:
+        kept = [h for i, h in enumerate(t["history"], 1) if h.get("iteration", i) == t["best_iteration"]]
+        value = (kept or [{}])[0].get("validation")
+        if value is not None:
+            scores.setdefault(t["dataset"], {}).setdefault(t["policy"], []).append(float(value))
+    return {d: {p: sum(v) / len(v) for p, v in policies.items()} for d, policies in scores.items()}
+
+
 def training_records(resolved: ResolvedSuite, plan, out_dir: Path | None) -> dict:
     """{"policy@dataset": {"model": key, "best_iteration": ..., "diagnostics": ..., "history": [...]}}."""
     return {f"{t['policy']}@{t['dataset']}" + (f"#{t['replicate']}" if t["replicate"] else ""): {k: t[k] for k in ("model", "best_iteration", "diagnostics", "history")}

@@ -17,7 +17,7 @@ from ..seeding import derive_seed
 from .compare import compare_csv, compare_md, compare_tex, comparisons, headroom
 from .figures import figure_png, plot_curves, plot_differences, plot_scores, reference_policy
 from .html import render_html
-from .manifest import manifest, stored_trainings
+from .manifest import manifest, stored_trainings, validation_scores
 from .scores import score_matrix, scores_csv
 from .snapshots import snapshot_job, snapshot_png
 from .styles import policy_styles
@@ -130,10 +130,12 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, plan,
         waiter.shutdown(wait=False)
     reference = {p: styles[p].what for p in policies if not styles[p].competes}  # label: what it is
     ordered = [p for p in policies if p not in reference] + [p for p in policies if p in reference]
+    trained = stored_trainings(resolved, plan, out_dir)
     compared = comparisons(scores, datasets, styles, [tuple(pair) for pair in spec.compare], spec.confidence, spec.ci,
                            resolved.suite.seed, absent={d: {p.label for p in resolved.policies if not p.runs_on(d)}
-                                                        for d in datasets}, strict=strict, measure=spec.measure)
-    room = headroom(compared) if reference and "random" in policies else None
+                                                        for d in datasets}, strict=strict, measure=spec.measure,
+                           validation=validation_scores(trained))
+    room = headroom(compared) if reference and any(styles[p].floor for p in policies) else None
     atomic_write(out_dir / "scores.csv", scores_csv(scores))
     atomic_write(out_dir / "table.csv", table_csv(records))
     atomic_write(out_dir / "table.md", table_md(records, datasets, ordered, spec.confidence, reference, room,
@@ -161,7 +163,7 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, plan,
         figures[dataset] += [(name, caption) for name, _, caption in drawn]
     atomic_write(out_dir / "report.html",
                  render_html(resolved, records, rows, styles, figures, contents["git_revision"], out_dir, compared,
-                             across, stored_trainings(resolved, plan, out_dir)))
+                             across, trained))
     # last: a report interrupted before this point is written again on the next run
     atomic_write(out_dir / "manifest.json", json.dumps(contents, indent=2, sort_keys=True, default=str) + "\n")
     return records + absent

@@ -40,6 +40,7 @@ class Style:
     color: str
     linestyle: str
     marker: str
+    floor: bool = False  # the policy declares it is the floor (`Policy.floor`: the headroom's base)
 
     @property
     def competes(self) -> bool:
@@ -76,10 +77,35 @@ def policy_kind(policy_id: str) -> str:
     return "heuristic" if getattr(cls, "needs_belief", False) else "floor"
 
 
-def _style(kind: str, slot: int) -> Style:
+def _style(kind: str, slot: int, floor: bool = False) -> Style:
     palette = PALETTES[kind]
     linestyle = "--" if kind in WHAT else LINESTYLES[(slot // len(palette)) % len(LINESTYLES)]
-    return Style(kind, palette[slot % len(palette)], linestyle, MARKERS[slot % len(MARKERS)])
+    return Style(kind, palette[slot % len(palette)], linestyle, MARKERS[slot % len(MARKERS)], floor)
+
+
+def declared(policy_id: str, role: str, default=None):
+    """What the policy class declares as `role` (a `Policy` attribute); `default` for an
+    id this process does not know (a store read without its plug-ins)."""
+    from ..errors import HarnessError
+
+    try:
+        return getattr(registry.resolve("policy", policy_id), role, default)
+    except HarnessError:
+        return default
+
+
+def is_floor(policy_id: str) -> bool:
+    """Whether the policy class declares it is the floor (`Policy.floor`)."""
+    return declared(policy_id, "floor") is True
+
+
+def ceiling(labelled: dict, kind: str) -> str | None:
+    """The label ({label: policy id}) of the clairvoyant oracle that normalises problem
+    `kind` (`Policy.normalises`), else of any oracle that normalises some kind; None if
+    none ran."""
+    kinds_of = {label: tuple(declared(pid, "normalises", ()) or ()) for label, pid in sorted(labelled.items())}
+    return (next((label for label, kinds in kinds_of.items() if kind in kinds), None)
+            or next((label for label, kinds in kinds_of.items() if kinds), None))
 
 
 def policy_styles(policies: list[tuple[str, str]]) -> dict[str, Style]:
@@ -97,4 +123,4 @@ def policy_styles(policies: list[tuple[str, str]]) -> dict[str, Style]:
             slot = next(s for s in range(len(slots) + len(BUILTIN_SLOTS) + 1) if s not in taken[kinds[label]])
             slots[label] = slot
             taken[kinds[label]].add(slot)
-    return {label: _style(kinds[label], slots[label]) for label, _ in policies}
+    return {label: _style(kinds[label], slots[label], is_floor(policy_id)) for label, policy_id in policies}

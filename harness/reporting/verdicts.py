@@ -3,11 +3,12 @@ verdicts across a suite's datasets, or across several suites' (`harness aggregat
 the stored episodes. The statistics are `harness.reporting.aggregate`'s; this module builds
 their score matrices (policies x test worlds, paired by world id) and writes the results.
 
-The normalising oracle of a dataset is `oracle_gcb` for the budgeted problem kinds and
-`oracle_greedy` for the others (the other one where the preferred did not run); it and
-`random` are found by policy id, whatever the suite names them. A dataset without an
-oracle or `random` is left out of the aggregates and named. The oracles themselves are not
-aggregated (their normalised score is 1 by definition)."""
+Policies are found by the roles their classes declare, whatever the suite names them: the
+floor (`Policy.floor`: `random`) is a normalised score's 0, and the clairvoyant oracle that
+normalises the dataset's problem kind (`Policy.normalises`: `oracle_gcb` the budgeted kinds,
+`oracle_greedy` the others; another oracle where that one did not run) its 1. A dataset
+without both is left out of the aggregates and named. Clairvoyant oracles are not
+aggregated (the normalising one scores 1 by definition)."""
 
 from __future__ import annotations
 
@@ -17,9 +18,9 @@ import numpy as np
 
 from . import aggregate as agg
 from .scores import score_matrix
+from .styles import ceiling, declared, is_floor
 from .stats import describe
 
-ORACLES = ("oracle_gcb", "oracle_greedy")
 TAUS = np.linspace(0.0, 1.0, 51)
 
 
@@ -40,15 +41,14 @@ def matrices(rows: list[dict], strata: list[tuple[str, str, str]], measure: str 
     out = {}
     for name, _, kind in strata:
         labels = ids.get(name, {})
-        by_id = {policy_id: label for label, policy_id in sorted(labels.items())}  # random and the oracles by id
-        preferred = ORACLES if kind.endswith("_con") else ORACLES[::-1]
-        oracle = next((by_id[o] for o in preferred if o in by_id), None)
-        low = by_id.get("random")
+        oracle = ceiling(labels, kind)  # roles, never ids: the floor and the oracle normalising this kind
+        low = next((label for label, pid in sorted(labels.items()) if is_floor(pid)), None)
         worlds = (sorted(set(table.values(name, oracle, measure)) & set(table.values(name, low, measure)))
                   if oracle and low else [])
         policies = table.policies(name)
         runs = {p: table.runs(name, p, measure, worlds) for p in policies}
-        out[name] = (policies, worlds, runs, oracle, low, {p for p in policies if labels[p] in ORACLES})
+        oracles = {p for p in policies if declared(labels[p], "clairvoyant") is True}
+        out[name] = (policies, worlds, runs, oracle, low, oracles)
     return out
 
 

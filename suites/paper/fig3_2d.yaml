@@ -11,7 +11,9 @@
 # defaults (m = 20, 40 trees, min_samples_leaf 5), fixed before this suite was run and not
 # changed after looking at any result. reward_agg keeps its best iteration by validation
 # score on the last quarter of the train worlds; nothing trained sees a test world. The
-# hallucinating oracle runs at its package defaults, fixed before it ran here.
+# hallucinating oracle runs at its package defaults, fixed before it ran here. Each learner
+# is trained 5 times (seeds: 5, a seed per replicate derived from the root seed), so that its
+# verdicts hold across retraining: the number was fixed before the run.
 name: paper_fig3_2d
 seed: 2017
 problem: {kind: hidden_unc, T: 30}
@@ -39,8 +41,10 @@ policies:
   - id: rear_side_entropy
   - id: reward_agg
     params: {iterations: 10, label: absolute, actions: uniform, rollin_step: drawn, features: paper}
+    seeds: 5
   - id: reward_ft
     params: {label: absolute, actions: uniform, rollin_step: drawn, features: paper}
+    seeds: 5
   - id: oracle_hallucinating
   - id: oracle_greedy
 report:

@@ -30,7 +30,7 @@ def test_shuffled_rows_give_the_same_comparisons():
     shuffled = [rows[i] for i in np.random.default_rng(1).permutation(len(rows))]
     assert comparisons(rows, ["d"], STYLES) == comparisons(shuffled, ["d"], STYLES)
     whats = [(c["what"], c["a"], c["b"]) for c in comparisons(rows, ["d"], STYLES)]
-    assert whats == [("best learner vs best heuristic", "reward_agg", "rear_side_voxel"),
+    assert whats == [("learner vs heuristic", "reward_agg", "rear_side_voxel"),
                      ("headroom", "oracle_greedy", "random")]
 
 
@@ -100,7 +100,7 @@ def test_a_named_pair_is_refused_on_every_dataset_not_just_the_first():
 
 
 def test_a_belief_only_reference_splits_the_oracles_lead_into_information_and_features():
-    from harness.reporting.compare import FEATURES, INFORMATION, gap_md, gaps
+    from harness.reporting.gaps import FEATURES, INFORMATION, gap_md, gaps
 
     styles = policy_styles([("random", "random"), ("rear_side_voxel", "rear_side_voxel"),
                             ("reward_agg", "reward_agg"), ("oracle_hallucinating", "oracle_hallucinating"),
@@ -112,7 +112,7 @@ def test_a_belief_only_reference_splits_the_oracles_lead_into_information_and_fe
     records = comparisons(rows, ["d"], styles)
     by_what = {r["what"]: r for r in records}
     # the headroom stays the clairvoyant oracle's; the reference is neither a learner nor an oracle
-    assert (by_what["headroom"]["a"], by_what["best learner vs best heuristic"]["a"]) == ("oracle_greedy", "reward_agg")
+    assert (by_what["headroom"]["a"], by_what["learner vs heuristic"]["a"]) == ("oracle_greedy", "reward_agg")
     assert (by_what[INFORMATION]["a"], by_what[INFORMATION]["b"]) == ("oracle_greedy", "oracle_hallucinating")
     assert (by_what[FEATURES]["a"], by_what[FEATURES]["b"]) == ("oracle_hallucinating", "reward_agg")
     assert by_what[INFORMATION]["mean"] == pytest.approx(0.1) and by_what[FEATURES]["mean"] == pytest.approx(0.05)
@@ -124,3 +124,20 @@ def test_a_belief_only_reference_splits_the_oracles_lead_into_information_and_fe
              for r in rows]
     (gap,) = gaps(comparisons(below, ["d"], styles))
     assert np.isnan(gap["information_share"])
+
+
+def test_the_learner_is_chosen_on_validation_worlds_and_compared_with_every_heuristic():
+    """Picking both arms by their test means is optimistic for both: the learner is the one
+    of best validation score (train split), and it meets every heuristic."""
+    rng = np.random.default_rng(5)
+    levels = {"random": 0.5, "average_entropy": 0.6, "rear_side_voxel": 0.7, "reward_agg": 0.72, "qval_agg": 0.8,
+              "oracle_greedy": 0.9}
+    styles = policy_styles([(p, p) for p in levels])
+    rows = [{"dataset": "d", "split": "test", "policy": p, "world_index": w,
+             "final_reward": level + rng.normal(0, 0.01)} for p, level in levels.items() for w in range(10)]
+    chosen = comparisons(rows, ["d"], styles, validation={"d": {"reward_agg": 0.9, "qval_agg": 0.7}})
+    pairs = [(r["a"], r["b"], r["chosen_by"]) for r in chosen if r["what"] == "learner vs heuristic"]
+    assert pairs == [("reward_agg", "average_entropy", "validation"), ("reward_agg", "rear_side_voxel", "validation")]
+    by_test = comparisons(rows, ["d"], styles)  # no validation record: the test mean, and said so
+    assert {(r["a"], r["chosen_by"]) for r in by_test if r["what"] == "learner vs heuristic"} == {("qval_agg",
+                                                                                                 "test mean")}

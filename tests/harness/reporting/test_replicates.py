@@ -64,7 +64,7 @@ def test_a_comparison_resamples_replicates_and_counts_them():
     assert worlds_only["ci_lo"] > 0  # what one averaged model, resampled by worlds alone, would claim
     styles = policy_styles([("learner", "reward_agg"), ("heuristic", "average_entropy")])
     table = comparisons(rows("learner", learner) + rows("heuristic", heuristic), ["d"], styles)
-    (best,) = [r for r in table if r["what"] == "best learner vs best heuristic"]
+    (best,) = [r for r in table if r["what"] == "learner vs heuristic"]
     assert (best["replicates"], best["better_on"], best["worse_on"]) == (5, 4, 1)
     assert best["ci_lo"] < 0 < best["ci_hi"] and best["verdict"] == "inconclusive"
 
