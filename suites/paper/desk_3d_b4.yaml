@@ -4,6 +4,8 @@
 # "the budget with the largest headroom" (scripts/headroom.py on the first 20
 # train worlds: B=3 0.181, B=4 0.200, B=5 0.169, B=6 0.147, B=8 0.083, B=12 0.034): B = 4 m.
 # Everything else is desk_3d's (same worlds, policies, tuning candidates).
+# Every learner is trained 5 times (seeds: 5, a seed per replicate derived from the root
+# seed), so that its verdicts hold across retraining: the number was fixed before the run.
 name: paper_desk_3d_b4
 seed: 2017
 problem: {kind: hidden_con, T: 10, budget: 4.0}
@@ -31,7 +33,9 @@ policies:
   - id: qval_agg              # the paper's protocol as first built, m tuned
     name: qval_agg_paper
     params: {rollins: [20, 60], q_actions: 8, label: absolute, actions: uniform, rollin_step: drawn, features: paper}
+    seeds: 5
   - id: qval_agg              # the package defaults: the protocol the learner ladder chose
+    seeds: 5
   - id: oracle_hallucinating
   - id: oracle_gcb
 report:

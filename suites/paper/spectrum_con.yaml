@@ -15,6 +15,8 @@
 # table). How the settings were chosen: the datasets, horizons and budgets are the
 # spectrum's; the learner's protocol by the ladder's rule, on the ladder's validation
 # worlds; no setting was chosen from a test-split result.
+# Every learner is trained 5 times (seeds: 5, a seed per replicate derived from the root
+# seed), so that its verdicts hold across retraining: the number was fixed before the run.
 name: paper_spectrum_con
 seed: 2017
 problem: {kind: hidden_con, T: 20, budget: 5.0}
@@ -84,8 +86,11 @@ policies:
   - id: qval_agg              # the paper's protocol as first built, m = 60, k = 16
     name: qval_agg_paper
     params: {label: absolute, actions: uniform, rollin_step: drawn, features: paper}
+    seeds: 5
   - id: qval_agg              # the package defaults: the protocol the ladder chose
+    seeds: 5
   - id: qval_ft               # ForwardTraining with the ladder's labels, actions and features
     params: {q_actions: 16, label: rank, actions: stratified, features: extended}
+    seeds: 5
   - id: oracle_hallucinating
   - id: oracle_gcb

@@ -11,6 +11,8 @@
 # table). How the settings were chosen: the datasets and horizons are the
 # spectrum's; the learner's protocol by the ladder's rule, on the ladder's validation
 # worlds; no setting was chosen from a test-split result.
+# Every learner is trained 5 times (seeds: 5, a seed per replicate derived from the root
+# seed), so that its verdicts hold across retraining: the number was fixed before the run.
 name: paper_spectrum_unc
 seed: 2017
 problem: {kind: hidden_unc, T: 10}
@@ -74,10 +76,14 @@ policies:
   - id: reward_agg            # the paper's protocol as first built
     name: reward_agg_paper
     params: {label: absolute, actions: uniform, rollin_step: drawn, features: paper}
+    seeds: 5
   - id: reward_agg            # the package defaults: the protocol the ladder chose
+    seeds: 5
   - id: reward_agg            # the chosen protocol with the extended features
     name: reward_agg_extended
     params: {features: extended}
+    seeds: 5
   - id: reward_ft
+    seeds: 5
   - id: oracle_hallucinating
   - id: oracle_greedy
