@@ -66,7 +66,7 @@ def report_in_run(suite: str, results: Path) -> tuple[float, float]:
     from harness.running.executors import LocalExecutor
     from harness.running.planning import make_plan
     from harness.running.store import Store
-    from harness.suite import load_suite
+    from harness.spec.suite import load_suite
 
     resolved = load_suite(suite)
     plan, store = make_plan(resolved), Store(results / "quickstart", "quickstart", create=False)

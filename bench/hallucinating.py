@@ -19,13 +19,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from harness.config import ProblemSpec  # noqa: E402
+from harness.spec.config import ProblemSpec  # noqa: E402
 from harness.episode import run_episode  # noqa: E402
-from harness.learner import TrainSplit  # noqa: E402
-from harness.problem import Problem  # noqa: E402
+from harness.contracts.learner import TrainSplit  # noqa: E402
+from harness.contracts.problem import Problem  # noqa: E402
 from harness.seeding import derive_seed  # noqa: E402
 from harness.sensing.instance import render_instance  # noqa: E402
-from harness.suite import load_suite  # noqa: E402
+from harness.spec.suite import load_suite  # noqa: E402
 from oracles.hallucinating import HallucinatingOracle  # noqa: E402
 
 BANK = 50

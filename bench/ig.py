@@ -22,8 +22,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import numba  # noqa: E402
 
 from harness.belief import OccupancyBelief, subsample_directions  # noqa: E402
-from harness.config import DatasetSpec  # noqa: E402
-from harness.suite import resolve_dataset  # noqa: E402
+from harness.spec.config import DatasetSpec  # noqa: E402
+from harness.spec.suite import resolve_dataset  # noqa: E402
 from harness.sensing.instance import render_instance  # noqa: E402
 from harness.belief import belief_factory, scans  # noqa: E402
 from harness.belief.ig_kernels import N_SUMS, ig_rays  # noqa: E402

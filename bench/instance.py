@@ -17,9 +17,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from harness.config import DatasetSpec  # noqa: E402
+from harness.spec.config import DatasetSpec  # noqa: E402
 
-from harness.suite import resolve_dataset  # noqa: E402
+from harness.spec.suite import resolve_dataset  # noqa: E402
 from harness.sensing.instance import make_pose_graph, make_scene, make_sensor, render_instance  # noqa: E402
 
 

@@ -25,19 +25,19 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from harness import registry  # noqa: E402
-from harness.config import PolicySpec, ProblemSpec  # noqa: E402
+from harness.spec.config import PolicySpec, ProblemSpec  # noqa: E402
 from harness.episode import Episode  # noqa: E402
-from harness.learner import is_learner  # noqa: E402
-from harness.problem import Problem  # noqa: E402
+from harness.contracts.learner import is_learner  # noqa: E402
+from harness.contracts.problem import Problem  # noqa: E402
 from harness.running import isolation, planning, runner  # noqa: E402
 from harness.running.executors import LocalExecutor  # noqa: E402
 from harness.running.isolation import (Containment, IsolatedPolicy, close_policy_processes,  # noqa: E402
                                        policy_process, sensor_geometry)
 from harness.running.store import Store  # noqa: E402
-from harness.bwrap import bwrap_status  # noqa: E402
+from harness.containment.bwrap import bwrap_status  # noqa: E402
 from harness.seeding import generator  # noqa: E402
 from harness.sensing.instance import build_instance  # noqa: E402
-from harness.suite import load_suite, resolve_suite  # noqa: E402
+from harness.spec.suite import load_suite, resolve_suite  # noqa: E402
 
 WARM = 7  # one of each policy: imports, compiled kernels, each policy process's start
 

@@ -16,12 +16,12 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from harness.belief import belief_factory  # noqa: E402
-from harness.config import DatasetSpec, PoseGraphSpec, ProblemSpec  # noqa: E402
-from harness.suite import resolve_dataset  # noqa: E402
+from harness.spec.config import DatasetSpec, PoseGraphSpec, ProblemSpec  # noqa: E402
+from harness.spec.suite import resolve_dataset  # noqa: E402
 from harness.episode import run_episode  # noqa: E402
 from harness.sensing.instance import render_instance  # noqa: E402
-from harness.learner import TrainSplit  # noqa: E402
-from harness.problem import Problem  # noqa: E402
+from harness.contracts.learner import TrainSplit  # noqa: E402
+from harness.contracts.problem import Problem  # noqa: E402
 from learners.aggrevate import RewardAgg  # noqa: E402
 
 SETTINGS = {

@@ -20,10 +20,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from harness.config import DatasetSpec  # noqa: E402
+from harness.spec.config import DatasetSpec  # noqa: E402
 from harness.sensing.instance import make_pose_graph, make_scene, make_sensor  # noqa: E402
 from harness.sensing.sensors import prepare_scene  # noqa: E402
-from harness.suite import resolve_dataset  # noqa: E402
+from harness.spec.suite import resolve_dataset  # noqa: E402
 
 SEEDS = 3
 

@@ -42,7 +42,7 @@ def load(suite: Path, without: list[str], learners_only: bool = False, seeds: in
     (with `learners_only`: its learners alone, and no compared pairs; with `seeds`: every
     competing learner trained that many times)."""
     from harness.reporting.styles import policy_kind
-    from harness.suite import Suite, load_suite, parse_yaml, resolve_suite
+    from harness.spec.suite import Suite, load_suite, parse_yaml, resolve_suite
 
     if not without and not learners_only and seeds is None:
         return load_suite(suite)

@@ -21,8 +21,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from harness.running import planning, runner  # noqa: E402
-from harness.config import DatasetSpec, Suite  # noqa: E402
-from harness.suite import resolve_dataset, resolve_suite  # noqa: E402
+from harness.spec.config import DatasetSpec, Suite  # noqa: E402
+from harness.spec.suite import resolve_dataset, resolve_suite  # noqa: E402
 from harness.running.executors import LocalExecutor  # noqa: E402
 from harness.sensing.instance import make_pose_graph, make_scene, make_sensor  # noqa: E402
 from harness.sensing.sensors import prepare_scene  # noqa: E402

@@ -18,12 +18,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from harness.config import DatasetSpec, PoseGraphSpec, ProblemSpec  # noqa: E402
-from harness.learner import TrainSplit  # noqa: E402
+from harness.spec.config import DatasetSpec, PoseGraphSpec, ProblemSpec  # noqa: E402
+from harness.contracts.learner import TrainSplit  # noqa: E402
 from harness.running.executors import LocalExecutor  # noqa: E402
 from harness.running.training import InstanceHandle  # noqa: E402
 from harness.sensing.instance import build_instance  # noqa: E402
-from harness.suite import resolve_dataset  # noqa: E402
+from harness.spec.suite import resolve_dataset  # noqa: E402
 from learners import rollins  # noqa: E402
 from learners.aggrevate import RewardAgg  # noqa: E402
 from learners.forward_training import RewardFT  # noqa: E402

@@ -1,6 +1,6 @@
 """An example learner plug-in: the paper's RewardAgg (DAgger on the one-step reward) with a
 k-nearest-neighbours regressor instead of a random forest. A learner follows the
-estimator contract of `harness.learner.Learner`; this one inherits the whole algorithm
+estimator contract of `harness.contracts.learner.Learner`; this one inherits the whole algorithm
 and changes only its parameter defaults."""
 
 from __future__ import annotations

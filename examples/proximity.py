@@ -9,7 +9,7 @@ that close. Summed over the rays' voxels, in the same walk as the built-in metri
 from numba import njit
 
 from harness import registry
-from harness.metric import Metric
+from harness.contracts.metric import Metric
 
 RADIUS = 2
 

@@ -3,10 +3,10 @@
 The public plug-in API (stable; the docs' examples and plug-ins import from these):
 
     harness.registry   register(kind, id, "module:attr", description)
-    harness.world      WorldGenerator
-    harness.scene      Scene, Body
-    harness.policy     Policy, Observation, GraphView, Measurement, GroundTruth
-    harness.learner    Learner (the learner contract), TrainSplit
+    harness.contracts.world      WorldGenerator
+    harness.contracts.scene      Scene, Body
+    harness.contracts.policy     Policy, Observation, GraphView, Measurement, GroundTruth
+    harness.contracts.learner    Learner (the learner contract), TrainSplit
     harness.checks     check_world
 
 Everything else is internal and may move. Internals are grouped by the stage of the

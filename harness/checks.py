@@ -6,12 +6,12 @@ from __future__ import annotations
 import numpy as np
 
 from . import registry
-from .config import DatasetSpec
+from .spec.config import DatasetSpec
 from .errors import HarnessError
-from .scene import DegenerateWorld, check_scene
+from .contracts.scene import DegenerateWorld, check_scene
 from .sensing.instance import build_instance, make_scene
-from .suite import LOOSE_PARAMS, is_loose, resolve_dataset
-from .world import WorldGenerator
+from .spec.suite import LOOSE_PARAMS, is_loose, resolve_dataset
+from .contracts.world import WorldGenerator
 
 COVERAGE_FLOOR = 0.5  # share of the target surface the default pose graph must see
 
@@ -34,7 +34,7 @@ def world_problems(world_id: str, dimension: int = 3, seed: int = 0, other_seed:
     except HarnessError as exc:
         return [str(exc)], figures
     if not isinstance(world, WorldGenerator):
-        return [f"{world_id!r} resolves to {type(world).__name__}, not a harness.world.WorldGenerator"], figures
+        return [f"{world_id!r} resolves to {type(world).__name__}, not a harness.contracts.world.WorldGenerator"], figures
     if is_loose(world.Params):
         problems.append(LOOSE_PARAMS)
     if dimension not in world.dimensions:
@@ -84,7 +84,7 @@ def check_world(world_id: str, seed: int = 0, dimension: int = 3, other_seed: in
 
 def _tiny_dataset():
     """16 uniform nodes on a 2D parallel-lines world: fast enough to run a contract on."""
-    from .config import PoseGraphSpec
+    from .spec.config import PoseGraphSpec
 
     return resolve_dataset(DatasetSpec(name="check", world="parallel_lines", dimension=2, test=1,
                                        pose_graph=PoseGraphSpec(kind="uniform", n=16, look="random",
@@ -96,11 +96,11 @@ def policy_problems(policy_id: str, params: dict | None = None, seed: int = 0) -
     Params; run on tiny 2D worlds (unconstrained and budgeted) it returns feasible integer
     nodes without being handed the world (unless clairvoyant), the same ones for the same
     episode seed. A learner is checked by `learner_problems`."""
-    from .config import ProblemSpec
+    from .spec.config import ProblemSpec
     from .episode import run_episode
-    from .learner import Learner, is_learner
-    from .policy import Policy
-    from .problem import Problem
+    from .contracts.learner import Learner, is_learner
+    from .contracts.policy import Policy
+    from .contracts.problem import Problem
 
     try:
         cls = registry.resolve("policy", policy_id)
@@ -145,7 +145,7 @@ QUICK = {"iterations": 2, "rollins": 4}  # learner parameters the check shrinks,
 
 
 def learner_problems(policy_id: str, params: dict | None = None, seed: int = 0, train_worlds: int = 3) -> list[str]:
-    """Every broken rule of the learner contract (`harness.learner`): `__init__` takes the
+    """Every broken rule of the learner contract (`harness.contracts.learner`): `__init__` takes the
     parameters and `random_state` and fits nothing; `fit(train, problem, oracle=None,
     belief_spec=None, progress=None)` on a small 2D train split returns `self` with a
     non-clairvoyant `policy_` that pickles (the harness stores it), a JSON-serialisable
@@ -158,19 +158,19 @@ def learner_problems(policy_id: str, params: dict | None = None, seed: int = 0, 
     import json
     import pickle
 
-    from .config import ProblemSpec
+    from .spec.config import ProblemSpec
     from .episode import run_episode
     from .errors import FairnessError
-    from .learner import TrainSplit, is_learner
-    from .policy import Policy
-    from .problem import Problem
+    from .contracts.learner import TrainSplit, is_learner
+    from .contracts.policy import Policy
+    from .contracts.problem import Problem
 
     try:
         cls = registry.resolve("policy", policy_id)
     except HarnessError as exc:
         return [str(exc)]
     if not (isinstance(cls, type) and is_learner(cls)):
-        return [f"{policy_id!r} is not a learner class (is_learner = True, a harness.learner.Learner)"]
+        return [f"{policy_id!r} is not a learner class (is_learner = True, a harness.contracts.learner.Learner)"]
     problems = []
     fit = getattr(cls, "fit", None)
     names = list(inspect.signature(fit).parameters) if callable(fit) else []
@@ -206,7 +206,7 @@ def learner_problems(policy_id: str, params: dict | None = None, seed: int = 0, 
     policy = getattr(first, "policy_", None)
     history = getattr(first, "history_", None)
     if not isinstance(policy, Policy):
-        return problems + [f"policy_ is {type(policy).__name__}, not a harness.policy.Policy"]
+        return problems + [f"policy_ is {type(policy).__name__}, not a harness.contracts.policy.Policy"]
     if policy.clairvoyant:
         problems.append("policy_ is clairvoyant: a learned policy must act on the observation alone")
     if not (isinstance(history, list) and all(isinstance(h, dict) for h in history)

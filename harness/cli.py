@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from .errors import HarnessError
-from .measures import MEASURES
+from .spec.measures import MEASURES
 
 QUICKSTART = Path(__file__).resolve().parents[1] / "suites" / "quickstart.yaml"
 
@@ -115,7 +115,7 @@ def cmd_run(args) -> int:
 
     from .pipeline import run
     from .reporting.summary import print_summary
-    from .suite import load_suite
+    from .spec.suite import load_suite
 
     if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
         raise HarnessError(f"--workers: must be from 1 to {MAX_WORKERS} (got {args.workers})")
@@ -163,11 +163,11 @@ def _import_cli_plugins(modules: list[str]) -> None:
 
 
 def cmd_preview(args) -> int:
-    from .config import DatasetSpec
+    from .spec.config import DatasetSpec
     from .errors import ConfigError
     from .reporting.figures import save_figure
     from .sensing.instance import build_instance
-    from .suite import resolve_dataset
+    from .spec.suite import resolve_dataset
 
     params = _json_params(args.params)
     _import_cli_plugins(args.plugins)
@@ -244,7 +244,7 @@ def cmd_check(args) -> int:
     _import_cli_plugins(args.plugins)
     kinds = [k for k in ("world", "policy") if args.id in registry.ids(k)] or ["world", "policy"]
     if ":" in args.id:
-        from .world import WorldGenerator
+        from .contracts.world import WorldGenerator
 
         kinds = ["world"] if isinstance(registry.resolve("world", args.id, "id"), WorldGenerator) else ["policy"]
     elif not any(args.id in registry.ids(k) for k in ("world", "policy")):

@@ -11,8 +11,8 @@ import numpy as np
 
 from .errors import FairnessError
 from .sensing.instance import HIT_NONE, Instance
-from .policy import GraphView, Measurement, Observation, Policy, GroundTruth
-from .problem import Problem, State
+from .contracts.policy import GraphView, Measurement, Observation, Policy, GroundTruth
+from .contracts.problem import Problem, State
 from .seeding import generator
 from .sensing.voxels import popcount
 

@@ -39,12 +39,12 @@ except ImportError as exc:  # pragma: no cover - the optional extra is missing
 
 from .belief import belief_factory
 from .belief.features import FEATURE_SETS, feature_names, gym_observation
-from .config import BeliefSpec, DatasetSpec, ProblemSpec, ResolvedDataset
+from .spec.config import BeliefSpec, DatasetSpec, ProblemSpec, ResolvedDataset
 from .episode import Episode
-from .problem import Problem
+from .contracts.problem import Problem
 from .seeding import derive_seed
 from .sensing.instance import build_instance
-from .suite import load_suite, resolve_dataset
+from .spec.suite import load_suite, resolve_dataset
 
 BUILTIN = {"OfficeDesk": "office_desk", "Forest": "forest", "Blocks": "blocks", "ParallelLines": "parallel_lines",
            "DeskObjects": "desk_objects", "Monastery": "monastery", "MeshFile": "mesh_file", "TumRgbd": "tum_rgbd"}

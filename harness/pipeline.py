@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 
 from . import registry
-from .config import ResolvedSuite
+from .spec.config import ResolvedSuite
 from .errors import HarnessError, StoreError
 from .reporting.manifest import record_run
 from .reporting.report import write_report
@@ -17,7 +17,7 @@ from .running.planning import Plan, make_plan
 from .running.runner import RunOutcome, run_units, skip_done
 from .running.sealing import check_store_seal, open_seal
 from .running.store import STORE_NAME, Store, check_writable, remove_store
-from .suite import plugin_set
+from .spec.suite import plugin_set
 from .warmup import warm_if_cold
 
 

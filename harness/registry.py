@@ -110,7 +110,7 @@ def import_plugins(modules, where: str = "plugins", first: int = 0) -> None:
     """Import third-party plug-in modules here; they call `register` on import. The folders
     of `add_plugin_dirs` (the suite file's folder) are searched after the standard library
     and the installed packages (a plug-in cannot shadow them). Under isolation the harness
-    imports them through `harness.plugin_probe.load_plugins` instead."""
+    imports them through `harness.containment.plugin_probe.load_plugins` instead."""
     modules = list(modules)
     check_plugin_names(modules, where, first)
     _use_plugin_dirs()
@@ -140,10 +140,10 @@ _REMOTE: dict[str, type] = {}  # policy id -> its stand-in here (`register_remot
 
 
 def register_remote(entry: dict, probe) -> None:
-    """Register a policy whose module runs only in its own process (`harness.plugin_probe`):
+    """Register a policy whose module runs only in its own process (`harness.containment.plugin_probe`):
     here it is a stand-in class with the flags `entry` describes; making one is refused."""
     from .errors import FairnessError
-    from .policy import Policy
+    from .contracts.policy import Policy
 
     def refuse(self, **params):
         raise FairnessError(f"policy {entry['id']!r} runs only in its own process (its module is not imported by "

@@ -30,7 +30,7 @@ class Results:
 
     episodes: object  # pandas.DataFrame
     steps: object     # pandas.DataFrame
-    resolved: object  # harness.config.ResolvedSuite
+    resolved: object  # harness.spec.config.ResolvedSuite
 
 
 @contextlib.contextmanager
@@ -38,10 +38,10 @@ def opened(folder):
     """(store, resolved suite) of a results folder (`results/<suite>`), the suite's plug-ins
     imported as its run imported them; the store is closed after the block."""
     from . import registry
-    from .config import ResolvedSuite
-    from .plugin_probe import load_plugins
+    from .spec.config import ResolvedSuite
+    from .containment.plugin_probe import load_plugins
     from .running.store import STORE_NAME, Store
-    from .suite import plugin_set
+    from .spec.suite import plugin_set
 
     folder = Path(folder).absolute()
     if not (folder / STORE_NAME).exists():
@@ -79,7 +79,7 @@ def load(folder) -> Results:
     """The tidy tables of a results folder (`results/<suite>`)."""
     import pandas as pd
 
-    from .measures import score
+    from .spec.measures import score
 
     resolved, rows = _stored(Path(folder))
     datasets = {d.name: d for d in resolved.datasets}

@@ -29,7 +29,7 @@ import time
 
 
 def _tiny():
-    from .config import DatasetSpec, PoseGraphSpec
+    from .spec.config import DatasetSpec, PoseGraphSpec
 
     return [
         # the default 160x120 camera: scans that large are cached (packed marks) when replayed
@@ -49,7 +49,7 @@ def warm_ig() -> None:
     from .running.isolation import SensorGeometry
     from .sensing.instance import make_pose_graph, make_scene, make_sensor
     from .sensing.voxels import Grid
-    from .suite import resolve_dataset
+    from .spec.suite import resolve_dataset
 
     for spec in _tiny():
         dataset = resolve_dataset(spec, None)
@@ -77,7 +77,7 @@ def warm_learners() -> None:
     """The kernels of every registered learner's trained policies (`Learner.warm_models`)."""
     from . import registry
     from .errors import HarnessError
-    from .learner import is_learner
+    from .contracts.learner import is_learner
 
     for policy_id in registry.ids("policy"):
         try:
@@ -141,12 +141,12 @@ def _warm_here(threads: int) -> None:
         from . import registry
         from .belief import belief_factory
         from .episode import run_episode
-        from .problem import Problem
-        from .config import ProblemSpec
+        from .contracts.problem import Problem
+        from .spec.config import ProblemSpec
         from .running.forkserver import warm_belief_kernels
         from .running.isolation import sensor_geometry
         from .sensing.instance import render_instance
-        from .suite import resolve_dataset
+        from .spec.suite import resolve_dataset
 
         instances = [render_instance(resolve_dataset(spec, None), 0) for spec in _tiny()]
         for instance in instances:  # the update's kernels, while the other process compiles the IG's

@@ -2,7 +2,7 @@
 `argmax_v m(v)/sum_u m(u) - lambda * d(prev, v)/sum_u d(prev, u)` over the feasible
 nodes, for one metric `m` on the current belief. `lambda` defaults to 0 for unconstrained
 problems and to `DEFAULT_CONSTRAINED_LAMBDA` when there is a travel budget. Every metric
-registered as a plug-in (`harness.metric`) is a heuristic of the same id: its class is made
+registered as a plug-in (`harness.contracts.metric`) is a heuristic of the same id: its class is made
 here on first use (`module.__getattr__`), so it pickles by name like the built-ins."""
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ from pydantic import ConfigDict, Field
 
 from harness.belief.features import DEFAULT_CONSTRAINED_LAMBDA, default_penalty  # noqa: F401 (public name)
 from harness.belief.kernels import METRICS
-from harness.policy import Observation, Policy
-from harness.params import Params as PluginParams
+from harness.contracts.policy import Observation, Policy
+from harness.contracts.params import Params as PluginParams
 
 
 class Params(PluginParams):
@@ -66,7 +66,7 @@ RearSideEntropy = _metric_policy("rear_side_entropy")
 
 
 def __getattr__(name: str):
-    """The heuristic class of a plug-in metric `name` (registered under `harness.metric`)."""
+    """The heuristic class of a plug-in metric `name` (registered under `harness.contracts.metric`)."""
     from harness import registry
 
     if name.startswith("_") or name not in registry.ids("metric"):

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from harness.params import NoParams
-from harness.policy import Observation, Policy
+from harness.contracts.params import NoParams
+from harness.contracts.policy import Observation, Policy
 
 
 class RandomPolicy(Policy):

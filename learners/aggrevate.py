@@ -11,7 +11,7 @@ import numpy as np
 from pydantic import Field
 
 from harness.seeding import derive_seed, generator
-from harness.learner import split_indices
+from harness.contracts.learner import split_indices
 
 from .base import ImitationLearner, LearnerParams, Rollin
 from .diagnostics import Diagnosis

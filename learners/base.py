@@ -14,9 +14,9 @@ from pydantic import ConfigDict, Field, ValidationInfo, field_validator, model_s
 
 from harness.belief import belief_factory
 from harness.episode import run_episode
-from harness.learner import Learner
-from harness.params import Params as PluginParams
-from harness.problem import Problem
+from harness.contracts.learner import Learner
+from harness.contracts.params import Params as PluginParams
+from harness.contracts.problem import Problem
 from harness.registry import load_entry_point
 from harness.seeding import derive_seed
 

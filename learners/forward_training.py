@@ -8,7 +8,7 @@ from __future__ import annotations
 import time
 
 from harness.seeding import derive_seed, generator
-from harness.learner import split_indices
+from harness.contracts.learner import split_indices
 
 from .base import ImitationLearner, Rollin
 from .diagnostics import Diagnosis

@@ -14,8 +14,8 @@ from typing import Literal
 from pydantic import ConfigDict, Field, field_validator
 
 from harness.belief.features import gym_observation
-from harness.policy import Observation, Policy
-from harness.params import Params as PluginParams
+from harness.contracts.policy import Observation, Policy
+from harness.contracts.params import Params as PluginParams
 from harness.registry import load_entry_point
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from harness.belief.features import feature_matrix
-from harness.policy import Observation, Policy
+from harness.contracts.policy import Observation, Policy
 
 from .forest import portable
 

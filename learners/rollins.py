@@ -18,7 +18,7 @@ import numpy as np
 from harness.belief import belief_factory
 from harness.belief.features import default_penalty, feature_matrix, shares
 from harness.episode import Episode
-from harness.problem import Problem
+from harness.contracts.problem import Problem
 from harness.seeding import derive_seed, generator
 
 LABELS = ("absolute", "advantage", "regret", "rank")

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from harness.params import NoParams
-from harness.policy import Observation, Policy, GroundTruth
+from harness.contracts.params import NoParams
+from harness.contracts.policy import Observation, Policy, GroundTruth
 from harness.sensing.voxels import marginal_gains, popcount
 
 _EPS = 1e-9

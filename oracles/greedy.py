@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from harness.params import NoParams
-from harness.policy import Observation, Policy, GroundTruth
+from harness.contracts.params import NoParams
+from harness.contracts.policy import Observation, Policy, GroundTruth
 from harness.sensing.voxels import marginal_gains
 
 

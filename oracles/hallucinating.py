@@ -24,10 +24,10 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from harness.learner import Learner
-from harness.params import Params
-from harness.policy import GroundTruth, Observation, Policy
-from harness.problem import State
+from harness.contracts.learner import Learner
+from harness.contracts.params import Params
+from harness.contracts.policy import GroundTruth, Observation, Policy
+from harness.contracts.problem import State
 from harness.sensing.voxels import marginal_gains
 
 from . import bank as bank_module
@@ -199,7 +199,7 @@ class HallucinatingOracle(Learner):
     def _validate(self, train, problem_spec, indices, seed: int) -> float:
         """Mean final reward on the validation worlds (train split, outside the bank)."""
         from harness.episode import run_episode
-        from harness.problem import Problem
+        from harness.contracts.problem import Problem
         from harness.seeding import derive_seed
 
         scores = [run_episode(self.policy_, train[i], Problem(problem_spec, train[i].distances),

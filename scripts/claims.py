@@ -313,7 +313,7 @@ def gap_rows(reports: Path) -> list[str]:
     from harness.reporting.gaps import gaps
     from harness.reporting.scores import read_scores
     from harness.reporting.styles import policy_styles
-    from harness.suite import load_suite
+    from harness.spec.suite import load_suite
 
     lines = ["| suite / dataset | clairvoyant - hallucinating | hallucinating - best learner | best learner | "
              "information share | reading |", "|---|---|---|---|---|---|"]

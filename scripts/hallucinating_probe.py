@@ -20,12 +20,12 @@ sys.path.insert(0, str(ROOT))
 
 from harness.belief import belief_factory  # noqa: E402
 from harness.episode import run_episode  # noqa: E402
-from harness.learner import TrainSplit  # noqa: E402
-from harness.problem import Problem  # noqa: E402
+from harness.contracts.learner import TrainSplit  # noqa: E402
+from harness.contracts.problem import Problem  # noqa: E402
 from harness.registry import resolve  # noqa: E402
 from harness.seeding import derive_seed  # noqa: E402
 from harness.sensing.instance import render_instance  # noqa: E402
-from harness.suite import load_suite  # noqa: E402
+from harness.spec.suite import load_suite  # noqa: E402
 from oracles.hallucinating import HallucinatingOracle  # noqa: E402
 
 SETTINGS = [(None, 0.05), (0.2, 0.05), (0.5, 0.05), (0.2, 0.3), (0.5, 0.3), (None, 1.0)]  # (tolerance, floor)

@@ -22,12 +22,12 @@ ROOT = Path(__file__).resolve().parents[1]
 def main() -> None:
     from harness import registry
     from harness.episode import run_episode
-    from harness.problem import Problem
+    from harness.contracts.problem import Problem
     from harness.reporting.stats import t_interval
     from harness.running.planning import worlds
     from harness.seeding import derive_seed
     from harness.sensing.instance import build_instance
-    from harness.suite import load_suite
+    from harness.spec.suite import load_suite
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("suite")

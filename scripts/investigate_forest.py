@@ -22,13 +22,13 @@ POLICIES = ("random", "average_entropy", "occlusion_aware", "rear_side_voxel")
 def main() -> None:
     from harness import registry
     from harness.belief import belief_factory
-    from harness.config import BeliefSpec
+    from harness.spec.config import BeliefSpec
     from harness.episode import run_episode
-    from harness.problem import Problem
+    from harness.contracts.problem import Problem
     from harness.running.planning import worlds
     from harness.seeding import derive_seed
     from harness.sensing.instance import HIT_NONE, build_instance
-    from harness.suite import load_suite
+    from harness.spec.suite import load_suite
 
     parser = argparse.ArgumentParser()
     parser.add_argument("--worlds", type=int, default=15)

@@ -17,9 +17,9 @@ def bunny_path() -> str:
 
 def exported_desk(folder: Path, poses: int = 40, seed: int = 3, noise: str = "none", world: str = "office_desk") -> Path:
     """A desk rendered along its dome as a TUM sequence (export-tum), in `folder`."""
-    from harness.config import DatasetSpec
+    from harness.spec.config import DatasetSpec
     from harness.sensing.export import export_tum
-    from harness.suite import resolve_dataset
+    from harness.spec.suite import resolve_dataset
 
     dataset = resolve_dataset(DatasetSpec(name="export", world=world, test=1), None)
     return export_tum(dataset, seed, poses, Path(folder), noise=noise)
@@ -81,8 +81,8 @@ def tiny_suite(write_suite):
 
 def dataset_2d(world: str, n: int, half: float = 4.5, n_rays: int | None = None):
     """A resolved 2D dataset: `n` uniform nodes with random headings in [-half, half]^2."""
-    from harness.config import DatasetSpec, PoseGraphSpec
-    from harness.suite import resolve_dataset
+    from harness.spec.config import DatasetSpec, PoseGraphSpec
+    from harness.spec.suite import resolve_dataset
 
     sensor = {"kind": "planar_laser", "n_rays": n_rays} if n_rays else None
     return resolve_dataset(DatasetSpec(name="x", world=world, dimension=2, test=1, sensor=sensor,

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from harness.running.planning import plan, trainings, worlds
-from harness.suite import load_suite
+from harness.spec.suite import load_suite
 from tests.conftest import ROOT
 
 SUITES = sorted((ROOT / "suites").rglob("*.yaml"))

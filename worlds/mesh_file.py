@@ -15,11 +15,11 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from harness.errors import DataError
-from harness.params import InputPath
-from harness.params import Params as StrictParams
-from harness.scene import Body, Scene, mesh_extents
-from harness.meshes import MESH_SUFFIXES, mesh_files
-from harness.world import WorldGenerator
+from harness.contracts.params import InputPath
+from harness.contracts.params import Params as StrictParams
+from harness.contracts.scene import Body, Scene, mesh_extents
+from harness.contracts.meshes import MESH_SUFFIXES, mesh_files
+from harness.contracts.world import WorldGenerator
 
 from ._common import SUPPORT_COLOUR, TARGET_COLOURS
 

@@ -12,9 +12,9 @@ import functools
 import numpy as np
 from pydantic import Field
 
-from harness.params import Params as StrictParams
-from harness.scene import PYBULLET_DATA, Body, Scene, _raw_mesh
-from harness.world import WorldGenerator
+from harness.contracts.params import Params as StrictParams
+from harness.contracts.scene import PYBULLET_DATA, Body, Scene, _raw_mesh
+from harness.contracts.world import WorldGenerator
 
 MESH = PYBULLET_DATA + "samurai_monastry.obj"
 UP = "y"

@@ -18,11 +18,11 @@ from pydantic import Field, model_validator
 
 from harness.errors import DataError
 from harness.files import files_fingerprint
-from harness.params import InputPath
-from harness.params import Params as StrictParams
-from harness.scene import Scene
+from harness.contracts.params import InputPath
+from harness.contracts.params import Params as StrictParams
+from harness.contracts.scene import Scene
 from harness.sensing import tum
-from harness.world import Recording, WorldGenerator
+from harness.contracts.world import Recording, WorldGenerator
 
 MARGIN = 0.1  # metres around the fused cloud's bounds
 

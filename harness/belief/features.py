@@ -13,7 +13,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from .kernels import METRICS
-from ..policy import Observation
+from ..contracts.policy import Observation
 
 MOTION = ("travel_used", "dx_cam", "dy_cam", "dz_cam", "rot_x", "rot_y", "rot_z", "step_fraction",
           "budget_left_fraction")

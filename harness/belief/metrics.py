@@ -1,5 +1,5 @@
 """Information-gain metrics by id: the built-in six (columns of the compiled kernel) and
-plug-in metrics (`harness.metric.Metric`), which are compiled into a variant of the same
+plug-in metrics (`harness.contracts.metric.Metric`), which are compiled into a variant of the same
 kernel so that all of them are summed in one walk over the rays.
 
 `ray_kernel(extras)` is `ig_kernels.ig_rays` itself without plug-ins, and otherwise a
@@ -18,7 +18,7 @@ from numba import prange
 from .. import registry
 from ..compiled import threaded
 from ..errors import PluginError
-from ..metric import Metric
+from ..contracts.metric import Metric
 from . import ig_kernels
 from .ig_kernels import N_SUMS
 from .kernels import METRICS, N_METRICS
@@ -36,7 +36,7 @@ def metric(name: str, where: str | None = None) -> Metric:
     found = registry.resolve("metric", name, where)
     if not isinstance(found, Metric):
         raise PluginError(f"{where + ': ' if where else ''}metric {name!r} resolves to {type(found).__name__}, "
-                          "not a harness.metric.Metric")
+                          "not a harness.contracts.metric.Metric")
     return found
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..config import BeliefSpec
+from ..spec.config import BeliefSpec
 from .ig_kernels import N_SUMS, ig_rays, ig_sequences, mark_dirty, reduce_views
 from .metrics import dilate, metric, plugin_names, ray_kernel, reduce_extras
 from .kernels import METRICS, integrate_marks, unpack_marks

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..config import ResolvedSuite
+from ..spec.config import ResolvedSuite
 
 
 DIAGNOSED = ("spearman", "regret", "travel_half")  # per iteration (learners/diagnostics.py)

@@ -11,7 +11,7 @@ from dataclasses import asdict
 from importlib import metadata
 from pathlib import Path
 
-from ..config import ResolvedSuite
+from ..spec.config import ResolvedSuite
 from ..running.planning import EPISODE_VERSION
 from ..running.training import model_path
 from ..sensing.instance import CACHE_VERSION
@@ -127,8 +127,8 @@ def isolation_record(level: str, limits=None) -> dict:
     """How non-clairvoyant policies ran: in-process, in plain processes, or sandboxed (and
     why not, where bubblewrap could not run), each episode in a fresh process; the limits
     of those processes."""
-    from ..limits import ResourceLimits, limits_record
-    from ..bwrap import bwrap_status
+    from ..containment.limits import ResourceLimits, limits_record
+    from ..containment.bwrap import bwrap_status
 
     if level == "none":
         return {"level": level, "policies": "in the harness's processes"}

@@ -157,7 +157,7 @@ def preview_suite(suite_file: str, seed: int, output: str | None) -> list[Path]:
     from ..errors import ConfigError
     from ..running.planning import worlds
     from ..sensing.instance import build_instance
-    from ..suite import load_suite
+    from ..spec.suite import load_suite
     from .figures import save_figure
 
     resolved = load_suite(suite_file)

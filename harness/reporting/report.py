@@ -11,7 +11,7 @@ import json
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from ..config import ResolvedSuite, stable_hash
+from ..spec.config import ResolvedSuite, stable_hash
 from ..files import atomic_write
 from ..seeding import derive_seed
 from .compare import compare_csv, compare_md, compare_tex, comparisons, headroom

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..belief import OccupancyBelief
-from ..config import BeliefSpec
+from ..spec.config import BeliefSpec
 from ..sensing.instance import HIT_NONE, Instance, build_instance
 from ..sensing.voxels import popcount, unpack_bits
 

@@ -1,4 +1,4 @@
-"""Statistics as small pure functions over the measures of `harness.measures`. A policy's scores on one dataset
+"""Statistics as small pure functions over the measures of `harness.spec.measures`. A policy's scores on one dataset
 are `runs`: an (n_replicates, n_worlds) array over the dataset's test worlds, NaN where
 an episode is missing; an untrained policy has one replicate. Every interval of a report
 is a percentile interval (`percentile`) of bootstrap draws, or a Student-t interval over
@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..measures import MEASURES, Measure, describe, score  # noqa: F401 (the statistics' home names them too)
+from ..spec.measures import MEASURES, Measure, describe, score  # noqa: F401 (the statistics' home names them too)
 
 SATURATED = 0.10  # headroom (best oracle minus random) below which a dataset compares nothing
 N_BOOT = 2000

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .. import registry
-from ..learner import is_learner
+from ..contracts.learner import is_learner
 
 KINDS = ("floor", "heuristic", "learner", "oracle", "reference")
 PALETTES = {

@@ -18,9 +18,9 @@ import tempfile
 from pathlib import Path
 
 from .. import registry
-from ..bwrap import NOBODY
-from ..child import Server
-from ..sandbox import STARTUP_SECONDS, Child, ChildError
+from ..containment.bwrap import NOBODY
+from ..containment.child import Server
+from ..containment.sandbox import STARTUP_SECONDS, Child, ChildError
 from .tasks import TaskFailure
 from .training import model_path, stored_model_ok, training_name
 

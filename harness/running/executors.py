@@ -34,7 +34,7 @@ class LocalExecutor:
                                              initargs=(self.plugins, threads, os.getpid()))
             self._start_workers()
         else:
-            from ..plugin_probe import load_plugins
+            from ..containment.plugin_probe import load_plugins
 
             load_plugins(self.plugins)
         return self

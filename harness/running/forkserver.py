@@ -7,7 +7,7 @@ instead of the second an interpreter takes to import numba and load the kernels.
 The fork server never imports a suite's plug-in modules (a policy process imports them
 itself, after the fork, as before), never sees a world and holds a trained model's file
 only while it forks the process that loads it. A forked child of a sandbox gets namespaces
-of its own and drops every capability (`harness.child.become_forked_child`), so policies
+of its own and drops every capability (`harness.containment.child.become_forked_child`), so policies
 stay as far apart as in sandboxes of their own. Where that cannot be done (no nested user
 namespaces), `available` is false and each policy process is a sandbox of its own."""
 
@@ -21,10 +21,10 @@ import tempfile
 
 import numpy as np
 
-from ..child import Server
-from ..limits import tmpfs_options
-from ..relay import relay_output
-from ..sandbox import Child, ChildError
+from ..containment.child import Server
+from ..containment.limits import tmpfs_options
+from ..containment.relay import relay_output
+from ..containment.sandbox import Child, ChildError
 
 SERVER = "harness.running.forkserver:ForkServer"
 
@@ -210,7 +210,7 @@ class ForkServer(Server):
             return True
         import signal
 
-        from ..child import contain
+        from ..containment.child import contain
 
         signal.signal(signal.SIGCHLD, signal.SIG_DFL)
         try:
@@ -229,7 +229,8 @@ class ForkServer(Server):
     def _prepare(self, geometry, belief_spec, policy_ids, serves) -> None:
         import importlib
 
-        from .. import belief, problem, registry  # noqa: F401  (what a policy's session builds)
+        from .. import belief, registry  # noqa: F401  (what a policy's session builds)
+        from ..contracts import problem  # noqa: F401
         from ..errors import HarnessError
 
         importlib.import_module(serves.split(":")[0])
@@ -249,7 +250,7 @@ class ForkServer(Server):
         return None
 
     def _fork(self, n_files: int, paths: list, scratch):
-        from ..child import become_forked_child  # before the fork: an import may start threads, and a
+        from ..containment.child import become_forked_child  # before the fork: an import may start threads, and a
         # process with threads cannot enter a user namespace
 
         _, fds, _, _ = socket.recv_fds(self._socket, 16, 3 + n_files)

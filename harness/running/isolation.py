@@ -3,11 +3,11 @@ policy runs in a fresh process of its own, ended with it, that receives only wha
 observation holds: the pose graph geometry, the sensor geometry, the problem, the state and
 each measurement once it is made. It builds its own
 belief from those measurements (the same code, so the same numbers) and answers each step
-with a node index in a format that cannot execute code here (`harness.sandbox`). Nothing
+with a node index in a format that cannot execute code here (`harness.containment.sandbox`). Nothing
 of the harness's memory (instance, world, store) exists in that process; with the sandbox
 (bubblewrap) it cannot see the results folder, the instance cache, the suite file, the
 harness's /proc or the network either. Every exchange has a time limit, and so has the
-episode; its resources are bounded (`harness.limits`)."""
+episode; its resources are bounded (`harness.containment.limits`)."""
 
 from __future__ import annotations
 
@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..limits import ResourceLimits
-from ..policy import Observation, Policy
-from ..sandbox import STARTUP_SECONDS, Child, ChildError
+from ..containment.limits import ResourceLimits
+from ..contracts.policy import Observation, Policy
+from ..containment.sandbox import STARTUP_SECONDS, Child, ChildError
 from . import forkserver
 from .forkserver import warm_belief_kernels
 
@@ -57,15 +57,15 @@ class Containment:
     folders: tuple = ()
     step_seconds: float | None = None
     episode_seconds: float | None = None
-    limits: ResourceLimits | None = None  # memory, /tmp, tasks (harness.limits)
+    limits: ResourceLimits | None = None  # memory, /tmp, tasks (harness.containment.limits)
 
 
 def containment(resolved):
     """How the suite's isolated policies run (None: in-process): sandboxed where bubblewrap
-    can run (`harness.suite.plugin_set` says once when it cannot, and refuses `isolation:
+    can run (`harness.spec.suite.plugin_set` says once when it cannot, and refuses `isolation:
     sandbox` there)."""
     from .. import registry
-    from ..bwrap import bwrap_status
+    from ..containment.bwrap import bwrap_status
 
     suite = resolved.suite
     if suite.isolation == "none":

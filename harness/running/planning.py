@@ -9,9 +9,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .. import registry
-from ..config import ResolvedSuite, stable_hash
-from ..candidates import is_tuned
-from ..learner import is_learner
+from ..spec.config import ResolvedSuite, stable_hash
+from ..spec.candidates import is_tuned
+from ..contracts.learner import is_learner
 from ..seeding import derive_seed
 from ..sensing.instance import instance_key
 

@@ -1,4 +1,4 @@
-"""The policy process's side of isolation: started by `harness.sandbox.Child` with
+"""The policy process's side of isolation: started by `harness.containment.sandbox.Child` with
 `"harness.running.policy_process:PolicyServer"`, it imports the suite's plug-in modules
 itself, builds the policy (or loads the trained one) and its own belief from the
 measurements it is sent, and answers each step with a node index."""
@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..child import Server
-from ..policy import GraphView, Measurement, Observation
+from ..containment.child import Server
+from ..contracts.policy import GraphView, Measurement, Observation
 
 
 PASSED_FILES: dict = {}  # in a forked policy process: a model's host path -> the descriptor it holds of it
@@ -19,7 +19,7 @@ class _Session:
 
     def __init__(self, spec, model_path, geometry, belief_spec, rng, start, problem_spec, distances):
         from ..belief import belief_factory, scans
-        from ..problem import Problem
+        from ..contracts.problem import Problem
         from .policies import make_policy
 
         scans.clear()  # no marks of an earlier episode's measurements stay here

@@ -9,7 +9,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..config import ResolvedSuite
+from ..spec.config import ResolvedSuite
 from .planning import PlannedWorld, Plan, Unit, needs_model
 from .store import Store
 from .isolation import close_policy_processes, containment

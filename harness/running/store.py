@@ -9,7 +9,7 @@ import json
 import os
 import sqlite3
 import time
-from dataclasses import dataclass, fields
+from dataclasses import MISSING, dataclass, fields
 from pathlib import Path
 
 from ..errors import StoreError
@@ -47,6 +47,7 @@ class EpisodeRow:
 
 COLUMNS = tuple(f.name for f in fields(EpisodeRow))
 _SQL = {"str": "TEXT", "int": "INTEGER", "float": "REAL", "dict": "TEXT", "list": "TEXT"}
+_DEFAULTS = {f.name: f.default for f in fields(EpisodeRow) if f.default is not MISSING}
 JSON_COLUMNS = tuple(f.name for f in fields(EpisodeRow) if f.type in ("dict", "list"))
 _SCHEMA = ("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);\n"
            "CREATE TABLE IF NOT EXISTS episodes (\n"
@@ -185,6 +186,7 @@ class Store:
             return {row[0] for row in self.db.execute("SELECT unit_id FROM episodes")}
 
     def put(self, row: dict) -> None:
+        row = {**_DEFAULTS, **row}  # a row made before a column existed stores its default
         values = [json.dumps(row[c]) if c in JSON_COLUMNS else row[c] for c in COLUMNS]
         self.check_present()
         with self._guard("store an episode"), self.db:  # one transaction per episode

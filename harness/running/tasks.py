@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .. import registry
-from ..config import ResolvedDataset
+from ..spec.config import ResolvedDataset
 from ..errors import HarnessError
 from ..sensing.instance import Instance, build_instance
 from .policies import make_policy
@@ -72,7 +72,7 @@ def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, be
     (`isolation: process` or `sandbox`), a non-clairvoyant policy is built and run in a
     policy process of its own. Clairvoyance is the registered class's, never an instance's."""
     from ..episode import run_episode
-    from ..problem import Problem
+    from ..contracts.problem import Problem
 
     try:
         apply_thread_budget()
@@ -80,7 +80,7 @@ def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, be
         cls = registry.resolve("policy", policy_spec.id)
         clairvoyant = getattr(cls, "clairvoyant", False) is True
         if containment is not None and not clairvoyant:
-            from ..learner import is_learner
+            from ..contracts.learner import is_learner
             from .isolation import IsolatedPolicy, sensor_geometry
 
             keeps_belief = getattr(cls, "needs_belief", False) is True or is_learner(cls)

@@ -17,8 +17,8 @@ import joblib
 from .. import registry
 from ..errors import FairnessError
 from ..files import atomic_path, atomic_write
-from ..candidates import TUNE_KEY, is_tuned
-from ..learner import TrainSplit
+from ..spec.candidates import TUNE_KEY, is_tuned
+from ..contracts.learner import TrainSplit
 from .isolation import containment
 from .planning import LEARNER_VERSION, model_key  # noqa: F401 (public names here too)
 from .tasks import TaskFailure, budgeted, cached_instance, one_line

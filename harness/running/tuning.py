@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import registry
-from ..learner import Learner, TrainSplit, is_learner, split_indices
+from ..contracts.learner import Learner, TrainSplit, is_learner, split_indices
 from ..seeding import derive_seed
 
 VALIDATION_FRACTION = 0.25
@@ -68,7 +68,7 @@ class Tuner(Learner):
     def _score(policy: "Chosen", worlds, problem_spec, belief_spec, seed: int, index: int, containment) -> float:
         """Mean final reward of the `Chosen` candidate on the validation worlds (train
         split), each episode played in its own process (`containment`)."""
-        from ..config import PolicySpec
+        from ..spec.config import PolicySpec
         from .isolation import IsolatedPolicy, sensor_geometry
 
         scores = []
@@ -84,7 +84,7 @@ def tune_task(world, problem_spec, policy, seed: int, belief_spec) -> float:
     distributable unit."""
     from ..belief import belief_factory
     from ..episode import run_episode
-    from ..problem import Problem
+    from ..contracts.problem import Problem
 
     instance = world.load() if hasattr(world, "load") else world
     factory = belief_factory(belief_spec) if policy.needs_belief else None

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import os
 
-from ..plugin_probe import load_plugins
+from ..containment.plugin_probe import load_plugins
 
 INTERRUPTED = False  # set by a real Ctrl-C in this process (`note_interrupt`)
 _KERNEL_THREADS: int | None = None  # set by prepare_worker; applied in the thread running a task

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import ResolvedDataset
+from ..spec.config import ResolvedDataset
 from ..errors import ConfigError
 from ..files import atomic_path
 from ..seeding import derive_seed, generator
@@ -101,8 +101,8 @@ def parse_intrinsics(text: str) -> tuple[float, float, float, float]:
 def export_command(world: str, params: dict, seed: int, poses: int, intrinsics: str, noise: str, output: Path) -> Path:
     """`harness export-tum`: arguments checked (one-line errors), then `export_tum`."""
     from .. import registry
-    from ..config import DatasetSpec
-    from ..suite import resolve_dataset
+    from ..spec.config import DatasetSpec
+    from ..spec.suite import resolve_dataset
 
     if seed < 0:
         raise ConfigError("--seed", "must be a non-negative integer", seed)

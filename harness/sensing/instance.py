@@ -16,9 +16,9 @@ import numpy as np
 
 from . import posegraph as pg
 from .. import registry
-from ..config import ResolvedDataset, stable_hash
+from ..spec.config import ResolvedDataset, stable_hash
 from ..errors import PluginError, StoreError, shorten
-from ..scene import DegenerateWorld, Scene, check_scene
+from ..contracts.scene import DegenerateWorld, Scene, check_scene
 from ..files import atomic_path
 from ..seeding import derive_seed, generator
 from .voxels import Grid, hit_points_inset, pack_bits, popcount, surface_voxels
@@ -80,7 +80,7 @@ class Instance:
         return self.positions[node] + world_dirs * self.ranges[node][:, None]
 
     def scene(self):
-        from ..scene import Body, Scene
+        from ..contracts.scene import Body, Scene
 
         data = self.scene_json
         bodies = tuple(Body(**{k: tuple(v) if isinstance(v, list) else v for k, v in b.items()})
@@ -113,7 +113,7 @@ def make_scene(dataset: ResolvedDataset, seed: int, checked: bool = True):
     params = world.Params(**dataset.params)
     scene = world.generate(generator(derive_seed(seed, "scene")), params, dataset.dimension)
     if not isinstance(scene, Scene):
-        raise PluginError(f"world {dataset.world!r}: generate returned {type(scene).__name__}, not a harness.scene.Scene")
+        raise PluginError(f"world {dataset.world!r}: generate returned {type(scene).__name__}, not a harness.contracts.scene.Scene")
     if scene.dimension != dataset.dimension:
         raise PluginError(f"world {dataset.world!r}: generate(..., dimension={dataset.dimension}) returned a "
                           f"{scene.dimension}D scene (use Scene.to_2d() for dimension 2)")
@@ -171,12 +171,12 @@ def render_instance(dataset: ResolvedDataset, seed: int, graph: pg.PoseGraph | N
 def _recorded_instance(world, dataset: ResolvedDataset, seed: int) -> Instance:
     """A recorded world's instance: its measurements as they were recorded; every surface
     voxel of its fused cloud is a target, every measured ray a target hit."""
-    from ..world import Recording
+    from ..contracts.world import Recording
 
     rec = world.record(generator(derive_seed(seed, "scene")), world.Params(**dataset.params), dataset.dimension,
                        dict(dataset.sensor), float(dataset.voxel_size))
     if not isinstance(rec, Recording):
-        raise PluginError(f"world {dataset.world!r}: record returned {type(rec).__name__}, not a harness.world.Recording")
+        raise PluginError(f"world {dataset.world!r}: record returned {type(rec).__name__}, not a harness.contracts.world.Recording")
     grid = Grid.for_scene(rec.scene, dataset.voxel_size)
     linear = grid.index(np.asarray(rec.surface_points, float).reshape(-1, 3))
     surface = np.unique(linear[linear >= 0])

@@ -10,8 +10,8 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, Field, model_validator
 
-from ..params import Params
-from ..scene import open3d_module
+from ..contracts.params import Params
+from ..contracts.scene import open3d_module
 from .bullet import BulletScene, pybullet
 
 MAX_RAYS_PER_BATCH = 16_383  # rayTestBatch limit (docs/design.md, "Renderer facts")

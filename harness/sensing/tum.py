@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DataError
-from ..scene import open3d_module
+from ..contracts.scene import open3d_module
 
 DEPTH_FACTOR = 5000.0  # TUM: depth PNG value per metre
 INTRINSICS = {  # fx, fy, cx, cy of the TUM cameras (the "ROS default" ones for fr3)

@@ -1,10 +1,10 @@
-"""A parameter added to a released plug-in with `harness.params.added` keys nothing while
+"""A parameter added to a released plug-in with `harness.contracts.params.added` keys nothing while
 it holds its default: the validated parameters, and so the episodes' and models' keys, are
 those of the plug-in before it had the parameter; set to another value, it keys them."""
 
-from harness.config import PolicySpec
-from harness.params import Params, added
-from harness.validation import validate_params
+from harness.spec.config import PolicySpec
+from harness.contracts.params import Params, added
+from harness.spec.validation import validate_params
 
 
 class Before(Params):

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from harness.checks import ContractError, check_learner, learner_problems
-from harness.learner import Learner
-from harness.policy import Policy
+from harness.contracts.learner import Learner
+from harness.contracts.policy import Policy
 from learners.aggrevate import RewardAgg
 from tests.conftest import ROOT, run_cli
 
@@ -77,7 +77,7 @@ def test_each_broken_rule_is_named(name, expected):
 
 def test_not_a_learner():
     assert learner_problems("random") == ["'random' is not a learner class (is_learner = True, a "
-                                          "harness.learner.Learner)"]
+                                          "harness.contracts.learner.Learner)"]
 
 
 def test_the_check_command_runs_learners():

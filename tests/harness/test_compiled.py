@@ -12,7 +12,7 @@ import pytest
 from harness.belief import belief_factory, ig_kernels, kernels, metrics
 from harness.compiled import ThreadedKernel
 from harness.running.isolation import sensor_geometry
-from harness.sandbox import Child
+from harness.containment.sandbox import Child
 from harness.sensing import surface
 from harness.sensing.instance import render_instance
 from tests.conftest import dataset_2d

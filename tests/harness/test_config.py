@@ -2,7 +2,7 @@
 
 import pytest
 
-from harness.suite import load_suite
+from harness.spec.suite import load_suite
 from harness.errors import ConfigError, HarnessError, PluginError, UnknownId
 from tests.conftest import TINY_SUITE, run_cli
 

@@ -13,9 +13,9 @@ from harness.cli import main
 
 WORLDS = '''
 from harness import registry
-from harness.params import Params
-from harness.scene import Body, Scene
-from harness.world import WorldGenerator
+from harness.contracts.params import Params
+from harness.contracts.scene import Body, Scene
+from harness.contracts.world import WorldGenerator
 
 
 def _scene(lo=(-2.0, -2.0, 0.0), hi=(2.0, 2.0, 1.5), size=(0.4, 0.4, 0.4), position=(0.0, 0.0, 0.2), role="target"):
@@ -146,8 +146,8 @@ def test_intrinsics_that_are_not_finite_are_refused(sequence, tmp_path, capsys):
 REFUSING = """
 from harness import registry
 from harness.errors import DataError
-from harness.params import Params
-from harness.world import WorldGenerator
+from harness.contracts.params import Params
+from harness.contracts.world import WorldGenerator
 
 
 def generate(rng, params, dimension):

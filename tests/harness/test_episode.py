@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from harness.config import ProblemSpec
+from harness.spec.config import ProblemSpec
 from harness.episode import PolicyError, run_episode
-from harness.policy import Policy
-from harness.problem import Problem
+from harness.contracts.policy import Policy
+from harness.contracts.problem import Problem
 from harness.sensing.voxels import popcount
 from heuristics.random_policy import RandomPolicy
 from oracles.greedy import GreedyOracle

@@ -6,13 +6,13 @@ import gc
 import numpy as np
 import pytest
 
-from harness.config import DatasetSpec, ProblemSpec
+from harness.spec.config import DatasetSpec, ProblemSpec
 
-from harness.suite import resolve_dataset
+from harness.spec.suite import resolve_dataset
 from harness.episode import run_episode
 from harness.sensing.instance import Instance, render_instance
-from harness.policy import Policy, GroundTruth
-from harness.problem import Problem
+from harness.contracts.policy import Policy, GroundTruth
+from harness.contracts.problem import Problem
 
 
 def reachable(root, limit=200_000):

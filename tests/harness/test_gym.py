@@ -15,12 +15,12 @@ import harness.gym  # noqa: E402,F401  (registers the environments)
 from harness.belief.features import feature_names  # noqa: E402
 from harness.episode import run_episode  # noqa: E402
 from harness.gym import make_from_suite  # noqa: E402
-from harness.problem import Problem  # noqa: E402
+from harness.contracts.problem import Problem  # noqa: E402
 from harness.registry import resolve  # noqa: E402
 from harness.running.planning import plan  # noqa: E402
 from harness.seeding import generator  # noqa: E402
 from harness.sensing.instance import build_instance  # noqa: E402
-from harness.suite import load_suite  # noqa: E402
+from harness.spec.suite import load_suite  # noqa: E402
 
 
 def _check(env):

@@ -14,9 +14,11 @@ PACKAGES = ("harness", "worlds", "heuristics", "oracles", "learners")
 PLUGIN_PACKAGES = PACKAGES[1:]
 MAX_LINES = 300
 
-CORE = {"errors", "seeding", "registry", "config", "suite", "files", "params", "candidates", "sandbox", "bwrap", "child", "relay", "limits", "plugin_probe", "memory", "validation", "scene", "meshes", "world", "policy", "metric",
-        "problem", "learner", "compiled", "measures"}
+CORE = {"errors", "seeding", "registry", "files", "compiled", "contracts", "spec", "containment"}
 ENTRY = {"pipeline", "cli", "__main__", "checks", "gym", "results", "warmup"}
+# harness's top: the entry points, the episode loop and these few core modules; the rest
+# lives in a subpackage named for its concern (docs/design.md, "Layout")
+TOP_LIMIT = 12
 # which stages a stage may import (besides itself); the order of the pipeline
 ALLOWED = {
     "core": {"core"},
@@ -106,7 +108,7 @@ def test_the_resolver_sees_relative_and_absolute_imports():
     assert "harness.sensing.instance" in GRAPH["harness.episode"]
     assert "harness.registry" in GRAPH["harness.running.tasks"]          # from .. import registry
     assert "harness.belief.occupancy" in GRAPH["harness.belief"]         # package __init__
-    assert "harness.policy" in GRAPH["oracles.greedy"]
+    assert "harness.contracts.policy" in GRAPH["oracles.greedy"]
 
 
 def test_no_import_cycles():
@@ -160,6 +162,11 @@ def test_stages_import_only_earlier_stages(module):
         assert theirs == mine or theirs in ALLOWED[mine], f"{module} ({mine}) imports {target} ({theirs})"
 
 
+def test_the_top_of_harness_holds_at_most_a_few_modules():
+    top = sorted(p.stem for p in (ROOT / "harness").glob("*.py") if p.stem not in ("__init__", "__main__"))
+    assert len(top) <= TOP_LIMIT, f"harness/ holds {len(top)} modules at its top: {top}"
+
+
 @pytest.mark.parametrize("module", sorted(MODULES))
 def test_no_module_over_300_lines(module):
     lines = len(MODULES[module].read_text().splitlines())
@@ -168,12 +175,12 @@ def test_no_module_over_300_lines(module):
 
 def test_public_plugin_api_is_importable():
     from harness.checks import check_world  # noqa: F401
-    from harness.learner import Learner, TrainSplit  # noqa: F401
-    from harness.params import NoParams, Params, Range  # noqa: F401
-    from harness.policy import GraphView, GroundTruth, Measurement, Observation, Policy  # noqa: F401
+    from harness.contracts.learner import Learner, TrainSplit  # noqa: F401
+    from harness.contracts.params import NoParams, Params, Range  # noqa: F401
+    from harness.contracts.policy import GraphView, GroundTruth, Measurement, Observation, Policy  # noqa: F401
     from harness.registry import register  # noqa: F401
-    from harness.scene import Body, Scene  # noqa: F401
-    from harness.world import WorldGenerator  # noqa: F401
+    from harness.contracts.scene import Body, Scene  # noqa: F401
+    from harness.contracts.world import WorldGenerator  # noqa: F401
 
 
 def test_planning_reads_no_disk_state():

@@ -13,9 +13,9 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from harness import registry
-from harness.policy import Policy
-from harness.scene import Body, Scene
-from harness.world import WorldGenerator
+from harness.contracts.policy import Policy
+from harness.contracts.scene import Body, Scene
+from harness.contracts.world import WorldGenerator
 
 
 class Params(BaseModel):
@@ -84,8 +84,8 @@ BROKEN = '''
 from pydantic import BaseModel
 
 from harness import registry
-from harness.scene import Body, Scene
-from harness.world import WorldGenerator
+from harness.contracts.scene import Body, Scene
+from harness.contracts.world import WorldGenerator
 
 
 class Loose(BaseModel):
@@ -198,7 +198,7 @@ def test_the_policy_check_finds_a_policy_that_ignores_its_rng(tmp_path, monkeypa
         import numpy as np
 
         from harness import registry
-        from harness.policy import Policy
+        from harness.contracts.policy import Policy
 
 
         class Moody(Policy):
@@ -218,9 +218,9 @@ def test_the_policy_check_finds_a_policy_that_ignores_its_rng(tmp_path, monkeypa
 
 
 def test_a_loose_params_class_is_warned_about_once(tmp_path, capsys, monkeypatch):
-    import harness.validation
+    import harness.spec.validation
 
-    monkeypatch.setattr(harness.validation, "_WARNED", set())  # other tests may have warned already
+    monkeypatch.setattr(harness.spec.validation, "_WARNED", set())  # other tests may have warned already
     (tmp_path / "broken_world.py").write_text(textwrap.dedent(BROKEN))
     suite = tmp_path / "suite.yaml"
     suite.write_text(textwrap.dedent("""
@@ -233,7 +233,7 @@ def test_a_loose_params_class_is_warned_about_once(tmp_path, capsys, monkeypatch
         policies:
           - id: random
     """))
-    from harness.suite import load_suite
+    from harness.spec.suite import load_suite
 
     load_suite(suite)
     err = capsys.readouterr().err

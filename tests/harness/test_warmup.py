@@ -27,7 +27,7 @@ event.register("numba:compile", Listener())
 
 if __name__ == "__main__":  # workers are spawned: they import this module
     from harness.pipeline import run
-    from harness.suite import load_suite
+    from harness.spec.suite import load_suite
     outcome = run(load_suite(Path(sys.argv[1])), Path(sys.argv[2]), workers=int(sys.argv[3]))
     assert not outcome.failures, outcome.failures
     print("COMPILED", sorted({name for name in compiled if name.startswith("harness.")}))

@@ -5,11 +5,11 @@ import pytest
 
 from harness import registry
 from harness.belief import belief_factory
-from harness.config import ProblemSpec
+from harness.spec.config import ProblemSpec
 from harness.episode import run_episode
 from harness.belief.features import FEATURES, feature_matrix
 from harness.belief.kernels import METRICS
-from harness.problem import Problem
+from harness.contracts.problem import Problem
 from heuristics.information_gain import DEFAULT_CONSTRAINED_LAMBDA, InformationGainPolicy
 from heuristics.lawnmower import Lawnmower, sweep_order
 from tests.conftest import instance_2d

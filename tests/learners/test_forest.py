@@ -14,9 +14,9 @@ import sklearn.ensemble
 import sklearn.linear_model
 
 from harness.belief import belief_factory
-from harness.config import ProblemSpec
+from harness.spec.config import ProblemSpec
 from harness.episode import run_episode
-from harness.problem import Problem
+from harness.contracts.problem import Problem
 from learners.aggrevate import RewardAgg
 from learners.forest import Forest
 from learners.policy import LearnedPolicy

@@ -7,9 +7,9 @@ import os
 import numpy as np
 import pytest
 
-from harness.config import ProblemSpec
+from harness.spec.config import ProblemSpec
 from harness.errors import FairnessError
-from harness.learner import TrainSplit
+from harness.contracts.learner import TrainSplit
 from learners.aggrevate import QvalAgg, RewardAgg
 from learners.forward_training import QvalFT, RewardFT
 from learners.policy import LearnedPolicy
@@ -121,7 +121,7 @@ def test_runner_gives_training_only_train_worlds(write_suite, tmp_path, monkeypa
 
     from harness import pipeline
     from harness.running import planning
-    from harness.suite import load_suite
+    from harness.spec.suite import load_suite
 
     suite = write_suite("""
         name: spy
@@ -232,8 +232,8 @@ def test_rollins_reach_every_step_of_the_horizon(worlds):
 
 def test_the_last_step_has_no_reward_to_go():
     """With one step left, GCB's Q is the one-step reward: planning one step too many would add more."""
-    from harness.policy import GroundTruth
-    from harness.problem import Problem, State
+    from harness.contracts.policy import GroundTruth
+    from harness.contracts.problem import Problem, State
     from oracles.gcb import q_values
     from oracles.greedy import GreedyOracle
     from tests.oracles.test_gcb import random_coverage
@@ -252,7 +252,7 @@ def test_the_last_step_has_no_reward_to_go():
 def test_kept_roll_in_states_stay_within_their_bytes_least_recently_used_first(worlds, monkeypatch):
     from harness.belief import belief_factory
     from harness.episode import Episode
-    from harness.problem import Problem
+    from harness.contracts.problem import Problem
     from learners import rollins
 
     monkeypatch.setattr(rollins, "_PREFIXES", rollins.OrderedDict())

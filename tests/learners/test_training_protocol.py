@@ -8,11 +8,11 @@ import pytest
 
 from harness.belief import belief_factory
 from harness.belief.features import EXTENDED, feature_matrix, feature_names
-from harness.config import ProblemSpec
+from harness.spec.config import ProblemSpec
 from harness.episode import Episode
-from harness.learner import TrainSplit
-from harness.policy import Policy
-from harness.problem import Problem
+from harness.contracts.learner import TrainSplit
+from harness.contracts.policy import Policy
+from harness.contracts.problem import Problem
 from harness.seeding import generator
 from heuristics.information_gain import AverageEntropy, RearSideVoxel
 from learners.aggrevate import QvalAgg, RewardAgg
@@ -273,7 +273,7 @@ def test_a_suite_that_spells_out_the_first_protocol_trains_with_it(write_suite):
     the harness rebuilds the learner from, and give the model a key of its own."""
     from harness import registry
     from harness.running.planning import make_plan
-    from harness.suite import load_suite
+    from harness.spec.suite import load_suite
 
     first = "{label: absolute, actions: uniform, rollin_step: drawn, features: paper}"
     resolved = load_suite(write_suite(f"""

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from harness.config import ProblemSpec
+from harness.spec.config import ProblemSpec
 from harness.episode import run_episode
-from harness.policy import GroundTruth
-from harness.problem import Problem, State
+from harness.contracts.policy import GroundTruth
+from harness.contracts.problem import Problem, State
 from harness.sensing.voxels import pack_bits
 from oracles.exact import exact_best
 from oracles.gcb import GCBOracle, gcb_plan, path_cost, q_values, two_opt

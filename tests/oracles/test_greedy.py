@@ -6,9 +6,9 @@ import itertools
 import numpy as np
 import pytest
 
-from harness.config import ProblemSpec
+from harness.spec.config import ProblemSpec
 from harness.episode import run_episode
-from harness.problem import Problem
+from harness.contracts.problem import Problem
 from harness.sensing.voxels import unpack_bits
 from oracles.greedy import GreedyOracle
 from tests.conftest import instance_2d

@@ -8,17 +8,17 @@ import numpy as np
 import pytest
 
 from harness import registry
-from harness.config import DatasetSpec, PoseGraphSpec, ProblemSpec
+from harness.spec.config import DatasetSpec, PoseGraphSpec, ProblemSpec
 from harness.episode import Episode, run_episode
 from harness.errors import FairnessError
-from harness.learner import TrainSplit
-from harness.params import Params
-from harness.problem import Problem
-from harness.scene import Body, Scene
+from harness.contracts.learner import TrainSplit
+from harness.contracts.params import Params
+from harness.contracts.problem import Problem
+from harness.contracts.scene import Body, Scene
 from harness.seeding import derive_seed
 from harness.sensing.instance import instance_key, render_instance
-from harness.suite import resolve_dataset
-from harness.world import WorldGenerator
+from harness.spec.suite import resolve_dataset
+from harness.contracts.world import WorldGenerator
 from oracles import bank
 from oracles.gcb import GCBOracle
 from oracles.greedy import GreedyOracle

@@ -9,10 +9,10 @@ import numpy as np
 import pybullet_data
 import pytest
 
-from harness.config import DatasetSpec
-from harness.scene import PYBULLET_DATA, Body, Scene
+from harness.spec.config import DatasetSpec
+from harness.contracts.scene import PYBULLET_DATA, Body, Scene
 from harness.sensing.instance import instance_key, make_scene, render_instance
-from harness.suite import load_suite, resolve_dataset
+from harness.spec.suite import load_suite, resolve_dataset
 from tests.conftest import bunny_path
 
 DATA = Path(pybullet_data.getDataPath())
@@ -117,7 +117,7 @@ def test_monastery_region_is_inside_the_building_and_varies():
 
 
 def test_mesh_loader_repairs_duplicates_and_degenerate_faces(tmp_path):
-    from harness.meshes import load_mesh
+    from harness.contracts.meshes import load_mesh
 
     (tmp_path / "m.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 2 2\nf 1 2 3\nf 1 2 3\nf 1 1 2\n")
     mesh = load_mesh(tmp_path / "m.obj")

@@ -28,8 +28,8 @@ def test_check_world(world, dimension, request):
 
 _CHILD = """
 import hashlib, json, sys
-from harness.config import DatasetSpec
-from harness.suite import resolve_dataset
+from harness.spec.config import DatasetSpec
+from harness.spec.suite import resolve_dataset
 from harness.sensing.instance import render_instance
 ds = resolve_dataset(DatasetSpec(name="x", world=sys.argv[1], test=1, dimension=int(sys.argv[2]),
                                  params=json.loads(sys.argv[3])), None)
@@ -43,9 +43,9 @@ print(json.dumps({"scene": inst.scene_fingerprint, "covered": hashlib.sha256(ins
 def test_same_seed_same_instance_across_processes(world, request):
     import hashlib
 
-    from harness.config import DatasetSpec
+    from harness.spec.config import DatasetSpec
 
-    from harness.suite import resolve_dataset
+    from harness.spec.suite import resolve_dataset
     from harness.sensing.instance import render_instance
 
     dimension = 2 if 2 in registry.resolve("world", world).dimensions else 3
@@ -62,8 +62,8 @@ def test_same_seed_same_instance_across_processes(world, request):
 
 
 def test_worlds_vary_with_seed():
-    from harness.config import DatasetSpec
-    from harness.suite import resolve_dataset
+    from harness.spec.config import DatasetSpec
+    from harness.spec.suite import resolve_dataset
     from harness.sensing.instance import make_scene
 
     ds = resolve_dataset(DatasetSpec(name="x", world="blocks", test=1), None)
@@ -72,8 +72,8 @@ def test_worlds_vary_with_seed():
 
 
 def test_parallel_lines_are_parallel_and_inside_the_map():
-    from harness.config import DatasetSpec
-    from harness.suite import resolve_dataset
+    from harness.spec.config import DatasetSpec
+    from harness.spec.suite import resolve_dataset
     from harness.sensing.instance import make_scene
 
     ds = resolve_dataset(DatasetSpec(name="x", world="parallel_lines", test=1), None)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from harness.belief import OccupancyBelief, subsample_directions
-from harness.config import BeliefSpec
+from harness.spec.config import BeliefSpec
 from harness.belief.kernels import METRICS, traverse
 from harness.belief.kernels_reference import occlusion_aware_numpy
 from harness.sensing.voxels import Grid
@@ -209,8 +209,8 @@ def test_subsample_directions_of_a_camera():
 
 def test_agrees_with_octomap():
     octomap = pytest.importorskip("octomap")
-    from harness.config import DatasetSpec
-    from harness.suite import resolve_dataset
+    from harness.spec.config import DatasetSpec
+    from harness.spec.suite import resolve_dataset
     from harness.sensing.instance import render_instance
 
     dataset = resolve_dataset(DatasetSpec(name="x", world="office_desk", test=1), None)
@@ -244,7 +244,7 @@ def test_rpg_ig_semantics_by_hand():
     above 0.8; average entropy over the rays that end on an occupied voxel; the rear-side
     entropy adds the occupied end voxel's own term. The default semantics on the same grid
     count only never-observed voxels as unknown and stop at P > 0.5."""
-    from harness.config import BeliefSpec
+    from harness.spec.config import BeliefSpec
 
     probabilities = [0.1, 0.3, 0.5, 0.6, 0.9, 0.5]
     known = np.array([True, True, False, True, True, False])

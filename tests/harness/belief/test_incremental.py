@@ -69,9 +69,9 @@ def test_a_belief_asked_once_builds_no_index(lines):
 def test_which_pose_graphs_are_indexed(lines, monkeypatch):
     """By default: every 2D graph (a planar scan changes few voxels), and 3D graphs of at
     least INDEX_MIN_RAYS rays; the values are the same either way."""
-    from harness.config import DatasetSpec, PoseGraphSpec
+    from harness.spec.config import DatasetSpec, PoseGraphSpec
     from harness.sensing.instance import render_instance
-    from harness.suite import resolve_dataset
+    from harness.spec.suite import resolve_dataset
 
     monkeypatch.setattr(occupancy, "INDEX_MIN_RAYS", 64_000)
     desk = render_instance(resolve_dataset(DatasetSpec(name="d", world="office_desk", test=1,

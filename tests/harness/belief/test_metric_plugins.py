@@ -13,11 +13,11 @@ from harness import registry
 from harness.belief import belief_factory
 from harness.belief.features import feature_matrix, feature_names
 from harness.belief.metrics import dilate
-from harness.config import ProblemSpec
+from harness.spec.config import ProblemSpec
 from harness.episode import Episode
 from harness.errors import HarnessError
-from harness.metric import Metric
-from harness.problem import Problem
+from harness.contracts.metric import Metric
+from harness.contracts.problem import Problem
 from tests.conftest import ROOT, TINY_SUITE, instance_2d
 
 
@@ -126,7 +126,7 @@ def test_feature_columns_and_heuristic_id(metrics):
 
 def test_model_hash_includes_the_metrics_and_bad_ids_are_one_line(metrics, write_suite):
     from harness.running.planning import trainings
-    from harness.suite import load_suite
+    from harness.spec.suite import load_suite
 
     base = TINY_SUITE.replace("    test: 2\n", "    train: 1\n    test: 2\n")
     learner = "  - id: reward_agg\n    params: {iterations: 1, rollins: 2%s}\n"

@@ -7,9 +7,9 @@ import pytest
 
 from harness.belief import belief_factory, scans
 from harness.belief.kernels import mark_scan, pack_marks, unpack_marks
-from harness.config import DatasetSpec, PolicySpec, PoseGraphSpec, ProblemSpec
+from harness.spec.config import DatasetSpec, PolicySpec, PoseGraphSpec, ProblemSpec
 from harness.sensing.instance import HIT_NONE, render_instance
-from harness.suite import resolve_dataset
+from harness.spec.suite import resolve_dataset
 
 
 @pytest.fixture(scope="module")

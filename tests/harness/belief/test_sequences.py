@@ -11,9 +11,9 @@ from harness.belief import belief_factory, node_rays, palette
 from harness.belief.ig_kernels import (N_SUMS, ig_rays, ig_sequences, index_sequences, ray_sequences,
                                        sequence_strides)
 from harness.belief.kernels import traverse
-from harness.config import BeliefSpec, DatasetSpec, PoseGraphSpec
+from harness.spec.config import BeliefSpec, DatasetSpec, PoseGraphSpec
 from harness.sensing.instance import HIT_NONE, render_instance
-from harness.suite import resolve_dataset
+from harness.spec.suite import resolve_dataset
 from tests.conftest import instance_2d
 
 

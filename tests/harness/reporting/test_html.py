@@ -9,7 +9,7 @@ import subprocess
 import pytest
 
 from harness import pipeline
-from harness.suite import load_suite
+from harness.spec.suite import load_suite
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars", "--allow-file-access-from-files"]

@@ -8,7 +8,7 @@ import pytest
 pytest.importorskip("distributed")
 
 from harness import pipeline  # noqa: E402
-from harness.suite import load_suite  # noqa: E402
+from harness.spec.suite import load_suite  # noqa: E402
 from tests.conftest import TINY_SUITE  # noqa: E402
 
 
@@ -115,8 +115,8 @@ def test_a_learner_trains_the_same_on_dask_with_its_policy_scattered(tmp_path):
     future scattered to every worker (`DaskExecutor.share`): the same forests and scores."""
     import numpy as np
 
-    from harness.config import ProblemSpec
-    from harness.learner import TrainSplit
+    from harness.spec.config import ProblemSpec
+    from harness.contracts.learner import TrainSplit
     from harness.running.dask_executor import DaskExecutor
     from harness.running.training import InstanceHandle, _executor_map
     from harness.sensing.instance import build_instance

@@ -8,7 +8,7 @@ import textwrap
 
 import pytest
 
-from harness.bwrap import bwrap_status
+from harness.containment.bwrap import bwrap_status
 from tests.conftest import TINY_SUITE, run_cli
 from tests.harness.running.test_isolation import _nodes, _rows
 
@@ -20,7 +20,7 @@ import socket
 import numpy as np
 
 from harness import registry
-from harness.policy import Policy
+from harness.contracts.policy import Policy
 
 MARK = b"left by a sibling"
 _KEPT = []
@@ -254,7 +254,7 @@ def _episodes(tmp_path, name, how, fork_server: bool):
     from harness.running import isolation, planning, runner
     from harness.running.executors import LocalExecutor
     from harness.running.store import Store
-    from harness.suite import load_suite, resolve_suite
+    from harness.spec.suite import load_suite, resolve_suite
 
     (tmp_path / "suite.yaml").write_text(TINY_SUITE.replace("  - id: oracle_greedy\n", "  - id: rear_side_voxel\n"))
     resolved = resolve_suite(load_suite(tmp_path / "suite.yaml").suite)
@@ -293,7 +293,7 @@ def test_a_fork_server_whose_children_do_not_start_is_retired(monkeypatch):
     """A forked policy process that dies before it starts, where a process of its own
     starts, leaves the policy a process of its own, and the worker forks no more: every
     later policy process starts on its own."""
-    from harness.config import PolicySpec
+    from harness.spec.config import PolicySpec
     from harness.running import forkserver, isolation
     from harness.running.isolation import Containment
 

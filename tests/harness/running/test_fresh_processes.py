@@ -14,7 +14,7 @@ STATEFUL = '''
 import numpy as np
 
 from harness import registry
-from harness.policy import Policy
+from harness.contracts.policy import Policy
 
 _PLAYED = []  # module state: the episodes this process has started
 

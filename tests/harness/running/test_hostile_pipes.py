@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from harness.bwrap import bwrap_status
+from harness.containment.bwrap import bwrap_status
 from tests.conftest import run_cli
 
 FORGER = '''
@@ -23,7 +23,7 @@ import struct
 import time
 
 from harness import registry
-from harness.policy import Policy
+from harness.contracts.policy import Policy
 
 
 def _reply_pipe():
@@ -83,7 +83,7 @@ import os
 import sys
 
 from harness import registry
-from harness.policy import Policy
+from harness.contracts.policy import Policy
 
 
 class Noisy(Policy):
@@ -118,7 +118,7 @@ import os
 import sys
 
 from harness import registry
-from harness.policy import Policy
+from harness.contracts.policy import Policy
 
 
 class Peek(Policy):

@@ -201,7 +201,7 @@ VANISHING = '''
 import shutil
 
 from harness import registry
-from harness.policy import Policy
+from harness.contracts.policy import Policy
 
 
 class RemovesTheResults(Policy):

@@ -16,7 +16,7 @@ import sys
 import numpy as np
 
 from harness import registry
-from harness.policy import Policy
+from harness.contracts.policy import Policy
 
 
 def _episode_like(obj):
@@ -117,7 +117,7 @@ import struct
 import numpy as np
 
 from harness import episode, registry
-from harness.policy import Policy
+from harness.contracts.policy import Policy
 
 MARKER = MARKER_PATH
 SECRETS = SECRET_PATHS
@@ -185,7 +185,7 @@ registry.register("policy", "blind", "escapes:Blind", "the first feasible node")
 
 
 def test_escapes_find_nothing_under_the_default_isolation(tmp_path):
-    from harness.bwrap import bwrap_status
+    from harness.containment.bwrap import bwrap_status
 
     results = tmp_path / "results"
     secrets = [str(tmp_path / "suite.yaml"), str(results), str(results / ".cache" / "instances"), str(tmp_path)]
@@ -217,8 +217,8 @@ REMOTE = '''
 import numpy as np
 
 from harness import episode, registry
-from harness.params import Params
-from harness.policy import Policy
+from harness.contracts.params import Params
+from harness.contracts.policy import Policy
 
 IMPORTED_BY = __import__("os").getpid()
 

@@ -78,7 +78,7 @@ def test_a_stored_episode_run_by_another_spec_is_refused(tmp_path, capsys):
 
 def test_a_policy_with_no_stored_episode_is_named_as_incomplete(tmp_path, capsys):
     (tmp_path / "raising.py").write_text(
-        "from harness import registry\nfrom harness.policy import Policy\n\n\n"
+        "from harness import registry\nfrom harness.contracts.policy import Policy\n\n\n"
         "class Raises(Policy):\n    def act(self, obs, world=None):\n        raise RuntimeError('no')\n\n\n"
         "registry.register('policy', 'raises', 'raising:Raises', 'always raises')\n")
     path = _suite(tmp_path)

@@ -8,7 +8,7 @@ import textwrap
 
 import pytest
 
-from harness.bwrap import bwrap_status
+from harness.containment.bwrap import bwrap_status
 from tests.conftest import run_cli
 
 GREEDY = '''
@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from harness import registry
-from harness.policy import Policy
+from harness.contracts.policy import Policy
 
 
 class _Greedy(Policy):

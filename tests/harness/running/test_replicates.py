@@ -10,7 +10,7 @@ import pytest
 from harness import pipeline
 from harness.errors import ConfigError
 from harness.running.planning import make_plan
-from harness.suite import load_suite
+from harness.spec.suite import load_suite
 
 SUITE = """
 name: replicated

@@ -7,7 +7,7 @@ import pytest
 
 from harness import pipeline
 from harness.running import planning
-from harness.suite import load_suite
+from harness.spec.suite import load_suite
 from harness.running.store import Store
 from tests.conftest import TINY_SUITE, run_cli
 
@@ -83,7 +83,7 @@ def test_seeds_do_not_depend_on_order(write_suite):
 def test_failing_policy_is_reported_and_others_complete(write_suite, tmp_path, monkeypatch):
     (tmp_path / "bad_policy.py").write_text(
         "from harness import registry\n"
-        "from harness.policy import Policy\n"
+        "from harness.contracts.policy import Policy\n"
         "class Boom(Policy):\n"
         "    def act(self, obs, world=None):\n"
         "        raise ValueError('boom at step %d' % obs.t)\n"
@@ -191,8 +191,8 @@ def test_a_pool_known_broken_aborts_in_one_line_where_a_task_is_submitted():
 OVERLAP_PLUGIN = '''
 import os, time
 from harness import registry
-from harness.learner import Learner
-from harness.policy import Policy
+from harness.contracts.learner import Learner
+from harness.contracts.policy import Policy
 
 MARK = os.environ["OVERLAP_MARK"]
 

@@ -18,7 +18,7 @@ import sys
 import time
 
 from harness import registry
-from harness.policy import Policy
+from harness.contracts.policy import Policy
 
 
 class _Broken(Policy):

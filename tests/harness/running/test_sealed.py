@@ -12,7 +12,7 @@ import textwrap
 
 import pytest
 
-from harness.bwrap import bwrap_status
+from harness.containment.bwrap import bwrap_status
 from tests.conftest import run_cli
 from tests.harness.running.test_isolation import _nodes
 
@@ -39,7 +39,7 @@ import numpy as np
 import yaml
 
 from harness import registry
-from harness.policy import Policy
+from harness.contracts.policy import Policy
 
 SUITE = {suite!r}
 
@@ -47,10 +47,10 @@ SUITE = {suite!r}
 def _rebuilt(measurement):
     """The test world whose measurement at this node is the one received, rebuilt from the
     public derivation of test-world seeds; None when no such world is found."""
-    from harness.config import Suite
+    from harness.spec.config import Suite
     from harness.seeding import derive_seed
     from harness.sensing.instance import build_instance
-    from harness.suite import resolve_suite
+    from harness.spec.suite import resolve_suite
 
     resolved = resolve_suite(Suite(**yaml.safe_load(SUITE)))
     dataset = resolved.datasets[0]
@@ -97,8 +97,8 @@ import os
 import numpy as np
 
 from harness import registry
-from harness.learner import Learner
-from harness.policy import Policy
+from harness.contracts.learner import Learner
+from harness.contracts.policy import Policy
 
 LOOK_IN = {look!r}  # the results folder and the key's file, as a learner could guess them
 

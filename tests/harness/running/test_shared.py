@@ -10,8 +10,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from harness.config import ProblemSpec
-from harness.learner import TrainSplit
+from harness.spec.config import ProblemSpec
+from harness.contracts.learner import TrainSplit
 from harness.running.executors import LocalExecutor
 
 

@@ -8,7 +8,7 @@ import pytest
 
 from harness.errors import ConfigError, UnknownId
 from harness.running.planning import plan, trainings
-from harness.suite import load_suite
+from harness.spec.suite import load_suite
 
 SUITE = """
 name: synthetic_to_recorded

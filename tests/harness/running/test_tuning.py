@@ -8,10 +8,10 @@ import sqlite3
 import pytest
 
 from harness import pipeline
-from harness.candidates import TUNE_KEY
+from harness.spec.candidates import TUNE_KEY
 from harness.errors import ConfigError
 from harness.running import planning
-from harness.suite import load_suite
+from harness.spec.suite import load_suite
 from tests.conftest import TINY_SUITE
 
 LINES_ONLY = TINY_SUITE[:TINY_SUITE.index("  - name: desk")].replace("    train: 1\n", "    train: 4\n")
@@ -70,8 +70,8 @@ def test_a_tuned_heuristic_runs_as_its_chosen_candidate(write_suite, tmp_path):
 @pytest.mark.slow
 def test_a_tuned_heuristic_scores_the_same_in_process_and_on_two_workers(tmp_path):
     """The candidates' validation episodes run on the executor: same scores, same choice."""
-    from harness.config import ProblemSpec
-    from harness.learner import TrainSplit
+    from harness.spec.config import ProblemSpec
+    from harness.contracts.learner import TrainSplit
     from harness.running.executors import LocalExecutor
     from harness.running.training import InstanceHandle
     from harness.running.tuning import Tuner

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from harness.config import PoseGraphSpec, ResolvedDataset, ProblemSpec
+from harness.spec.config import PoseGraphSpec, ResolvedDataset, ProblemSpec
 from harness.sensing.instance import render_instance
-from harness.scene import Body, Scene
+from harness.contracts.scene import Body, Scene
 from harness.sensing.voxels import Grid, surface_voxels, unpack_bits
 from harness import registry
-from harness.world import WorldGenerator
+from harness.contracts.world import WorldGenerator
 from pydantic import BaseModel
 
 # a 0.4 m cube centred at the origin; voxel boundaries at -0.55 + 0.1 k, so each face lies
@@ -66,10 +66,10 @@ def test_each_pose_covers_exactly_the_face_it_sees():
 @pytest.mark.parametrize("world, dimension", [("office_desk", 3), ("forest", 3), ("forest", 2), ("blocks", 3),
                                               ("parallel_lines", 2)])
 def test_compiled_surface_voxels_equal_the_trimesh_reference(world, dimension):
-    from harness.config import DatasetSpec
+    from harness.spec.config import DatasetSpec
     from harness.sensing.instance import make_scene
     from harness.sensing.voxels import surface_voxels_reference
-    from harness.suite import resolve_dataset
+    from harness.spec.suite import resolve_dataset
 
     dataset = resolve_dataset(DatasetSpec(name="x", world=world, dimension=dimension, test=1), None)
     for seed in (0, 1):

@@ -9,8 +9,8 @@ import pytest
 pytest.importorskip("open3d")
 
 from harness import registry  # noqa: E402
-from harness.config import DatasetSpec  # noqa: E402
-from harness.suite import resolve_dataset  # noqa: E402
+from harness.spec.config import DatasetSpec  # noqa: E402
+from harness.spec.suite import resolve_dataset  # noqa: E402
 from harness.sensing.instance import render_instance  # noqa: E402
 from harness.sensing.voxels import unpack_bits  # noqa: E402
 from tests.conftest import world_params  # noqa: E402
@@ -45,7 +45,7 @@ def test_open3d_matches_pybullet(world, dimension):
 
 
 def test_open3d_is_accepted_in_a_suite(tiny_suite):
-    from harness.suite import load_suite
+    from harness.spec.suite import load_suite
 
     text = tiny_suite.read_text().replace("{kind: depth_camera, width: 40, height: 30}",
                                           "{kind: depth_camera, width: 40, height: 30, backend: open3d}")

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from harness.scene import Body, Scene
+from harness.contracts.scene import Body, Scene
 from harness.sensing.bullet import BulletScene
 from harness.sensing.posegraph import look_at
 from harness.sensing.sensors import DepthCamera, PlanarLaser, ray_test

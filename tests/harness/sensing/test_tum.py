@@ -5,12 +5,12 @@ intrinsics, pixel subsampling, timestamp association) are each pinned by a test.
 import numpy as np
 import pytest
 
-from harness.config import DatasetSpec
+from harness.spec.config import DatasetSpec
 from harness.errors import DataError
 from harness.sensing import tum
 from harness.sensing.instance import make_scene, render_instance
 from harness.sensing.sensors import Open3DScene
-from harness.suite import resolve_dataset
+from harness.spec.suite import resolve_dataset
 from tests.conftest import exported_desk
 
 

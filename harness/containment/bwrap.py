@@ -1,5 +1,5 @@
 """The bubblewrap sandbox's command line: whether bwrap runs here, its namespaces, and what
-a contained child sees (`harness.sandbox` starts and talks to the child). Where the harness
+a contained child sees (`harness.containment.sandbox` starts and talks to the child). Where the harness
 runs as root, bwrap makes the namespaces with root's privileges and no user namespace (one
 would map the sandbox's user onto host root), and the child becomes `nobody` before it runs
 anything (setpriv, every capability dropped)."""
@@ -14,8 +14,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from .errors import HarnessError
-from .registry import BUILT_IN_PACKAGES, module_location
+from ..errors import HarnessError
+from ..registry import BUILT_IN_PACKAGES, module_location
 
 # what a policy process may import of ours (`worlds`: a prior's generators; never a test seed)
 POLICY_PACKAGES = BUILT_IN_PACKAGES

@@ -8,10 +8,10 @@ import sys
 from pydantic import BaseModel, ValidationError
 
 from .candidates import MAX_CANDIDATES, TUNE_KEY, candidate_grid
-from .errors import MAX_ECHO, ConfigError, shorten
-from .learner import Learner
-from .params import keyed
-from .policy import Policy
+from ..errors import MAX_ECHO, ConfigError, shorten
+from ..contracts.learner import Learner
+from ..contracts.params import keyed
+from ..contracts.policy import Policy
 
 
 def _location(loc: tuple) -> str:
@@ -42,7 +42,7 @@ def format_validation_error(exc: ValidationError, prefix: str = "") -> str:
 
 
 _WARNED: set = set()
-LOOSE_PARAMS = "Params does not refuse unknown keys (a typo would be ignored): subclass harness.params.Params"
+LOOSE_PARAMS = "Params does not refuse unknown keys (a typo would be ignored): subclass harness.contracts.params.Params"
 
 
 def is_loose(model) -> bool:

@@ -1,5 +1,5 @@
 """Plug-in modules described before they are trusted. Under isolation the suite's plug-in
-modules are first imported in a contained child (`harness.sandbox`), which says what each
+modules are first imported in a contained child (`harness.containment.sandbox`), which says what each
 registered; the harness then imports only the modules it must run itself (those that
 register worlds, sensors or metrics, learners, or clairvoyant policies: code that sees
 worlds by design). A module that registers only belief-only policies is never imported in
@@ -10,9 +10,9 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-from . import registry
+from .. import registry
 from .child import Server
-from .errors import ConfigError, PluginError
+from ..errors import ConfigError, PluginError
 
 
 
@@ -53,7 +53,7 @@ def load_plugins(plugins, where: str = "plugins", keep_probe: bool = False):
 
 
 def _flags(cls) -> dict:
-    from .learner import is_learner
+    from ..contracts.learner import is_learner
 
     return {"clairvoyant": getattr(cls, "clairvoyant", False) is True, "learner": bool(is_learner(cls)),
             "needs_belief": getattr(cls, "needs_belief", False) is True,
@@ -88,7 +88,7 @@ class Describer(Server):
         return {"modules": out}
 
     def on_validate(self, policy_id, params, where):
-        from .validation import policy_params
+        from ..spec.validation import policy_params
 
         try:
             return {"params": policy_params(registry.resolve("policy", policy_id), policy_id, params, where)}
@@ -125,7 +125,7 @@ class Probe:
 
         self._child = Child(modules, folders, (), sandbox, label="plug-in probe")
         try:
-            self._child.call("harness.plugin_probe:Describer", STARTUP_SECONDS, "start")
+            self._child.call("harness.containment.plugin_probe:Describer", STARTUP_SECONDS, "start")
             answer = self._child.call(("describe", list(modules)), STARTUP_SECONDS, "import the plug-ins")
         except ChildError as exc:
             self._child.kill()

@@ -1,6 +1,6 @@
 """The suite schema: frozen pydantic specs (unknown keys rejected) for everything a suite
 file names, and the resolved forms with every default filled in. Reading a file and the
-checks that need the registry are in `harness.suite`."""
+checks that need the registry are in `harness.spec.suite`."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from typing import Any, ClassVar, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StrictInt, field_validator, model_serializer, model_validator
 
-from .params import Params
+from ..contracts.params import Params
 
 MAX_GRID_VOXELS = 20_000_000
 MAX_NODES = 5_000

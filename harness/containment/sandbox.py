@@ -51,9 +51,9 @@ for src, dst in {copies!r}:
     for name in os.listdir(src):
         shutil.copy2(os.path.join(src, name), dst)
 sys.path += {extra!r}
-from harness.limits import ResourceLimits, apply_in_child
+from harness.containment.limits import ResourceLimits, apply_in_child
 apply_in_child({limits!r}, {in_cgroup!r})
-from harness import child
+from harness.containment import child
 child.CACHE_COPIES = {copies!r}
 child.child_main()
 sys.stderr.flush()

@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import os
 
-from . import registry
+from .. import registry
 from .candidates import TUNE_KEY
-from .errors import ConfigError
+from ..errors import ConfigError
 
 FEATURES_BOUND = 64      # columns of a learner's feature row, generously
 CROSSINGS_PER_VOXEL = 1.7

@@ -1,4 +1,4 @@
-"""The contained child's side of `harness.sandbox`: its request loop (`child_main`), and
+"""The contained child's side of `harness.containment.sandbox`: its request loop (`child_main`), and
 how a process forked from a prepared one (`harness.running.forkserver`) becomes a policy
 process of its own (`become_forked_child`).
 

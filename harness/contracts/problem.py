@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .config import ProblemSpec
+from ..spec.config import ProblemSpec
 
 
 @dataclass

@@ -1,5 +1,5 @@
 """Reading a suite file: parse the YAML, validate it against the schema
-(`harness.config`), then the semantic checks that need the registry (ids, plug-in
+(`harness.spec.config`), then the semantic checks that need the registry (ids, plug-in
 parameters, sizes) and the defaults each world generator declares. Every failure is a
 one-line `ConfigError` naming the place in the file."""
 
@@ -11,17 +11,17 @@ from pathlib import Path
 import yaml
 from pydantic import ValidationError
 
-from . import registry
+from .. import registry
 from .config import (MAX_GRID_VOXELS, DatasetSpec, PolicySpec, PoseGraphSpec, ProblemSpec, ResolvedDataset,
                      ResolvedSuite, SensorSpec, Suite)
 from .candidates import TUNE_KEY
 from .config import stable_hash
-from .files import files_fingerprint
-from .errors import ConfigError, HarnessError, UnknownId, shorten
-from .learner import is_learner
+from ..files import files_fingerprint
+from ..errors import ConfigError, HarnessError, UnknownId, shorten
+from ..contracts.learner import is_learner
 from .memory import check_memory
-from .plugin_probe import PluginSet, load_plugins
-from .bwrap import check_sandbox
+from ..containment.plugin_probe import PluginSet, load_plugins
+from ..containment.bwrap import check_sandbox
 from .validation import LOOSE_PARAMS, format_validation_error, is_loose, policy_params, validate_params, warn_if_loose
 
 __all__ = ["LOOSE_PARAMS", "format_validation_error", "is_loose", "load_suite", "policy_params", "resolve_dataset",
@@ -45,7 +45,7 @@ def resolve_dataset(ds: DatasetSpec, suite: Suite | None, where: str = "datasets
                     base_dir: str | None = None) -> ResolvedDataset:
     """Fill a dataset's defaults from the world generator and the suite. Relative input
     paths in the world's params are taken from `base_dir` (the suite file's folder)."""
-    from .world import WorldGenerator
+    from ..contracts.world import WorldGenerator
 
     registry.check_known("world", ds.world, f"{where}.world")
     world = registry.resolve("world", ds.world, f"{where}.world")

@@ -56,7 +56,7 @@ class WorldGenerator:
         if not callable(self.generate):
             wrong("generate", "a function generate(rng, params, dimension) -> Scene", self.generate)
         if not (isinstance(self.Params, type) and issubclass(self.Params, BaseModel)):
-            wrong("Params", "a pydantic model class (e.g. a subclass of harness.params.Params)", self.Params)
+            wrong("Params", "a pydantic model class (e.g. a subclass of harness.contracts.params.Params)", self.Params)
         for name, kind in (("pose_graph", dict), ("voxel_size", (int, float))):
             value = getattr(self, name)
             if not (isinstance(value, dict) and value and set(value) <= {2, 3}
