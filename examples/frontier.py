@@ -6,9 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from harness import registry
-from harness.contracts.params import NoParams
-from harness.contracts.policy import Observation, Policy
+from harness import NoParams, Observation, Policy, register
 
 
 def frontier_voxels(belief) -> np.ndarray:
@@ -38,4 +36,4 @@ class Frontier(Policy):
         return int(candidates[np.argmin(distance)])  # ties: the lowest node index
 
 
-registry.register("policy", "frontier", "frontier:Frontier", "the node closest to the known/unknown boundary")
+register("policy", "frontier", "frontier:Frontier", "the node closest to the known/unknown boundary")

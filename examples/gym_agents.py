@@ -3,7 +3,7 @@ functions from the observation dict to a node index."""
 
 import numpy as np
 
-from harness.belief.features import feature_names
+from harness import feature_names
 
 UNOBSERVED = feature_names().index("unobserved_voxel")
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from pydantic import Field
 
-from harness import registry
+from harness import register
 from learners.aggrevate import RewardAgg
 from learners.base import LearnerParams
 
@@ -23,4 +23,4 @@ class KnnAgg(RewardAgg):
     Params = KnnParams
 
 
-registry.register("policy", "knn_agg", "knn:KnnAgg", "learned: DAgger with k-nearest neighbours (example)")
+register("policy", "knn_agg", "knn:KnnAgg", "learned: DAgger with k-nearest neighbours (example)")

@@ -6,11 +6,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field, model_validator
 
-from harness import registry
-from harness.contracts.params import Params as StrictParams
-from harness.contracts.params import Range, check_min_max
-from harness.contracts.scene import Body, Scene
-from harness.contracts.world import WorldGenerator
+from harness import Body, check_min_max, Params as StrictParams, Range, register, Scene, WorldGenerator
 
 
 class Params(StrictParams):
@@ -49,4 +45,4 @@ WORLD = WorldGenerator(
     description="round pillars on a floor (example plug-in)",
 )
 
-registry.register("world", "pillars", "pillars:WORLD", WORLD.description)
+register("world", "pillars", "pillars:WORLD", WORLD.description)

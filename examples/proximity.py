@@ -8,8 +8,7 @@ that close. Summed over the rays' voxels, in the same walk as the built-in metri
 
 from numba import njit
 
-from harness import registry
-from harness.contracts.metric import Metric
+from harness import Metric, register
 
 RADIUS = 2
 
@@ -40,4 +39,4 @@ def proximity_voxel(p, h, unknown, visibility, table, c, i, j, k, shape, occupie
 
 PROXIMITY_COUNT = Metric(proximity_voxel, reduce="sum", reach=RADIUS,
                          description="unknown voxels weighted by closeness to occupied ones")
-registry.register("metric", "proximity_count", "proximity:PROXIMITY_COUNT", PROXIMITY_COUNT.description)
+register("metric", "proximity_count", "proximity:PROXIMITY_COUNT", PROXIMITY_COUNT.description)

@@ -10,10 +10,8 @@ from __future__ import annotations
 import numpy as np
 from pydantic import ConfigDict, Field
 
-from harness.belief.features import DEFAULT_CONSTRAINED_LAMBDA, default_penalty  # noqa: F401 (public name)
-from harness.belief.kernels import METRICS
-from harness.contracts.policy import Observation, Policy
-from harness.contracts.params import Params as PluginParams
+from harness import DEFAULT_CONSTRAINED_LAMBDA, default_penalty  # noqa: F401 (public name)
+from harness import METRICS, Observation, Params as PluginParams, Policy
 
 
 class Params(PluginParams):
@@ -66,10 +64,10 @@ RearSideEntropy = _metric_policy("rear_side_entropy")
 
 
 def __getattr__(name: str):
-    """The heuristic class of a plug-in metric `name` (registered under `harness.contracts.metric`)."""
-    from harness import registry
+    """The heuristic class of a plug-in metric `name` (a registered `harness.Metric`)."""
+    from harness import registered
 
-    if name.startswith("_") or name not in registry.ids("metric"):
+    if name.startswith("_") or name not in registered("metric"):
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
     cls = type(name, (InformationGainPolicy,), {"metric": name, "__module__": __name__, "__qualname__": name,
                                                  "__doc__": f"Information-gain heuristic on the plug-in `{name}`."})

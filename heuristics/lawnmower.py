@@ -6,8 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from harness.contracts.params import NoParams
-from harness.contracts.policy import Observation, Policy
+from harness import NoParams, Observation, Policy
 
 
 def sweep_order(positions: np.ndarray, start: int) -> np.ndarray:

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from harness.contracts.params import NoParams
-from harness.contracts.policy import Observation, Policy
+from harness import NoParams, Observation, Policy
 
 
 class RandomPolicy(Policy):

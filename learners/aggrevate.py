@@ -10,8 +10,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from harness.seeding import derive_seed, generator
-from harness.contracts.learner import split_indices
+from harness import derive_seed, generator, split_indices
 
 from .base import ImitationLearner, LearnerParams, Rollin
 from .diagnostics import Diagnosis

@@ -12,13 +12,7 @@ from typing import Literal
 import numpy as np
 from pydantic import ConfigDict, Field, ValidationInfo, field_validator, model_serializer
 
-from harness.belief import belief_factory
-from harness.episode import run_episode
-from harness.contracts.learner import Learner
-from harness.contracts.params import Params as PluginParams
-from harness.contracts.problem import Problem
-from harness.registry import load_entry_point
-from harness.seeding import derive_seed
+from harness import belief_factory, derive_seed, Learner, load_entry_point, Params as PluginParams, Problem, run_episode
 
 from .rollins import Labelling, Rollin, rollin_task, targets  # noqa: F401 (Rollin: public name)
 
@@ -59,7 +53,7 @@ class LearnerParams(PluginParams):
     @field_validator("metrics")
     @classmethod
     def _known_metrics(cls, value: tuple) -> tuple:
-        from harness.belief.metrics import metric
+        from harness import metric
 
         for name in value:
             try:

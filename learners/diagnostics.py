@@ -17,7 +17,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from harness.seeding import derive_seed
+from harness import derive_seed
 
 from .policy import predict
 from .rollins import Rollin, rollin_task

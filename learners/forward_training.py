@@ -7,8 +7,7 @@ from __future__ import annotations
 
 import time
 
-from harness.seeding import derive_seed, generator
-from harness.contracts.learner import split_indices
+from harness import derive_seed, generator, split_indices
 
 from .base import ImitationLearner, Rollin
 from .diagnostics import Diagnosis

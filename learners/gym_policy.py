@@ -13,10 +13,7 @@ from typing import Literal
 
 from pydantic import ConfigDict, Field, field_validator
 
-from harness.belief.features import gym_observation
-from harness.contracts.policy import Observation, Policy
-from harness.contracts.params import Params as PluginParams
-from harness.registry import load_entry_point
+from harness import gym_observation, load_entry_point, Observation, Params as PluginParams, Policy
 
 
 class Params(PluginParams):

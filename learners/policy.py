@@ -8,8 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from harness.belief.features import feature_matrix
-from harness.contracts.policy import Observation, Policy
+from harness import feature_matrix, Observation, Policy
 
 from .forest import portable
 

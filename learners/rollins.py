@@ -15,11 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from harness.belief import belief_factory
-from harness.belief.features import default_penalty, feature_matrix, shares
-from harness.episode import Episode
-from harness.contracts.problem import Problem
-from harness.seeding import derive_seed, generator
+from harness import belief_factory, default_penalty, derive_seed, Episode, feature_matrix, generator, Problem, shares
 
 LABELS = ("absolute", "advantage", "regret", "rank")
 ACTIONS = ("uniform", "stratified", "all")

@@ -21,9 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from harness.errors import FairnessError
-from harness.sensing import posegraph as pg
-from harness.sensing.instance import instance_key, render_instance
+from harness import FairnessError, PoseGraph, instance_key, render_instance
 
 CACHE_BYTES = 1 << 30  # rendered bank worlds one process keeps (least recently used dropped past that)
 
@@ -51,7 +49,7 @@ def bank_worlds(train, size: int, source: str, seed: int, prior=None) -> tuple[B
     without replacement by `seed`, all of them when fewer), or `size` fresh seeds of its
     generator derived by name from `seed`. A world whose key is a test world's is refused
     (`FairnessError`)."""
-    from harness.seeding import derive_seed, generator
+    from harness import derive_seed, generator
 
     dataset = train.dataset
     if dataset is None:
@@ -94,7 +92,7 @@ def _size(world: RenderedWorld) -> int:
 
 def rendered_rays(dataset) -> int:
     """The number of rays of the dataset's sensor."""
-    from harness.sensing.instance import make_sensor
+    from harness import make_sensor
 
     return len(make_sensor(dataset.sensor).directions)
 
@@ -107,7 +105,7 @@ def render_bank(dataset, worlds, positions, rotations, start: int, rays: np.ndar
     import time
 
     geometry = geometry_key(positions, rotations)
-    graph = pg.PoseGraph(np.asarray(positions, float), np.asarray(rotations, float), int(start))
+    graph = PoseGraph(np.asarray(positions, float), np.asarray(rotations, float), int(start))
     out = []
     for world in worlds:
         cache_key = (world.key, geometry, rays.tobytes())

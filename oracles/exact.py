@@ -7,7 +7,7 @@ import itertools
 
 import numpy as np
 
-from harness.sensing.voxels import popcount
+from harness import popcount
 
 
 def exact_best(node_bits: np.ndarray, covered: np.ndarray, distances: np.ndarray, current: int,

@@ -12,9 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from harness.contracts.params import NoParams
-from harness.contracts.policy import Observation, Policy, GroundTruth
-from harness.sensing.voxels import marginal_gains, popcount
+from harness import GroundTruth, marginal_gains, NoParams, Observation, Policy, popcount
 
 _EPS = 1e-9
 

@@ -5,9 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from harness.contracts.params import NoParams
-from harness.contracts.policy import Observation, Policy, GroundTruth
-from harness.sensing.voxels import marginal_gains
+from harness import GroundTruth, marginal_gains, NoParams, Observation, Policy
 
 
 class GreedyOracle(Policy):

@@ -24,11 +24,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from harness.contracts.learner import Learner
-from harness.contracts.params import Params
-from harness.contracts.policy import GroundTruth, Observation, Policy
-from harness.contracts.problem import State
-from harness.sensing.voxels import marginal_gains
+from harness import GroundTruth, Learner, marginal_gains, Observation, Params, Policy, State
 
 from . import bank as bank_module
 from .gcb import q_values
@@ -198,9 +194,9 @@ class HallucinatingOracle(Learner):
 
     def _validate(self, train, problem_spec, indices, seed: int) -> float:
         """Mean final reward on the validation worlds (train split, outside the bank)."""
-        from harness.episode import run_episode
-        from harness.contracts.problem import Problem
-        from harness.seeding import derive_seed
+        from harness import run_episode
+        from harness import Problem
+        from harness import derive_seed
 
         scores = [run_episode(self.policy_, train[i], Problem(problem_spec, train[i].distances),
                               derive_seed(seed, "validate", i)).final_reward for i in indices]

@@ -6,10 +6,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field, model_validator
 
-from harness.contracts.params import Params as StrictParams
-from harness.contracts.params import Range, check_min_max
-from harness.contracts.scene import Body, Scene
-from harness.contracts.world import WorldGenerator
+from harness import Body, check_min_max, Params as StrictParams, Range, Scene, WorldGenerator
 
 from ._common import colour, footprint_radius, place_without_overlap
 

@@ -9,10 +9,16 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from harness.contracts.params import Params as StrictParams
-from harness.contracts.params import Range, check_min_max
-from harness.contracts.scene import PYBULLET_DATA, Body, Scene, mesh_extents
-from harness.contracts.world import WorldGenerator
+from harness import (
+    Body,
+    check_min_max,
+    mesh_extents,
+    Params as StrictParams,
+    PYBULLET_DATA,
+    Range,
+    Scene,
+    WorldGenerator,
+)
 
 from ._common import CLUTTER_COLOUR, colour, place_without_overlap
 from ._meshes import POOLS

@@ -6,10 +6,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field
 
-from harness.contracts.params import Params as StrictParams
-from harness.contracts.params import Range
-from harness.contracts.scene import Body, Scene
-from harness.contracts.world import WorldGenerator
+from harness import Body, Params as StrictParams, Range, Scene, WorldGenerator
 
 from ._common import SUPPORT_COLOUR, place_without_overlap
 

@@ -14,12 +14,17 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from harness.errors import DataError
-from harness.contracts.params import InputPath
-from harness.contracts.params import Params as StrictParams
-from harness.contracts.scene import Body, Scene, mesh_extents
-from harness.contracts.meshes import MESH_SUFFIXES, mesh_files
-from harness.contracts.world import WorldGenerator
+from harness import (
+    Body,
+    DataError,
+    InputPath,
+    mesh_extents,
+    mesh_files,
+    MESH_SUFFIXES,
+    Params as StrictParams,
+    Scene,
+    WorldGenerator,
+)
 
 from ._common import SUPPORT_COLOUR, TARGET_COLOURS
 

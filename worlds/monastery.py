@@ -12,9 +12,7 @@ import functools
 import numpy as np
 from pydantic import Field
 
-from harness.contracts.params import Params as StrictParams
-from harness.contracts.scene import PYBULLET_DATA, Body, Scene, _raw_mesh
-from harness.contracts.world import WorldGenerator
+from harness import Body, Params as StrictParams, PYBULLET_DATA, raw_mesh, Scene, WorldGenerator
 
 MESH = PYBULLET_DATA + "samurai_monastry.obj"
 UP = "y"
@@ -35,14 +33,14 @@ class Params(StrictParams):
 @functools.lru_cache(maxsize=4)
 def _face_boxes(scale: float) -> tuple[np.ndarray, np.ndarray]:
     """Per face: centroid (F, 3) and z range (F, 2), metres, lowest point at z = 0."""
-    mesh = _raw_mesh(MESH, UP)
+    mesh = raw_mesh(MESH, UP)
     corners = mesh.triangles * scale
     corners[:, :, 2] -= mesh.bounds[0, 2] * scale
     return corners.mean(axis=1), np.stack([corners[:, :, 2].min(1), corners[:, :, 2].max(1)], -1)
 
 
 def generate(rng: np.random.Generator, params: Params, dimension: int) -> Scene:
-    raw = _raw_mesh(MESH, UP)
+    raw = raw_mesh(MESH, UP)
     size = tuple(float(e) for e in raw.extents * params.scale)
     half = params.region / 2
     centres, z_range = _face_boxes(params.scale)

@@ -16,13 +16,16 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from harness.errors import DataError
-from harness.files import files_fingerprint
-from harness.contracts.params import InputPath
-from harness.contracts.params import Params as StrictParams
-from harness.contracts.scene import Scene
-from harness.sensing import tum
-from harness.contracts.world import Recording, WorldGenerator
+from harness import (
+    DataError,
+    files_fingerprint,
+    InputPath,
+    Params as StrictParams,
+    Recording,
+    Scene,
+    tum,
+    WorldGenerator,
+)
 
 MARGIN = 0.1  # metres around the fused cloud's bounds
 

@@ -47,10 +47,12 @@ def _load_raw(mesh_file: str, up: str, mtime: float):
 
 def mesh_extents(mesh_file: str, up: str = "z") -> np.ndarray:
     """(x, y, z) extents of a mesh file's bounding box once turned z up (file units)."""
-    return np.asarray(_raw_mesh(mesh_file, up).extents, float)
+    return np.asarray(raw_mesh(mesh_file, up).extents, float)
 
 
-def _raw_mesh(mesh_file: str, up: str):
+def raw_mesh(mesh_file: str, up: str = "z"):
+    """A mesh file as a trimesh, turned z up, in file units (cached while the file is
+    unchanged): what `mesh_extents` measures and a `Body` of it is scaled from."""
     path = mesh_path(mesh_file)
     try:
         mtime = os.stat(path).st_mtime
@@ -107,7 +109,7 @@ class Body:
         elif self.shape == "sphere":
             mesh = trimesh.creation.icosphere(subdivisions=2, radius=self.size[0])
         elif self.shape == "mesh":
-            raw = _raw_mesh(self.mesh_file, self.mesh_up)
+            raw = raw_mesh(self.mesh_file, self.mesh_up)
             scale = float(max(self.size)) / max(float(raw.extents.max()), 1e-12)
             mesh = raw.copy()
             mesh.apply_scale(scale)

@@ -1,0 +1,51 @@
+"""The public surface is `harness.__all__`: every name in it resolves, and the built-in
+plug-ins and the examples import nothing else from the harness (so its modules can move)."""
+
+import ast
+
+import pytest
+
+import harness
+from tests.conftest import ROOT
+
+USERS = ("worlds", "heuristics", "oracles", "learners", "examples")
+FILES = sorted(p for d in USERS for p in (ROOT / d).rglob("*.py"))
+
+
+def private_imports(path) -> list[str]:
+    """Every import of a harness module other than `harness` itself, or of a name not in
+    `harness.__all__`."""
+    found = []
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            found += [a.name for a in node.names if a.name.startswith("harness.")]
+        elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
+            if node.module.startswith("harness."):
+                found.append(f"{node.module} ({', '.join(a.name for a in node.names)})")
+            elif node.module == "harness":
+                found += [f"harness.{a.name}" for a in node.names if a.name not in harness.__all__]
+    return found
+
+
+@pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_built_in_plugins_and_examples_use_the_public_surface_only(path):
+    assert not private_imports(path), f"{path.relative_to(ROOT)} imports internals: {private_imports(path)}"
+
+
+def test_a_private_import_would_be_found(tmp_path):
+    sneaky = tmp_path / "sneaky.py"
+    sneaky.write_text("from harness.sensing.voxels import popcount\nfrom harness import Policy, registry\n")
+    assert private_imports(sneaky) == ["harness.sensing.voxels (popcount)", "harness.registry"]
+
+
+def test_every_public_name_resolves_and_an_unknown_one_is_an_attribute_error():
+    for name in harness.__all__:
+        assert getattr(harness, name) is not None, name
+    with pytest.raises(AttributeError, match="no attribute 'nonexistent'"):
+        harness.nonexistent  # noqa: B018
+    assert set(harness.__all__) <= set(dir(harness))
+
+
+def test_the_api_page_names_every_public_name():
+    page = (ROOT / "docs" / "api.md").read_text()
+    assert [n for n in harness.__all__ if f"`{n}`" not in page] == []
