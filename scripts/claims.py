@@ -29,17 +29,27 @@ def report_dir(reports: Path, suite: str) -> Path:
     return reports / suite.removeprefix("paper_")
 
 
+class Scores(dict):
+    """A policy's {world: score} on one dataset (its replicate mean per world), with
+    `runs`, its (n_replicates, n_worlds) scores over the sorted worlds."""
+
+    runs = None
+
+
 def scores(reports: Path, suite: str) -> dict:
-    """{dataset: {policy: {world: final reward}}} of a suite's test episodes ({} if its report
-    has no scores.csv)."""
+    """{dataset: {policy: Scores}} of a suite's test episodes ({} if its report has no
+    scores.csv)."""
     from harness.reporting.scores import read_scores
 
     path = report_dir(reports, suite) / "scores.csv"
     if not path.exists():
         return {}
+    matrix = read_scores(path)
     out: dict = {}
-    for (dataset, policy), finals in read_scores(path).final.items():
-        out.setdefault(dataset, {})[policy] = finals
+    for dataset, policy in sorted(matrix.scores):
+        cell = Scores(matrix.values(dataset, policy))
+        cell.runs = matrix.runs(dataset, policy, "final", sorted(cell))
+        out.setdefault(dataset, {})[policy] = cell
     return out
 
 
@@ -50,10 +60,15 @@ def best(data: dict, members) -> str | None:
 
 
 def compare(data: dict, a: str, b: str) -> dict | None:
-    from harness.reporting.compare import paired
+    """a - b paired by world (the harness's `paired`); where a side has replicates, over
+    both levels (`paired_runs`), with how many of its replicates get each verdict."""
+    from harness.reporting.compare import paired, paired_runs
 
     if a not in data or b not in data or set(data[a]) != set(data[b]):
         return None
+    runs_a, runs_b = data[a].runs, data[b].runs
+    if runs_a is not None and runs_b is not None and (len(runs_a) > 1 or len(runs_b) > 1):
+        return paired_runs(runs_a, runs_b, seed=2017)
     return paired(data[a], data[b])
 
 
@@ -74,7 +89,11 @@ def verdict(result: dict | None, room: dict | None) -> str:
 def cell(result: dict | None) -> str:
     if result is None:
         return "-"
-    return f"{result['mean']:+.3f} [{result['ci_lo']:+.3f}, {result['ci_hi']:+.3f}] (n={result['n']})"
+    text = f"{result['mean']:+.3f} [{result['ci_lo']:+.3f}, {result['ci_hi']:+.3f}] (n={result['n']})"
+    if result.get("replicates", 1) > 1:
+        text += (f", better on {result['better_on']} of {result['replicates']} replicates"
+                 + (f", worse on {result['worse_on']}" if result["worse_on"] else ""))
+    return text
 
 
 # (claim id, the paper's claim, [(suite, dataset, a, b)]); a or b "best_heuristic" / "best_other_heuristic"
@@ -291,7 +310,9 @@ def aggregate_headline(current: dict, n_boot: int = 2000, seed: int = 2017) -> l
         if learner not in data or heuristic is None or room is None or room["mean"] < 0.10:
             continue
         worlds = sorted(set(data[learner]) & set(data[heuristic]))
-        matrices.append(np.array([[data[p][w] for w in worlds] for p in (learner, heuristic)]))
+        # per policy its (replicates, worlds) runs: the aggregate resamples a learner's replicates too
+        matrices.append([np.array([[run[sorted(data[p]).index(w)] for w in worlds] for run in data[p].runs])
+                         for p in (learner, heuristic)])
         names.append(dataset)
     if not matrices:
         return ["No non-saturated spectrum dataset is stored: no aggregate verdict."]
@@ -302,7 +323,8 @@ def aggregate_headline(current: dict, n_boot: int = 2000, seed: int = 2017) -> l
             f"datasets, 95% stratified bootstrap interval, {n_boot} draws): P(learner > best heuristic) = "
             f"{record['probability']:.2f} [{record['ci_lo']:.2f}, {record['ci_hi']:.2f}] on a test world: the "
             f"learner is {verdict} than the best heuristic across the spectrum (0.5: as likely to win as to "
-            "lose; the best heuristic is chosen per dataset on the test worlds, the strictest comparison)."]
+            "lose; the best heuristic is chosen per dataset on the test worlds: the strictest opponent for the "
+            "learner; a learner of several replicates counts every replicate against it)."]
 
 
 def gap_rows(reports: Path) -> list[str]:
