@@ -90,7 +90,7 @@ def main() -> None:
         two = episodes_per_second(resolved, LocalExecutor(2), cache_dir)
         from harness.running.dask_executor import DaskExecutor
 
-        dask = episodes_per_second(resolved, DaskExecutor(None, 2), cache_dir)
+        dask = episodes_per_second(resolved, DaskExecutor(2), cache_dir)
     units = len(planning.plan(resolved)) - WARM
     print(f"episodes/s ({units} episodes, T=12, |A|=120, 2D):")
     print(f"  local 1 worker, kernels on 1 thread:  {one_single:6.2f}")

@@ -62,6 +62,7 @@ _PUBLIC = {
     "harness.episode": ("run_episode", "Episode"),
     "harness.sensing.instance": ("render_instance", "instance_key", "make_sensor"),
     "harness.sensing.posegraph": ("PoseGraph",),
+    "harness.sensing.sensors": ("Sensor",),  # a sensor plug-in subclasses it
     "harness.sensing.tum": ("tum=",),  # reading recorded RGB-D sequences (TUM format): the module
     "harness.files": ("files_fingerprint",),
     # checks a plug-in author runs

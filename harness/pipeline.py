@@ -12,7 +12,7 @@ from .spec.config import ResolvedSuite
 from .errors import HarnessError, StoreError
 from .reporting.manifest import record_run
 from .reporting.report import write_report
-from .running.executors import make_executor
+from .running.executors import is_pooled, make_executor
 from .running.planning import Plan, make_plan
 from .running.runner import RunOutcome, run_units, skip_done
 from .running.sealing import check_store_seal, open_seal
@@ -54,7 +54,7 @@ def report(resolved: ResolvedSuite, plan: Plan, store: Store, out_dir: Path, cac
     of refused (a run whose units failed still reports, then lists the failures). With an
     `executor` of more than one worker, each dataset's figures are drawn on its workers."""
     rows = labelled_rows(store.rows({u.unit_id for u in plan.units}), resolved, plan.units, store.path)
-    pooled = executor is not None and getattr(executor, "workers", 1) > 1
+    pooled = is_pooled(executor)
     return write_report(out_dir, rows, resolved, plan, cache_dir, force, strict,
                         json.loads(store.get_meta("revisions") or "[]"), executor.run if pooled else None)
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from .errors import PluginError, UnknownId
 
-KINDS = ("world", "policy", "sensor", "metric")
+KINDS = ("world", "policy", "sensor", "metric", "executor")
 METRIC_HEURISTICS = "heuristics.information_gain"  # builds the heuristic of a registered metric
 
 
@@ -169,6 +169,9 @@ _BUILTINS = [
     ("world", "mesh_file", "worlds.mesh_file:WORLD", "a mesh file (or one per seed from a folder) on a ground plane"),
     ("world", "monastery", "worlds.monastery:WORLD", "a region of pybullet_data's samurai monastery (125k triangles)"),
     ("world", "tum_rgbd", "worlds.tum_rgbd:WORLD", "a recorded TUM RGB-D sequence: its depth frames are the measurements"),
+    ("executor", "local", "harness.running.executors:LocalExecutor", "a process pool on this machine (spawned workers)"),
+    ("executor", "dask", "harness.running.dask_executor:DaskExecutor",
+     "a Dask cluster: a scheduler's address, or a local cluster (the [dask] extra)"),
     ("sensor", "depth_camera", "harness.sensing.sensors:DepthCamera", "pinhole depth camera, PyBullet TinyRenderer (3D)"),
     ("sensor", "planar_laser", "harness.sensing.sensors:PlanarLaser", "planar laser scanner via rayTestBatch (2D)"),
     ("policy", "random", "heuristics.random_policy:RandomPolicy", "uniformly random feasible node (seeded)"),

@@ -32,7 +32,7 @@ class _ImportPlugins(WorkerPlugin):
 
 
 class DaskExecutor:
-    def __init__(self, address: str | None = None, workers: int | None = None, plugins=None,
+    def __init__(self, workers: int | None = None, plugins=None, address: str | None = None,
                  retries: int = 2):
         self.address = address
         self.workers = workers or default_workers()
@@ -41,6 +41,10 @@ class DaskExecutor:
         self.cluster = None
         self.client = None
         self.kernel_threads = None  # the workers' compiled-kernel threads, once started
+
+    @property
+    def pooled(self) -> bool:
+        return self.workers > 1
 
     def __enter__(self):
         try:

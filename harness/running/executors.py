@@ -1,5 +1,8 @@
-"""Executors run task functions over argument tuples and yield results as they finish.
-`local` is a process pool (spawned workers); with one worker it runs in-process."""
+"""Executors run task functions over argument tuples and yield results as they finish
+(`Executor`: the protocol every one follows). They are a registry kind: `local` (a process
+pool of spawned workers; with one worker it runs in-process) and `dask`; a suite's
+`executor: {kind: ...}` names one, and a new executor is one module and one
+`register("executor", id, "module:Class", description)`."""
 
 from __future__ import annotations
 
@@ -8,6 +11,8 @@ import os
 import signal
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+
+from typing import Iterator, Protocol, runtime_checkable
 
 from ..errors import RunAborted
 from .shared import SharedFiles
@@ -18,8 +23,38 @@ def _noop() -> None:
     return None
 
 
+@runtime_checkable
+class Executor(Protocol):
+    """What the runner, training and the report ask of an executor. It is built as
+    `cls(workers, plugins, address=...)` and used as a context manager (entering starts its
+    workers, with the suite's plug-in modules imported in each; leaving stops them, at once
+    when an exception ends the block)."""
+
+    workers: int  # how many tasks run at once
+    kernel_threads: int | None  # each worker's compiled-kernel threads once entered (None: in-process)
+
+    @property
+    def pooled(self) -> bool:
+        """Whether tasks run in other processes (several workers): training then fits
+        several models side by side and untrained policies play while learners train."""
+
+    def run(self, fn, arg_tuples) -> Iterator:
+        """Yield `fn(*args)` for each tuple, in completion order (in-process: in order). `fn`
+        is a top-level function; it and its arguments must pickle."""
+
+    def share(self, value):
+        """What tasks get in place of `value`, a large argument many of them need (each
+        worker loads it once), or the value itself in-process."""
+
+    def __enter__(self) -> "Executor": ...
+
+    def __exit__(self, exc_type, exc, tb) -> None: ...
+
+
 class LocalExecutor:
-    def __init__(self, workers: int | None = None, plugins: list[str] | None = None):
+    """A process pool of spawned workers on this machine; with one worker, in-process."""
+
+    def __init__(self, workers: int | None = None, plugins: list[str] | None = None, address: str | None = None):
         self.workers = workers or default_workers()
         self.plugins = plugins or ()
         self._pool = None
@@ -59,6 +94,10 @@ class LocalExecutor:
             self._pool = None
         self._shared.close()
 
+    @property
+    def pooled(self) -> bool:
+        return self.workers > 1
+
     def share(self, value):
         """What tasks get in place of `value`, a large argument many of them need: on
         workers, a reference each worker process loads once (`shared.SharedFile`); in-process
@@ -93,9 +132,14 @@ class LocalExecutor:
                              "stored: run again to resume, with isolation: process to contain it") from None
 
 
-def make_executor(spec, workers_override: int | None = None, plugins=None):
-    if spec.kind == "local":
-        return LocalExecutor(workers_override or spec.workers, plugins)
-    from .dask_executor import DaskExecutor  # optional extra
+def make_executor(spec, workers_override: int | None = None, plugins=None) -> Executor:
+    """The executor a suite's `executor:` names (a registered id), not yet entered."""
+    from .. import registry
 
-    return DaskExecutor(spec.address, workers_override or spec.workers, plugins)
+    cls = registry.resolve("executor", spec.kind, "executor.kind")
+    return cls(workers_override or spec.workers, plugins, address=spec.address)
+
+
+def is_pooled(executor) -> bool:
+    """Whether `executor` (or None: in-process) runs tasks on other processes."""
+    return executor is not None and executor.pooled

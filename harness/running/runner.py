@@ -153,14 +153,14 @@ def run_units(todo: list[Unit], plan: Plan, resolved: ResolvedSuite, executor, s
             from .contained_training import train_contained
 
             trainer, training = train_contained, (needed, resolved, plan.trainings, out_dir, cache_dir, say,
-                                                  getattr(executor, "workers", 1), outcome.training_seconds)
+                                                  executor.workers, outcome.training_seconds)
         else:
             trainer, training = train, (needed, resolved, plan.trainings, plan.test_keys, out_dir, cache_dir, say,
                                         executor, outcome.training_seconds)
         advance = bar.task("episodes", len(todo))
         needing = {u.unit_id for u in todo if needs_model(resolved, u)}
         untrained = [u for u in todo if u.unit_id not in needing]
-        alongside = getattr(executor, "workers", 1) > 1 and untrained and needing
+        alongside = executor.pooled and untrained and needing
         try:
             if alongside:  # the main thread stores the episodes; the training thread only trains
                 trained = _in_background(trainer, *training)

@@ -22,6 +22,7 @@ from ..contracts.learner import TrainSplit
 from .isolation import containment
 from .planning import LEARNER_VERSION, model_key  # noqa: F401 (public names here too)
 from .tasks import TaskFailure, budgeted, cached_instance, one_line
+from .executors import is_pooled
 from .workers import apply_thread_budget
 from .tuning import Tuner
 
@@ -79,7 +80,7 @@ def stored_model_ok(path: Path, quiet: bool = False) -> bool:
 def _executor_map(executor):
     """A `TrainSplit.map` running task functions on the executor's workers (in order),
     or None to run them in-process."""
-    if executor is None or getattr(executor, "workers", 1) <= 1:
+    if not is_pooled(executor):
         return None
 
     def run_map(fn, arg_tuples):
@@ -111,9 +112,8 @@ def train(needed: set, resolved, trainings: dict, test_keys: set, out_dir: Path,
             models[slot] = str(path)
         else:
             todo.append((slot, training))
-    workers = getattr(executor, "workers", 1) if executor is not None else 1
-    if workers > 1 and len(todo) > 1:
-        say(f"training {len(todo)} models on {workers} workers, one model per worker at a time")
+    if is_pooled(executor) and len(todo) > 1:
+        say(f"training {len(todo)} models on {executor.workers} workers, one model per worker at a time")
         args = [(slot, training, resolved, frozenset(test_keys), str(out_dir), str(cache_dir)) for slot, training in
                 sorted(todo, key=lambda item: -_expected_work(resolved, item[1]))]
         for slot, name, result, wall in executor.run(training_task, args):
@@ -164,7 +164,7 @@ def fit_one(training, resolved, test_keys, out_dir: Path, cache_dir: Path, say, 
                            frozenset(test_keys),
                            handles=tuple(InstanceHandle(dataset, w.seed, w.key, str(cache_dir))
                                          for w in training.train_worlds),
-                           map=_executor_map(executor), dataset=dataset, shares=getattr(executor, "share", None))
+                           map=_executor_map(executor), dataset=dataset, shares=executor.share if executor is not None else None)
         if is_tuned(spec):
             learner = Tuner(spec.id, spec.params[TUNE_KEY], random_state=training.seed,
                             containment=containment(resolved))

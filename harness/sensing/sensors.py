@@ -85,10 +85,15 @@ def _world_rays(directions, positions, rotations):
 
 class Sensor:
     """A fixed bundle of rays (`directions`, (R, 3) unit, sensor frame) rendered on a scene
-    prepared for the sensor's backend."""
+    prepared for the sensor's backend. A plug-in sensor sets `Params` (with a `backend`
+    field), `dimension`, and in `__init__` its `params`, `directions`, `max_range` and
+    `shape` (a measurement's image shape, whose product is R; ranges are (n, R)); the ray
+    casting is `cast_rays`'s unless it overrides `render_prepared`."""
 
     params: BaseModel
     directions: np.ndarray
+    max_range: float
+    shape: tuple
 
     @property
     def n_rays(self) -> int:
@@ -104,8 +109,25 @@ class Sensor:
             prepared.close()
 
     def render_prepared(self, prepared, positions, rotations):
-        """`render` on a scene already loaded by `prepare_scene` for this backend."""
-        raise NotImplementedError
+        """`render` on a scene already loaded by `prepare_scene` for this backend: by
+        default every ray cast to `max_range` (`cast_rays`)."""
+        return self.cast_rays(prepared, positions, rotations)
+
+    def cast_rays(self, prepared, positions, rotations):
+        """Ranges and bodies hit of the sensor's rays at n poses, each cast to the first
+        surface within `max_range` (PyBullet's `rayTestBatch` or Open3D's ray casting)."""
+        starts, directions = _world_rays(self.directions, positions, rotations)
+        shape = (len(positions), self.n_rays)
+        if self.params.backend == "open3d":
+            distance, body = prepared.cast(starts, directions)
+            hit = (body >= 0) & (distance <= self.max_range)
+        else:
+            fractions, ids = ray_test(prepared.client, starts, starts + directions * self.max_range)
+            body = prepared.body_index(ids)
+            hit = body >= 0
+            distance = fractions * self.max_range
+        ranges = np.where(hit, distance, self.max_range)
+        return ranges.reshape(shape).astype(np.float32), np.where(hit, body, -1).reshape(shape).astype(np.int32)
 
 
 class DepthCameraParams(Params):
@@ -221,20 +243,6 @@ class PlanarLaser(Sensor):
         half = np.radians(p.fov) / 2
         angles = np.linspace(-half, half, p.n_rays, endpoint=not full_circle)
         self.directions = np.stack([np.sin(angles), np.zeros_like(angles), -np.cos(angles)], -1)
-
-    def render_prepared(self, prepared, positions, rotations):
-        starts, directions = _world_rays(self.directions, positions, rotations)
-        shape = (len(positions), self.n_rays)
-        if self.params.backend == "open3d":
-            distance, body = prepared.cast(starts, directions)
-            hit = (body >= 0) & (distance <= self.max_range)
-        else:
-            fractions, ids = ray_test(prepared.client, starts, starts + directions * self.max_range)
-            body = prepared.body_index(ids)
-            hit = body >= 0
-            distance = fractions * self.max_range
-        ranges = np.where(hit, distance, self.max_range)
-        return ranges.reshape(shape).astype(np.float32), np.where(hit, body, -1).reshape(shape).astype(np.int32)
 
 
 def ray_test(client, starts: np.ndarray, ends: np.ndarray):

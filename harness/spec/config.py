@@ -160,7 +160,7 @@ class PolicySpec(Unsaid):
 
 
 class ExecutorSpec(Strict):
-    kind: Literal["local", "dask"] = "local"
+    kind: str = Field("local", description="a registered executor id: local, dask or a plug-in's")
     workers: StrictInt | None = Field(None, ge=1, le=1024)
     address: str | None = None
 

@@ -152,6 +152,7 @@ def _resolve(suite: Suite, base_dir: str | None) -> ResolvedSuite:
                                                           "(give train: 0)", ds.train)
     policies = []
     labels, specs = [], {}
+    registry.check_known("executor", suite.executor.kind, "executor.kind")
     for i, spec in enumerate(suite.policies):
         where = f"policies[{i}]"
         registry.check_known("policy", spec.id, f"{where}.id")

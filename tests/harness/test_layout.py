@@ -108,7 +108,8 @@ def test_the_resolver_sees_relative_and_absolute_imports():
     assert "harness.sensing.instance" in GRAPH["harness.episode"]
     assert "harness.registry" in GRAPH["harness.running.tasks"]          # from .. import registry
     assert "harness.belief.occupancy" in GRAPH["harness.belief"]         # package __init__
-    assert "harness.contracts.policy" in GRAPH["oracles.greedy"]
+    assert "harness.contracts.policy" in GRAPH["harness.episode"]
+    assert "harness" in GRAPH["oracles.greedy"]                          # from harness import Policy
 
 
 def test_no_import_cycles():
