@@ -237,9 +237,10 @@ def _json_params(text: str) -> dict:
 
 
 def cmd_check(args) -> int:
-    """Every broken rule of the plug-in's contract, one per line; exit 1 if any."""
+    """Each rule of the plug-in's contract by name, ok or broken (with its problems); exit 1
+    if any is broken."""
     from . import registry
-    from .checks import policy_problems, world_problems
+    from .checks import broken_rules, policy_checks, world_checks
 
     _import_cli_plugins(args.plugins)
     kinds = [k for k in ("world", "policy") if args.id in registry.ids(k)] or ["world", "policy"]
@@ -249,18 +250,23 @@ def cmd_check(args) -> int:
         kinds = ["world"] if isinstance(registry.resolve("world", args.id, "id"), WorldGenerator) else ["policy"]
     elif not any(args.id in registry.ids(k) for k in ("world", "policy")):
         raise registry.UnknownId("world or policy", args.id, registry.ids("world") + registry.ids("policy"), "id")
-    problems = []
+    contracts = []
     for kind in kinds:
         if kind == "world":
             declared = getattr(registry.resolve("world", args.id, "id"), "dimensions", None) or (3,)
-            for dimension in declared:
-                found, _ = world_problems(args.id, dimension, params=_json_params(args.params))
-                problems += [f"world {args.id} ({dimension}D): {p}" for p in found]
+            contracts += [(f"world {args.id} ({d}D)", world_checks(args.id, d, params=_json_params(args.params)))
+                          for d in declared]
         else:
-            problems += [f"policy {args.id}: {p}" for p in policy_problems(args.id)]
-    for problem in problems:
-        print(problem)
-    print(f"{args.id}: {'no' if not problems else len(problems)} broken rule{'s' if len(problems) != 1 else ''}")
+            contracts.append((f"policy {args.id}", policy_checks(args.id)))
+    problems = 0
+    for subject, rules in contracts:
+        broken = dict(broken_rules(rules))
+        for rule in rules:
+            print(f"{'BROKEN' if rule.name in broken else 'ok':<7}{subject}: {rule.name}")
+            for problem in broken.get(rule.name, ()):
+                print(f"         {subject}: {problem}")
+        problems += sum(len(found) for found in broken.values())
+    print(f"{args.id}: {'no' if not problems else problems} broken rule{'s' if problems != 1 else ''}")
     return 1 if problems else 0
 
 

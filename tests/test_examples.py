@@ -12,7 +12,7 @@ EXAMPLES = ROOT / "examples"
 def test_examples_pass_the_check(plugin, plugin_id):
     done = run_cli("check", plugin_id, "--plugins", plugin, cwd=EXAMPLES)
     assert done.returncode == 0, done.stdout + done.stderr
-    assert done.stdout.strip() == f"{plugin_id}: no broken rules"
+    assert done.stdout.strip().splitlines()[-1] == f"{plugin_id}: no broken rules"
 
 
 @pytest.mark.slow

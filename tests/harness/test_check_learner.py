@@ -76,10 +76,25 @@ def test_each_broken_rule_is_named(name, expected):
 
 
 def test_not_a_learner():
-    assert learner_problems("random") == ["'random' is not a learner class (is_learner = True, a "
-                                          "harness.contracts.learner.Learner)"]
+    assert learner_problems("random") == ["'random' is not a learner class (is_learner = True, a harness.Learner)"]
 
 
 def test_the_check_command_runs_learners():
     done = run_cli("check", "knn_agg", "--plugins", "knn", cwd=ROOT / "examples")
-    assert done.returncode == 0 and done.stdout.strip() == "knn_agg: no broken rules", done.stdout + done.stderr
+    assert done.returncode == 0 and done.stdout.strip().splitlines()[-1] == "knn_agg: no broken rules", done.stdout + done.stderr
+
+
+from harness.checks import learner_checks, parametrize_with_checks  # noqa: E402
+
+
+@parametrize_with_checks(learner_checks("reward_ft"))
+def test_a_learner_rule_as_a_test_case_of_its_own(rule):
+    """What a plug-in author writes in their own tests: each rule a pytest case."""
+    rule.assert_holds()
+
+
+def test_a_broken_rule_fails_its_own_case_only():
+    rules = {r.name: r for r in learner_checks(f"{__name__}:NotSelf")}
+    with pytest.raises(ContractError, match="fit does not return self"):
+        rules["fits in fit and returns self"].assert_holds()
+    rules["its policy pickles"].assert_holds()

@@ -184,7 +184,8 @@ def test_the_check_command_lists_broken_rules(tmp_path):
     assert any("Params does not refuse unknown keys" in line for line in lines)
     assert any("(2D)" in line and "returned a 3D scene" in line for line in lines)
     good = run_cli("check", "random")
-    assert good.returncode == 0 and good.stdout.strip() == "random: no broken rules"
+    assert good.returncode == 0 and good.stdout.strip().splitlines()[-1] == "random: no broken rules"
+    assert "ok     policy random: plays hidden_con feasibly and deterministically" in good.stdout  # each rule by name
     unknown = run_cli("check", "radnom")
     assert unknown.returncode == 2 and "did you mean 'random'" in unknown.stderr
 
