@@ -3,7 +3,7 @@ modules are first imported in a contained child (`harness.containment.sandbox`),
 registered; the harness then imports only the modules it must run itself (those that
 register worlds, sensors or metrics, learners, or clairvoyant policies: code that sees
 worlds by design). A module that registers only belief-only policies is never imported in
-the harness: its policies are known here by their description (`registry.RemotePolicy`)
+the harness: its policies are known here by their description (`registry.register_remote`)
 and run in their own processes, so its import-time code cannot touch the harness."""
 
 from __future__ import annotations

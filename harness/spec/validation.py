@@ -71,7 +71,7 @@ def validate_params(model: type[BaseModel], params: dict, where: str, base_dir: 
 def policy_params(policy_cls, policy_id: str, given: dict, where: str) -> dict:
     """The validated parameters of a policy entry (defaults filled), or its candidate grid
     under `TUNE_KEY`; a `ConfigError` names the place. A policy whose module runs only in
-    its own process (`registry.RemotePolicy`) is validated there."""
+    its own process (`registry.register_remote`) is validated there."""
     if getattr(policy_cls, "remote", None) is not None:
         return policy_cls.remote.validate(policy_id, given, where)
     if not (isinstance(policy_cls, type) and issubclass(policy_cls, (Policy, Learner))):
