@@ -67,7 +67,8 @@ def paired_runs(a: np.ndarray, b: np.ndarray, confidence: float = 0.95, method: 
     lo, hi = stats.percentile(draws, confidence)
     differences = stats.replicate_means(a)[0] - stats.replicate_means(b)[0]
     mean = float(np.nanmean(differences))
-    p = float(min(1.0, 2 * min((draws <= 0).mean(), (draws >= 0).mean())))
+    # two-sided, counting the observed difference as a draw: never 0 from finitely many draws
+    p = float(min(1.0, 2 * (min((draws <= 0).sum(), (draws >= 0).sum()) + 1) / (len(draws) + 1)))
     verdict = "better" if lo > 0 else ("worse" if hi < 0 else "inconclusive")
     alone = [paired(*pair, confidence, method, derive_seed(seed, "replicate", k))
              for k, pair in enumerate(_one_replicate_each(a, b))]

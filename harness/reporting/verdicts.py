@@ -107,7 +107,7 @@ def aggregate_md(result: dict) -> str:
     lines = [f"Normalised {what} over {len(result['datasets'])} dataset(s): (policy - random) / (oracle - random) "
              f"per test world; {result['confidence']:.0%} stratified bootstrap intervals ({result['n_boot']} draws, "
              "worlds resampled within datasets).", "",
-             "| policy | worlds | mean | IQM | optimality gap |", "|---|---|---|---|---|"]
+             "| policy | scores (replicates x worlds) | mean | IQM | optimality gap |", "|---|---|---|---|---|"]
     for r in sorted(result["aggregates"], key=lambda r: -np.nan_to_num(r["iqm"][0], nan=-9)):
         lines.append(f"| {r['policy']} | {r['n']} | {_cell(r['mean'])} | {_cell(r['iqm'])} | "
                      f"{_cell(r['optimality_gap'])} |")
