@@ -154,18 +154,21 @@ def run_units(todo: list[Unit], plan: Plan, resolved: ResolvedSuite, executor, s
 
             trainer, training = train_contained, (needed, resolved, plan.trainings, out_dir, cache_dir, say,
                                                   executor.workers, outcome.training_seconds)
-        else:
-            trainer, training = train, (needed, resolved, plan.trainings, plan.test_keys, out_dir, cache_dir, say,
-                                        executor, outcome.training_seconds)
         advance = bar.task("episodes", len(todo))
         needing = {u.unit_id for u in todo if needs_model(resolved, u)}
         untrained = [u for u in todo if u.unit_id not in needing]
         alongside = executor.pooled and untrained and needing
+        # models training side by side leave a worker to the episodes alongside until they are done
+        slots = threading.Semaphore(max(1, executor.workers - 1) if alongside else executor.workers)
+        if not resolved.suite.sealed:
+            trainer, training = train, (needed, resolved, plan.trainings, plan.test_keys, out_dir, cache_dir, say,
+                                        executor, outcome.training_seconds, slots)
         try:
             if alongside:  # the main thread stores the episodes; the training thread only trains
                 trained = _in_background(trainer, *training)
                 outcome.failures += execute(untrained, resolved, executor, store, cache_dir, advance,
                                             frozenset(broken))
+                slots.release()  # those episodes are done: their worker trains too
                 models, train_failures = trained()
                 todo = [u for u in todo if u.unit_id in needing]
             else:

@@ -6,9 +6,11 @@ from __future__ import annotations
 
 import json
 import sys
+import threading
 import time
 import traceback
 import zlib
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -97,12 +99,14 @@ def training_name(resolved, training) -> str:
 
 
 def train(needed: set, resolved, trainings: dict, test_keys: set, out_dir: Path, cache_dir: Path, say=print,
-          executor=None, seconds: dict | None = None):
+          executor=None, seconds: dict | None = None, slots=None):
     """Train every model that the slots `needed` ((dataset index, policy index, replicate))
     name (stored models are reused). Returns ({slot: model path}, failures); `seconds` gets
     each model's wall time. With several models to train and several workers, each worker
-    fits one model at a time, its roll-ins in that worker (replicates train side by side);
-    a single model fits here, its roll-ins on the workers."""
+    fits one model at a time, its roll-ins in that worker (replicates train side by side),
+    at most as many at once as `slots` (a semaphore; default: one per worker) allows, so
+    that episodes running alongside keep a worker; a single model fits here, its roll-ins
+    on the workers."""
     models, failures, todo = {}, [], []
     for slot, training in sorted(trainings.items()):
         if slot not in needed:
@@ -116,7 +120,15 @@ def train(needed: set, resolved, trainings: dict, test_keys: set, out_dir: Path,
         say(f"training {len(todo)} models on {executor.workers} workers, one model per worker at a time")
         args = [(slot, training, resolved, frozenset(test_keys), str(out_dir), str(cache_dir)) for slot, training in
                 sorted(todo, key=lambda item: -_expected_work(resolved, item[1]))]
-        for slot, name, result, wall in executor.run(training_task, args):
+        slots = slots if slots is not None else threading.Semaphore(executor.workers)
+
+        def one(task_args):
+            with slots:  # a worker's turn: released when this model is stored
+                return list(executor.run(training_task, [task_args]))[0]
+
+        with ThreadPoolExecutor(executor.workers, thread_name_prefix="training") as pool:
+            results = list(pool.map(one, args))
+        for slot, name, result, wall in results:
             if isinstance(result, TaskFailure):
                 failures.append(result)
                 continue
