@@ -171,7 +171,7 @@ def test_the_middle_process_needs_no_proc_once_its_child_hides_it():
     import os
     import time
 
-    from harness import child
+    from harness.containment import child
 
     def slow_middle():
         fork = os.fork
@@ -198,7 +198,7 @@ def test_a_forked_childs_private_tmp_keeps_the_mounts_below_it(tmp_path):
     stays its own."""
     import ctypes
 
-    from harness import child
+    from harness.containment import child
 
     shown, hidden = tmp_path / "project", tmp_path / "not-shown"
     (tmp_path / "source").mkdir()
