@@ -1,4 +1,4 @@
-# expect: executor.kind: Input should be 'local' or 'dask'
+# expect: executor.kind: unknown executor id 'slurm'; known: dask, local
 name: bad
 seed: 1
 problem: {kind: hidden_unc, T: 3}
