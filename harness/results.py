@@ -20,8 +20,8 @@ from pathlib import Path
 from .errors import ConfigError, StoreError
 
 EPISODE_COLUMNS = ("suite", "dataset", "world", "dimension", "kind", "T", "budget", "nodes_in_graph", "policy",
-                   "policy_id", "policy_params", "replicate", "split", "world_index", "world_seed", "episode_seed", "final_reward",
-                   "auc", "travel", "steps", "wall_time", "unit_id")
+                   "policy_id", "policy_params", "replicate", "split", "world_index", "world_seed", "episode_seed",
+                   "final_reward", "auc", "travel", "steps", "wall_time", "unit_id")
 
 
 @dataclass(frozen=True)
