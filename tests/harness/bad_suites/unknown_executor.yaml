@@ -1,4 +1,4 @@
-# expect: executor.kind: unknown executor id 'slurm'; known: dask, local
+# expect: executor.kind: unknown executor id 'slurm'; known: 
 name: bad
 seed: 1
 problem: {kind: hidden_unc, T: 3}

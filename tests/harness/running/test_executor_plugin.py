@@ -48,15 +48,22 @@ def test_the_built_in_executors_follow_the_protocol():
     assert isinstance(LocalExecutor(1), Executor) and isinstance(DaskExecutor(1), Executor)
 
 
-def test_a_plugin_executor_runs_a_suite_to_the_same_scores(tmp_path, write_suite):
+def test_a_plugin_executor_runs_a_suite_to_the_same_scores(tmp_path, write_suite, monkeypatch):
+    import sys
+
+    from harness import registry
+
+    # the registration and the module last for this test only
+    monkeypatch.setitem(registry._REGISTRY, "executor", dict(registry._REGISTRY["executor"]))
+    monkeypatch.setitem(sys.modules, "counting_executor", None)
+    monkeypatch.delitem(sys.modules, "counting_executor")
     (tmp_path / "counting_executor.py").write_text(textwrap.dedent(PLUGIN))
     local = load_suite(write_suite(TINY_SUITE))
     pipeline.run(local, tmp_path / "local", workers=1)
     counted = load_suite(write_suite(TINY_SUITE + "executor: {kind: counting}\nplugins: [counting_executor]\n",
                                      "counted.yaml"))
     outcome = pipeline.run(counted, tmp_path / "counted")
-    import counting_executor
-
+    counting_executor = sys.modules["counting_executor"]
     assert counting_executor.Counting.ran == outcome.planned + outcome.rendered  # every episode and render
     assert (tmp_path / "counted" / "tiny" / "scores.csv").read_bytes() == \
            (tmp_path / "local" / "tiny" / "scores.csv").read_bytes()
