@@ -112,6 +112,34 @@ def _private_mounts(tmpfs: str = "") -> None:
     for where in ("/tmp", "/dev/shm"):
         if os.path.isdir(where):
             _fresh_tmpfs(libc, where, [p for p in points if p.startswith(where + "/")], tmpfs)
+    _private_caches(libc)
+
+
+_OVERLAY: list = []  # whether this kernel mounts overlays in a user namespace (learnt on the first try)
+
+
+def _private_caches(libc) -> None:
+    """Each compiled cache a private, writable layer: an overlay on the host's copy where
+    the kernel allows one in a user namespace (one mount, whatever the cache holds), else
+    a tmpfs holding a copy of it."""
+    if CACHE_COPIES and _OVERLAY != [False]:
+        layers = "/tmp/.caches"
+        os.makedirs(layers, exist_ok=True)
+        try:
+            for index, (hidden, cache) in enumerate(CACHE_COPIES):
+                upper, work = f"{layers}/{index}/upper", f"{layers}/{index}/work"
+                os.makedirs(upper)
+                os.makedirs(work)
+                options = f"lowerdir={hidden},upperdir={upper},workdir={work},userxattr".encode()
+                _check(libc.mount(b"overlay", cache.encode(), b"overlay", _MS_NOSUID | _MS_NODEV, options),
+                       f"mount an overlay at {cache}")
+            _OVERLAY[:] = [True]
+            return
+        except OSError:
+            if _OVERLAY == [True]:
+                raise
+            _OVERLAY[:] = [False]
+            shutil.rmtree(layers, ignore_errors=True)
     for hidden, cache in CACHE_COPIES:
         _check(libc.mount(b"tmpfs", cache.encode(), b"tmpfs", _MS_NOSUID | _MS_NODEV, b"mode=755"), f"mount {cache}")
         for name in os.listdir(hidden):

@@ -13,6 +13,7 @@ namespaces), `available` is false and each policy process is a sandbox of its ow
 
 from __future__ import annotations
 
+import gc
 import os
 import select
 import shutil
@@ -56,6 +57,22 @@ def warm_belief_kernels(geometry, belief_spec, ig: bool = True) -> None:
     if ig:
         belief.ig(geometry.positions[:1], geometry.rotations[:1])
         _WARMED.add(key)
+
+
+def prepared_node_rays(geometry, belief_spec) -> None:
+    """Build here the pose graph's rays (`harness.belief.node_rays`) a policy process's
+    belief walks, as the belief itself would (the sequences; the index where the belief
+    would build one), so that every policy process forked for this world inherits them
+    instead of building them anew in each episode. Rays depend on the poses, the sensor
+    and the grid only, never on the world; only the current pose graph's are kept."""
+    from ..belief import belief_factory, node_rays
+    from ..belief.occupancy import INDEX_MIN_RAYS
+
+    node_rays.set_shared_bytes(0)  # the current pose graph's, whatever its size; no other
+    rays = belief_factory(belief_spec)(geometry).node_rays
+    rays.sequences()
+    if rays.n_rays >= INDEX_MIN_RAYS or geometry.grid.shape[2] == 1:
+        rays.index()
 
 
 class ForkedChild(Child):
@@ -112,6 +129,7 @@ class ForkServerProcess:
             theirs.close()
         self._socket = ours
         self._timeout = timeout
+        self._geometry, self._policies, self._serves = (None, False), set(), set()  # what the server is prepared for
         try:
             self.child.call(SERVER, timeout, "start a fork server")
             self.available = bool(self.child.call(("start", theirs_fd, sandbox, tmpfs_options(limits)), timeout,
@@ -123,11 +141,26 @@ class ForkServerProcess:
     def alive(self) -> bool:
         return self.available and self.child.alive()
 
-    def prepare(self, geometry, belief_spec, policy_ids, serves: str) -> None:
+    def prepare(self, geometry, belief_spec, policy_ids, serves: str, rays: bool = False) -> None:
         """Load, in the server, what policy processes of this geometry and these policies
-        use, and the module of `serves` ("module:function"), which they will serve with."""
-        self.child.call(("prepare", geometry, belief_spec, list(policy_ids), serves), self._timeout,
+        use, and the module of `serves` ("module:function"), which they will serve with;
+        with `rays`, the pose graph's rays their beliefs walk. Asked again for the same,
+        it is not sent again."""
+        from ..belief.node_rays import array_digest
+
+        digest = None if geometry is None else (repr(geometry.grid), geometry.max_range, repr(belief_spec),
+                                                array_digest(geometry.positions, geometry.rotations,
+                                                             geometry.directions))
+        fresh = [policy_id for policy_id in policy_ids if policy_id not in self._policies]
+        known = digest == self._geometry[0] and (self._geometry[1] or not rays)
+        if known and not fresh and serves in self._serves:
+            return
+        self.child.call(("prepare", None if known else geometry, belief_spec, fresh, serves, rays), self._timeout,
                         "prepare policy processes")
+        self._policies.update(fresh)
+        self._serves.add(serves)
+        if not known:
+            self._geometry = (digest, rays)
 
     def spawn(self, files=(), label: str = "policy") -> ForkedChild:
         """A new policy process holding read-only descriptors of `files`; `.files` maps
@@ -226,7 +259,7 @@ class ForkServer(Server):
         finally:
             signal.signal(signal.SIGCHLD, signal.SIG_IGN)
 
-    def _prepare(self, geometry, belief_spec, policy_ids, serves) -> None:
+    def _prepare(self, geometry, belief_spec, policy_ids, serves, rays=False) -> None:
         import importlib
 
         from .. import belief, registry  # noqa: F401  (what a policy's session builds)
@@ -247,6 +280,9 @@ class ForkServer(Server):
                 cls.warm_models()
         if geometry is not None:
             warm_belief_kernels(geometry, belief_spec)
+            if rays:
+                prepared_node_rays(geometry, belief_spec)
+        gc.freeze()  # what a fork inherits is not walked by its collector: fewer pages copied
         return None
 
     def _fork(self, n_files: int, paths: list, scratch):

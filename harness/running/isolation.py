@@ -138,12 +138,12 @@ def _started(child, containment: Containment):
     return child
 
 
-def _forked(server, spec, files, containment: Containment, geometry, belief_spec):
+def _forked(server, spec, files, containment: Containment, geometry, belief_spec, rays: bool):
     """A started policy process forked from `server`, or the error that stopped it (the
     server's, or a broken socket to it)."""
     child = None
     try:
-        server.prepare(geometry, belief_spec, [spec.id], POLICY_SERVER)
+        server.prepare(geometry, belief_spec, [spec.id], POLICY_SERVER, rays)
         child = server.spawn(files, f"policy {spec.label!r}")
         return _started(child, containment)
     except (ChildError, OSError) as exc:
@@ -152,16 +152,18 @@ def _forked(server, spec, files, containment: Containment, geometry, belief_spec
         return exc
 
 
-def policy_process(spec, model_path, containment: Containment, geometry=None, belief_spec=None) -> Child:
+def policy_process(spec, model_path, containment: Containment, geometry=None, belief_spec=None,
+                   rays: bool = False) -> Child:
     """A new process for one episode of the policy `spec` (with its model): forked from
-    this worker's fork server (prepared for `geometry`'s kernels) where it can be, else a
-    process of its own. A forked process that fails to start where a process of its own
+    this worker's fork server (prepared for `geometry`'s kernels and, with `rays`, its pose
+    graph's rays, which a policy keeping a belief walks) where it can be, else a process of
+    its own. A forked process that fails to start where a process of its own
     starts retires the fork server: later policy processes start on their own. Nothing of
     an earlier episode is in it: no policy state can reach another world, and what a policy
     scores cannot depend on which episodes a worker played before."""
     files = [model_path] if model_path else []
     server = fork_server(containment)
-    child = _forked(server, spec, files, containment, geometry, belief_spec) if server is not None else None
+    child = _forked(server, spec, files, containment, geometry, belief_spec, rays) if server is not None else None
     if not isinstance(child, Child):  # None (no fork server) or the forked process's error
         forked_error, child = child, None
         try:
@@ -187,7 +189,8 @@ def end_policy_process(child: Child) -> None:
     child.kill()
 
 
-def kept_policy_process(spec, model_path, containment: Containment, geometry=None, belief_spec=None) -> Child:
+def kept_policy_process(spec, model_path, containment: Containment, geometry=None, belief_spec=None,
+                        rays: bool = False) -> Child:
     """A built-in memoizing policy's process (`Policy.reuses_process`), kept across this
     worker's episodes of that policy and model; started like any other where none runs."""
     key = (spec.model_dump_json(), model_path, repr(containment))
@@ -195,7 +198,7 @@ def kept_policy_process(spec, model_path, containment: Containment, geometry=Non
     if child is not None and child.alive():
         _KEPT.move_to_end(key)
         return child
-    child = policy_process(spec, model_path, containment, geometry, belief_spec)
+    child = policy_process(spec, model_path, containment, geometry, belief_spec, rays)
     _KEPT[key] = child
     while len(_KEPT) > MAX_KEPT:
         end_policy_process(_KEPT.popitem(last=False)[1])
@@ -246,7 +249,7 @@ class IsolatedPolicy(Policy):
         spec, model_path, geometry, belief_spec = self._start
         self.close()
         start = kept_policy_process if self._kept else policy_process
-        self._child = start(spec, model_path, self._containment, geometry, belief_spec)
+        self._child = start(spec, model_path, self._containment, geometry, belief_spec, self._with_marks)
         self._sent = 0
         episode = self._containment.episode_seconds
         self._deadline = None if episode is None else time.monotonic() + episode

@@ -337,3 +337,44 @@ def test_a_fork_server_prepared_for_a_learner_loads_what_its_models_need():
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["False", "True", "1"]
+
+
+def test_a_fork_server_builds_the_pose_graphs_rays_its_children_walk():
+    """A policy keeping a belief walks its pose graph's rays in every step: the fork server
+    builds them once per pose graph (its voxel sequences, and the index a 2D belief builds),
+    so each episode's forked process inherits them instead of building them again; it keeps
+    only the current pose graph's, and they equal the ones a belief builds for itself."""
+    import subprocess
+    import sys
+
+    script = textwrap.dedent("""
+        import numpy as np
+        from harness.belief import belief_factory, node_rays
+        from harness.running.forkserver import ForkServer
+        from harness.running.isolation import POLICY_SERVER, SensorGeometry
+        from harness.sensing.voxels import Grid
+
+        def geometry(n):
+            angles = np.linspace(0, 2 * np.pi, n, endpoint=False)
+            positions = np.column_stack([4 + 3 * np.cos(angles), 4 + 3 * np.sin(angles), np.full(n, 0.5)])
+            rays = np.linspace(-0.5, 0.5, 16)
+            directions = np.column_stack([np.cos(rays), np.sin(rays), np.zeros(16)])
+            return SensorGeometry(Grid((0.0, 0.0, 0.45), 0.1, (80, 80, 1)), directions, (1, 16), 4.0, positions,
+                                  np.repeat(np.eye(3)[None], n, axis=0))
+
+        first, second, third = geometry(12), geometry(9), geometry(7)
+        server = ForkServer()
+        server._prepare(first, None, [], POLICY_SERVER, True)  # the first also warms the kernels up
+        server._prepare(second, None, [], POLICY_SERVER, True)
+        inherited = belief_factory(None)(second).node_rays
+        built = inherited._sequences is not None and inherited.indexed
+        server._prepare(third, None, [], POLICY_SERVER, True)
+        kept = len(node_rays._SHARED)
+        fresh = node_rays.NodeRays(*(lambda g: (g.positions, g.rotations, g.directions, 4.0, g.grid))(second))
+        same = all(np.array_equal(a, b) for a, b in zip(inherited.sequences()[:3], fresh.sequences()[:3]))
+        same = same and all(np.array_equal(a, b) for a, b in zip(inherited.index(), fresh.index()))
+        print(built, kept, same)
+    """)
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["True", "1", "True"]
