@@ -6,10 +6,13 @@ processes, and in bubblewrap sandboxes (the default where bwrap runs: forked fro
 worker's fork server, and each a process of its own); every episode in a fresh process. Also the start of policy processes,
 sandboxed and plain: forked (the server's own start, the first fork with the server's
 preparation for it, a later fork) and each a process of its own, until each answers and
-for its first step. With `--suite`, the episodes per second on that suite's first dataset
-instead (its policies but the learners and the hallucinating oracle). Prints its figures.
+for its first step. Every timed pass starts without the pose graphs' rays and the scans'
+marks an earlier pass left in this process (a run builds each world's once). With
+`--suite`, the episodes per second on that suite's first dataset instead (its policies but
+the learners and the hallucinating oracle); with `--workers N`, the quickstart's on N
+workers (forked modes only). Prints its figures.
 
-    .venv/bin/python bench/isolation.py [--suite suites/paper/fig3_2d.yaml [--test 8]]
+    .venv/bin/python bench/isolation.py [--suite suites/paper/fig3_2d.yaml [--test 8]] [--workers 2]
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from harness import registry  # noqa: E402
+from harness.belief import node_rays, scans  # noqa: E402
 from harness.spec.config import PolicySpec, ProblemSpec  # noqa: E402
 from harness.episode import Episode  # noqa: E402
 from harness.contracts.learner import is_learner  # noqa: E402
@@ -57,20 +61,22 @@ def resolved_quickstart(isolation: str, test: int):
     return resolved_untrained(ROOT / "suites" / "quickstart.yaml", isolation, test)
 
 
-def episodes_per_second(resolved, cache_dir: Path, how, forked: bool = True) -> tuple[float, int]:
+def episodes_per_second(resolved, cache_dir: Path, how, forked: bool = True, workers: int = 1) -> tuple[float, int]:
     units = sorted(planning.plan(resolved), key=lambda u: (u.instance_key, u.policy_index))
     original = runner.containment
     runner.containment = lambda _resolved: how  # the mode under test
     isolation.USE_FORK_SERVER = forked
     try:
-        with tempfile.TemporaryDirectory() as tmp, LocalExecutor(1) as executor:
+        with tempfile.TemporaryDirectory() as tmp, LocalExecutor(workers) as executor:
             store = Store(Path(tmp), resolved.suite.name)
             runner.render(runner.missing_worlds(units, cache_dir), resolved, executor, cache_dir)
             start = time.perf_counter()
-            runner.execute(units[:WARM], resolved, executor, store, cache_dir)
+            runner.execute(units[:WARM * workers], resolved, executor, store, cache_dir)
             cold = time.perf_counter() - start
+            node_rays.clear()  # every pass builds each world's rays, as a run does: none is left from the last
+            scans.clear()
             start = time.perf_counter()
-            failures = runner.execute(units[WARM:], resolved, executor, store, cache_dir)
+            failures = runner.execute(units[WARM * workers:], resolved, executor, store, cache_dir)
             seconds = time.perf_counter() - start
             store.close()
     finally:
@@ -78,7 +84,7 @@ def episodes_per_second(resolved, cache_dir: Path, how, forked: bool = True) -> 
         close_policy_processes()
         isolation.USE_FORK_SERVER = True
     assert not failures, failures[0]
-    return (len(units) - WARM) / seconds, len(units) - WARM, cold
+    return (len(units) - WARM * workers) / seconds, len(units) - WARM * workers, cold
 
 
 def _first_step(how: Containment, instance) -> float:
@@ -131,13 +137,13 @@ def startup(how: Containment, instance, forked: bool, runs: int = 5) -> dict[str
     return {label: statistics.median(values) for label, values in figures.items()}
 
 
-def throughput(resolved_at, cache: Path, modes: dict) -> tuple[dict, int, dict]:
+def throughput(resolved_at, cache: Path, modes: dict, workers: int = 1) -> tuple[dict, int, dict]:
     """Best of 2 episodes/s per mode (label -> (containment, forked)), and the least
     seconds of the first episodes (one per policy, no policy process started yet)."""
     figures, count, cold = {}, 0, {}
     for _ in range(2):
         for label, (how, forked) in modes.items():
-            rate, count, first = episodes_per_second(resolved_at(), cache, how, forked)
+            rate, count, first = episodes_per_second(resolved_at(), cache, how, forked, workers)
             figures[label] = max(figures.get(label, 0.0), rate)
             cold[label] = min(cold.get(label, first), first)
     return figures, count, cold
@@ -159,13 +165,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--suite", type=Path, help="episodes/s on this suite's first dataset instead (no start-up)")
     parser.add_argument("--test", type=int, default=8, help="its test worlds (with --suite)")
+    parser.add_argument("--workers", type=int, default=1,
+                        help="episodes on this many workers (more than 1: the forked modes' episodes/s only)")
     args = parser.parse_args()
     usable, why = bwrap_status()
-    limits = {"step_seconds": 600.0, "episode_seconds": 7200.0}
+    limits = {"step_seconds": 600.0, "episode_seconds": 7200.0, "rays": True}  # as a run with belief policies has it
     modes = {"in-process (isolation: none)": (None, True), "plain policy processes": (Containment(False, **limits), True)}
     if usable:
         modes["bubblewrap sandboxes (the default)"] = (Containment(True, **limits), True)
-        modes["bubblewrap sandboxes, each a process of its own"] = (Containment(True, **limits), False)
+        if args.workers == 1:
+            modes["bubblewrap sandboxes, each a process of its own"] = (Containment(True, **limits), False)
     else:
         print(f"(no sandbox figures: {why})")
     if args.suite is not None:
@@ -174,6 +183,13 @@ def main() -> None:
                                               Path(cache), modes)
         print_throughput(f"{args.suite.name}, its first dataset, its untrained policies, {count} timed episodes, "
                          "1 worker (episodes/s, best of 2):", figures, cold)
+        return
+    if args.workers > 1:
+        with tempfile.TemporaryDirectory() as cache:
+            figures, count, cold = throughput(lambda: resolved_quickstart("process", 12), Path(cache), modes,
+                                              args.workers)
+        print_throughput(f"quickstart datasets, 6 policies, {count} timed episodes, {args.workers} workers "
+                         "(episodes/s, best of 2):", figures, cold)
         return
     with tempfile.TemporaryDirectory() as cache:
         figures, count, cold = throughput(lambda: resolved_quickstart("process", 12), Path(cache), modes)

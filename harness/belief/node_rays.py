@@ -31,6 +31,12 @@ def set_shared_bytes(limit: int) -> None:
     _SHARED_BYTES = int(limit)
 
 
+def clear() -> None:
+    """Forget every pose graph's rays kept here (a benchmark's passes start equal)."""
+    with _LOCK:
+        _SHARED.clear()
+
+
 class NodeRays:
     """Ray r = node * R + k. `index()` gives (offsets (n_voxels + 1,) int64, ray_ids int32):
     the rays crossing voxel c are `ray_ids[offsets[c]:offsets[c + 1]]`. `sequences()` gives

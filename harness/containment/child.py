@@ -215,25 +215,77 @@ def become_forked_child(requests: int, replies: int, errors: int, files: list[in
                         scratch: str | None, tmpfs: str = "") -> None:
     """In a process just forked from a fork server: become a contained child serving on the
     pipes `requests` / `replies`, with `errors` as its standard error, keeping only them and
-    `files`; never returns (a failure to contain it ends it, and the harness sees its pipe
-    close)."""
+    `files` (moved to descriptors 3, 4, ...); never returns (a failure to contain it ends
+    it, and the harness sees its pipe close)."""
     try:
         signal.signal(signal.SIGCHLD, signal.SIG_DFL)
         os.dup2(errors, 2)
         if sandboxed:
             _own_namespaces()
-        os.dup2(requests, 0)
-        os.dup2(replies, 1)
-        _close_all_but({0, 1, 2, *files})
+        _take(requests, replies, files)
         if sandboxed:
             _confine(tmpfs)
-        if scratch is not None or sandboxed:
-            os.chdir(scratch or "/tmp")  # a sandbox's: its own /tmp, not the one it was forked in
-        child_main()
-        sys.stderr.flush()
+        _serve(scratch, sandboxed)
     except BaseException as exc:  # noqa: BLE001
         print(f"policy process: not started: {type(exc).__name__}: {exc}", file=sys.stderr, flush=True)
     os._exit(0)
+
+
+def await_episode(control: int, sandboxed: bool, tmpfs: str = "") -> None:
+    """In a process forked from a fork server ahead of its episode: be contained first
+    (namespaces, mounts, capabilities), holding nothing but the socket `control`, then wait
+    there for the episode's pipes and files (requests, replies, errors, *files, with "s"
+    and the scratch folder's path as the message) and serve them as `become_forked_child` does;
+    never returns. The fork server's end of `control` closing (it ended, or it dropped this
+    process because it was prepared anew) ends it."""
+    import socket
+
+    try:
+        signal.signal(signal.SIGCHLD, signal.SIG_DFL)
+        if sandboxed:
+            _own_namespaces()
+        _close_all_but({2, control})
+        if sandboxed:
+            _confine(tmpfs)
+        link = socket.socket(fileno=control)
+        message, fds, _, _ = socket.recv_fds(link, 4096, 3 + 64)
+        if len(fds) < 3:
+            os._exit(0)
+        link.close()
+        requests, replies, errors, *files = fds
+        os.dup2(errors, 2)
+        os.close(errors)
+        _take(requests, replies, files)
+        _serve(message[1:].decode() or None, sandboxed)
+    except BaseException as exc:  # noqa: BLE001
+        print(f"policy process: not started: {type(exc).__name__}: {exc}", file=sys.stderr, flush=True)
+    os._exit(0)
+
+
+def _take(requests: int, replies: int, files: list[int]) -> None:
+    """The pipes at 0 and 1, the files at 3, 4, ... (where the fork server said they are),
+    and nothing else but standard error."""
+    moved = [os.dup(fd) for fd in (requests, replies, *files)]
+    for fd in (requests, replies, *files):
+        if fd > 2:
+            os.close(fd)
+    os.dup2(moved[0], 0)
+    os.dup2(moved[1], 1)
+    for index, fd in enumerate(moved[2:]):
+        os.dup2(fd, 3 + index)
+    keep = {0, 1, 2, *range(3, 3 + len(files))}
+    for fd in moved:
+        if fd not in keep:
+            os.close(fd)
+    if os.path.isdir("/proc/self/fd"):  # not yet hidden (once it is, nothing else is open here)
+        _close_all_but(keep)
+
+
+def _serve(scratch: str | None, sandboxed: bool) -> None:
+    if scratch is not None or sandboxed:
+        os.chdir(scratch or "/tmp")  # a sandbox's: its own /tmp, not the one it was forked in
+    child_main()
+    sys.stderr.flush()
 
 
 class Server:
@@ -294,3 +346,6 @@ def child_main() -> None:
             replies.flush()
         except OSError:
             return
+        after = getattr(handler, "after_reply", None)
+        if after is not None:  # work the harness need not wait for (a fork server's next child)
+            after()

@@ -130,6 +130,7 @@ class ForkServerProcess:
         self._socket = ours
         self._timeout = timeout
         self._geometry, self._policies, self._serves = (None, False), set(), set()  # what the server is prepared for
+        self.ahead = 0  # policy processes handed out that were forked ahead of their episode
         try:
             self.child.call(SERVER, timeout, "start a fork server")
             self.available = bool(self.child.call(("start", theirs_fd, sandbox, tmpfs_options(limits)), timeout,
@@ -173,8 +174,9 @@ class ForkServerProcess:
         scratch = None if self.child.sandboxed else tempfile.mkdtemp(prefix="infogather-policy-")
         try:
             socket.send_fds(self._socket, [b"f"], [requests_r, replies_w, errors_w, *opened])
-            pid, numbers = self.child.call(("fork", len(opened), [str(p) for p in files], scratch), self._timeout,
-                                           "fork a policy process")
+            pid, numbers, ahead = self.child.call(("fork", len(opened), [str(p) for p in files], scratch),
+                                                  self._timeout, "fork a policy process")
+            self.ahead += bool(ahead)
         except (ChildError, OSError):
             for fd in (requests_w, replies_r, errors_r):
                 os.close(fd)
@@ -205,7 +207,8 @@ class ForkServer(Server):
     """The fork server's side, in its contained process. Requests: ("start", socket fd,
     sandboxed, its children's /tmp size option) -> whether forked children can be contained here; ("prepare", geometry,
     belief spec, policy ids, "module:function" the children serve with); ("fork", number of files, their host paths, scratch folder)
-    with the child's three pipes and files sent over the socket -> [pid, {path: descriptor}];
+    with the child's three pipes and files sent over the socket -> [pid, {path: descriptor}, whether it was
+    forked ahead];
     ("kill", pid)."""
 
     def __init__(self):
@@ -216,6 +219,8 @@ class ForkServer(Server):
         self._sandboxed = False
         self._tmpfs = ""  # the size option of a forked child's private /tmp
         self._prepared = set()
+        self._ready = None  # (pid, socket) of the process forked ahead of the next episode
+        self._next = False  # whether to fork one once this reply is sent
 
     def on_start(self, socket_fd, sandboxed, tmpfs):
         self._socket = socket.socket(fileno=socket_fd)
@@ -262,6 +267,8 @@ class ForkServer(Server):
     def _prepare(self, geometry, belief_spec, policy_ids, serves, rays=False) -> None:
         import importlib
 
+        if geometry is not None:  # a process forked ahead lacks this world's rays
+            self._drop_ready()
         from .. import belief, registry  # noqa: F401  (what a policy's session builds)
         from ..contracts import problem  # noqa: F401
         from ..errors import HarnessError
@@ -286,19 +293,65 @@ class ForkServer(Server):
         return None
 
     def _fork(self, n_files: int, paths: list, scratch):
-        from ..containment.child import become_forked_child  # before the fork: an import may start threads, and a
-        # process with threads cannot enter a user namespace
-
         _, fds, _, _ = socket.recv_fds(self._socket, 16, 3 + n_files)
         if len(fds) != 3 + n_files:
             for fd in fds:
                 os.close(fd)
             raise RuntimeError(f"received {len(fds)} descriptors, not {3 + n_files}")
-        requests, replies, errors, *files = fds
-        names = dict(zip(paths, files))
+        try:
+            pid = self._handed(fds, scratch)
+            handed = pid is not None
+            if pid is None:
+                from ..containment.child import become_forked_child  # before the fork: an import may start
+                # threads, and a process with threads cannot enter a user namespace
+
+                requests, replies, errors, *files = fds
+                pid = os.fork()
+                if pid == 0:
+                    become_forked_child(requests, replies, errors, files, self._sandboxed, scratch, self._tmpfs)
+        finally:
+            for fd in fds:
+                os.close(fd)
+        self._next = True
+        return [pid, {path: 3 + index for index, path in enumerate(paths)}, handed]
+
+    def _handed(self, fds, scratch) -> int | None:
+        """The pid of the process forked ahead (`after_reply`), now handed the episode's
+        descriptors; None when there is none, or it is gone."""
+        ready, self._ready = self._ready, None
+        if ready is None:
+            return None
+        pid, link = ready
+        try:
+            socket.send_fds(link, [b"s" + (scratch or "").encode()], fds)  # a byte at least: a stream's
+            # descriptors travel with data
+            return pid
+        except OSError:
+            self.on_kill(pid)
+            return None
+        finally:
+            link.close()
+
+    def after_reply(self) -> None:
+        """Once a policy process is handed out, fork the next one, which contains itself while
+        the episode plays: the next episode's process is then ready when asked for."""
+        if not self._next or self._ready is not None:
+            return
+        self._next = False
+        from ..containment.child import await_episode
+
+        ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
         pid = os.fork()
         if pid == 0:
-            become_forked_child(requests, replies, errors, files, self._sandboxed, scratch, self._tmpfs)
-        for fd in fds:
-            os.close(fd)
-        return [pid, names]
+            ours.close()
+            await_episode(theirs.detach(), self._sandboxed, self._tmpfs)
+        theirs.close()
+        self._ready = (pid, ours)
+
+    def _drop_ready(self) -> None:
+        """Forget the process forked ahead: what it inherited is no longer what this server
+        holds (it was prepared anew)."""
+        ready, self._ready = self._ready, None
+        if ready is not None:
+            self.on_kill(ready[0])
+            ready[1].close()

@@ -58,6 +58,7 @@ class Containment:
     step_seconds: float | None = None
     episode_seconds: float | None = None
     limits: ResourceLimits | None = None  # memory, /tmp, tasks (harness.containment.limits)
+    rays: bool = False  # a policy of the run keeps a belief: fork servers build each pose graph's rays
 
 
 def containment(resolved):
@@ -72,7 +73,15 @@ def containment(resolved):
         return None
     return Containment(sandbox=bwrap_status()[0], plugins=tuple(suite.plugins), folders=tuple(registry.plugin_dirs()),
                        step_seconds=suite.limits.step_seconds, episode_seconds=suite.limits.episode_seconds,
-                       limits=ResourceLimits.from_spec(suite.limits))
+                       limits=ResourceLimits.from_spec(suite.limits),
+                       rays=any(keeps_belief(registry.resolve("policy", p.id)) for p in suite.policies))
+
+
+def keeps_belief(cls) -> bool:
+    """Whether a policy class keeps a belief in its process (a learner's trained policy does)."""
+    from ..contracts.learner import is_learner
+
+    return getattr(cls, "needs_belief", False) is True or is_learner(cls)
 
 
 class PolicyFailure(RuntimeError):
@@ -163,6 +172,7 @@ def policy_process(spec, model_path, containment: Containment, geometry=None, be
     scores cannot depend on which episodes a worker played before."""
     files = [model_path] if model_path else []
     server = fork_server(containment)
+    rays = rays or containment.rays  # built with the world's first episode, whichever policy plays it
     child = _forked(server, spec, files, containment, geometry, belief_spec, rays) if server is not None else None
     if not isinstance(child, Child):  # None (no fork server) or the forked process's error
         forked_error, child = child, None

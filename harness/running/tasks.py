@@ -80,13 +80,11 @@ def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, be
         cls = registry.resolve("policy", policy_spec.id)
         clairvoyant = getattr(cls, "clairvoyant", False) is True
         if containment is not None and not clairvoyant:
-            from ..contracts.learner import is_learner
-            from .isolation import IsolatedPolicy, sensor_geometry
+            from .isolation import IsolatedPolicy, keeps_belief, sensor_geometry
 
-            keeps_belief = getattr(cls, "needs_belief", False) is True or is_learner(cls)
             kept = getattr(cls, "reuses_process", False) is True and registry.code_hash("policy", policy_spec.id) is None
             policy = IsolatedPolicy(policy_spec, model_path, sensor_geometry(instance), belief_spec, containment,
-                                    with_marks=keeps_belief, kept=kept)
+                                    with_marks=keeps_belief(cls), kept=kept)
         else:
             policy = make_policy(policy_spec, model_path)
         problem = Problem(dataset.problem, instance.distances)

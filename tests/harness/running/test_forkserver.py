@@ -269,12 +269,16 @@ def _episodes(tmp_path, name, how, fork_server: bool):
             before = dict(isolation.STARTED)
             assert not runner.execute(units, resolved, executor, store, cache)
             forked = {kind: n - before.get(kind, 0) for kind, n in isolation.STARTED.items() if n > before.get(kind, 0)}
+            ahead = sum(server.ahead for server in isolation._SERVERS.values() if server is not None)
             assert not isolation._PROCESSES  # each episode's process ended with it
             store.close()
     finally:
         runner.containment, isolation.USE_FORK_SERVER = original
         isolation.close_policy_processes()
     assert forked == {"ForkedChild" if fork_server else "Child": len(units)}, forked  # one process per episode
+    # all but each world's first were forked ahead of their episode (a world's first is forked once its rays are
+    # built)
+    assert ahead == (len(units) - len({u.instance_key for u in units}) if fork_server else 0), ahead
     return _rows(tmp_path / name, "random") + _rows(tmp_path / name, "rear_side_voxel")
 
 
@@ -283,7 +287,7 @@ def _episodes(tmp_path, name, how, fork_server: bool):
 def test_forked_policy_processes_play_as_processes_of_their_own(tmp_path, sandbox):
     from harness.running.isolation import Containment
 
-    how = Containment(sandbox, step_seconds=600.0, episode_seconds=7200.0)
+    how = Containment(sandbox, step_seconds=600.0, episode_seconds=7200.0, rays=True)  # rear_side_voxel keeps a belief
     forked = _episodes(tmp_path, "forked", how, True)
     alone = _episodes(tmp_path, "alone", how, False)
     assert len(forked) == 10 and forked == alone
