@@ -36,6 +36,20 @@ def training_histories(stored: list[dict]) -> list[dict]:
     return out
 
 
+def visible_shares(rows: list[dict]) -> dict:
+    """Per dataset, the mean over its test worlds of the share of the target surface that
+    some node sees (what a reward of 1 covers of the whole surface); NaN where no stored
+    episode kept it."""
+    import math
+
+    worlds: dict = {}
+    for r in rows:
+        if r.get("split", "test") == "test":
+            share = float(r.get("visible_share", -1.0))
+            worlds.setdefault(r["dataset"], {})[r["world_index"]] = share if share >= 0 else math.nan
+    return {dataset: sum(by_world.values()) / len(by_world) for dataset, by_world in worlds.items()}
+
+
 def render_html(resolved: ResolvedSuite, records: list[dict], rows: list[dict], styles: dict, figures: dict,
                 git_revision: str | None, out_dir: Path, compared: list[dict] = (), across: dict | None = None,
                 stored: list[dict] = ()) -> str:
@@ -58,7 +72,7 @@ def render_html(resolved: ResolvedSuite, records: list[dict], rows: list[dict], 
                                     if (Path(out_dir) / f).exists()]})
     spec = resolved.suite.report
     return environment.get_template("report.html.j2").render(
-        suite=resolved.suite, datasets=resolved.datasets, sections=sections,
+        suite=resolved.suite, datasets=resolved.datasets, sections=sections, visible=visible_shares(rows),
         histories=training_histories(stored), git_revision=git_revision,
         n_episodes=len(rows), episode_seconds=sum(r["wall_time"] for r in rows),
         confidence_text=f"{spec.confidence:.0%}", ci_method="Student t" if spec.ci == "t" else "bootstrap",

@@ -16,7 +16,7 @@ from ..files import atomic_write
 from ..seeding import derive_seed
 from .compare import compare_csv, compare_md, compare_tex, comparisons, headroom
 from .figures import figure_png, plot_curves, plot_differences, plot_scores, reference_policy
-from .html import render_html
+from .html import render_html, visible_shares
 from .manifest import manifest, stored_trainings, validation_scores
 from .scores import score_matrix, scores_csv
 from .snapshots import snapshot_job, snapshot_png
@@ -106,7 +106,9 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, plan,
     scores = score_matrix(rows)  # read by the tables, the comparisons and the figures alike
     records = summary_table(scores, datasets, policies, spec.confidence, spec.ci, resolved.suite.seed, spec.measure)
     planned = {d.name: d.test for d in resolved.datasets}
-    records = [dict(r, planned=planned[r["dataset"]]) for r in records]
+    visible = visible_shares(rows)
+    records = [dict(r, planned=planned[r["dataset"]], visible_share=visible.get(r["dataset"], float("nan")))
+               for r in records]
     have = {(r["dataset"], r["policy"]) for r in records}
     # planned cells without one stored episode: no table cell, but `incomplete` names them
     absent = [{"dataset": d, "policy": p.label, "n": 0, "planned": planned[d]} for d in datasets

@@ -101,8 +101,21 @@ def score_matrix(rows) -> ScoreMatrix:
 
 KEYS = ("dataset", "policy", "replicate", "world_index")
 SCORES_HEADER = ",".join(KEYS + tuple(m.column for m in MEASURES.values()))
-# the header before replicates: read as replicate 0
-_OLD_HEADER = ",".join(("dataset", "policy", "world_index") + tuple(m.column for m in MEASURES.values()))
+_OLD_KEYS = ("dataset", "policy", "world_index")  # before replicates: read as replicate 0
+
+
+def _header_measures(header: str) -> tuple[bool, list[str]] | None:
+    """(written before replicates, the measures its columns hold) of a scores.csv header, or
+    None if it is not one. A file written before a measure existed lacks its column: that
+    measure reads as NaN."""
+    columns = header.split(",")
+    by_column = {m.column: name for name, m in MEASURES.items()}
+    for keys, old in ((KEYS, False), (_OLD_KEYS, True)):
+        rest = columns[len(keys):]
+        if tuple(columns[:len(keys)]) == keys and rest and all(c in by_column for c in rest) \
+                and len(set(rest)) == len(rest) and rest[:2] == ["final_reward", "coverage_auc"]:
+            return old, [by_column[c] for c in rest]
+    return None
 
 
 def scores_csv(matrix: ScoreMatrix) -> str:
@@ -122,10 +135,11 @@ def read_scores(path) -> ScoreMatrix:
     from pathlib import Path
 
     text = Path(path).read_text().splitlines()
-    if not text or text[0] not in (SCORES_HEADER, _OLD_HEADER):
+    layout = _header_measures(text[0]) if text else None
+    if layout is None:
         raise ValueError(f"{path}: not a scores.csv (first line {text[0] if text else ''!r}, "
                          f"expected {SCORES_HEADER!r})")
-    old = text[0] == _OLD_HEADER
+    old, held = layout
     out = ScoreMatrix()
     for number, line in enumerate(text[1:], start=2):
         try:
@@ -133,9 +147,10 @@ def read_scores(path) -> ScoreMatrix:
             if old:
                 fields.insert(2, "0")
             dataset, policy, replicate, world, *values = fields
-            if len(values) != len(MEASURES):
+            if len(values) != len(held):
                 raise ValueError
-            out.add(dataset, policy, int(replicate), int(world), {m: float(v) for m, v in zip(MEASURES, values)})
+            read = dict(zip(held, map(float, values)))
+            out.add(dataset, policy, int(replicate), int(world), {m: read.get(m, float("nan")) for m in MEASURES})
         except ValueError:
-            raise ValueError(f"{path}:{number}: not a row of {SCORES_HEADER!r}: {line[:80]!r}") from None
+            raise ValueError(f"{path}:{number}: not a row of {text[0]!r}: {line[:80]!r}") from None
     return out

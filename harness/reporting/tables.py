@@ -70,13 +70,15 @@ def _best(records, dataset, reference=()):
 
 def table_csv(records) -> str:
     """`table.csv`: a record per cell; `replicates` and the least and greatest replicate
-    mean (for an untrained policy: 1 and its mean)."""
-    lines = ["dataset,policy,n,mean,median,ci_lo,ci_hi,final_mean,auc_mean,replicates,replicate_min,replicate_max"]
+    mean (for an untrained policy: 1 and its mean); `visible_share`, the dataset's mean
+    share of the target surface that some node sees (nan: not kept with its episodes)."""
+    lines = ["dataset,policy,n,mean,median,ci_lo,ci_hi,final_mean,auc_mean,replicates,replicate_min,replicate_max,"
+             "visible_share"]
     for r in records:
         spread = r.get("replicate_means") or [r["mean"]]
         lines.append(f"{r['dataset']},{r['policy']},{r['n']},{r['mean']:.6f},{r['median']:.6f},"
                      f"{r['ci_lo']:.6f},{r['ci_hi']:.6f},{r['final_mean']:.6f},{r['auc_mean']:.6f},"
-                     f"{len(spread)},{min(spread):.6f},{max(spread):.6f}")
+                     f"{len(spread)},{min(spread):.6f},{max(spread):.6f},{r.get('visible_share', float('nan')):.6f}")
     return "\n".join(lines) + "\n"
 
 

@@ -40,6 +40,7 @@ class EpisodeRow:
     steps: int
     wall_time: float
     replicate: int = 0  # which model of a trained policy played it (last: a store made before it gains it)
+    visible_share: float = -1.0  # of the target surface, the share any node sees (-1: stored before it was kept)
 
     def as_dict(self) -> dict:
         return {c: getattr(self, c) for c in COLUMNS}

@@ -109,5 +109,11 @@ def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, be
         policy_spec=policy_spec.model_dump(mode="json"), problem=dataset.problem.model_dump(mode="json"),
         episode_seed=unit.episode_seed, nodes=result.nodes, rewards=result.rewards, cumulative=result.cumulative,
         final_reward=result.final_reward, travel=result.travel, steps=result.steps, wall_time=result.wall_time,
-        replicate=unit.replicate,
+        replicate=unit.replicate, visible_share=visible_share(instance),
     ).as_dict()
+
+
+def visible_share(instance) -> float:
+    """The share of a world's target surface voxels that some node of its pose graph sees:
+    what a final reward of 1 covers of the whole surface (0 for a world without one)."""
+    return instance.visible_count / instance.n_surface if instance.n_surface else 0.0

@@ -29,10 +29,18 @@ def _auc(row: dict) -> float:
     return float(np.mean(cumulative[1:])) if len(cumulative) > 1 else float(row["final_reward"])
 
 
+def _surface(row: dict) -> float:
+    share = float(row.get("visible_share", -1.0))
+    return float(row["final_reward"]) * share if share >= 0 else float("nan")
+
+
 MEASURES = {m.name: m for m in (
     Measure("final", "final_reward", "final cumulative reward", _final),
     # what next-best-view papers report as coverage AUC: it rewards gathering early
     Measure("auc", "coverage_auc", "coverage AUC (mean cumulative reward over steps 1..T)", _auc),
+    # the reward is coverage of what the pose graph can see; this is coverage of the whole target
+    # surface (NaN for an episode stored before its world's visible share was kept)
+    Measure("surface", "surface_coverage", "final coverage of the whole target surface", _surface),
 )}
 
 

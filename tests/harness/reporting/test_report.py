@@ -28,5 +28,5 @@ def test_tex_is_booktabs_and_escaped():
 def test_csv_is_long_format_with_fixed_precision():
     lines = table_csv(RECORDS).splitlines()
     assert lines[0] == ("dataset,policy,n,mean,median,ci_lo,ci_hi,final_mean,auc_mean,replicates,replicate_min,"
-                        "replicate_max")
-    assert lines[1] == "d_1,a,3,0.500000,0.400000,0.300000,0.700000,0.500000,0.250000,1,0.500000,0.500000"
+                        "replicate_max,visible_share")
+    assert lines[1] == "d_1,a,3,0.500000,0.400000,0.300000,0.700000,0.500000,0.250000,1,0.500000,0.500000,nan"

@@ -14,7 +14,8 @@ from harness.seeding import derive_seed
 
 def rows_of(values: dict, dataset: str = "d") -> list[dict]:
     return [{"dataset": dataset, "policy": p, "split": "test", "world_index": w, "final_reward": v,
-             "cumulative": [0.0, v]} for p, by_world in values.items() for w, v in by_world.items()]
+             "cumulative": [0.0, v], "visible_share": 0.5 + 0.01 * w}
+            for p, by_world in values.items() for w, v in by_world.items()]
 
 
 def test_a_policy_missing_a_world_keeps_the_bootstrap_paired_by_world_id():
@@ -60,6 +61,7 @@ def test_scores_csv_gives_back_every_score_bit_for_bit_and_the_same_comparisons(
     (tmp_path / "scores.csv").write_text(scores_csv(matrix))
     back = read_scores(tmp_path / "scores.csv")
     assert back.scores == matrix.scores  # every measure, exact floats, world ids kept (3 missing)
+    assert back.scores[("d1", "a")]["surface"][(0, 2)] == values["a"][2] * 0.52  # the final reward x the share
     styles = policy_styles([("a", "random"), ("b", "average_entropy")])
     assert comparisons(back, ["d1"], styles, named=[("b", "a")]) == comparisons(matrix, ["d1"], styles,
                                                                               named=[("b", "a")])
@@ -71,8 +73,23 @@ def test_a_file_that_is_not_a_scores_csv_is_refused_naming_the_line(tmp_path):
     (tmp_path / "table.csv").write_text("dataset,policy,n,mean\n")
     with pytest.raises(ValueError, match="not a scores.csv"):
         read_scores(tmp_path / "table.csv")
-    (tmp_path / "scores.csv").write_text(SCORES_HEADER + "\nd,a,0,0,0.5,0.4\nd,a,0,one,0.5,0.4\n")
+    (tmp_path / "scores.csv").write_text(SCORES_HEADER + "\nd,a,0,0,0.5,0.4,0.3\nd,a,0,one,0.5,0.4,0.3\n")
     with pytest.raises(ValueError, match=r"scores.csv:3"):
+        read_scores(tmp_path / "scores.csv")
+
+
+def test_a_scores_csv_written_before_a_measure_existed_reads_it_as_nan(tmp_path):
+    import math
+
+    from harness.reporting.scores import read_scores
+
+    (tmp_path / "scores.csv").write_text("dataset,policy,replicate,world_index,final_reward,coverage_auc\n"
+                                         "d,a,1,0,0.5,0.4\n")
+    cell = read_scores(tmp_path / "scores.csv").scores[("d", "a")]
+    assert cell["final"] == {(1, 0): 0.5} and cell["auc"] == {(1, 0): 0.4}
+    assert math.isnan(cell["surface"][(1, 0)])
+    (tmp_path / "scores.csv").write_text("dataset,policy,replicate,world_index,final_reward,final_reward\n")
+    with pytest.raises(ValueError, match="not a scores.csv"):
         read_scores(tmp_path / "scores.csv")
 
 

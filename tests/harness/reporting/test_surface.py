@@ -1,0 +1,70 @@
+"""Coverage that says what it measures: the reward is coverage of what the pose graph can
+see; each stored episode keeps its world's visible share of the target surface, which
+the datasets table, table.csv, the export and the `surface` measure carry."""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import pytest
+
+from tests.conftest import TINY_SUITE, run_cli
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("surface")
+    (folder / "suite.yaml").write_text(TINY_SUITE.replace("name: tiny", "name: tiny\nisolation: none"))
+    done = run_cli("run", "suite.yaml", "--results", folder / "r", "--workers", "1", "--quiet", cwd=folder)
+    assert done.returncode == 0, done.stderr
+    return folder / "r" / "tiny"
+
+
+def test_each_episode_keeps_its_worlds_visible_share_of_the_target_surface(tiny_run):
+    from harness.results import load
+    from harness.running.planning import worlds
+    from harness.sensing.instance import build_instance
+
+    results = load(tiny_run)
+    episodes = results.episodes
+    resolved = results.resolved
+    for world in worlds(resolved, "test"):
+        dataset = resolved.datasets[world.dataset_index]
+        instance = build_instance(dataset, world.seed, tiny_run.parent / ".cache" / "instances")
+        share = instance.visible_count / instance.n_surface
+        mine = episodes[(episodes.dataset == dataset.name) & (episodes.world_index == world.index)]
+        assert len(mine) == 2 and 0 < share <= 1
+        assert mine.visible_share.tolist() == [share, share]
+        # the surface measure: the final reward (coverage of the visible part) times that share
+        assert mine.surface.tolist() == pytest.approx((mine.final_reward * share).tolist(), abs=1e-15)
+    assert (episodes.visible_share < 1).any()  # some pose graph misses part of the surface: surface < final there
+    assert (episodes.surface <= episodes.final_reward).all() and (episodes.surface < episodes.final_reward).any()
+
+
+def test_the_tables_carry_the_visible_share_and_scores_csv_the_surface_coverage(tiny_run):
+    from harness.results import load
+
+    episodes = load(tiny_run).episodes
+    expected = episodes.groupby("dataset").apply(lambda d: d.groupby("world_index").visible_share.first().mean())
+    with open(tiny_run / "table.csv") as f:
+        table = list(csv.DictReader(f))
+    assert {r["dataset"] for r in table} == {"lines", "desk"}
+    for r in table:
+        assert float(r["visible_share"]) == pytest.approx(expected[r["dataset"]], abs=1e-6)
+    with open(tiny_run / "scores.csv") as f:
+        scores = list(csv.DictReader(f))
+    by_key = {(e.dataset, e.policy, e.world_index): e.surface for e in episodes.itertuples()}
+    for r in scores:
+        assert float(r["surface_coverage"]) == by_key[(r["dataset"], r["policy"], int(r["world_index"]))]
+    page = (tiny_run / "report.html").read_text()
+    shown = f"{100 * expected['desk']:.0f}%"
+    assert ">visible</th>" in page and f"<td>{shown}</td>" in page
+
+
+def test_an_episode_stored_before_the_share_was_kept_has_no_surface_score():
+    from harness.spec.measures import score
+
+    row = {"final_reward": 0.8, "cumulative": [0.1, 0.8], "visible_share": -1.0}
+    assert math.isnan(score(row, "surface")) and score(row, "final") == 0.8
+    assert score(dict(row, visible_share=0.5), "surface") == 0.4
