@@ -37,6 +37,11 @@ def test_the_page_holds_the_tables_figures_and_oracles_apart(report):
     order = [f'src="{kind}_{d}.png"' for d in ("lines", "desk") for kind in ("curves", "differences", "scores",
                                                                              "snapshots")]
     assert sorted(order, key=html.index) == order
+    # a table of contents: the datasets table, each dataset, the across-dataset section; each link has its target
+    contents = html[html.index('<nav id="contents">'):html.index("</nav>")]
+    targets = re.findall(r'href="#([^"]+)"', contents)
+    assert targets[:3] == ["datasets-table", "dataset-lines", "dataset-desk"] and "across-datasets" in targets
+    assert all(f'id="{t}"' in html for t in targets)
 
 
 @pytest.mark.slow
@@ -49,6 +54,8 @@ def test_the_page_renders_in_headless_chromium(report, tmp_path):
     loaded, total = map(int, re.search(r'data-images-ok="(\d+)/(\d+)"', body).groups())
     assert total >= 6 and loaded == total
     assert 'data-errors="0"' in body
+    found, links = map(int, re.search(r'data-links-ok="(\d+)/(\d+)"', body).groups())
+    assert links >= 4 and found == links  # the table of contents' links resolve in the browser
     assert "<table" in dom
     shot = tmp_path / "page.png"
     subprocess.run([CHROMIUM, *FLAGS, "--window-size=1200,1600", f"--screenshot={shot}", url],
