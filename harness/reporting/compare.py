@@ -133,6 +133,45 @@ def chosen_learner(scores: dict, learners, validation: dict) -> tuple[str | None
     return best_by_mean(scores, learners), "test mean"
 
 
+def pair_of(matrix, scores: dict, dataset: str, a: str, b: str, confidence: float, method: str, seed: int,
+            measure: str) -> dict:
+    """The paired comparison of `a` with `b` on `dataset` (`paired`, or `paired_runs` where a
+    side has replicates); raises ValueError where their test worlds differ."""
+    pair_seed = derive_seed(seed, "compare", dataset, a, b)
+    record = paired(scores[a], scores[b], confidence, method, pair_seed)  # the worlds checked
+    worlds = sorted(scores[a])
+    runs_a, runs_b = matrix.runs(dataset, a, measure, worlds), matrix.runs(dataset, b, measure, worlds)
+    if len(runs_a) > 1 or len(runs_b) > 1:
+        record.update(paired_runs(runs_a, runs_b, confidence, method, pair_seed))
+    return record
+
+
+def leads(matrix, records, datasets, reference=(), confidence=0.95, method="t", seed=0,
+          measure: str = "final") -> dict:
+    """Per dataset, (the best median's policy, the runner-up's, whether the best leads): the
+    policies not in `reference`, the best leading where its paired comparison with the
+    runner-up excludes 0 (as `comparisons` pairs them, unadjusted: it decides what a table
+    shows in bold, not a verdict). A dataset of one such policy has it leading alone."""
+    out = {}
+    for dataset in datasets:
+        ranked = sorted((r for r in records if r["dataset"] == dataset and r["policy"] not in reference),
+                        key=lambda r: -r["median"])
+        if not ranked:
+            continue
+        best = ranked[0]["policy"]
+        if len(ranked) == 1:
+            out[dataset] = (best, None, True)
+            continue
+        second = ranked[1]["policy"]
+        scores = matrix.by_policy(dataset, measure)
+        try:
+            verdict = pair_of(matrix, scores, dataset, best, second, confidence, method, seed, measure)["verdict"]
+        except (ValueError, KeyError):
+            verdict = "incomplete"
+        out[dataset] = (best, second, verdict == "better")
+    return out
+
+
 def comparisons(rows, datasets: list[str], styles: dict, named=(), confidence=0.95, method="t", seed=0,
                 absent=None, strict: bool = True, measure: str = "final", validation=None) -> list[dict]:
     """One record per (dataset, pair): what, a, b, n, mean, ci_lo, ci_hi, verdict (a vs b).
@@ -169,12 +208,7 @@ def comparisons(rows, datasets: list[str], styles: dict, named=(), confidence=0.
             try:
                 if not scores.get(a) or not scores.get(b):
                     raise ValueError("no stored episodes for " + (a if not scores.get(a) else b))
-                pair_seed = derive_seed(seed, "compare", dataset, a, b)
-                record.update(paired(scores[a], scores[b], confidence, method, pair_seed))  # the worlds checked
-                worlds = sorted(scores[a])
-                runs_a, runs_b = matrix.runs(dataset, a, measure, worlds), matrix.runs(dataset, b, measure, worlds)
-                if len(runs_a) > 1 or len(runs_b) > 1:
-                    record.update(paired_runs(runs_a, runs_b, confidence, method, pair_seed))
+                record.update(pair_of(matrix, scores, dataset, a, b, confidence, method, seed, measure))
             except ValueError as exc:
                 if refuse:
                     raise ComparisonError(f"report.compare: cannot pair {a!r} with {b!r} on {dataset!r}: {exc}") \

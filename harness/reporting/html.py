@@ -52,7 +52,7 @@ def visible_shares(rows: list[dict]) -> dict:
 
 def render_html(resolved: ResolvedSuite, records: list[dict], rows: list[dict], styles: dict, figures: dict,
                 git_revision: str | None, out_dir: Path, compared: list[dict] = (), across: dict | None = None,
-                stored: list[dict] = ()) -> str:
+                stored: list[dict] = (), lead: dict | None = None) -> str:
     """The page's text. `figures` maps a dataset name to [(file name, caption)]."""
     import jinja2
 
@@ -65,7 +65,10 @@ def render_html(resolved: ResolvedSuite, records: list[dict], rows: list[dict], 
                 for r in records if r["dataset"] == dataset.name]
         competing = [r for r in mine if styles[r["policy"]].competes]
         best = max(competing, key=lambda r: r["median"])["policy"] if competing else None
-        sections.append({"name": dataset.name, "competing": competing, "best": best,
+        tied = ()
+        if lead is not None and dataset.name in lead and not lead[dataset.name][2]:  # no lead: a tie, no best
+            best, tied = None, lead[dataset.name][:2]
+        sections.append({"name": dataset.name, "competing": competing, "best": best, "tied": tied,
                          "compared": [c for c in compared if c["dataset"] == dataset.name],
                          "reference": [r for r in mine if not styles[r["policy"]].competes],
                          "images": [{"file": f, "caption": c} for f, c in figures.get(dataset.name, [])

@@ -14,7 +14,7 @@ from pathlib import Path
 from ..spec.config import ResolvedSuite, stable_hash
 from ..files import atomic_write
 from ..seeding import derive_seed
-from .compare import compare_csv, compare_md, compare_tex, comparisons, headroom
+from .compare import compare_csv, compare_md, compare_tex, comparisons, headroom, leads
 from .figures import figure_png, plot_curves, plot_differences, plot_scores, reference_policy
 from .html import render_html, visible_shares
 from .manifest import manifest, stored_trainings, validation_scores
@@ -140,10 +140,11 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, plan,
     room = headroom(compared) if reference and any(styles[p].floor for p in policies) else None
     atomic_write(out_dir / "scores.csv", scores_csv(scores))
     atomic_write(out_dir / "table.csv", table_csv(records))
+    lead = leads(scores, records, datasets, reference, spec.confidence, spec.ci, resolved.suite.seed, spec.measure)
     atomic_write(out_dir / "table.md", table_md(records, datasets, ordered, spec.confidence, reference, room,
-                                                spec.measure))
+                                                spec.measure, lead))
     atomic_write(out_dir / "table.tex", table_tex(records, datasets, ordered, spec.confidence, reference, room,
-                                                  spec.measure))
+                                                  spec.measure, lead))
     atomic_write(out_dir / "compare.csv", compare_csv(compared))
     atomic_write(out_dir / "compare.md", compare_md(compared, spec.confidence, spec.measure))
     atomic_write(out_dir / "compare.tex", compare_tex(compared, spec.confidence))
@@ -165,7 +166,7 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, plan,
         figures[dataset] += [(name, caption) for name, _, caption in drawn]
     atomic_write(out_dir / "report.html",
                  render_html(resolved, records, rows, styles, figures, contents["git_revision"], out_dir, compared,
-                             across, trained))
+                             across, trained, lead))
     # last: a report interrupted before this point is written again on the next run
     atomic_write(out_dir / "manifest.json", json.dumps(contents, indent=2, sort_keys=True, default=str) + "\n")
     return records + absent

@@ -98,13 +98,19 @@ def incomplete(records) -> list[dict]:
     return [r for r in records if r["n"] < r.get("planned", r["n"])]
 
 
-def _rows_of_cells(records, datasets, policies, bold, missing, reference=(), headroom=None):
+TIE_NOTE = " `(tie)`: the two best medians, whose paired comparison does not exclude 0: neither is in bold."
+
+
+def _rows_of_cells(records, datasets, policies, bold, missing, reference=(), headroom=None, lead=None):
     """(dataset, [cell text per policy]) per dataset: the CI `[lo, hi]`, the best median
-    among the policies not in `reference` wrapped by `bold`, `missing` where a policy has no
-    result; with `headroom` ({dataset: record}), one more cell: its CI."""
+    among the policies not in `reference` wrapped by `bold` (with `lead`, `compare.leads`:
+    only where it leads the runner-up; else both marked as a tie), `missing` where a policy
+    has no result; with `headroom` ({dataset: record}), one more cell: its CI."""
     lookup = {(r["dataset"], r["policy"]): r for r in records}
     for dataset in datasets:
-        best = _best(records, dataset, reference)
+        best, tied = _best(records, dataset, reference), ()
+        if lead is not None and dataset in lead and not lead[dataset][2]:
+            best, tied = None, lead[dataset][:2]
         texts = []
         for policy in policies:
             record = lookup.get((dataset, policy))
@@ -117,6 +123,8 @@ def _rows_of_cells(records, datasets, policies, bold, missing, reference=(), hea
             spread = record.get("replicate_means", ())
             if len(spread) > 1:  # the spread across training seeds, beside the interval
                 text += f" ({len(spread)} seeds: {min(spread):.3f}-{max(spread):.3f})"
+            if policy in tied:
+                text += " (tie)"
             texts.append(bold(text) if policy == best else text)
         if headroom is not None:
             room = headroom.get(dataset)
@@ -137,20 +145,29 @@ def _header(policies, reference, headroom):
     return names + (["headroom"] if headroom is not None else [])
 
 
-def table_md(records, datasets, policies, confidence, reference=(), headroom=None, measure="final") -> str:
+def _ties(lead) -> bool:
+    return lead is not None and any(not leading for _, _, leading in lead.values())
+
+
+def table_md(records, datasets, policies, confidence, reference=(), headroom=None, measure="final",
+             lead=None) -> str:
     names = _header(policies, reference, headroom)
     head = "| dataset | " + " | ".join(names) + " |"
     rule = "|---|" + "---|" * len(names)
     only_clairvoyant = all(_what(reference, p) == "clairvoyant" for p in reference)
     note = "best median in bold" + ((" among the policies that do not see the world" if only_clairvoyant else
                                      " among the competing policies (not the references)") if reference else "")
+    if lead is not None:
+        note += ", where its paired comparison with the runner-up excludes 0"
     if headroom is not None:
         note += (f"; headroom: oracle minus random, paired by test world (saturated: mean below {SATURATED:.2f}, "
                  "where no comparison means much)")
     lines = [f"{describe(measure).capitalize()} on the test worlds, {confidence:.0%} CI `[lo, hi]`; {note}."
-             + (INCOMPLETE_NOTE if incomplete(records) else "") + (REPLICATES_NOTE if replicated(records) else ""),
+             + (INCOMPLETE_NOTE if incomplete(records) else "") + (REPLICATES_NOTE if replicated(records) else "")
+             + (TIE_NOTE if _ties(lead) else ""),
              "", head, rule]
-    for dataset, texts in _rows_of_cells(records, datasets, policies, lambda t: f"**{t}**", "-", reference, headroom):
+    for dataset, texts in _rows_of_cells(records, datasets, policies, lambda t: f"**{t}**", "-", reference, headroom,
+                                         lead):
         lines.append(f"| {dataset} | " + " | ".join(texts) + " |")
     return "\n".join(lines) + "\n"
 
@@ -159,7 +176,8 @@ def _tex_escape(text: str) -> str:
     return text.replace("\\", r"\textbackslash{}").replace("_", r"\_").replace("&", r"\&").replace("%", r"\%")
 
 
-def table_tex(records, datasets, policies, confidence, reference=(), headroom=None, measure="final") -> str:
+def table_tex(records, datasets, policies, confidence, reference=(), headroom=None, measure="final",
+              lead=None) -> str:
     competing = [p for p in policies if p not in reference]
     oracles = [p for p in policies if p in reference]
     extra = ["headroom"] if headroom is not None else []
@@ -172,10 +190,12 @@ def table_tex(records, datasets, policies, confidence, reference=(), headroom=No
     lines += ["Dataset & " + " & ".join(_tex_escape(p) for p in competing + oracles + extra) + r" \\", r"\midrule"]
     ordered = competing + oracles
     for dataset, texts in _rows_of_cells(records, datasets, ordered, lambda t: r"\textbf{" + t + "}", "--", reference,
-                                         headroom):
+                                         headroom, lead):
         lines.append(_tex_escape(dataset) + " & " + " & ".join(texts) + r" \\")
     lines += [r"\bottomrule", r"\end{tabular}",
               f"% cells: {confidence:.0%} CI of the {describe(measure)} on the test worlds; "
               "bold: best median" + (" without the world" if reference else "")
+              + (", where it leads the runner-up (paired CI excludes 0); (tie): the two best do not" if lead is not None
+                 else "")
               + ("; headroom: oracle minus random, paired by test world" if extra else "")]
     return "\n".join(lines) + "\n"

@@ -119,3 +119,24 @@ def test_replicates_are_kept_apart_and_a_world_scores_their_mean():
     assert matrix.replicates("d", "a") == [0, 1]
     np.testing.assert_allclose(matrix.runs("d", "a"), [[0.4, 0.6], [0.6, 0.6]])
     assert matrix.values("d", "a") == pytest.approx({0: 0.5, 1: 0.6})
+
+
+def test_the_best_median_is_in_bold_only_where_it_leads_the_runner_up():
+    from harness.reporting.compare import leads
+    from harness.reporting.tables import table_md
+
+    rng = np.random.default_rng(7)
+    base = {w: float(x) for w, x in enumerate(rng.uniform(0.3, 0.8, 10))}
+    noise = rng.normal(0, 0.02, 10)
+    values = {"tie": {"a": base, "b": {w: base[w] + noise[w] for w in base}},  # medians apart, no paired lead
+              "lead": {"a": base, "b": {w: base[w] + 0.1 for w in base}}}
+    rows = [r for d, by_policy in values.items() for r in rows_of(by_policy, d)]
+    records = summary_table(rows, list(values), ["a", "b"])
+    lead = leads(score_matrix(rows), records, list(values))
+    assert set(lead["tie"][:2]) == {"a", "b"} and lead["tie"][2] is False and lead["lead"] == ("b", "a", True)
+    text = table_md(records, list(values), ["a", "b"], 0.95, lead=lead)
+    tie_row = next(line for line in text.splitlines() if line.startswith("| tie |"))
+    lead_row = next(line for line in text.splitlines() if line.startswith("| lead |"))
+    assert "**" not in tie_row and tie_row.count("(tie)") == 2
+    assert lead_row.count("**") == 2 and "(tie)" not in lead_row
+    assert "neither is in bold" in text
