@@ -21,7 +21,8 @@ from .errors import ConfigError, StoreError
 
 EPISODE_COLUMNS = ("suite", "dataset", "world", "dimension", "kind", "T", "budget", "nodes_in_graph", "policy",
                    "policy_id", "policy_params", "replicate", "split", "world_index", "world_seed", "episode_seed",
-                   "final_reward", "auc", "surface", "visible_share", "travel", "steps", "wall_time", "unit_id")
+                   "final_reward", "auc", "surface", "visible_share", "fscore", "chamfer", "travel", "steps", "wall_time",
+                   "unit_id")
 
 
 @dataclass(frozen=True)
@@ -94,7 +95,8 @@ def load(folder) -> Results:
             "replicate": r.get("replicate", 0), "split": r["split"],
             "world_index": r["world_index"], "world_seed": r["world_seed"], "episode_seed": r["episode_seed"],
             "final_reward": r["final_reward"], "auc": score(r, "auc"), "surface": score(r, "surface"),
-            "visible_share": r["visible_share"] if r.get("visible_share", -1.0) >= 0 else float("nan"),
+            **{name: r[name] if r.get(name, -1.0) >= 0 else float("nan") for name in ("visible_share", "fscore",
+                                                                                         "chamfer")},
             "travel": r["travel"],
             "steps": r["steps"], "wall_time": r["wall_time"], "unit_id": r["unit_id"]})
         for t, cumulative in enumerate(r["cumulative"]):

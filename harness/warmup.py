@@ -143,7 +143,7 @@ def _warm_here(threads: int) -> None:
         from .episode import run_episode
         from .contracts.problem import Problem
         from .spec.config import ProblemSpec
-        from .running.forkserver import warm_belief_kernels
+        from .running.preparation import warm_belief_kernels
         from .running.isolation import sensor_geometry
         from .sensing.instance import render_instance
         from .spec.suite import resolve_dataset

@@ -6,209 +6,19 @@ A forked child of a sandbox first gets namespaces of its own inside the sandbox'
 mount, PID, IPC, network, UTS): it cannot see, signal or trace its siblings, share their
 /tmp, /dev/shm or compiled caches, or reach them over a socket; then it drops every
 capability and cannot gain any (no new privileges, not dumpable); everything but its own
-/tmp and /dev/shm is read-only, and its /proc is empty. Whatever a forked
-child holds besides its own two pipes and files is closed before a request is read."""
+/tmp and /dev/shm is read-only, and its /proc is empty (`harness.containment.namespaces`).
+Whatever a forked child holds besides its own two pipes and files is closed before a
+request is read."""
 
 from __future__ import annotations
 
-import ctypes
 import json
 import os
-import shutil
 import signal
 import struct
 import sys
 
-
-CACHE_COPIES: list = []  # in a sandboxed child: (hidden host cache, its private copy) pairs, made at start
-
-_NEWNS, _NEWUTS, _NEWIPC, _NEWUSER, _NEWPID, _NEWNET = 0x20000, 0x4000000, 0x8000000, 0x10000000, 0x20000000, 0x40000000
-_MS_RDONLY, _MS_NOSUID, _MS_NODEV, _MS_NOEXEC, _MS_REMOUNT, _MS_BIND = 1, 2, 4, 8, 32, 4096
-_MS_REC, _MS_PRIVATE = 0x4000, 0x40000
-_SYS_OPEN_TREE, _SYS_MOVE_MOUNT = 428, 429  # the same number on every architecture
-_AT_FDCWD, _OPEN_TREE_CLONE, _AT_RECURSIVE, _MOVE_MOUNT_F_EMPTY_PATH = -100, 1, 0x8000, 4
-_PR_SET_PDEATHSIG, _PR_SET_DUMPABLE, _PR_CAPBSET_DROP, _PR_SET_NO_NEW_PRIVS = 1, 4, 24, 38
-
-
-def _libc():
-    return ctypes.CDLL(None, use_errno=True)
-
-
-def _check(result: int, doing: str) -> None:
-    if result != 0:
-        errno = ctypes.get_errno()
-        raise OSError(errno, f"{doing}: {os.strerror(errno)}")
-
-
-def _open_fds() -> list[int]:
-    return [int(name) for name in os.listdir("/proc/self/fd")]
-
-
-def _close_all_but(keep: set, fds: list[int] | None = None) -> None:
-    for fd in _open_fds() if fds is None else fds:
-        if fd not in keep:
-            try:
-                os.close(fd)
-            except OSError:  # the listing's own descriptor, closed by now
-                pass
-
-
-def _own_namespaces() -> None:
-    """Unshare everything but the file system's content, map this uid onto itself, then fork
-    once more (a new PID namespace holds only the children made after it): the caller goes
-    on in the grandchild, PID 1 of its namespace; the middle process waits for it, holding
-    nothing, and its death (a kill from the fork server) kills the grandchild."""
-    libc = _libc()
-    uid, gid = os.getuid(), os.getgid()
-    _check(libc.unshare(_NEWUSER | _NEWNS | _NEWPID | _NEWIPC | _NEWNET | _NEWUTS), "unshare")
-    for name, text in (("setgroups", "deny"), ("uid_map", f"{uid} {uid} 1"), ("gid_map", f"{gid} {gid} 1")):
-        with open(f"/proc/self/{name}", "w") as f:
-            f.write(text)
-    fds = _open_fds()  # listed before the fork: the grandchild soon hides /proc in the mount namespace they share
-    pid = os.fork()
-    if pid:
-        _close_all_but(set(), fds)
-        code = 0
-        try:
-            code = os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1])
-        except ChildProcessError:
-            pass
-        os._exit(code if 0 <= code < 256 else 1)  # the grandchild's (a trial fork reads it)
-    _check(libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0), "prctl(PDEATHSIG)")
-
-
-_ST_TO_MS = ((1, 1), (2, 2), (4, 4), (8, 8), (1024, 1024), (2048, 2048), (4096, 1 << 21))  # statvfs -> mount flags
-
-
-def _mount_points() -> list[str]:
-    with open("/proc/self/mountinfo") as f:
-        points = [line.split()[4].encode().decode("unicode_escape") for line in f]
-    return sorted(set(points), key=len)
-
-
-def _make_read_only(libc, point: str) -> None:
-    """Remount the mount at `point` read-only where it is not, keeping its other flags (a
-    locked flag must be kept)."""
-    flags = os.statvfs(point).f_flag
-    if flags & 1:
-        return
-    kept = sum(ms for st, ms in _ST_TO_MS if flags & st)
-    _check(libc.mount(None, point.encode(), None, _MS_REMOUNT | _MS_BIND | _MS_RDONLY | kept, None),
-           f"make {point} read-only")
-
-
-def _private_mounts(tmpfs: str = "") -> None:
-    """Everything the sandbox shares read-only; a private /tmp and /dev/shm (with the
-    `tmpfs` size option); private, writable copies of the compiled caches (a kernel the
-    fork server did not compile, a plug-in metric's, is compiled and cached there, and
-    nothing written there reaches a later episode)."""
-    libc = _libc()
-    _check(libc.mount(b"none", b"/", None, _MS_REC | _MS_PRIVATE, None), "make / private")
-    for point in _mount_points():
-        if point == "/proc" or point.startswith("/proc/"):
-            continue
-        _make_read_only(libc, point)
-    points = _mount_points()
-    for where in ("/tmp", "/dev/shm"):
-        if os.path.isdir(where):
-            _fresh_tmpfs(libc, where, [p for p in points if p.startswith(where + "/")], tmpfs)
-    _private_caches(libc)
-
-
-_OVERLAY: list = []  # whether this kernel mounts overlays in a user namespace (learnt on the first try)
-
-
-def _private_caches(libc) -> None:
-    """Each compiled cache a private, writable layer: an overlay on the host's copy where
-    the kernel allows one in a user namespace (one mount, whatever the cache holds), else
-    a tmpfs holding a copy of it."""
-    if CACHE_COPIES and _OVERLAY != [False]:
-        layers = "/tmp/.caches"
-        os.makedirs(layers, exist_ok=True)
-        try:
-            for index, (hidden, cache) in enumerate(CACHE_COPIES):
-                upper, work = f"{layers}/{index}/upper", f"{layers}/{index}/work"
-                os.makedirs(upper)
-                os.makedirs(work)
-                options = f"lowerdir={hidden},upperdir={upper},workdir={work},userxattr".encode()
-                _check(libc.mount(b"overlay", cache.encode(), b"overlay", _MS_NOSUID | _MS_NODEV, options),
-                       f"mount an overlay at {cache}")
-            _OVERLAY[:] = [True]
-            return
-        except OSError:
-            if _OVERLAY == [True]:
-                raise
-            _OVERLAY[:] = [False]
-            shutil.rmtree(layers, ignore_errors=True)
-    for hidden, cache in CACHE_COPIES:
-        _check(libc.mount(b"tmpfs", cache.encode(), b"tmpfs", _MS_NOSUID | _MS_NODEV, b"mode=755"), f"mount {cache}")
-        for name in os.listdir(hidden):
-            shutil.copy2(os.path.join(hidden, name), cache)
-
-
-def _fresh_tmpfs(libc, where: str, below: list[str], options: str = "") -> None:
-    """A new, empty tmpfs at `where` that still shows the (read-only) mounts `below` it, as
-    where the project or its interpreter lives under /tmp: each is detached as a copy
-    (open_tree), then attached at its place in the new tmpfs (move_mount)."""
-    tops = [p for p in sorted(below, key=len) if not any(p.startswith(q + "/") for q in below if q != p)]
-    trees = []
-    for point in tops:
-        fd = libc.syscall(_SYS_OPEN_TREE, _AT_FDCWD, point.encode(), _OPEN_TREE_CLONE | _AT_RECURSIVE | os.O_CLOEXEC)
-        if fd < 0:
-            _check(-1, f"open_tree {point}")
-        trees.append((point, fd, os.path.isdir(point)))
-    _check(libc.mount(b"tmpfs", where.encode(), b"tmpfs", _MS_NOSUID | _MS_NODEV, f"mode=1777{options}".encode()),
-           f"mount {where}")
-    for point, fd, is_dir in trees:
-        if is_dir:
-            os.makedirs(point, exist_ok=True)
-        else:
-            os.makedirs(os.path.dirname(point), exist_ok=True)
-            open(point, "a").close()
-        _check(libc.syscall(_SYS_MOVE_MOUNT, fd, b"", _AT_FDCWD, point.encode(), _MOVE_MOUNT_F_EMPTY_PATH),
-               f"move_mount {point}")
-        os.close(fd)
-        _make_read_only(libc, point)  # a copy that came back writable
-    os.chmod(where, 0o1777)
-
-
-def _hide_proc() -> None:
-    libc = _libc()
-    _check(libc.mount(b"tmpfs", b"/proc", b"tmpfs", _MS_RDONLY | _MS_NOSUID | _MS_NODEV | _MS_NOEXEC, b"size=4k"),
-           "hide /proc")
-
-
-class _CapHeader(ctypes.Structure):
-    _fields_ = [("version", ctypes.c_uint32), ("pid", ctypes.c_int)]
-
-
-class _CapData(ctypes.Structure):
-    _fields_ = [("effective", ctypes.c_uint32), ("permitted", ctypes.c_uint32), ("inheritable", ctypes.c_uint32)]
-
-
-def _drop_privileges() -> None:
-    """No capability left in any set, none to gain (no new privileges), not dumpable."""
-    libc = _libc()
-    _check(libc.prctl(_PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0), "prctl(NO_NEW_PRIVS)")
-    for cap in range(64):
-        if libc.prctl(_PR_CAPBSET_DROP, cap, 0, 0, 0) != 0 and ctypes.get_errno() == 22:  # EINVAL: past the last
-            break
-    header, data = _CapHeader(0x20080522, 0), (_CapData * 2)()
-    _check(libc.capset(ctypes.byref(header), data), "capset")
-    _check(libc.prctl(_PR_SET_DUMPABLE, 0, 0, 0, 0), "prctl(DUMPABLE)")
-
-
-def _confine(tmpfs: str = "") -> None:
-    _private_mounts(tmpfs)
-    _hide_proc()
-    _drop_privileges()
-
-
-def contain() -> None:
-    """The whole containment of a forked child (the fork server's trial fork): namespaces
-    of its own, then the mounts, /proc and capabilities; raises where one cannot be had."""
-    _own_namespaces()
-    _confine()
+from .namespaces import close_all_but, confine, own_namespaces
 
 
 def become_forked_child(requests: int, replies: int, errors: int, files: list[int], sandboxed: bool,
@@ -221,10 +31,10 @@ def become_forked_child(requests: int, replies: int, errors: int, files: list[in
         signal.signal(signal.SIGCHLD, signal.SIG_DFL)
         os.dup2(errors, 2)
         if sandboxed:
-            _own_namespaces()
+            own_namespaces()
         _take(requests, replies, files)
         if sandboxed:
-            _confine(tmpfs)
+            confine(tmpfs)
         _serve(scratch, sandboxed)
     except BaseException as exc:  # noqa: BLE001
         print(f"policy process: not started: {type(exc).__name__}: {exc}", file=sys.stderr, flush=True)
@@ -243,10 +53,10 @@ def await_episode(control: int, sandboxed: bool, tmpfs: str = "") -> None:
     try:
         signal.signal(signal.SIGCHLD, signal.SIG_DFL)
         if sandboxed:
-            _own_namespaces()
-        _close_all_but({2, control})
+            own_namespaces()
+        close_all_but({2, control})
         if sandboxed:
-            _confine(tmpfs)
+            confine(tmpfs)
         link = socket.socket(fileno=control)
         message, fds, _, _ = socket.recv_fds(link, 4096, 3 + 64)
         if len(fds) < 3:
@@ -278,7 +88,7 @@ def _take(requests: int, replies: int, files: list[int]) -> None:
         if fd not in keep:
             os.close(fd)
     if os.path.isdir("/proc/self/fd"):  # not yet hidden (once it is, nothing else is open here)
-        _close_all_but(keep)
+        close_all_but(keep)
 
 
 def _serve(scratch: str | None, sandboxed: bool) -> None:

@@ -53,8 +53,8 @@ for src, dst in {copies!r}:
 sys.path += {extra!r}
 from harness.containment.limits import ResourceLimits, apply_in_child
 apply_in_child({limits!r}, {in_cgroup!r})
-from harness.containment import child
-child.CACHE_COPIES = {copies!r}
+from harness.containment import child, namespaces
+namespaces.CACHE_COPIES = {copies!r}
 child.child_main()
 sys.stderr.flush()
 os._exit(0)

@@ -23,7 +23,7 @@ from ..containment.limits import ResourceLimits
 from ..contracts.policy import Observation, Policy
 from ..containment.sandbox import STARTUP_SECONDS, Child, ChildError
 from . import forkserver
-from .forkserver import warm_belief_kernels
+from .preparation import warm_belief_kernels
 
 POLICY_SERVER = "harness.running.policy_process:PolicyServer"  # what a policy process serves with
 USE_FORK_SERVER = True   # False: every policy process starts as a process of its own (benchmarks and tests compare)

@@ -41,6 +41,8 @@ class EpisodeRow:
     wall_time: float
     replicate: int = 0  # which model of a trained policy played it (last: a store made before it gains it)
     visible_share: float = -1.0  # of the target surface, the share any node sees (-1: stored before it was kept)
+    chamfer: float = -1.0  # metres, the observed target points against the surface (-1: stored before it was kept)
+    fscore: float = -1.0  # at one voxel (harness.sensing.reconstruction; -1: stored before it was kept)
 
     def as_dict(self) -> dict:
         return {c: getattr(self, c) for c in COLUMNS}

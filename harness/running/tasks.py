@@ -103,13 +103,16 @@ def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, be
             raise
         where = f"{unit.dataset}/{unit.policy} on {unit.split} world {unit.world_index} (unit {unit.unit_id})"
         return TaskFailure(where, one_line(exc), traceback.format_exc())
+    from ..sensing.reconstruction import reconstruction
+
+    chamfer, fscore = reconstruction(instance, result.nodes)
     return EpisodeRow(
         unit_id=unit.unit_id, dataset=unit.dataset, split=unit.split, world_index=unit.world_index,
         world_seed=unit.world_seed, instance_key=unit.instance_key, policy=unit.policy,
         policy_spec=policy_spec.model_dump(mode="json"), problem=dataset.problem.model_dump(mode="json"),
         episode_seed=unit.episode_seed, nodes=result.nodes, rewards=result.rewards, cumulative=result.cumulative,
         final_reward=result.final_reward, travel=result.travel, steps=result.steps, wall_time=result.wall_time,
-        replicate=unit.replicate, visible_share=visible_share(instance),
+        replicate=unit.replicate, visible_share=visible_share(instance), chamfer=chamfer, fscore=fscore,
     ).as_dict()
 
 

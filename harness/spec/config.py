@@ -172,7 +172,7 @@ class ReportSpec(Strict):
     compare: list[tuple[str, str]] = Field(default_factory=list, max_length=200,
                                            description="pairs of policy names to compare on paired differences")
     measure: str = Field("final", description="what tables, comparisons and aggregates score: a measure of "
-                                              "docs/results.md (final, auc, surface)")
+                                              "docs/results.md (final, auc, surface, fscore, chamfer)")
 
     @field_validator("measure")
     @classmethod

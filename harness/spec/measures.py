@@ -34,6 +34,14 @@ def _surface(row: dict) -> float:
     return float(row["final_reward"]) * share if share >= 0 else float("nan")
 
 
+def _stored(column: str, sign: float = 1.0):
+    def of(row: dict) -> float:
+        value = float(row.get(column, -1.0))
+        return sign * value if value >= 0 else float("nan")
+
+    return of
+
+
 MEASURES = {m.name: m for m in (
     Measure("final", "final_reward", "final cumulative reward", _final),
     # what next-best-view papers report as coverage AUC: it rewards gathering early
@@ -41,6 +49,12 @@ MEASURES = {m.name: m for m in (
     # the reward is coverage of what the pose graph can see; this is coverage of the whole target
     # surface (NaN for an episode stored before its world's visible share was kept)
     Measure("surface", "surface_coverage", "final coverage of the whole target surface", _surface),
+    # reconstruction quality, as learned next-best-view work reports it (harness.sensing.reconstruction)
+    Measure("fscore", "fscore", "F-score at one voxel of the observed target points against the surface",
+            _stored("fscore")),
+    # negated, so that higher is better as for every measure (a table's -0.020 is 2 cm)
+    Measure("chamfer", "neg_chamfer", "negated Chamfer distance (m) of the observed target points to the surface",
+            _stored("chamfer", -1.0)),
 )}
 
 

@@ -14,7 +14,7 @@ from harness.seeding import derive_seed
 
 def rows_of(values: dict, dataset: str = "d") -> list[dict]:
     return [{"dataset": dataset, "policy": p, "split": "test", "world_index": w, "final_reward": v,
-             "cumulative": [0.0, v], "visible_share": 0.5 + 0.01 * w}
+             "cumulative": [0.0, v], "visible_share": 0.5 + 0.01 * w, "chamfer": 0.02 + 0.001 * w, "fscore": 0.9 * v}
             for p, by_world in values.items() for w, v in by_world.items()]
 
 
@@ -73,7 +73,7 @@ def test_a_file_that_is_not_a_scores_csv_is_refused_naming_the_line(tmp_path):
     (tmp_path / "table.csv").write_text("dataset,policy,n,mean\n")
     with pytest.raises(ValueError, match="not a scores.csv"):
         read_scores(tmp_path / "table.csv")
-    (tmp_path / "scores.csv").write_text(SCORES_HEADER + "\nd,a,0,0,0.5,0.4,0.3\nd,a,0,one,0.5,0.4,0.3\n")
+    (tmp_path / "scores.csv").write_text(SCORES_HEADER + "\nd,a,0,0,0.5,0.4,0.3,0.4,-0.02\nd,a,0,one,0.5,0.4,0.3,0.4,-0.02\n")
     with pytest.raises(ValueError, match=r"scores.csv:3"):
         read_scores(tmp_path / "scores.csv")
 

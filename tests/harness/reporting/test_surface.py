@@ -68,3 +68,38 @@ def test_an_episode_stored_before_the_share_was_kept_has_no_surface_score():
     row = {"final_reward": 0.8, "cumulative": [0.1, 0.8], "visible_share": -1.0}
     assert math.isnan(score(row, "surface")) and score(row, "final") == 0.8
     assert score(dict(row, visible_share=0.5), "surface") == 0.4
+
+
+def test_each_episode_keeps_its_reconstruction_scores_and_reports_by_them(tiny_run):
+    from harness.results import load
+    from harness.running.planning import worlds
+    from harness.sensing.instance import build_instance
+    from harness.sensing.reconstruction import reconstruction
+
+    results = load(tiny_run)
+    episodes = results.episodes
+    world = worlds(results.resolved, "test")[0]
+    dataset = results.resolved.datasets[world.dataset_index]
+    instance = build_instance(dataset, world.seed, tiny_run.parent / ".cache" / "instances")
+    store = {r.policy: r for r in episodes[(episodes.dataset == dataset.name)
+                                            & (episodes.world_index == world.index)].itertuples()}
+    from harness.running.store import Store
+
+    rows = Store(tiny_run.parent, "tiny").rows()
+    for row in rows:
+        if row["dataset"] == dataset.name and row["world_index"] == world.index and row["split"] == "test":
+            assert (store[row["policy"]].chamfer, store[row["policy"]].fscore) == reconstruction(instance, row["nodes"])
+    with open(tiny_run / "scores.csv") as f:
+        scores = list(csv.DictReader(f))
+    by_key = {(e.dataset, e.policy, e.world_index): e for e in episodes.itertuples()}
+    for r in scores:
+        e = by_key[(r["dataset"], r["policy"], int(r["world_index"]))]
+        assert float(r["neg_chamfer"]) == -e.chamfer and float(r["fscore"]) == e.fscore
+    suite = (tiny_run.parent.parent / "suite.yaml").read_text()
+    for measure, said in (("chamfer", "Negated chamfer distance"), ("fscore", "F-score at one voxel")):
+        (tiny_run.parent.parent / f"{measure}.yaml").write_text(suite + f"report: {{measure: {measure}}}\n")
+        done = run_cli("run", f"{measure}.yaml", "--results", tiny_run.parent, "--workers", "1", "--quiet",
+                       cwd=tiny_run.parent.parent)
+        assert done.returncode == 0, done.stderr
+        assert (tiny_run / "table.md").read_text().startswith(said), (tiny_run / "table.md").read_text()[:80]
+        assert (tiny_run / "compare.csv").exists() and (tiny_run / "aggregate.csv").read_text().count("\n") > 1

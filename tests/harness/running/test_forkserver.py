@@ -171,7 +171,7 @@ def test_the_middle_process_needs_no_proc_once_its_child_hides_it():
     import os
     import time
 
-    from harness.containment import child
+    from harness.containment import namespaces
 
     def slow_middle():
         fork = os.fork
@@ -179,13 +179,13 @@ def test_the_middle_process_needs_no_proc_once_its_child_hides_it():
         def slow_fork():
             forked = fork()
             if forked == 0:
-                child._hide_proc()
+                namespaces._hide_proc()
                 os._exit(0)
             time.sleep(0.3)
             return forked
 
         os.fork = slow_fork
-        child._own_namespaces()  # the middle ends in os._exit with its child's code
+        namespaces.own_namespaces()  # the middle ends in os._exit with its child's code
         return False  # not reached
 
     _in_a_fork(slow_middle)
@@ -198,7 +198,7 @@ def test_a_forked_childs_private_tmp_keeps_the_mounts_below_it(tmp_path):
     stays its own."""
     import ctypes
 
-    from harness.containment import child
+    from harness.containment import namespaces
 
     shown, hidden = tmp_path / "project", tmp_path / "not-shown"
     (tmp_path / "source").mkdir()
@@ -207,13 +207,13 @@ def test_a_forked_childs_private_tmp_keeps_the_mounts_below_it(tmp_path):
     hidden.write_text("outside")
 
     def private_tmp():
-        child._own_namespaces()
+        namespaces.own_namespaces()
         libc = ctypes.CDLL(None, use_errno=True)
-        flags = child._MS_BIND | child._MS_REC
-        child._check(libc.mount(str(tmp_path / "source").encode(), str(shown).encode(), None, flags, None), "bind")
-        child._check(libc.mount(None, str(shown).encode(), None,
-                                child._MS_REMOUNT | child._MS_BIND | child._MS_RDONLY, None), "read-only")
-        child._private_mounts()
+        flags = namespaces._MS_BIND | namespaces._MS_REC
+        namespaces._check(libc.mount(str(tmp_path / "source").encode(), str(shown).encode(), None, flags, None), "bind")
+        namespaces._check(libc.mount(None, str(shown).encode(), None,
+                                namespaces._MS_REMOUNT | namespaces._MS_BIND | namespaces._MS_RDONLY, None), "read-only")
+        namespaces._private_mounts()
         kept = (shown / "module.py").read_text() == "VALUE = 1\n"
         try:
             (shown / "mark").write_text("x")
@@ -332,7 +332,7 @@ def test_a_fork_server_prepared_for_a_learner_loads_what_its_models_need():
 
     script = textwrap.dedent("""
         import sys
-        from harness.running.forkserver import ForkServer
+        from harness.running.fork_serving import ForkServer
         from harness.running.isolation import POLICY_SERVER
         ForkServer()._prepare(None, None, ["reward_agg"], POLICY_SERVER)
         from learners import forest
@@ -354,7 +354,7 @@ def test_a_fork_server_builds_the_pose_graphs_rays_its_children_walk():
     script = textwrap.dedent("""
         import numpy as np
         from harness.belief import belief_factory, node_rays
-        from harness.running.forkserver import ForkServer
+        from harness.running.fork_serving import ForkServer
         from harness.running.isolation import POLICY_SERVER, SensorGeometry
         from harness.sensing.voxels import Grid
 
