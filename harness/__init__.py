@@ -39,7 +39,7 @@ _PUBLIC = {
     "harness.contracts.scene": ("Scene", "Body", "mesh_extents", "raw_mesh", "PYBULLET_DATA"),
     "harness.contracts.meshes": ("mesh_files", "MESH_SUFFIXES"),
     # policies and what they observe
-    "harness.contracts.policy": ("Policy", "Observation", "GraphView", "Measurement", "GroundTruth"),
+    "harness.contracts.policy": ("Policy", "Observation", "Belief", "GraphView", "Measurement", "GroundTruth"),
     "harness.contracts.problem": ("Problem", "State"),
     # learners
     "harness.contracts.learner": ("Learner", "TrainSplit", "split_indices"),

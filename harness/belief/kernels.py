@@ -12,6 +12,7 @@ on each axis; linear index `(i * ny + j) * nz + k`."""
 
 from __future__ import annotations
 
+
 # The threading layer is set in `harness/__init__.py`, before any kernel compiles: numba's
 # workqueue, which is not safe to enter from several threads of a process at once. The
 # kernels are called from one thread per process (the Dask executor refuses workers with
@@ -20,6 +21,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..compiled import threaded
+from ..contracts.policy import METRIC_COLUMNS
 from .palette import SENTINEL, insert, probe
 
 INF = np.inf
@@ -27,8 +29,7 @@ _UPDATE_BLOCK = 8192  # voxels per block of the update pass of `integrate_marks`
 _CACHE_SLOTS = 64  # its per-block cache of log-odds -> (p, H)
 _PENDING = 32  # per block: voxels (and rows) new to the palette listed (more: the block is scanned)
 N_METRICS = 6
-METRICS = ("average_entropy", "occlusion_aware", "unobserved_voxel", "unobserved_entropy",
-           "rear_side_voxel", "rear_side_entropy")
+METRICS = METRIC_COLUMNS  # the columns of a belief's `ig_nodes`, named in the policy contract
 
 
 @njit(cache=True)

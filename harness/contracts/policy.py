@@ -8,6 +8,7 @@ with `clairvoyant = True` also receives a `GroundTruth` of the true coverage."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -38,9 +39,70 @@ class Measurement:
     hit: np.ndarray      # (R,) bool
 
 
+METRIC_COLUMNS = ("average_entropy", "occlusion_aware", "unobserved_voxel", "unobserved_entropy",
+                  "rear_side_voxel", "rear_side_entropy")  # the columns of `Belief.ig_nodes`, in order
+
+
+@runtime_checkable
+class Belief(Protocol):
+    """The occupancy belief a policy with `needs_belief = True` receives as `obs.belief`,
+    built by the harness from the measurements alone (no world content): log-odds
+    occupancy over a voxel grid, every measurement integrated in order. Arrays are over
+    the grid's voxels by linear index (`grid.index`)."""
+
+    grid: object          # the voxel grid: lo (3,), voxel_size, shape (3,), size, index(points), centres(ids)
+    prob: np.ndarray      # (grid.size,) occupancy probability per voxel (the prior where unknown)
+    known: np.ndarray     # (grid.size,) bool: touched by a ray
+
+    @property
+    def occupied(self) -> np.ndarray:
+        """(grid.size,) bool: known and above the occupancy threshold."""
+
+    @property
+    def free(self) -> np.ndarray:
+        """(grid.size,) bool: known and below 0.5."""
+
+    def ig_nodes(self, nodes: np.ndarray) -> np.ndarray:
+        """The information-gain metrics of pose-graph nodes.
+
+        Args:
+            nodes: (V,) node indices.
+
+        Returns:
+            (V, 6) float array, columns `harness.METRICS` in that order: each metric summed
+            over the node's rays (the belief's ray subsample, its IG range).
+        """
+
+    def metric_values(self, nodes: np.ndarray, names: list[str]) -> np.ndarray:
+        """The values of metrics by name, built-in or plug-in (`harness.Metric`).
+
+        Args:
+            nodes: (V,) node indices.
+            names: metric ids, in the order of the columns wanted.
+
+        Returns:
+            (V, len(names)) float array.
+        """
+
+
 @dataclass(frozen=True)
 class Observation:
-    """Everything a non-clairvoyant policy may use at step `t`."""
+    """Everything a non-clairvoyant policy may use at step `t`.
+
+    Attributes:
+        t: the step, 0 before the first move.
+        horizon: T, the number of steps of the episode.
+        budget: the travel budget in metres, None where unbudgeted.
+        visited: the nodes visited so far, the start first; `current` is the last.
+        travel: metres travelled so far.
+        feasible: (n,) bool, the nodes the policy may choose now (unvisited, within the
+            budget's reach).
+        graph: the pose graph's geometry (`GraphView`): positions, rotations, distances.
+        directions: (R, 3) the sensor's ray directions in its own frame.
+        max_range: the sensor's range in metres.
+        measurements: one `Measurement` per visited node, in order.
+        belief: the occupancy belief (`Belief`) for a policy with `needs_belief`, else None.
+    """
 
     t: int
     horizon: int
@@ -52,7 +114,7 @@ class Observation:
     directions: np.ndarray        # (R, 3) sensor-frame ray directions
     max_range: float
     measurements: tuple[Measurement, ...]
-    belief: object = None         # an occupancy belief when the policy asks for one
+    belief: Belief | None = None  # an occupancy belief when the policy asks for one
 
     @property
     def current(self) -> int:

@@ -49,3 +49,25 @@ def test_every_public_name_resolves_and_an_unknown_one_is_an_attribute_error():
 def test_the_api_page_names_every_public_name():
     page = (ROOT / "docs" / "api.md").read_text()
     assert [n for n in harness.__all__ if f"`{n}`" not in page] == []
+
+
+def test_the_belief_a_policy_receives_is_the_documented_protocol():
+    import numpy as np
+
+    from harness import METRICS, Belief
+    from harness.belief import belief_factory
+    from harness.sensing.voxels import Grid
+
+    class Geometry:  # what a belief is made from: the grid and the sensor's geometry, no world
+        grid = Grid((0.0, 0.0, 0.0), 0.1, (20, 20, 1))
+        directions = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+        image_shape = (1, 2)
+        max_range = 2.0
+        positions = np.array([[1.0, 1.0, 0.05], [0.5, 0.5, 0.05]])
+        rotations = np.repeat(np.eye(3)[None], 2, axis=0)
+
+    belief = belief_factory(None)(Geometry())
+    assert isinstance(belief, Belief)
+    values = belief.ig_nodes(np.arange(2))
+    assert values.shape == (2, len(METRICS)) == (2, 6)
+    assert np.array_equal(belief.metric_values(np.arange(2), list(METRICS)), values)  # columns in METRICS' order
