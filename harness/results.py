@@ -103,7 +103,8 @@ def load(folder) -> Results:
             steps.append({"suite": resolved.suite.name, "dataset": r["dataset"], "policy": r["policy"],
                           "replicate": r.get("replicate", 0), "world_index": r["world_index"], "t": t,
                           "node": r["nodes"][t] if t < len(r["nodes"]) else None,
-                          "reward": r["rewards"][t - 1] if t else 0.0, "cumulative": cumulative})
+                          "reward": r["rewards"][t - 1] if t else 0.0, "cumulative": cumulative,
+                          "travel": r["travelled"][t] if t < len(r.get("travelled", ())) else float("nan")})
     return Results(pd.DataFrame(episodes, columns=list(EPISODE_COLUMNS)), pd.DataFrame(steps), resolved)
 
 

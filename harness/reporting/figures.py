@@ -53,6 +53,35 @@ def plot_curves(rows, dataset, policies, styles: dict, confidence=0.95, ax=None)
     return ax
 
 
+def plot_travel(rows, dataset, policies, styles: dict, budget: float, ax=None):
+    """Cumulative reward against metres travelled (a budgeted dataset's view): per policy,
+    the mean over its episodes of each one's reward after the last step within x metres;
+    returns the axes."""
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7.6, 4.2))
+    scores = score_matrix(rows)
+    metres = np.linspace(0.0, budget, 201)
+    for policy in policies:
+        curves, travels = scores.curves.get((dataset, policy), {}), scores.travels.get((dataset, policy), {})
+        episodes = [(travels[key], curves[key]) for key in sorted(curves) if key in travels]
+        if not episodes:
+            continue
+        reached = [curve[np.searchsorted(travel, metres, side="right") - 1] for travel, curve in episodes]
+        style = styles[policy]
+        ax.plot(metres, np.mean(reached, axis=0), label=f"{policy} (n={len(episodes)})" + style.tag,
+                markevery=20, **style.line())
+    ax.set_xlabel("metres travelled")
+    ax.set_ylabel("cumulative reward (coverage / F(V))")
+    ax.set_title(f"{dataset}: mean over test worlds, against travel (budget {budget:g} m)")
+    ax.set_xlim(0, budget)
+    ax.set_ylim(0, 1.02)
+    ax.grid(alpha=0.3)
+    _legend_outside(ax)
+    return ax
+
+
 def reference_policy(rows, dataset: str, policies, styles: dict) -> str | None:
     """The default reference of the difference plot: the heuristic of best mean final
     reward (else the best competing policy)."""

@@ -15,7 +15,7 @@ from ..spec.config import ResolvedSuite, stable_hash
 from ..files import atomic_write
 from ..seeding import derive_seed
 from .compare import compare_csv, compare_md, compare_tex, comparisons, headroom, leads
-from .figures import figure_png, plot_curves, plot_differences, plot_scores, reference_policy
+from .figures import figure_png, plot_curves, plot_differences, plot_scores, plot_travel, reference_policy
 from .html import render_html, visible_shares
 from .manifest import manifest, stored_trainings, validation_scores
 from .scores import score_matrix, scores_csv
@@ -32,6 +32,8 @@ def report_files(resolved: ResolvedSuite) -> list[str]:
              "aggregate_improvement.png", "report.html", "manifest.json"]
     for dataset in resolved.datasets:
         names += [f"curves_{dataset.name}.png", f"differences_{dataset.name}.png", f"scores_{dataset.name}.png"]
+        if dataset.problem.budget is not None:
+            names.append(f"travel_{dataset.name}.png")
         if resolved.suite.report.snapshots != []:
             names.append(f"snapshots_{dataset.name}.png")
     return names
@@ -45,10 +47,11 @@ def _written_hash(out_dir: Path) -> str | None:
 
 
 def dataset_figures(dataset: str, scores, policies, styles: dict, confidence: float,
-                    snapshot: tuple | None = None) -> tuple[str, list]:
+                    snapshot: tuple | None = None, budget: float | None = None) -> tuple[str, list]:
     """One dataset's figures as (file name, PNG bytes, caption): its curves, the paired
-    differences to its reference, its scores, or (with `snapshot`, `snapshot_job`'s
-    arguments) its snapshots alone. Runs wherever the report's `map` sends it."""
+    differences to its reference, its scores and, with a travel `budget`, its reward
+    against travel; or (with `snapshot`, `snapshot_job`'s arguments) its snapshots alone.
+    Runs wherever the report's `map` sends it."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -72,6 +75,9 @@ def dataset_figures(dataset: str, scores, policies, styles: dict, confidence: fl
         keep(ax.figure, f"differences_{dataset}.png", f"paired difference to {reference}")
     ax = plot_scores(scores, dataset, policies, styles)
     keep(ax.figure, f"scores_{dataset}.png", "final reward per test world")
+    if budget is not None:
+        ax = plot_travel(scores, dataset, policies, styles, budget)
+        keep(ax.figure, f"travel_{dataset}.png", "cumulative reward against metres travelled")
     return dataset, drawn
 
 
@@ -84,7 +90,7 @@ def figure_jobs(resolved: ResolvedSuite, scores, policies, styles: dict, plan, b
     snapshots, others = [], []
     for d_index, dataset in enumerate(resolved.datasets):
         subset = scores.subset(dataset.name)
-        others.append((dataset.name, subset, policies, styles, spec.confidence))
+        others.append((dataset.name, subset, policies, styles, spec.confidence, None, dataset.problem.budget))
         job = snapshot_job(resolved, d_index, plan.units, by_unit, cache_dir)
         if job is not None:
             snapshots.append((-dataset.dimension, d_index, (dataset.name, None, (), styles, spec.confidence, job)))

@@ -20,13 +20,17 @@ class ScoreMatrix:
 
     scores: dict = field(default_factory=dict)
     curves: dict = field(default_factory=dict)
+    travels: dict = field(default_factory=dict)  # (dataset, policy) -> {(replicate, world): metres after each step}
 
-    def add(self, dataset: str, policy: str, replicate: int, world: int, values: dict, curve=None) -> None:
+    def add(self, dataset: str, policy: str, replicate: int, world: int, values: dict, curve=None,
+            travelled=None) -> None:
         mine = self.scores.setdefault((dataset, policy), {})
         for measure, value in values.items():
             mine.setdefault(measure, {})[(replicate, world)] = float(value)
         if curve is not None:
             self.curves.setdefault((dataset, policy), {})[(replicate, world)] = np.asarray(curve, float)
+        if travelled:
+            self.travels.setdefault((dataset, policy), {})[(replicate, world)] = np.asarray(travelled, float)
 
     def _cell(self, dataset: str, policy: str, measure: str) -> dict:
         return self.scores.get((dataset, policy), {}).get(measure, {})
@@ -75,7 +79,7 @@ class ScoreMatrix:
     def subset(self, dataset: str) -> "ScoreMatrix":
         """The matrix of `dataset` alone (what its figures read, sent to a worker)."""
         part = lambda table: {k: v for k, v in table.items() if k[0] == dataset}  # noqa: E731
-        return ScoreMatrix(part(self.scores), part(self.curves))
+        return ScoreMatrix(part(self.scores), part(self.curves), part(self.travels))
 
     def curve_list(self, dataset: str, policy: str) -> list:
         """The policy's curves on `dataset` in world id order: per world, the mean curve
@@ -95,7 +99,7 @@ def score_matrix(rows) -> ScoreMatrix:
         if r["split"] != "test":
             continue
         out.add(r["dataset"], r["policy"], int(r.get("replicate", 0)), r["world_index"],
-                {name: m.of(r) for name, m in MEASURES.items()}, r.get("cumulative"))
+                {name: m.of(r) for name, m in MEASURES.items()}, r.get("cumulative"), r.get("travelled"))
     return out
 
 

@@ -43,6 +43,7 @@ class EpisodeRow:
     visible_share: float = -1.0  # of the target surface, the share any node sees (-1: stored before it was kept)
     chamfer: float = -1.0  # metres, the observed target points against the surface (-1: stored before it was kept)
     fscore: float = -1.0  # at one voxel (harness.sensing.reconstruction; -1: stored before it was kept)
+    travelled: list = ()  # metres travelled after each step t = 0..T (empty: stored before it was kept)
 
     def as_dict(self) -> dict:
         return {c: getattr(self, c) for c in COLUMNS}
@@ -64,7 +65,8 @@ def _add_missing_columns(db) -> None:
     have = {row[1] for row in db.execute("PRAGMA table_info(episodes)")}
     for f in fields(EpisodeRow):
         if f.name not in have:
-            db.execute(f"ALTER TABLE episodes ADD COLUMN {f.name} {_SQL[f.type]} NOT NULL DEFAULT {f.default!r}")
+            default = f"'{json.dumps(list(f.default))}'" if f.name in JSON_COLUMNS else repr(f.default)
+            db.execute(f"ALTER TABLE episodes ADD COLUMN {f.name} {_SQL[f.type]} NOT NULL DEFAULT {default}")
 
 
 def check_writable(folder: Path) -> None:

@@ -113,7 +113,19 @@ def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, be
         episode_seed=unit.episode_seed, nodes=result.nodes, rewards=result.rewards, cumulative=result.cumulative,
         final_reward=result.final_reward, travel=result.travel, steps=result.steps, wall_time=result.wall_time,
         replicate=unit.replicate, visible_share=visible_share(instance), chamfer=chamfer, fscore=fscore,
+        travelled=travelled(instance.distances, result.nodes, len(result.cumulative)),
     ).as_dict()
+
+
+def travelled(distances, nodes, steps: int) -> list[float]:
+    """Metres travelled after each of `steps` steps t = 0..T along `nodes` (summed as the
+    episode sums its travel, so the last is its `travel`; a step that did not move, where
+    no node was feasible, adds nothing)."""
+    out, total = [0.0], 0.0
+    for a, b in zip(nodes[:-1], nodes[1:]):
+        total += float(distances[a, b])
+        out.append(total)
+    return out + [total] * (steps - len(out))
 
 
 def visible_share(instance) -> float:

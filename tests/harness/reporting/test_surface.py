@@ -103,3 +103,15 @@ def test_each_episode_keeps_its_reconstruction_scores_and_reports_by_them(tiny_r
         assert done.returncode == 0, done.stderr
         assert (tiny_run / "table.md").read_text().startswith(said), (tiny_run / "table.md").read_text()[:80]
         assert (tiny_run / "compare.csv").exists() and (tiny_run / "aggregate.csv").read_text().count("\n") > 1
+
+
+def test_each_step_keeps_its_travel_and_a_budgeted_dataset_has_a_travel_figure(tiny_run):
+    from harness.results import load
+
+    results = load(tiny_run)
+    last = results.steps.sort_values("t").groupby(["dataset", "policy", "world_index"]).tail(1)
+    travel = results.episodes.set_index(["dataset", "policy", "world_index"]).travel
+    for step in last.itertuples():
+        assert step.travel == travel[(step.dataset, step.policy, step.world_index)]  # summed as the episode sums
+    assert (results.steps[results.steps.t == 0].travel == 0).all()
+    assert (tiny_run / "travel_desk.png").exists() and not (tiny_run / "travel_lines.png").exists()  # desk is budgeted

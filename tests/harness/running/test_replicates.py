@@ -96,13 +96,15 @@ def test_a_store_made_before_replicates_reads_its_rows_as_replicate_zero(tiny_su
     resolved = load_suite(tiny_suite)
     pipeline.run(resolved, tmp_path / "r", workers=1)
     path = tmp_path / "r" / "tiny" / "episodes.sqlite"
-    db = sqlite3.connect(path)  # the store as it was: without the replicate column
-    db.execute("ALTER TABLE episodes DROP COLUMN replicate")
+    db = sqlite3.connect(path)  # the store as it was: without the columns added since
+    for column in ("replicate", "visible_share", "chamfer", "fscore", "travelled"):
+        db.execute(f"ALTER TABLE episodes DROP COLUMN {column}")
     db.commit()
     db.close()
     store = Store(path.parent, "tiny")
     rows = store.rows()
     assert rows and {r["replicate"] for r in rows} == {0}
+    assert {r["visible_share"] for r in rows} == {-1.0} and all(r["travelled"] == [] for r in rows)
     store.close()
     again = pipeline.run(resolved, tmp_path / "r", workers=1)
     assert again.stored == 0 and again.skipped == again.planned
