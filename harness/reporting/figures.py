@@ -20,7 +20,8 @@ def final_scores(rows, dataset: str, policy: str) -> dict:
 
 
 def _legend_outside(ax):
-    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, frameon=False, borderaxespad=0.0)
+    if ax.get_legend_handles_labels()[0]:  # a dataset none of whose episodes are stored draws no line
+        ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, frameon=False, borderaxespad=0.0)
 
 
 def plot_curves(rows, dataset, policies, styles: dict, confidence=0.95, ax=None):

@@ -83,27 +83,37 @@ def _panels_2d(ax, instance, panels):
     ax.set_axis_off()
 
 
-def _panel_3d(ax, instance, covered, belief, path):
+def _panel_3d(ax, instance, covered, belief, path, box):
     prob, known = belief
     centres = instance.grid.centres(instance.surface)
-    ax.scatter(*centres[~covered].T, s=3, c="tab:red", alpha=0.5, depthshade=False, lw=0)
-    ax.scatter(*centres[covered].T, s=3, c="tab:green", depthshade=False, lw=0)
+    ax.scatter(*centres[~covered].T, s=5, c="tab:red", alpha=0.5, depthshade=False, lw=0)
+    ax.scatter(*centres[covered].T, s=5, c="tab:green", depthshade=False, lw=0)
     occupied = np.flatnonzero(known & (prob > 0.5))
     if len(occupied):
         ax.scatter(*instance.grid.centres(occupied).T, s=0.3, c="k", alpha=0.06, depthshade=False)
     points = instance.positions[path]
     ax.plot(*points.T, "-o", c="tab:orange", ms=2.5, lw=0.8)
     ax.plot(*points[0][:, None], "*", c="red", ms=8)
-    # the same box in every panel: all target voxels and all nodes
-    lo = np.minimum(centres.min(0), instance.positions.min(0))
-    hi = np.maximum(centres.max(0), instance.positions.max(0))
-    mid, half = (lo + hi) / 2, (hi - lo).max() / 2
-    for setter, m in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), mid):
-        setter(m - half, m + half)
-    ax.set_box_aspect((1, 1, 1))
+    for setter, lo, hi in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), *box):
+        setter(lo, hi)
+    ax.set_box_aspect(tuple(box[1] - box[0]))  # metres equal on every axis
+    ax.xaxis.pane.set_alpha(0.3)
+    ax.yaxis.pane.set_alpha(0.3)
+    ax.zaxis.pane.set_alpha(0.3)
     ax.set_xticks([])  # no ticks at all: the panes give the depth (ticks cost most of a 3D panel's drawing)
     ax.set_yticks([])
     ax.set_zticks([])
+
+
+def _box_3d(instance: Instance, runs: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The same box in every panel: the target's voxels and the nodes the shown runs visit
+    (not the whole pose graph, which would leave the scene a speck), with a margin."""
+    centres = instance.grid.centres(instance.surface)
+    visited = instance.positions[sorted({int(n) for nodes in runs.values() for n in nodes})]
+    points = np.concatenate([centres, visited]) if len(centres) else visited
+    lo, hi = points.min(0), points.max(0)
+    margin = 0.05 * (hi - lo).max()
+    return lo - margin, hi + margin
 
 
 def snapshot_figure(instance: Instance, runs: dict[str, list[int]], steps: list[int],
@@ -116,6 +126,7 @@ def snapshot_figure(instance: Instance, runs: dict[str, list[int]], steps: list[
 
     rows, cols = len(runs), len(steps)
     three_d = instance.dimension == 3
+    box = _box_3d(instance, runs) if three_d else None
     fig = plt.figure(figsize=(2.6 * cols, 2.6 * rows + 0.8))
     panels = []
     for r, (label, nodes) in enumerate(runs.items()):
@@ -125,7 +136,7 @@ def snapshot_figure(instance: Instance, runs: dict[str, list[int]], steps: list[
             colour = styles[label].color if styles else "black"
             if three_d:
                 ax = fig.add_subplot(rows, cols, r * cols + c + 1, projection="3d")
-                _panel_3d(ax, instance, covered, belief, path)
+                _panel_3d(ax, instance, covered, belief, path, box)
                 ax.set_title(caption, fontsize=8, color=colour)
             else:
                 panels.append((r, c, covered, belief, path, caption, colour))
