@@ -21,7 +21,7 @@ from ..seeding import derive_seed
 from .scores import score_matrix
 from . import stats
 from .gaps import FEATURES, INFORMATION, LEARNER_VS, gap_md
-from .stats import SATURATED, bootstrap_indices, describe, t_interval
+from .stats import MEASURES, SATURATED, bootstrap_indices, describe, t_interval
 
 
 REPLICATES_NOTE = (" Where a side has replicates (models trained with several seeds), the interval and p resample "
@@ -217,7 +217,8 @@ def comparisons(rows, datasets: list[str], styles: dict, named=(), confidence=0.
                                "verdict": f"incomplete ({exc})", "p": float("nan")})
             out.append(record)
         room = next((r for r in out if r["dataset"] == dataset and r["what"] == "headroom" and r["n"]), None)
-        if room is not None and room["mean"] < SATURATED:  # random is within a few points of the oracle
+        if room is not None and MEASURES[measure].share and room["mean"] < SATURATED:
+            # random is within a few points (of a share) of the oracle
             for r in out:
                 if r["dataset"] == dataset and r["what"] != "headroom" and r["n"]:
                     r["verdict"] = f"saturated: no verdict ({r['verdict']})"

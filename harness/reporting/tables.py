@@ -8,20 +8,22 @@ import numpy as np
 
 from ..seeding import derive_seed
 from .scores import score_matrix
-from .stats import SATURATED, bootstrap_indices, describe, drawn, nan_means, percentile, replicate_means, summarize
+from .stats import (MEASURES, SATURATED, bootstrap_indices, describe, drawn, nan_means, percentile, replicate_means,
+                    summarize)
 
 
 def summary_table(rows, datasets: list[str], policies: list[str], confidence: float = 0.95,
                   method: str = "t", seed: int = 0, measure: str = "final") -> list[dict]:
     """One record per (dataset, policy) over the test worlds (`rows`: the store's rows or
-    their `ScoreMatrix`); intervals are clipped to [0, 1], the range of the cumulative
-    reward. The bootstrap is stratified by dataset and paired across policies by world id:
+    their `ScoreMatrix`); intervals are clipped to the measure's bounds ([0, 1] for a share,
+    as the cumulative reward is). The bootstrap is stratified by dataset and paired across policies by world id:
     within a dataset, one draw of world ids (from a generator seeded by the root seed and the
     dataset name) resamples every policy, each over the drawn worlds it ran. A policy of
     several replicates is resampled at two levels (its replicates, with a generator of its
     own, and the shared worlds) whatever `method` says; its record has each replicate's
     mean (`replicate_means`) beside the interval."""
     scores = score_matrix(rows)
+    bounds = MEASURES[measure].bounds
     out = []
     for dataset in datasets:
         worlds = scores.worlds(dataset)
@@ -43,8 +45,8 @@ def summary_table(rows, datasets: list[str], policies: list[str], confidence: fl
             record["replicate_means"] = [float(np.nanmean(run)) for run in runs]
             record["final_mean"] = float(np.mean(list(scores.values(dataset, policy, "final").values())))
             record["auc_mean"] = float(np.mean(list(scores.values(dataset, policy, "auc").values())))
-            # the cumulative reward lies in [0, 1]: so does its interval
-            record["ci_lo"], record["ci_hi"] = max(record["ci_lo"], 0.0), min(record["ci_hi"], 1.0)
+            # a measure's values lie in its bounds (a share in [0, 1]): so does its interval
+            record["ci_lo"], record["ci_hi"] = max(record["ci_lo"], bounds[0]), min(record["ci_hi"], bounds[1])
             out.append({"dataset": dataset, "policy": policy, **record})
     return out
 
@@ -101,7 +103,8 @@ def incomplete(records) -> list[dict]:
 TIE_NOTE = " `(tie)`: the two best medians, whose paired comparison does not exclude 0: neither is in bold."
 
 
-def _rows_of_cells(records, datasets, policies, bold, missing, reference=(), headroom=None, lead=None):
+def _rows_of_cells(records, datasets, policies, bold, missing, reference=(), headroom=None, lead=None,
+                   measure: str = "final"):
     """(dataset, [cell text per policy]) per dataset: the CI `[lo, hi]`, the best median
     among the policies not in `reference` wrapped by `bold` (with `lead`, `compare.leads`:
     only where it leads the runner-up; else both marked as a tie), `missing` where a policy
@@ -129,7 +132,7 @@ def _rows_of_cells(records, datasets, policies, bold, missing, reference=(), hea
         if headroom is not None:
             room = headroom.get(dataset)
             text = missing if room is None else f"[{room['ci_lo']:.3f}, {room['ci_hi']:.3f}]"
-            if room is not None and room["mean"] < SATURATED:
+            if room is not None and MEASURES[measure].share and room["mean"] < SATURATED:
                 text += " saturated"
             texts.append(text)
         yield dataset, texts
@@ -167,7 +170,7 @@ def table_md(records, datasets, policies, confidence, reference=(), headroom=Non
              + (TIE_NOTE if _ties(lead) else ""),
              "", head, rule]
     for dataset, texts in _rows_of_cells(records, datasets, policies, lambda t: f"**{t}**", "-", reference, headroom,
-                                         lead):
+                                         lead, measure):
         lines.append(f"| {dataset} | " + " | ".join(texts) + " |")
     return "\n".join(lines) + "\n"
 
@@ -190,7 +193,7 @@ def table_tex(records, datasets, policies, confidence, reference=(), headroom=No
     lines += ["Dataset & " + " & ".join(_tex_escape(p) for p in competing + oracles + extra) + r" \\", r"\midrule"]
     ordered = competing + oracles
     for dataset, texts in _rows_of_cells(records, datasets, ordered, lambda t: r"\textbf{" + t + "}", "--", reference,
-                                         headroom, lead):
+                                         headroom, lead, measure):
         lines.append(_tex_escape(dataset) + " & " + " & ".join(texts) + r" \\")
     lines += [r"\bottomrule", r"\end{tabular}",
               f"% cells: {confidence:.0%} CI of the {describe(measure)} on the test worlds; "

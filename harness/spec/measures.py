@@ -12,12 +12,19 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Measure:
-    """A per-episode measure: `of(row)` is its value for a stored episode."""
+    """A per-episode measure: `of(row)` is its value for a stored episode; `bounds`, the
+    range its values lie in, to which a table's interval is clipped. Only a share (bounds
+    [0, 1]) has a headroom that can be called saturated."""
 
     name: str
     column: str
     description: str
     of: Callable[[dict], float]
+    bounds: tuple[float, float] = (0.0, 1.0)
+
+    @property
+    def share(self) -> bool:
+        return self.bounds == (0.0, 1.0)
 
 
 def _final(row: dict) -> float:
@@ -54,7 +61,7 @@ MEASURES = {m.name: m for m in (
             _stored("fscore")),
     # negated, so that higher is better as for every measure (a table's -0.020 is 2 cm)
     Measure("chamfer", "neg_chamfer", "negated Chamfer distance (m) of the observed target points to the surface",
-            _stored("chamfer", -1.0)),
+            _stored("chamfer", -1.0), bounds=(-float("inf"), 0.0)),
 )}
 
 

@@ -115,3 +115,18 @@ def test_each_step_keeps_its_travel_and_a_budgeted_dataset_has_a_travel_figure(t
         assert step.travel == travel[(step.dataset, step.policy, step.world_index)]  # summed as the episode sums
     assert (results.steps[results.steps.t == 0].travel == 0).all()
     assert (tiny_run / "travel_desk.png").exists() and not (tiny_run / "travel_lines.png").exists()  # desk is budgeted
+
+
+def test_an_unbounded_measure_keeps_its_interval_and_its_headroom_is_never_saturated():
+    from harness.reporting.compare import comparisons
+    from harness.reporting.styles import policy_styles
+    from harness.reporting.tables import summary_table
+
+    # Chamfer distances of a few centimetres: negated, every value below 0 and the headroom tiny
+    rows = [{"dataset": "d", "policy": p, "split": "test", "world_index": w, "final_reward": 0.5, "cumulative": [0, 0.5],
+             "chamfer": c + 0.002 * w} for p, c in (("random", 0.030), ("oracle_greedy", 0.020)) for w in range(6)]
+    records = {r["policy"]: r for r in summary_table(rows, ["d"], ["random", "oracle_greedy"], measure="chamfer")}
+    assert -0.04 < records["random"]["ci_lo"] < records["random"]["ci_hi"] < 0  # not clipped to [0, 1]
+    styles = policy_styles([("random", "random"), ("oracle_greedy", "oracle_greedy")])
+    room = next(r for r in comparisons(rows, ["d"], styles, measure="chamfer") if r["what"] == "headroom")
+    assert room["mean"] == pytest.approx(0.010) and room["verdict"] == "better"  # 1 cm is a lead, not saturation
