@@ -80,7 +80,7 @@ def load(folder) -> Results:
     """The tidy tables of a results folder (`results/<suite>`)."""
     import pandas as pd
 
-    from .spec.measures import score
+    from .spec.measures import kept, score
 
     resolved, rows = _stored(Path(folder))
     datasets = {d.name: d for d in resolved.datasets}
@@ -95,8 +95,7 @@ def load(folder) -> Results:
             "replicate": r.get("replicate", 0), "split": r["split"],
             "world_index": r["world_index"], "world_seed": r["world_seed"], "episode_seed": r["episode_seed"],
             "final_reward": r["final_reward"], "auc": score(r, "auc"), "surface": score(r, "surface"),
-            **{name: r[name] if r.get(name, -1.0) >= 0 else float("nan") for name in ("visible_share", "fscore",
-                                                                                         "chamfer")},
+            **{name: kept(r, name) for name in ("visible_share", "fscore", "chamfer")},
             "travel": r["travel"],
             "steps": r["steps"], "wall_time": r["wall_time"], "unit_id": r["unit_id"]})
         for t, cumulative in enumerate(r["cumulative"]):

@@ -40,13 +40,12 @@ def visible_shares(rows: list[dict]) -> dict:
     """Per dataset, the mean over its test worlds of the share of the target surface that
     some node sees (what a reward of 1 covers of the whole surface); NaN where no stored
     episode kept it."""
-    import math
+    from ..spec.measures import kept
 
     worlds: dict = {}
     for r in rows:
         if r.get("split", "test") == "test":
-            share = float(r.get("visible_share", -1.0))
-            worlds.setdefault(r["dataset"], {})[r["world_index"]] = share if share >= 0 else math.nan
+            worlds.setdefault(r["dataset"], {})[r["world_index"]] = kept(r, "visible_share")
     return {dataset: sum(by_world.values()) / len(by_world) for dataset, by_world in worlds.items()}
 
 

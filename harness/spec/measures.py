@@ -36,17 +36,19 @@ def _auc(row: dict) -> float:
     return float(np.mean(cumulative[1:])) if len(cumulative) > 1 else float(row["final_reward"])
 
 
+def kept(row: dict, column: str) -> float:
+    """A stored episode's value of a column added to the store after it began (visible
+    share, Chamfer distance, F-score), NaN where the episode was stored before (its -1)."""
+    value = float(row.get(column, -1.0))
+    return value if value >= 0 else float("nan")
+
+
 def _surface(row: dict) -> float:
-    share = float(row.get("visible_share", -1.0))
-    return float(row["final_reward"]) * share if share >= 0 else float("nan")
+    return float(row["final_reward"]) * kept(row, "visible_share")
 
 
 def _stored(column: str, sign: float = 1.0):
-    def of(row: dict) -> float:
-        value = float(row.get(column, -1.0))
-        return sign * value if value >= 0 else float("nan")
-
-    return of
+    return lambda row: sign * kept(row, column)
 
 
 MEASURES = {m.name: m for m in (
