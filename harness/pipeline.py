@@ -12,7 +12,8 @@ from .spec.config import ResolvedSuite
 from .errors import HarnessError, StoreError
 from .reporting.manifest import record_run
 from .reporting.report import write_report
-from .running.executors import is_pooled, make_executor
+from .running.executors import is_pooled, make_executor, ships
+from .running.workers import check_workers
 from .running.planning import Plan, make_plan
 from .running.runner import RunOutcome, run_units, skip_done
 from .running.sealing import check_store_seal, open_seal
@@ -54,9 +55,11 @@ def report(resolved: ResolvedSuite, plan: Plan, store: Store, out_dir: Path, cac
     of refused (a run whose units failed still reports, then lists the failures). With an
     `executor` of more than one worker, each dataset's figures are drawn on its workers."""
     rows = labelled_rows(store.rows({u.unit_id for u in plan.units}), resolved, plan.units, store.path)
-    pooled = is_pooled(executor)
+    # figures are drawn on the workers only where they see the cache (snapshots read instances)
+    drawn_there = is_pooled(executor) and not ships(executor)
     return write_report(out_dir, rows, resolved, plan, cache_dir, force, strict,
-                        json.loads(store.get_meta("revisions") or "[]"), executor.run if pooled else None)
+                        json.loads(store.get_meta("revisions") or "[]"), executor.run if drawn_there else None,
+                        json.loads(store.get_meta("workers") or "{}"))
 
 
 def _seal(resolved: ResolvedSuite, out_dir: Path, key_file):
@@ -96,8 +99,11 @@ def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = No
     # the executor first: an unreachable cluster is refused before anything is written
     with make_executor(resolved.suite.executor, workers, plugin_set(resolved.suite)) as executor:
         new_store = not (out_dir / STORE_NAME).exists()
+        check_workers(resolved, executor)
         store = Store(out_dir, resolved.suite.name)
         try:
+            if getattr(executor, "worker_records", None):
+                store.set_meta("workers", json.dumps(executor.worker_records, sort_keys=True))
             if seal is not None:
                 store.set_meta("seal", json.dumps(seal.record()))
             the_plan = make_plan(resolved, seal)

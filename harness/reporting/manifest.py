@@ -93,9 +93,10 @@ def training_records(resolved: ResolvedSuite, plan, out_dir: Path | None) -> dic
             for t in stored_trainings(resolved, plan, out_dir or ".")}
 
 
-def manifest(resolved: ResolvedSuite, plan, out_dir: Path | None = None, run_revisions=None) -> dict:
+def manifest(resolved: ResolvedSuite, plan, out_dir: Path | None = None, run_revisions=None, workers=None) -> dict:
     """The manifest; `git_revision` is the checkout that wrote the report, `run_revisions`
-    (where the store recorded them) the checkouts that ran what it reports, oldest first."""
+    (where the store recorded them) the checkouts that ran what it reports, oldest first;
+    `workers` the last run's cluster workers (their isolation is recorded one by one)."""
     units = plan.units
     return {
         **({"run_revisions": list(run_revisions)} if run_revisions else {}),
@@ -106,7 +107,8 @@ def manifest(resolved: ResolvedSuite, plan, out_dir: Path | None = None, run_rev
         "versions": {"python": platform.python_version(), "cache_format": CACHE_VERSION,
                      "episode_format": EPISODE_VERSION, **package_versions()},
         "git_revision": git_revision(),
-        "isolation": isolation_record(resolved.suite.isolation, resolved.suite.limits),
+        "isolation": {**isolation_record(resolved.suite.isolation, resolved.suite.limits),
+                      **({"workers": worker_isolation(resolved.suite.isolation, workers)} if workers else {})},
         "plugin_code": plugin_code_record(resolved),
         **({"sealed": {"key_sha256": plan.sealed_with, "test_world_seeds": "secret (derived with the key)"}}
            if plan.sealed_with else {}),
@@ -137,6 +139,22 @@ def isolation_record(level: str, limits=None) -> dict:
     if usable:
         return {"level": level, "policies": "a fresh bubblewrap sandbox per episode", **bounds}
     return {"level": level, "policies": "a fresh plain process per episode (not sandboxed)", "why": why, **bounds}
+
+
+def worker_isolation(level: str, workers: dict) -> dict:
+    """How non-clairvoyant policies ran on each cluster worker (by address): a worker
+    where bubblewrap cannot run starts plain processes, and says why."""
+    out = {}
+    for address, record in sorted(workers.items()):
+        entry = {"host": record.get("host")}
+        if level == "none":
+            entry["policies"] = "in the worker's process"
+        elif record.get("sandbox"):
+            entry["policies"] = "a fresh bubblewrap sandbox per episode"
+        else:
+            entry.update(policies="a fresh plain process per episode (not sandboxed)", why=record.get("why"))
+        out[address] = entry
+    return out
 
 
 def plugin_code_record(resolved: ResolvedSuite) -> dict:

@@ -99,12 +99,13 @@ def figure_jobs(resolved: ResolvedSuite, scores, policies, styles: dict, plan, b
 
 def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, plan,
                  cache_dir: Path, force: bool = True, strict: bool = True, run_revisions=None,
-                 map=None) -> list[dict]:
+                 map=None, workers=None) -> list[dict]:
     """Write every report file into `out_dir` from the store's `rows` of the `plan`'s
     units (unless `force` is off and the report on disk was made from the same
     content); returns the summary records (and, with n = 0, the planned cells that have no
     stored episode). `map(fn, argument tuples)` yields `fn(*args)` for each (an executor's
-    `run`; default: one after the other here)."""
+    `run`; default: one after the other here). `workers`: the cluster's worker records
+    (`dask_executor.worker_record`, by address) for the manifest's isolation record."""
     out_dir = Path(out_dir)
     spec = resolved.suite.report
     datasets = [d.name for d in resolved.datasets]
@@ -119,7 +120,7 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, plan,
     # planned cells without one stored episode: no table cell, but `incomplete` names them
     absent = [{"dataset": d, "policy": p.label, "n": 0, "planned": planned[d]} for d in datasets
               for p in resolved.policies if p.runs_on(d) and (d, p.label) not in have]
-    contents = manifest(resolved, plan, out_dir, run_revisions)
+    contents = manifest(resolved, plan, out_dir, run_revisions, workers)
     contents["report_hash"] = stable_hash({"manifest": contents, "rows": rows}, length=32)
     if not force and _written_hash(out_dir) == contents["report_hash"] and \
             all((out_dir / name).exists() for name in report_files(resolved)):

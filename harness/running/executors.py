@@ -9,6 +9,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+from pathlib import Path
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 
@@ -32,6 +33,8 @@ class Executor(Protocol):
 
     workers: int  # how many tasks run at once
     kernel_threads: int | None  # each worker's compiled-kernel threads once entered (None: in-process)
+    ships: bool  # whether workers lack the client's folders: tasks then get `send`'s shipments, not paths
+    # (optional for a plug-in executor: one without it is taken to share the folders)
 
     @property
     def pooled(self) -> bool:
@@ -46,6 +49,10 @@ class Executor(Protocol):
         """What tasks get in place of `value`, a large argument many of them need (each
         worker loads it once), or the value itself in-process."""
 
+    def send(self, path, kind: str):
+        """Where `ships`: a `transport.Shipment` of the file or folder `path` ("instances"
+        or "models" is its `kind`), which a task's worker turns into a local copy."""
+
     def __enter__(self) -> "Executor": ...
 
     def __exit__(self, exc_type, exc, tb) -> None: ...
@@ -54,7 +61,10 @@ class Executor(Protocol):
 class LocalExecutor:
     """A process pool of spawned workers on this machine; with one worker, in-process."""
 
-    def __init__(self, workers: int | None = None, plugins: list[str] | None = None, address: str | None = None):
+    ships = False  # the workers share this machine's folders
+
+    def __init__(self, workers: int | None = None, plugins: list[str] | None = None, address: str | None = None,
+                 shared_folder: bool | None = None):
         self.workers = workers or default_workers()
         self.plugins = plugins or ()
         self._pool = None
@@ -104,6 +114,10 @@ class LocalExecutor:
         the value itself."""
         return value if self._pool is None else self._shared.share(value)
 
+    def send(self, path, kind: str):
+        """The path itself: the workers see this machine's folders (`ships` is False)."""
+        return str(path)
+
     def run(self, fn, arg_tuples):
         """Yield `fn(*args)` for each tuple, in completion order (in-process: in order)."""
         if self._pool is None:
@@ -137,7 +151,27 @@ def make_executor(spec, workers_override: int | None = None, plugins=None) -> Ex
     from .. import registry
 
     cls = registry.resolve("executor", spec.kind, "executor.kind")
-    return cls(workers_override or spec.workers, plugins, address=spec.address)
+    folder = {"shared_folder": spec.shared_folder} if spec.shared_folder is not None else {}
+    return cls(workers_override or spec.workers, plugins, address=spec.address, **folder)
+
+
+def ships(executor) -> bool:
+    """Whether `executor`'s workers lack the client's folders (tasks get shipments)."""
+    return executor is not None and getattr(executor, "ships", False) is True
+
+
+def instance_where(executor, cache_dir, key: str):
+    """What a task is given to find instance `key` of the cache `cache_dir`: the folder's
+    path, or its shipment where the workers do not see it (a dict of shipments by key, a
+    training task's, gives its own)."""
+    if isinstance(cache_dir, dict):
+        return cache_dir[key]
+    return executor.send(Path(cache_dir) / key, "instances") if ships(executor) else str(cache_dir)
+
+
+def model_where(executor, path):
+    """What a task is given for the model file `path` (None: no model)."""
+    return executor.send(path, "models") if path is not None and ships(executor) else path
 
 
 def is_pooled(executor) -> bool:

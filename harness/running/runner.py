@@ -13,7 +13,9 @@ from ..spec.config import ResolvedSuite
 from .planning import PlannedWorld, Plan, Unit, needs_model
 from .store import Store
 from .isolation import close_policy_processes, containment
+from .executors import instance_where, model_where, ships
 from .tasks import TaskFailure, episode_task, render_task
+from .transport import Packed, unpack
 from .training import model_path, stored_model_ok, train
 
 
@@ -70,11 +72,14 @@ def slot_unit_id(slot: PlannedWorld) -> str:
 def render(missing: list[PlannedWorld], resolved: ResolvedSuite, executor, cache_dir: Path, progress=None):
     """Render missing instances into the cache; returns {instance key: failure}."""
     failures = {}
-    args = [(w.key, resolved.datasets[w.dataset_index], w.seed, str(cache_dir)) for w in missing]
+    where = None if ships(executor) else str(cache_dir)  # None: rendered on the worker, sent back
+    args = [(w.key, resolved.datasets[w.dataset_index], w.seed, where) for w in missing]
     names = {w.key: slot_unit_id(w) for w in missing}
     for result in executor.run(render_task, args):
         if isinstance(result, TaskFailure):
             failures[result.unit] = TaskFailure(names[result.unit], result.error, result.detail)
+        elif isinstance(result, Packed):
+            unpack(result, cache_dir)  # checked against its hash first
         if progress:
             progress()
     return failures
@@ -91,8 +96,9 @@ def execute(units: list[Unit], resolved: ResolvedSuite, executor, store: Store, 
     runnable = [u for u in units if u.instance_key not in broken_worlds
                 and (u.slot in models or not needs_model(resolved, u))]
     how = containment(resolved)
-    args = [(u, resolved.datasets[u.dataset_index], resolved.policies[u.policy_index], str(cache_dir), belief,
-             models.get(u.slot), how)
+    args = [(u, resolved.datasets[u.dataset_index], resolved.policies[u.policy_index],
+             instance_where(executor, cache_dir, u.instance_key), belief, model_where(executor, models.get(u.slot)),
+             how)
             for u in sorted(runnable, key=lambda u: (u.instance_key, u.policy_index))]
     for result in executor.run(episode_task, args):
         if isinstance(result, TaskFailure):

@@ -14,6 +14,7 @@ from ..errors import HarnessError
 from ..sensing.instance import Instance, build_instance
 from .policies import make_policy
 from .store import EpisodeRow
+from .transport import instance_folder, model_file, pack, worker_root
 from . import workers
 from .workers import apply_thread_budget
 
@@ -36,12 +37,14 @@ def one_line(exc: BaseException, limit: int = 300) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-def cached_instance(dataset: ResolvedDataset, seed: int, key: str, cache_dir: Path) -> Instance:
-    """The instance from this worker's small LRU, else from the disk cache, else rendered."""
+def cached_instance(dataset: ResolvedDataset, seed: int, key: str, where) -> Instance:
+    """The instance from this worker's small LRU, else from the disk cache, else rendered.
+    `where` is the cache folder or what stands for it on a worker that does not see it
+    (`transport.instance_folder`)."""
     if key in _INSTANCES:
         _INSTANCES.move_to_end(key)
         return _INSTANCES[key]
-    instance = build_instance(dataset, seed, cache_dir)  # from the disk cache, else rendered
+    instance = build_instance(dataset, seed, instance_folder(where, key))  # from the disk cache, else rendered
     _INSTANCES[key] = instance
     while len(_INSTANCES) > _LRU_SIZE:
         _INSTANCES.popitem(last=False)
@@ -55,10 +58,15 @@ def budgeted(fn, *args):
     return fn(*args)
 
 
-def render_task(unit_id: str, dataset: ResolvedDataset, seed: int, cache_dir: str):
-    """Render one world's instance into the cache. Returns its key or a `TaskFailure`."""
+def render_task(unit_id: str, dataset: ResolvedDataset, seed: int, cache_dir: str | None):
+    """Render one world's instance into the cache. Returns its key or a `TaskFailure`;
+    with no `cache_dir` (a worker that does not see the client's), renders it into this
+    worker's own folder and returns it packed, for the client to store."""
     try:
         apply_thread_budget()
+        if cache_dir is None:
+            folder = worker_root() / "instances"
+            return pack(folder / build_instance(dataset, seed, folder).key)
         return build_instance(dataset, seed, Path(cache_dir)).key
     except HarnessError:
         raise  # a full disk or an unusable cache: the run stops with one line
@@ -66,17 +74,21 @@ def render_task(unit_id: str, dataset: ResolvedDataset, seed: int, cache_dir: st
         return TaskFailure(unit_id, one_line(exc), traceback.format_exc())
 
 
-def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, belief_spec=None,
-                 model_path: str | None = None, containment=None):
+def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir, belief_spec=None,
+                 model_path=None, containment=None):
     """Run one episode. Returns a store row (dict) or a `TaskFailure`. With a `containment`
     (`isolation: process` or `sandbox`), a non-clairvoyant policy is built and run in a
-    policy process of its own. Clairvoyance is the registered class's, never an instance's."""
+    policy process of its own. Clairvoyance is the registered class's, never an instance's.
+    `cache_dir` and `model_path` are paths, or their `transport.Shipment` on a worker that
+    does not see the client's folders."""
     from ..episode import run_episode
     from ..contracts.problem import Problem
 
     try:
         apply_thread_budget()
-        instance = cached_instance(dataset, unit.world_seed, unit.instance_key, Path(cache_dir))
+        instance = cached_instance(dataset, unit.world_seed, unit.instance_key, cache_dir)
+        model_path = model_file(model_path)
+        containment = here(containment)
         cls = registry.resolve("policy", policy_spec.id)
         clairvoyant = getattr(cls, "clairvoyant", False) is True
         if containment is not None and not clairvoyant:
@@ -115,6 +127,18 @@ def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir: str, be
         replicate=unit.replicate, visible_share=visible_share(instance), chamfer=chamfer, fscore=fscore,
         travelled=travelled(instance.distances, result.nodes, len(result.cumulative)),
     ).as_dict()
+
+
+def here(containment):
+    """`containment` on the machine that runs the episode: where bubblewrap cannot run (a
+    cluster worker without it), plain processes (the manifest's per-worker record says so)."""
+    from dataclasses import replace
+
+    from ..containment.bwrap import bwrap_status
+
+    if containment is not None and containment.sandbox and not bwrap_status()[0]:
+        return replace(containment, sandbox=False)
+    return containment
 
 
 def travelled(distances, nodes, steps: int) -> list[float]:

@@ -24,22 +24,24 @@ from ..contracts.learner import TrainSplit
 from .isolation import containment
 from .planning import LEARNER_VERSION, model_key  # noqa: F401 (public names here too)
 from .tasks import TaskFailure, budgeted, cached_instance, one_line
-from .executors import is_pooled
+from .executors import instance_where, is_pooled, ships
 from .workers import apply_thread_budget
 from .tuning import Tuner
 
 
 @dataclass(frozen=True)
 class InstanceHandle:
-    """A cached instance by reference, for roll-ins run on other workers."""
+    """A cached instance by reference, for roll-ins run on other workers: `where` is the
+    cache folder's path, or the instance's `transport.Shipment` where the workers do not
+    see that folder."""
 
     dataset: object
     seed: int
     key: str
-    cache_dir: str
+    where: object
 
     def load(self):
-        return cached_instance(self.dataset, self.seed, self.key, Path(self.cache_dir))
+        return cached_instance(self.dataset, self.seed, self.key, self.where)
 
 
 def model_path(out_dir: Path, key: str) -> Path:
@@ -118,8 +120,8 @@ def train(needed: set, resolved, trainings: dict, test_keys: set, out_dir: Path,
             todo.append((slot, training))
     if is_pooled(executor) and len(todo) > 1:
         say(f"training {len(todo)} models on {executor.workers} workers, one model per worker at a time")
-        args = [(slot, training, resolved, frozenset(test_keys), str(out_dir), str(cache_dir)) for slot, training in
-                sorted(todo, key=lambda item: -_expected_work(resolved, item[1]))]
+        args = [(slot, training, resolved, frozenset(test_keys), *_task_folders(executor, training, out_dir, cache_dir))
+                for slot, training in sorted(todo, key=lambda item: -_expected_work(resolved, item[1]))]
         slots = slots if slots is not None else threading.Semaphore(executor.workers)
 
         def one(task_args):
@@ -132,13 +134,15 @@ def train(needed: set, resolved, trainings: dict, test_keys: set, out_dir: Path,
             if isinstance(result, TaskFailure):
                 failures.append(result)
                 continue
+            if isinstance(result, list):  # fitted on a worker that does not see the results folder
+                result = str(_store_sent(result, Path(out_dir) / "models"))
             models[slot] = result
             say(f"trained {name} ({wall:.0f} s)")
             if seconds is not None:
                 seconds[name] = wall
         return models, failures
     for slot, training in todo:
-        name, result, wall = fit_one(training, resolved, test_keys, Path(out_dir), Path(cache_dir), say, executor)
+        name, result, wall = fit_one(training, resolved, test_keys, Path(out_dir), str(cache_dir), say, executor)
         if isinstance(result, TaskFailure):
             failures.append(result)
             continue
@@ -155,26 +159,51 @@ def _expected_work(resolved, training) -> float:
     return len(training.train_worlds) * float(params.get("iterations", 1) or 1)
 
 
-def training_task(slot, training, resolved, test_keys: frozenset, out_dir: str, cache_dir: str):
+def _task_folders(executor, training, out_dir: Path, cache_dir: Path) -> tuple:
+    """A training task's results folder and cache: their paths, or where the workers do not
+    see them, no results folder (the task sends its model back) and its train worlds'
+    shipments."""
+    if not ships(executor):
+        return str(out_dir), str(cache_dir)
+    return None, {w.key: executor.send(Path(cache_dir) / w.key, "instances") for w in training.train_worlds}
+
+
+def _store_sent(packed: list, folder: Path) -> Path:
+    """Write a model sent back by a worker (its file, then its history: the history last,
+    as `save_model` does) into `folder`, each checked against its hash; its path."""
+    from .transport import unpack
+
+    paths = [unpack(p, folder) for p in packed]
+    return paths[0]
+
+
+def training_task(slot, training, resolved, test_keys: frozenset, out_dir: str | None, cache):
     """One model fitted in a worker, its roll-ins there: (slot, name, model path or
-    `TaskFailure`, seconds)."""
+    `TaskFailure`, seconds). With no `out_dir` (a worker that does not see the results
+    folder), the model is fitted into this worker's own folder and returned packed (its
+    file and its history, in that order)."""
+    from .transport import pack, worker_root
+
     apply_thread_budget()
-    name, result, wall = fit_one(training, resolved, test_keys, Path(out_dir), Path(cache_dir),
-                                 lambda message: None, None)
+    folder = Path(out_dir) if out_dir is not None else worker_root() / "trained"
+    name, result, wall = fit_one(training, resolved, test_keys, folder, cache, lambda message: None, None)
+    if out_dir is None and not isinstance(result, TaskFailure):
+        result = [pack(Path(result)), pack(Path(result).with_suffix(".json"))]
     return slot, name, result, wall
 
 
-def fit_one(training, resolved, test_keys, out_dir: Path, cache_dir: Path, say, executor):
+def fit_one(training, resolved, test_keys, out_dir: Path, cache, say, executor):
     """Fit and store one model: (name, its path or a `TaskFailure`, seconds). Its roll-ins
-    run on `executor`'s workers where it has several, else here."""
+    run on `executor`'s workers where it has several, else here. `cache` is the cache
+    folder, or (in a worker that does not see it) the train worlds' shipments by key."""
     dataset, spec = resolved.datasets[training.dataset_index], resolved.policies[training.policy_index]
     name = training_name(resolved, training)
     path = model_path(out_dir, training.key)
     started = time.perf_counter()
     try:
-        split = TrainSplit(tuple(cached_instance(dataset, w.seed, w.key, cache_dir) for w in training.train_worlds),
+        split = TrainSplit(tuple(cached_instance(dataset, w.seed, w.key, cache) for w in training.train_worlds),
                            frozenset(test_keys),
-                           handles=tuple(InstanceHandle(dataset, w.seed, w.key, str(cache_dir))
+                           handles=tuple(InstanceHandle(dataset, w.seed, w.key, instance_where(executor, cache, w.key))
                                          for w in training.train_worlds),
                            map=_executor_map(executor), dataset=dataset, shares=executor.share if executor is not None else None)
         if is_tuned(spec):

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import os
 
+from ..errors import HarnessError
+
 from ..containment.plugin_probe import load_plugins
 
 INTERRUPTED = False  # set by a real Ctrl-C in this process (`note_interrupt`)
@@ -92,3 +94,15 @@ def note_interrupt(signum, frame) -> None:
     global INTERRUPTED
     INTERRUPTED = True
     raise KeyboardInterrupt
+
+
+def check_workers(resolved, executor) -> None:
+    """Refuse `isolation: sandbox` on a cluster with a worker where bubblewrap cannot run
+    (one line naming it); with `isolation: process` such a worker starts plain processes
+    (`tasks.here`) and the manifest says so for it."""
+    if resolved.suite.isolation != "sandbox":
+        return
+    for address, record in sorted((getattr(executor, "worker_records", None) or {}).items()):
+        if not record.get("sandbox", True):
+            raise HarnessError(f"isolation: sandbox: Dask worker {address} ({record.get('host')}) cannot sandbox a "
+                               f"policy: {record.get('why')}; use 'isolation: process' to run without it there")

@@ -17,7 +17,6 @@ MAX_NODES = 5_000
 RPG_UNKNOWN = (0.2, 0.8)  # rpg_ig semantics: unknown while lo <= P_o <= hi
 RPG_OCCUPIED = 0.8
 
-
 # names become file and folder names: no leading dot (".", "..", ".cache"), no separators
 NAME_PATTERN = r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$"
 RESERVED_NAMES = {"con", "prn", "aux", "nul", *(f"com{i}" for i in range(1, 10)), *(f"lpt{i}" for i in range(1, 10))}
@@ -163,6 +162,8 @@ class ExecutorSpec(Strict):
     kind: str = Field("local", description="a registered executor id: local, dask or a plug-in's")
     workers: StrictInt | None = Field(None, ge=1, le=1024)
     address: str | None = None
+    shared_folder: bool | None = Field(None, description="every worker sees the results folder and cache "
+                                                          "(default: only a local cluster's; else sent to them)")
 
 
 class ReportSpec(Strict):

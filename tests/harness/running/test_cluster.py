@@ -1,0 +1,194 @@
+"""A Dask cluster without a shared filesystem: a real `dask scheduler` and two `dask worker`
+processes on loopback, each in a mount namespace (bubblewrap) where the client's results
+folder, with its instance cache, is an empty tmpfs. Instances and models reach the workers
+through the cluster; what they render and train comes back the same way."""
+
+import os
+import shutil
+import signal
+import socket
+import sqlite3
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("distributed")
+
+from harness import pipeline  # noqa: E402
+from harness.containment.bwrap import bwrap_status  # noqa: E402
+from harness.spec.suite import load_suite  # noqa: E402
+from tests.conftest import ROOT  # noqa: E402
+
+pytestmark = pytest.mark.skipif(not bwrap_status()[0], reason="needs bubblewrap to hide the folders from the workers")
+
+DASK = Path(sys.executable).with_name("dask")
+REPORTED = ("table.csv", "scores.csv", "compare.csv")
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Cluster:
+    """A scheduler and `n` workers (no nanny: a killed worker stays dead); each worker sees
+    `hidden` as an empty tmpfs and keeps its own folder under `root/w<i>`."""
+
+    def __init__(self, root: Path, hidden: Path, n: int = 2):
+        self.address = f"tcp://127.0.0.1:{_free_port()}"
+        self.root = root
+        log = open(root / "scheduler.log", "w")
+        self.scheduler = subprocess.Popen([str(DASK), "scheduler", "--host", "127.0.0.1", "--port",
+                                           self.address.rsplit(":", 1)[1], "--no-dashboard"],
+                                          stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+        self.workers = []
+        for i in range(n):
+            (root / f"w{i}").mkdir()
+            log = open(root / f"w{i}.log", "w")
+            self.workers.append(subprocess.Popen(
+                ["bwrap", "--dev-bind", "/", "/", "--tmpfs", str(hidden), "--chdir", str(ROOT), "--die-with-parent",
+                 str(DASK), "worker", self.address, "--nthreads", "1", "--no-nanny", "--no-dashboard",
+                 "--local-directory", str(root / f"w{i}"), "--name", f"w{i}"],
+                stdout=log, stderr=subprocess.STDOUT, start_new_session=True))
+        self._wait_for(n)
+
+    def _wait_for(self, n: int) -> None:
+        from dask.distributed import Client
+
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            try:
+                with Client(self.address, timeout=5) as client:
+                    client.wait_for_workers(n, timeout=max(1, deadline - time.monotonic()))
+                    return
+            except (OSError, TimeoutError):
+                time.sleep(0.5)
+        raise RuntimeError("the cluster did not start: " + (self.root / "w0.log").read_text()[-2000:])
+
+    def kill_worker(self, i: int) -> None:
+        os.killpg(self.workers[i].pid, signal.SIGKILL)
+
+    def close(self) -> None:
+        for process in [*self.workers, self.scheduler]:
+            if process.poll() is None:
+                os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
+
+
+def _entries(folder: Path, kind: str) -> list[Path]:
+    return [p for p in folder.rglob(f"infogather/{kind}/*") if not p.name.startswith(".")]
+
+
+def _quickstart_on(address: str, tmp_path: Path):
+    text = (ROOT / "suites" / "quickstart.yaml").read_text()
+    path = tmp_path / "quickstart.yaml"
+    path.write_text(text + f"\nexecutor: {{kind: dask, address: '{address}'}}\n")
+    return load_suite(path)
+
+
+@pytest.fixture(scope="module")
+def local_quickstart(tmp_path_factory):
+    """The quickstart run on the local pool: the reference."""
+    out = tmp_path_factory.mktemp("local")
+    pipeline.run(load_suite(ROOT / "suites" / "quickstart.yaml"), out, workers=2)
+    return out / "quickstart"
+
+
+@pytest.mark.slow
+def test_workers_that_cannot_see_the_results_folder_give_the_local_table(tmp_path, local_quickstart):
+    import json
+
+    hidden = tmp_path / "results"
+    hidden.mkdir()
+    cluster = Cluster(tmp_path, hidden)
+    try:
+        outcome = pipeline.run(_quickstart_on(cluster.address, tmp_path), hidden)
+    finally:
+        cluster.close()
+    assert not outcome.failures
+    for name in REPORTED:
+        assert (hidden / "quickstart" / name).read_bytes() == (local_quickstart / name).read_bytes(), name
+    # the workers rendered and trained in their own folders and were sent what they lacked
+    assert _entries(tmp_path / "w0", "instances") and _entries(tmp_path / "w1", "instances")
+    assert _entries(tmp_path / "w0", "models") or _entries(tmp_path / "w1", "models")
+    workers = json.loads((hidden / "quickstart" / "manifest.json").read_text())["isolation"]["workers"]
+    assert len(workers) == 2
+    assert all(w["policies"] == "a fresh bubblewrap sandbox per episode" for w in workers.values())
+
+
+@pytest.mark.slow
+def test_a_worker_killed_during_the_episodes_loses_nothing(tmp_path, local_quickstart):
+    hidden = tmp_path / "results"
+    hidden.mkdir()
+    cluster = Cluster(tmp_path, hidden)
+    store = hidden / "quickstart" / "episodes.sqlite"
+    killed = threading.Event()
+
+    def kill_after_some_episodes():
+        deadline = time.monotonic() + 600
+        while time.monotonic() < deadline:
+            try:
+                with sqlite3.connect(f"file:{store}?mode=ro", uri=True) as db:
+                    if db.execute("SELECT COUNT(*) FROM episodes").fetchone()[0] >= 30:
+                        cluster.kill_worker(0)
+                        killed.set()
+                        return
+            except sqlite3.Error:
+                pass
+            time.sleep(0.2)
+
+    watcher = threading.Thread(target=kill_after_some_episodes, daemon=True)
+    watcher.start()
+    try:
+        outcome = pipeline.run(_quickstart_on(cluster.address, tmp_path), hidden)
+    finally:
+        watcher.join(timeout=5)
+        cluster.close()
+    assert killed.is_set(), "the run ended before a worker could be killed"
+    assert not outcome.failures and outcome.stored == outcome.planned
+    for name in REPORTED:
+        assert (hidden / "quickstart" / name).read_bytes() == (local_quickstart / name).read_bytes(), name
+
+
+def test_an_entry_altered_in_a_workers_folder_is_fetched_again_never_used(tmp_path):
+    """A worker's copy of an instance is checked against its content hash each time a task
+    takes it: an altered file is replaced by the sent bytes (and the entry loads)."""
+    from harness.running import transport
+    from harness.sensing.instance import build_instance, load_instance
+    from tests.conftest import dataset_2d
+
+    ds = dataset_2d("parallel_lines", 12, n_rays=31)
+    client_cache = tmp_path / "client"
+    instance = build_instance(ds, 0, client_cache)
+    packed = transport.pack(client_cache / instance.key)
+    shipment = transport.Shipment(packed.name, packed.digest, "instances", "payload-key")
+    transport.set_worker_root(tmp_path / "worker")
+
+    def take():
+        return transport.delivered(transport.instance_folder, (shipment, instance.key), {"payload-key": packed})
+
+    before = transport.received()["bytes"]
+    folder = take()
+    assert transport.received()["bytes"] == before + packed.size  # fetched: the worker had none
+    take()
+    assert transport.received()["bytes"] == before + packed.size  # its own copy, hash checked
+    ranges = folder / instance.key / "ranges.npy"
+    data = bytearray(ranges.read_bytes())
+    data[-1] ^= 0xFF
+    ranges.write_bytes(bytes(data))
+    assert transport.digest_of(folder / instance.key) != packed.digest
+    take()
+    assert transport.received()["bytes"] == before + 2 * packed.size  # fetched again
+    assert transport.digest_of(folder / instance.key) == packed.digest
+    assert load_instance(instance.key, folder) is not None
+    # bytes that do not match the hash they were sent under are refused, not written
+    shutil.rmtree(folder / instance.key)
+    bad = transport.Packed(packed.name, True, {**packed.files, "ranges.npy": bytes(data)}, packed.digest)
+    with pytest.raises(transport.TransferError):
+        transport.delivered(transport.instance_folder, (shipment, instance.key), {"payload-key": bad})
+    assert not (folder / instance.key).exists()
