@@ -3,9 +3,13 @@
 - episodes per second for a fixed suite (2D blocks, information-gain heuristics, 30 test
   worlds x 4 policies, instances already cached) with `local` 1 worker, `local` 2
   workers and `dask` 2 workers (executor start-up excluded);
-- node renders per second at 160x120 for the PyBullet and Open3D backends.
+- node renders per second at 160x120 for the PyBullet and Open3D backends;
+- the fig3 2D suite's episodes (its untrained policies on `--worlds` test worlds of each
+  dataset, instances cached) on the local pool of 2 workers against a Dask scheduler and
+  2 workers that do not see the results folder (each in a bubblewrap mount namespace where
+  it is an empty tmpfs, where bubblewrap runs), and the bytes each worker received.
 
-    .venv/bin/python bench/scale.py
+    .venv/bin/python bench/scale.py [--cluster-only] [--worlds 20]
 """
 
 from __future__ import annotations
@@ -75,7 +79,68 @@ def renders_per_second(backend: str, world: str) -> float:
     return total_nodes / total_time
 
 
+def fig3_episodes(worlds: int):
+    """The fig3 2D suite with `worlds` test worlds per dataset and its untrained policies."""
+    import yaml
+
+    from harness.contracts.learner import is_learner
+    from harness import registry
+
+    data = yaml.safe_load((ROOT / "suites" / "paper" / "fig3_2d.yaml").read_text())
+    data["datasets"] = [dict(d, test=worlds, train=0) for d in data["datasets"]]
+    data["policies"] = [p for p in data["policies"] if not is_learner(registry.resolve("policy", p["id"]))]
+    data["report"] = {"snapshots": []}
+    return resolve_suite(Suite(**data))
+
+
+def timed_episodes(resolved, executor, cache_dir: Path) -> tuple[float, int, dict]:
+    """Wall seconds of the episodes after the first WARM (executor started and warmed)."""
+    units = planning.plan(resolved)
+    with tempfile.TemporaryDirectory() as tmp:
+        store = Store(Path(tmp), resolved.suite.name)
+        with executor as ex:
+            runner.execute(units[:WARM], resolved, ex, store, cache_dir)
+            start = time.perf_counter()
+            runner.execute(units[WARM:], resolved, ex, store, cache_dir)
+            seconds = time.perf_counter() - start
+            received = ex.received() if hasattr(ex, "received") else {}
+        store.close()
+    return seconds, len(units) - WARM, received
+
+
+def cluster_row(worlds: int) -> None:
+    from bench.loopback_cluster import Cluster
+    from harness.containment.bwrap import bwrap_status
+    from harness.running.dask_executor import DaskExecutor
+
+    resolved = fig3_episodes(worlds)
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        cache_dir = tmp / "results" / ".cache" / "instances"
+        with LocalExecutor(2) as ex:
+            runner.render(runner.missing_worlds(planning.plan(resolved), cache_dir), resolved, ex, cache_dir)
+        local, n, _ = timed_episodes(resolved, LocalExecutor(2), cache_dir)
+        hidden = tmp / "results" if bwrap_status()[0] else None
+        with Cluster(tmp, hidden) as cluster:
+            remote, _, received = timed_episodes(resolved, DaskExecutor(address=cluster.address), cache_dir)
+    where = "hidden from the workers" if hidden else "not hidden: bubblewrap cannot run here"
+    print(f"fig3 2D suite's episodes ({n} episodes: {worlds} test worlds x 2 datasets x "
+          f"{len(resolved.policies)} untrained policies, T=30, |A|=300):")
+    print(f"  local pool, 2 workers:                         {local:6.1f} s")
+    print(f"  dask scheduler + 2 workers, no shared folder:  {remote:6.1f} s ({remote / local:.2f}x; results folder "
+          f"{where})")
+    for address, got in received.items():
+        print(f"    {address} received {got['bytes'] / 1e6:.1f} MB in {got['entries']} entries")
+
+
 def main() -> None:
+    if "--cluster-only" not in sys.argv:
+        scale_rows()
+    worlds = int(sys.argv[sys.argv.index("--worlds") + 1]) if "--worlds" in sys.argv else 20
+    cluster_row(worlds)
+
+
+def scale_rows() -> None:
     resolved = resolve_suite(Suite(**SUITE))
     with tempfile.TemporaryDirectory() as cache:
         cache_dir = Path(cache)

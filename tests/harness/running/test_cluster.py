@@ -3,13 +3,8 @@ processes on loopback, each in a mount namespace (bubblewrap) where the client's
 folder, with its instance cache, is an empty tmpfs. Instances and models reach the workers
 through the cluster; what they render and train comes back the same way."""
 
-import os
 import shutil
-import signal
-import socket
 import sqlite3
-import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
@@ -21,63 +16,12 @@ pytest.importorskip("distributed")
 from harness import pipeline  # noqa: E402
 from harness.containment.bwrap import bwrap_status  # noqa: E402
 from harness.spec.suite import load_suite  # noqa: E402
+from bench.loopback_cluster import Cluster  # noqa: E402
 from tests.conftest import ROOT  # noqa: E402
 
 pytestmark = pytest.mark.skipif(not bwrap_status()[0], reason="needs bubblewrap to hide the folders from the workers")
 
-DASK = Path(sys.executable).with_name("dask")
 REPORTED = ("table.csv", "scores.csv", "compare.csv")
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-class Cluster:
-    """A scheduler and `n` workers (no nanny: a killed worker stays dead); each worker sees
-    `hidden` as an empty tmpfs and keeps its own folder under `root/w<i>`."""
-
-    def __init__(self, root: Path, hidden: Path, n: int = 2):
-        self.address = f"tcp://127.0.0.1:{_free_port()}"
-        self.root = root
-        log = open(root / "scheduler.log", "w")
-        self.scheduler = subprocess.Popen([str(DASK), "scheduler", "--host", "127.0.0.1", "--port",
-                                           self.address.rsplit(":", 1)[1], "--no-dashboard"],
-                                          stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
-        self.workers = []
-        for i in range(n):
-            (root / f"w{i}").mkdir()
-            log = open(root / f"w{i}.log", "w")
-            self.workers.append(subprocess.Popen(
-                ["bwrap", "--dev-bind", "/", "/", "--tmpfs", str(hidden), "--chdir", str(ROOT), "--die-with-parent",
-                 str(DASK), "worker", self.address, "--nthreads", "1", "--no-nanny", "--no-dashboard",
-                 "--local-directory", str(root / f"w{i}"), "--name", f"w{i}"],
-                stdout=log, stderr=subprocess.STDOUT, start_new_session=True))
-        self._wait_for(n)
-
-    def _wait_for(self, n: int) -> None:
-        from dask.distributed import Client
-
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            try:
-                with Client(self.address, timeout=5) as client:
-                    client.wait_for_workers(n, timeout=max(1, deadline - time.monotonic()))
-                    return
-            except (OSError, TimeoutError):
-                time.sleep(0.5)
-        raise RuntimeError("the cluster did not start: " + (self.root / "w0.log").read_text()[-2000:])
-
-    def kill_worker(self, i: int) -> None:
-        os.killpg(self.workers[i].pid, signal.SIGKILL)
-
-    def close(self) -> None:
-        for process in [*self.workers, self.scheduler]:
-            if process.poll() is None:
-                os.killpg(process.pid, signal.SIGKILL)
-            process.wait()
 
 
 def _entries(folder: Path, kind: str) -> list[Path]:
