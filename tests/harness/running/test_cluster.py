@@ -136,3 +136,23 @@ def test_an_entry_altered_in_a_workers_folder_is_fetched_again_never_used(tmp_pa
     with pytest.raises(transport.TransferError):
         transport.delivered(transport.instance_folder, (shipment, instance.key), {"payload-key": bad})
     assert not (folder / instance.key).exists()
+
+
+def test_a_worker_that_cannot_sandbox_is_refused_under_isolation_sandbox_and_named_in_the_manifest(write_suite):
+    from types import SimpleNamespace
+
+    from harness.errors import HarnessError
+    from harness.reporting.manifest import worker_isolation
+    from harness.running.workers import check_workers
+    from tests.conftest import TINY_SUITE
+
+    records = {"tcp://10.0.0.2:1": {"host": "a", "sandbox": True},
+               "tcp://10.0.0.3:1": {"host": "b", "sandbox": False, "why": "bubblewrap (bwrap) is not installed"}}
+    cluster = SimpleNamespace(worker_records=records)
+    check_workers(load_suite(write_suite(TINY_SUITE + "isolation: process\n")), cluster)  # plain processes there
+    with pytest.raises(HarnessError, match=r"Dask worker tcp://10\.0\.0\.3:1 \(b\) cannot sandbox"):
+        check_workers(load_suite(write_suite(TINY_SUITE + "isolation: sandbox\n", "s.yaml")), cluster)
+    record = worker_isolation("process", records)
+    assert record["tcp://10.0.0.2:1"]["policies"] == "a fresh bubblewrap sandbox per episode"
+    assert record["tcp://10.0.0.3:1"]["policies"].startswith("a fresh plain process")
+    assert "not installed" in record["tcp://10.0.0.3:1"]["why"]
