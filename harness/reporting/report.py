@@ -46,6 +46,33 @@ def _written_hash(out_dir: Path) -> str | None:
         return None
 
 
+def with_travel(rows: list[dict], resolved: ResolvedSuite, cache_dir: Path) -> list[dict]:
+    """`rows`, where a budgeted dataset's test episode was stored without its metres after
+    each step (a store from before they were kept), with them computed from its nodes and
+    its world's node positions in the cache (rows whose world is not cached stay as they are)."""
+    import numpy as np
+
+    from ..sensing.posegraph import distance_matrix, travelled
+
+    budgeted = {d.name for d in resolved.datasets if d.problem.budget is not None}
+    distances, out = {}, []
+    for row in rows:
+        if row.get("travelled") or row["dataset"] not in budgeted or row["split"] != "test":
+            out.append(row)
+            continue
+        key = row["instance_key"]
+        if key not in distances:
+            try:
+                distances[key] = distance_matrix(np.load(Path(cache_dir) / key / "positions.npy"))
+            except (OSError, ValueError):
+                distances[key] = None
+        if distances[key] is None:
+            out.append(row)
+            continue
+        out.append(dict(row, travelled=travelled(distances[key], row["nodes"], len(row["cumulative"]))))
+    return out
+
+
 def dataset_figures(dataset: str, scores, policies, styles: dict, confidence: float,
                     snapshot: tuple | None = None, budget: float | None = None) -> tuple[str, list]:
     """One dataset's figures as (file name, PNG bytes, caption): its curves, the paired
@@ -107,6 +134,7 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, plan,
     `run`; default: one after the other here). `workers`: the cluster's worker records
     (`dask_executor.worker_record`, by address) for the manifest's isolation record."""
     out_dir = Path(out_dir)
+    rows = with_travel(rows, resolved, cache_dir)
     spec = resolved.suite.report
     datasets = [d.name for d in resolved.datasets]
     policies = [p.label for p in resolved.policies]

@@ -14,6 +14,7 @@ from ..errors import HarnessError
 from ..sensing.instance import Instance, build_instance
 from .policies import make_policy
 from .store import EpisodeRow
+from ..sensing.posegraph import travelled
 from .transport import instance_folder, model_file, pack, worker_root
 from . import workers
 from .workers import apply_thread_budget
@@ -139,17 +140,6 @@ def here(containment):
     if containment is not None and containment.sandbox and not bwrap_status()[0]:
         return replace(containment, sandbox=False)
     return containment
-
-
-def travelled(distances, nodes, steps: int) -> list[float]:
-    """Metres travelled after each of `steps` steps t = 0..T along `nodes` (summed as the
-    episode sums its travel, so the last is its `travel`; a step that did not move, where
-    no node was feasible, adds nothing)."""
-    out, total = [0.0], 0.0
-    for a, b in zip(nodes[:-1], nodes[1:]):
-        total += float(distances[a, b])
-        out.append(total)
-    return out + [total] * (steps - len(out))
 
 
 def visible_share(instance) -> float:

@@ -38,8 +38,24 @@ class PoseGraph:
     @property
     def distances(self) -> np.ndarray:
         """(n, n) Euclidean distances between node positions."""
-        delta = self.positions[:, None, :] - self.positions[None, :, :]
-        return np.sqrt((delta**2).sum(-1))
+        return distance_matrix(self.positions)
+
+
+def distance_matrix(positions: np.ndarray) -> np.ndarray:
+    """(n, n) Euclidean distances between `positions` (n, 3)."""
+    delta = positions[:, None, :] - positions[None, :, :]
+    return np.sqrt((delta**2).sum(-1))
+
+
+def travelled(distances, nodes, steps: int) -> list[float]:
+    """Metres travelled after each of `steps` steps t = 0..T along `nodes` (summed as an
+    episode sums its travel, so the last is its `travel`; a step that did not move, where
+    no node was feasible, adds nothing)."""
+    out, total = [0.0], 0.0
+    for a, b in zip(nodes[:-1], nodes[1:]):
+        total += float(distances[a, b])
+        out.append(total)
+    return out + [total] * (steps - len(out))
 
 
 def dome(centre, radius: float, n: int, elevation_deg=(15.0, 60.0), rings: int | None = None,

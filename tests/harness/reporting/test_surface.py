@@ -117,6 +117,34 @@ def test_each_step_keeps_its_travel_and_a_budgeted_dataset_has_a_travel_figure(t
     assert (tiny_run / "travel_desk.png").exists() and not (tiny_run / "travel_lines.png").exists()  # desk is budgeted
 
 
+def test_an_episode_stored_without_its_travel_gets_it_from_its_nodes_and_the_cached_positions(tiny_run):
+    """Stores from before the metres after each step were kept: the report computes them
+    from each episode's nodes and its world's node positions, exactly as the episode did."""
+    import json
+    import sqlite3
+
+    from harness.reporting.report import with_travel
+    from harness.spec.suite import resolve_suite
+    from harness.spec.config import Suite
+
+    db = sqlite3.connect(tiny_run / "episodes.sqlite")
+    db.row_factory = sqlite3.Row
+    rows = [dict(r, nodes=json.loads(r["nodes"]), cumulative=json.loads(r["cumulative"]),
+                 travelled=json.loads(r["travelled"])) for r in db.execute("SELECT * FROM episodes")]
+    db.close()
+    resolved = resolve_suite(Suite(**json.loads(json.dumps(__import__("yaml").safe_load(TINY_SUITE)))))
+    cache = tiny_run.parent / ".cache" / "instances"
+    desk = [r for r in rows if r["dataset"] == "desk"]
+    assert desk and all(len(r["travelled"]) == len(r["cumulative"]) for r in desk)
+    filled = with_travel([dict(r, travelled=[]) for r in rows], resolved, cache)
+    for before, after in zip(rows, filled):
+        if before["dataset"] == "desk":
+            assert after["travelled"] == before["travelled"]  # the same floats, summed the same way
+        else:
+            assert after["travelled"] == []  # an unbudgeted dataset draws no travel figure
+    assert with_travel([dict(r, travelled=[]) for r in desk], resolved, tiny_run / "nowhere")[0]["travelled"] == []
+
+
 def test_an_unbounded_measure_keeps_its_interval_and_its_headroom_is_never_saturated():
     from harness.reporting.compare import comparisons
     from harness.reporting.styles import policy_styles
