@@ -92,7 +92,7 @@ class Episode:
                            visited=tuple(state.visited), travel=state.travel,
                            feasible=self.problem.feasible(state), graph=self.graph, directions=self.directions,
                            max_range=self.instance.max_range, measurements=tuple(self.measurements),
-                           belief=self.belief)
+                           belief=self.belief, image_shape=tuple(self.instance.image_shape))
 
     def ground_truth(self) -> GroundTruth:
         """The true world: for clairvoyant policies and for training labels only."""

@@ -12,7 +12,10 @@ Action: the node index (`Discrete(|A|)`). Observation (a dict): `features` (|A|,
 float32, row i the feature vector of node i (`harness.belief.features.feature_names`,
 F = 15 for `features="paper"`, 32 for `"extended"`, 6 more with `relative_features`), zero rows where node i is not feasible;
 `action_mask` (|A|,) int8 of the feasible nodes; with `belief_grid=True` also `belief`,
-the occupancy probabilities on the voxel grid. Reward: the normalised marginal coverage
+the occupancy probabilities on the voxel grid; with `measurement=True` also the current
+node's measurement: `ranges` (the depth image in metres along each pixel's ray, or the
+laser's ranges), `hit` (which rays hit), `points` (R, 3), the rays' ends in the world frame
+(this step's point cloud where `hit`), and `pose` (4, 4), the sensor's camera-to-world. Reward: the normalised marginal coverage
 gain of the step (the harness's reward). Terminated at T or when the budget leaves no
 feasible node; never truncated. An infeasible action is not an error: the robot stays,
 nothing is measured, the reward is 0 and the step counts (`info["invalid_action"]`).
@@ -69,7 +72,7 @@ class InfoGatherEnv(gymnasium.Env):
     def __init__(self, data: ResolvedDataset, split: str = "train", root_seed: int = 0, worlds: int | None = None,
                  cache_dir: str | Path | None = None, belief: BeliefSpec | dict | None = None,
                  belief_grid: bool = False, relative_features: bool = False, features: str = "paper",
-                 allow_test: bool = False):
+                 allow_test: bool = False, measurement: bool = False):
         if split not in ("train", "test"):
             raise ValueError(f"split must be 'train' or 'test' (got {split!r})")
         if split == "test" and not allow_test:
@@ -84,7 +87,7 @@ class InfoGatherEnv(gymnasium.Env):
             raise ValueError(f"dataset {data.name!r} has no {split} worlds")
         self.cache_dir = Path(cache_dir) if cache_dir is not None else None
         self.belief_spec = belief if isinstance(belief, BeliefSpec) else BeliefSpec(**(belief or {}))
-        self.belief_grid, self.relative = bool(belief_grid), bool(relative_features)
+        self.belief_grid, self.relative, self.measurement = bool(belief_grid), bool(relative_features), bool(measurement)
         if features not in FEATURE_SETS:
             raise ValueError(f"features must be one of {', '.join(FEATURE_SETS)} (got {features!r})")
         self.features = features
@@ -97,6 +100,12 @@ class InfoGatherEnv(gymnasium.Env):
                        "action_mask": spaces.MultiBinary(n)}
         if self.belief_grid:
             observation["belief"] = spaces.Box(0.0, 1.0, tuple(first.grid.shape), np.float32)
+        if self.measurement:
+            shape = tuple(first.image_shape)
+            observation.update(ranges=spaces.Box(0.0, np.float32(first.max_range), shape, np.float32),
+                               hit=spaces.MultiBinary(list(shape)),
+                               points=spaces.Box(-np.inf, np.inf, (len(first.directions), 3), np.float32),
+                               pose=spaces.Box(-np.inf, np.inf, (4, 4), np.float32))
         self.observation_space = spaces.Dict(observation)
         self.episode = None
 
@@ -115,7 +124,8 @@ class InfoGatherEnv(gymnasium.Env):
         return instance
 
     def _observation(self) -> dict:
-        return gym_observation(self.episode.observation(), self.belief_grid, self.relative, self.features)
+        return gym_observation(self.episode.observation(), self.belief_grid, self.relative, self.features,
+                               self.measurement)
 
     def _info(self, **extra) -> dict:
         state = self.episode.state

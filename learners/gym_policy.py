@@ -22,6 +22,7 @@ class Params(PluginParams):
     belief_grid: bool = Field(False, description="give the agent the belief grid too")
     relative_features: bool = Field(False, description="the six relative metric columns too (21 features)")
     features: Literal["paper", "extended"] = Field("paper", description="the named feature set (as the environment's)")
+    measurement: bool = Field(False, description="the current measurement too: ranges, hit, points, pose")
 
     @field_validator("agent")
     @classmethod
@@ -50,7 +51,7 @@ class GymPolicy(Policy):
 
     def act(self, obs: Observation, world=None) -> int:
         observation = gym_observation(obs, self.params.belief_grid, self.params.relative_features,
-                                      self.params.features)
+                                      self.params.features, self.params.measurement)
         if hasattr(self.agent_, "predict"):
             action = self.agent_.predict(observation)
             action = action[0] if isinstance(action, tuple) else action

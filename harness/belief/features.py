@@ -126,11 +126,12 @@ def feature_names(relative: bool = False, metrics: tuple[str, ...] = (), feature
 
 
 def gym_observation(obs: Observation, belief_grid: bool = False, relative: bool = False,
-                    features: str = "paper") -> dict:
+                    features: str = "paper", measurement: bool = False) -> dict:
     """The observation of the Gymnasium environment (and of `gym_policy` agents), from what
     a non-clairvoyant policy sees: `features` (|A|, F) float32, row i the features of node i
     (`feature_names`; zeros where node i is not feasible), `action_mask` (|A|,) int8 of the
-    feasible nodes, and with `belief_grid` the occupancy probabilities as the grid's shape."""
+    feasible nodes, with `belief_grid` the occupancy probabilities as the grid's shape, and
+    with `measurement` the current node's measurement (`measurement_observation`)."""
     n = len(obs.feasible)
     candidates, values = feature_matrix(obs, relative=relative, features=features)
     matrix = np.zeros((n, len(feature_names(relative, features=features))), np.float32)
@@ -138,4 +139,23 @@ def gym_observation(obs: Observation, belief_grid: bool = False, relative: bool 
     out = {"features": matrix, "action_mask": obs.feasible.astype(np.int8)}
     if belief_grid:
         out["belief"] = obs.belief.prob.reshape(tuple(obs.belief.grid.shape)).astype(np.float32)
+    if measurement:
+        out.update(measurement_observation(obs))
     return out
+
+
+def measurement_observation(obs: Observation) -> dict:
+    """What the sensor returned at the current node, as Gymnasium arrays: `ranges`, the
+    depth image as metres along each pixel's ray (`image_shape`; max range where nothing
+    was hit), `hit` (same shape, int8), `points` (R, 3) float32, the ends of the rays in
+    the world frame (the observed point cloud of this step where `hit`), and `pose` (4, 4)
+    float32, the sensor's camera-to-world transform."""
+    last = obs.measurements[-1]
+    position, rotation = obs.graph.positions[last.node], obs.graph.rotations[last.node]
+    ranges = np.minimum(np.asarray(last.ranges, np.float32), np.float32(obs.max_range))
+    shape = tuple(obs.image_shape) if obs.image_shape else ranges.shape
+    pose = np.eye(4, dtype=np.float32)
+    pose[:3, :3], pose[:3, 3] = rotation, position
+    points = position + (np.asarray(obs.directions) @ np.asarray(rotation).T) * ranges[:, None].astype(float)
+    return {"ranges": ranges.reshape(shape), "hit": np.asarray(last.hit).astype(np.int8).reshape(shape),
+            "points": points.astype(np.float32), "pose": pose}

@@ -102,6 +102,8 @@ class Observation:
         max_range: the sensor's range in metres.
         measurements: one `Measurement` per visited node, in order.
         belief: the occupancy belief (`Belief`) for a policy with `needs_belief`, else None.
+        image_shape: the sensor's image shape, (H, W) for a depth camera, (R,) for a laser;
+            a measurement's R rays are its pixels in row-major order.
     """
 
     t: int
@@ -115,6 +117,7 @@ class Observation:
     max_range: float
     measurements: tuple[Measurement, ...]
     belief: Belief | None = None  # an occupancy belief when the policy asks for one
+    image_shape: tuple | None = None  # the sensor's image shape (its R rays row-major)
 
     @property
     def current(self) -> int:

@@ -46,7 +46,7 @@ class _Session:
         obs = Observation(t=t, horizon=self.problem.horizon, budget=self.problem.budget, visited=tuple(visited),
                           travel=travel, feasible=feasible, graph=self.graph, directions=self.geometry.directions,
                           max_range=self.geometry.max_range, measurements=tuple(self.measurements),
-                          belief=self.belief)
+                          belief=self.belief, image_shape=tuple(self.geometry.image_shape))
         action = self.policy.act(obs)
         if isinstance(action, bool) or not isinstance(action, (int, np.integer)):
             raise TypeError(f"policy {type(self.policy).__name__} returned {action!r:.80} ({type(action).__name__}) "

@@ -139,3 +139,44 @@ def test_a_0d_integer_array_is_a_step_not_a_wasted_one():
 def test_a_suite_without_the_dataset_is_refused(tiny_suite):
     with pytest.raises(ValueError, match="has no dataset 'nope'"):
         make_from_suite(tiny_suite, "nope")
+
+
+@pytest.mark.parametrize("world, dimension, pose_graph", [
+    ("parallel_lines", 2, {"kind": "uniform", "n": 30, "look": "random", "lo": [-4, -4, 0.5], "hi": [4, 4, 0.5]}),
+    ("office_desk", 3, {"kind": "dome", "n": 12, "radius": 1.3})])
+def test_the_measurement_keys_are_the_sensors_ranges_points_and_pose(world, dimension, pose_graph):
+    """`measurement=True`: check_env passes, and each step's keys are what the sensor
+    returned at the node stepped to: its ranges in the image's shape, the rays' ends in
+    the world frame (the instance's own hit points) and the node's pose."""
+    env = harness.gym.make_builtin(world, dimension=dimension, worlds=2, pose_graph=pose_graph, measurement=True,
+                                   problem={"kind": "hidden_unc", "T": 4})
+    _check(env)
+    instance = env._instance(1)
+    assert env.observation_space["ranges"].shape == tuple(instance.image_shape)
+    obs, info = env.reset(seed=3, options={"world": 1})
+    for _ in range(3):
+        node = info["node"]
+        assert obs["ranges"].shape == tuple(instance.image_shape) and obs["ranges"].dtype == np.float32
+        np.testing.assert_array_equal(obs["ranges"].ravel(), np.minimum(instance.ranges[node], instance.max_range))
+        np.testing.assert_array_equal(obs["hit"].ravel() == 1, instance.hit_kind[node] >= 0)
+        np.testing.assert_allclose(obs["points"], instance.hit_points(node), atol=1e-5)
+        np.testing.assert_allclose(obs["pose"][:3, :3], instance.rotations[node], atol=1e-6)
+        np.testing.assert_allclose(obs["pose"][:3, 3], instance.positions[node], atol=1e-6)
+        assert env.observation_space.contains(obs)
+        obs, _, done, _, info = env.step(int(np.flatnonzero(obs["action_mask"])[0]))
+        if done:
+            break
+
+
+def test_the_training_example_learns_an_agent_that_beats_random_on_other_train_worlds():
+    """examples/gym_training.py: a forest fitted on random roll-outs' step rewards, played
+    greedily, covers more than a random agent on train worlds it was not fitted on."""
+    import importlib.util
+
+    from tests.conftest import ROOT
+
+    spec = importlib.util.spec_from_file_location("gym_training", ROOT / "examples" / "gym_training.py")
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    trained, random = example.main(fit=4, held_out=4)
+    assert trained > random + 0.05
