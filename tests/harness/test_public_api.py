@@ -10,17 +10,18 @@ from tests.conftest import ROOT
 
 USERS = ("worlds", "heuristics", "oracles", "learners", "examples")
 FILES = sorted(p for d in USERS for p in (ROOT / d).rglob("*.py"))
+PUBLIC_MODULES = {"harness.gym"}  # a public module of its own (docs/plugins.md, docs/api.md)
 
 
 def private_imports(path) -> list[str]:
-    """Every import of a harness module other than `harness` itself, or of a name not in
-    `harness.__all__`."""
+    """Every import of a harness module other than `harness` itself (and the public
+    `harness.gym`), or of a name not in `harness.__all__`."""
     found = []
     for node in ast.walk(ast.parse(path.read_text(), str(path))):
         if isinstance(node, ast.Import):
-            found += [a.name for a in node.names if a.name.startswith("harness.")]
+            found += [a.name for a in node.names if a.name.startswith("harness.") and a.name not in PUBLIC_MODULES]
         elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
-            if node.module.startswith("harness."):
+            if node.module.startswith("harness.") and node.module not in PUBLIC_MODULES:
                 found.append(f"{node.module} ({', '.join(a.name for a in node.names)})")
             elif node.module == "harness":
                 found += [f"harness.{a.name}" for a in node.names if a.name not in harness.__all__]
