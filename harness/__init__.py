@@ -57,6 +57,7 @@ _PUBLIC = {
     # a belief and the learners' features
     "harness.belief": ("belief_factory",),
     "harness.belief.features": ("feature_matrix", "feature_names", "gym_observation", "default_penalty", "shares",
+                                "heuristic_scores",
                                 "FEATURE_SETS", "DEFAULT_CONSTRAINED_LAMBDA"),
     # playing episodes and rendering worlds (learners' roll-ins, belief-only references)
     "harness.episode": ("run_episode", "Episode"),

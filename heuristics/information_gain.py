@@ -11,7 +11,7 @@ import numpy as np
 from pydantic import ConfigDict, Field
 
 from harness import DEFAULT_CONSTRAINED_LAMBDA, default_penalty  # noqa: F401 (public name)
-from harness import METRICS, Observation, Params as PluginParams, Policy
+from harness import heuristic_scores, METRICS, Observation, Params as PluginParams, Policy
 
 
 class Params(PluginParams):
@@ -36,12 +36,7 @@ class InformationGainPolicy(Policy):
             values = obs.belief.ig_nodes(candidates)[:, self.column_]
         else:
             values = obs.belief.metric_values(candidates, (self.metric,))[:, 0]
-        total = values.sum()
-        score = values / total if total > 0 else np.zeros_like(values)
-        if self.penalty_:
-            distance = obs.graph.distances[obs.current, candidates]
-            score = score - self.penalty_ * distance / max(distance.sum(), 1e-12)
-        return score
+        return heuristic_scores(values, obs.graph.distances[obs.current, candidates], self.penalty_)
 
     def act(self, obs: Observation, world=None) -> int:
         candidates = np.flatnonzero(obs.feasible)

@@ -50,6 +50,6 @@ class LearnedPolicy(Policy):
 
     def act(self, obs: Observation, world=None) -> int:
         candidates, features = feature_matrix(obs, relative=self.relative_features, metrics=self.metrics,
-                                              features=self.features, penalty=self.motion_penalty)
+                                              features=self.features, motion_penalty=self.motion_penalty)
         predicted = predict(self.regressor_for(obs.t), features)
         return int(candidates[int(np.argmax(predicted))])

@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from harness import belief_factory, default_penalty, derive_seed, Episode, feature_matrix, generator, Problem, shares
+from harness import belief_factory, default_penalty, derive_seed, Episode, feature_matrix, generator, heuristic_scores
+from harness import Problem
 
 LABELS = ("absolute", "advantage", "regret", "rank")
 ACTIONS = ("uniform", "stratified", "all")
@@ -44,7 +45,7 @@ class Labelling:
     rollin_step: str = "drawn"          # "drawn" or "reached"
     mixture: str = "rollin"             # "rollin" or "step"
     features: str = "paper"
-    penalty: float | None = None        # lambda of the extended features' heuristic scores
+    motion_penalty: float | None = None  # lambda of the extended features' heuristic scores
     relative: bool = False
     metrics: tuple[str, ...] = ()
     belief_spec: object = None
@@ -59,13 +60,12 @@ PREFIX_BYTES = 512 * 2**20
 _PREFIXES: OrderedDict = OrderedDict()  # key -> (episode, bytes)
 
 
-def heuristic_scores(obs, feasible: np.ndarray, penalty: float | None) -> np.ndarray:
+def best_heuristic_scores(obs, feasible: np.ndarray, motion_penalty: float | None) -> np.ndarray:
     """Each feasible action's best score over the six information-gain heuristics,
-    `max_m m/sum(m) - lambda d/sum(d)`."""
-    ig = obs.belief.ig_nodes(feasible)
-    distance = obs.graph.distances[obs.current, feasible]
-    lam = default_penalty(obs.budget) if penalty is None else penalty
-    return (shares(ig, ig.sum(axis=0)) - lam * shares(distance, distance.sum())[:, None]).max(axis=1)
+    `max_m m/sum(m) - lambda d/sum(d)` (`harness.heuristic_scores`)."""
+    motion_penalty = default_penalty(obs.budget) if motion_penalty is None else motion_penalty
+    return heuristic_scores(obs.belief.ig_nodes(feasible), obs.graph.distances[obs.current, feasible],
+                            motion_penalty).max(axis=1)
 
 
 def labelled_actions(episode: Episode, oracle, rng, how: Labelling) -> np.ndarray:
@@ -82,7 +82,7 @@ def labelled_actions(episode: Episode, oracle, rng, how: Labelling) -> np.ndarra
         return feasible[np.sort(rng.choice(len(feasible), k, replace=False))]
     chosen = [int(episode.act(oracle, clairvoyant=True))]
     rest = k - 1
-    ranked = (feasible[np.argsort(-heuristic_scores(observation, feasible, how.penalty), kind="stable")],
+    ranked = (feasible[np.argsort(-best_heuristic_scores(observation, feasible, how.motion_penalty), kind="stable")],
               feasible[np.argsort(observation.graph.distances[observation.current, feasible], kind="stable")])
     for order in ranked:
         quota, taken = min(-(-rest // 3), k - len(chosen)), 0
@@ -144,7 +144,7 @@ def rollin_task(world, problem_spec, rollin: Rollin, policy, oracle, how: Labell
         return rollin.index, None, None, (reached, None)
     candidates = labelled_actions(state, oracle, rng, how)
     candidates, features = feature_matrix(state.observation(), candidates, how.relative, how.metrics,
-                                          how.features, how.penalty)
+                                          how.features, how.motion_penalty)
     return rollin.index, features, oracle.q_values(state.ground_truth(), candidates), (reached, state.state.t)
 
 

@@ -36,11 +36,26 @@ def shares(values: np.ndarray, total) -> np.ndarray:
     return np.divide(values, total, out=np.zeros(np.shape(values)), where=total > 0)
 
 
+def heuristic_scores(values: np.ndarray, distance: np.ndarray, motion_penalty: float,
+                     value_total=None, distance_total=None) -> np.ndarray:
+    """The information-gain heuristics' score of candidate nodes, `m/sum(m) - lambda
+    d/sum(d)`: `values` (k,) or (k, M) their metric values (one column per metric),
+    `distance` (k,) their metres from the current node, `motion_penalty` lambda. The sums
+    are `value_total` and `distance_total` (default: over the given candidates, where
+    those are the feasible nodes); a share of a zero sum is 0. The heuristics, the
+    extended features and the learners' labelled-action strata all score with this."""
+    metric_share = shares(values, values.sum(axis=0) if value_total is None else value_total)
+    if not motion_penalty:
+        return metric_share
+    distance_share = shares(distance, distance.sum() if distance_total is None else distance_total)
+    return metric_share - motion_penalty * (distance_share if np.ndim(values) == 1 else distance_share[:, None])
+
+
 def extended_features(obs: Observation, candidates: np.ndarray, ig: np.ndarray, ig_feasible: np.ndarray,
-                      penalty: float | None = None) -> np.ndarray:
+                      motion_penalty: float | None = None) -> np.ndarray:
     """(k, 17) the `extended` columns past the paper's 15 (`EXTENDED` names them). `ig` is
     the candidates' metrics and `ig_feasible` every feasible candidate's (the sums the
-    heuristics normalise by); `penalty` is lambda (default: the heuristics')."""
+    heuristics normalise by); `motion_penalty` is lambda (default: the heuristics')."""
     graph = obs.graph
     distances = graph.distances
     feasible = np.flatnonzero(obs.feasible)
@@ -61,10 +76,10 @@ def extended_features(obs: Observation, candidates: np.ndarray, ig: np.ndarray, 
         reach = ((distances[candidates][:, unvisited] <= left[:, None] + 1e-9).sum(axis=1)
                  - unvisited[candidates]).astype(float)
     reach /= max(n - 1, 1)
-    distance_share = shares(distance, distances[obs.current, feasible].sum())
-    metric_share = shares(ig, ig_feasible.sum(axis=0))
-    lam = default_penalty(obs.budget) if penalty is None else penalty
-    scores = metric_share - lam * distance_share[:, None]
+    distance_total, ig_total = distances[obs.current, feasible].sum(), ig_feasible.sum(axis=0)
+    distance_share, metric_share = shares(distance, distance_total), shares(ig, ig_total)
+    motion_penalty = default_penalty(obs.budget) if motion_penalty is None else motion_penalty
+    scores = heuristic_scores(ig, distance, motion_penalty, ig_total, distance_total)
     return np.column_stack([distance, over_left, left_after, reach, distance_share, metric_share, scores])
 
 
@@ -91,10 +106,10 @@ def ig_features(obs: Observation, candidates: np.ndarray) -> np.ndarray:
 
 
 def feature_matrix(obs: Observation, candidates: np.ndarray | None = None, relative: bool = False,
-                   metrics: tuple[str, ...] = (), features: str = "paper", penalty: float | None = None):
+                   metrics: tuple[str, ...] = (), features: str = "paper", motion_penalty: float | None = None):
     """(candidates (k,), features (k, F)) for the feasible candidates (or those given):
     the paper's 15 columns; with `features="extended"` the 17 `EXTENDED` columns next
-    (`penalty`: their heuristic scores' lambda); with `relative`, each metric divided by its
+    (`motion_penalty`: their heuristic scores' lambda); with `relative`, each metric divided by its
     largest value over the state's feasible candidates; then one column per plug-in metric
     id in `metrics`. `feature_names` gives the order."""
     if features not in FEATURE_SETS:
@@ -111,7 +126,7 @@ def feature_matrix(obs: Observation, candidates: np.ndarray | None = None, relat
         feasible = np.flatnonzero(obs.feasible)
         ig_feasible = ig if np.array_equal(feasible, candidates) else ig_features(obs, feasible)
     if features == "extended":
-        columns.append(extended_features(obs, candidates, ig, ig_feasible, penalty))
+        columns.append(extended_features(obs, candidates, ig, ig_feasible, motion_penalty))
     if relative:
         scale = ig_feasible.max(axis=0)
         columns.append(np.divide(ig, scale, out=np.zeros_like(ig), where=scale > 0))
