@@ -84,9 +84,11 @@ class Episode:
 
     @property
     def done(self) -> bool:
+        """Whether the episode has ended (T steps taken, or no node feasible)."""
         return self.problem.done(self.state)
 
     def observation(self) -> Observation:
+        """What a non-clairvoyant policy sees now (`Observation`)."""
         state = self.state
         return Observation(t=state.t, horizon=self.problem.horizon, budget=self.problem.budget,
                            visited=tuple(state.visited), travel=state.travel,
@@ -99,6 +101,14 @@ class Episode:
         return GroundTruth(self.instance.covered, self.covered, self.visible, self.state, self.problem)
 
     def step(self, action: int) -> float:
+        """Move to node `action`, measure there and integrate the measurement.
+
+        Args:
+            action: a feasible node's index (anything else raises `PolicyError`).
+
+        Returns:
+            The step's reward: its normalised marginal coverage gain.
+        """
         feasible = self.problem.feasible(self.state)
         if isinstance(action, bool) or not isinstance(action, (int, np.integer)):
             raise PolicyError(f"policy {self.policy_name} returned {action!r:.80} ({type(action).__name__}) at step "

@@ -39,14 +39,17 @@ def register(kind: str, id: str, entry_point: str, description: str = "") -> Non
 
 
 def entries(kind: str) -> list[Entry]:
+    """The registrations of `kind` (world, sensor, policy, metric, executor), by id."""
     return sorted(_REGISTRY[kind].values(), key=lambda e: e.id)
 
 
 def ids(kind: str) -> list[str]:
+    """The ids registered as `kind` (`harness.registered("policy")`), sorted."""
     return sorted(_REGISTRY[kind])
 
 
 def is_known(kind: str, id: str) -> bool:
+    """Whether `id` is registered as `kind` or is a ``"module:attr"`` entry point."""
     return id in _REGISTRY[kind] or ":" in id
 
 
@@ -57,6 +60,15 @@ def check_known(kind: str, id: str, where: str | None = None) -> None:
 
 
 def load_entry_point(entry_point: str, where: str | None = None):
+    """The object a ``"module:attr"`` string names (its module imported).
+
+    Args:
+        entry_point: ``"module:attr"`` (attr may be dotted).
+        where: the suite key it came from, for the error message.
+
+    Raises:
+        PluginError: one line naming it, when the module or the attribute cannot be had.
+    """
     module_name, _, attr = entry_point.partition(":")
     prefix = f"{where}: " if where else ""
     try:

@@ -22,4 +22,6 @@ def derive_seed(root: int, *path: object) -> int:
 
 
 def generator(seed: int) -> np.random.Generator:
+    """A numpy generator from `seed` (a `derive_seed` value): the harness's only source of
+    randomness, so that everything repeats from the root seed."""
     return np.random.default_rng(np.random.SeedSequence(int(seed)))

@@ -27,6 +27,7 @@ class GraphView:
 
     @property
     def n(self) -> int:
+        """The number of nodes |A|."""
         return len(self.positions)
 
 
@@ -121,6 +122,7 @@ class Observation:
 
     @property
     def current(self) -> int:
+        """The node the robot is at (the last visited)."""
         return self.visited[-1]
 
 
@@ -158,7 +160,25 @@ class Policy:
         self.params = self.Params(**params) if self.Params is not None else None
 
     def reset(self, rng: np.random.Generator, graph: GraphView, problem: Problem) -> None:
+        """Start an episode; a subclass that overrides it calls `super().reset(...)`.
+
+        Args:
+            rng: the episode's random generator (derived from the root seed): the only
+                source of randomness a policy may use, so that episodes repeat.
+            graph: the pose graph's geometry (positions, rotations, distances).
+            problem: the episode's problem: its horizon, budget and feasibility rule.
+        """
         self.rng = rng
 
     def act(self, obs: Observation, world: GroundTruth | None = None) -> int:
+        """Choose the next node.
+
+        Args:
+            obs: what the robot knows at this step (`Observation`).
+            world: the true world (`GroundTruth`), given to clairvoyant policies only;
+                None for every other.
+
+        Returns:
+            The index of a node with `obs.feasible[node]` True.
+        """
         raise NotImplementedError

@@ -20,6 +20,7 @@ class State:
 
     @property
     def current(self) -> int:
+        """The node the robot is at (the last visited)."""
         return self.visited[-1]
 
 
@@ -30,10 +31,12 @@ class Problem:
 
     @property
     def horizon(self) -> int:
+        """T: the number of steps of an episode."""
         return self.spec.T
 
     @property
     def budget(self) -> float | None:
+        """The travel budget in metres; None for an unbudgeted problem."""
         return self.spec.budget
 
     def feasible(self, state: State) -> np.ndarray:
@@ -45,4 +48,5 @@ class Problem:
         return mask
 
     def done(self, state: State) -> bool:
+        """Whether the episode has ended in `state`: T steps taken, or no node feasible."""
         return state.t >= self.horizon or not self.feasible(state).any()

@@ -93,6 +93,7 @@ class Body:
 
     @property
     def is_target(self) -> bool:
+        """Whether the body is part of the target (whose surface the reward counts)."""
         return self.role == "target"
 
     def mesh(self):
@@ -197,10 +198,12 @@ class Scene:
 
     @property
     def targets(self) -> list[Body]:
+        """The target bodies."""
         return [b for b in self.bodies if b.is_target]
 
     @property
     def centre(self) -> np.ndarray:
+        """(3,) the workspace's centre in metres."""
         return (np.asarray(self.workspace_lo) + np.asarray(self.workspace_hi)) / 2
 
     def to_2d(self, wall_height: float = 1.0, plane_height: float = 0.5) -> "Scene":
@@ -219,6 +222,7 @@ class Scene:
                      plane_height=float(plane_height), meta=self.meta)
 
     def to_json(self) -> dict:
+        """The scene as JSON data (what its fingerprint and the instance cache hold)."""
         return {
             "bodies": [b.to_json() for b in self.bodies],
             "workspace_lo": list(self.workspace_lo),
@@ -242,6 +246,7 @@ class Scene:
         return inside
 
     def meshes(self) -> list:
+        """Each body as a triangle mesh (trimesh), in body order."""
         return [b.mesh() for b in self.bodies]
 
 

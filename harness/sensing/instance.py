@@ -143,6 +143,7 @@ def make_pose_graph(spec, scene, seed: int) -> pg.PoseGraph:
 
 
 def make_sensor(sensor_spec: dict):
+    """The sensor a dataset's `sensor:` mapping names (`kind` and its parameters)."""
     params = dict(sensor_spec)
     kind = params.pop("kind")
     return registry.resolve("sensor", kind)(**params)

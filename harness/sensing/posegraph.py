@@ -33,6 +33,7 @@ class PoseGraph:
 
     @property
     def n(self) -> int:
+        """The number of nodes |A|."""
         return len(self.positions)
 
     @property

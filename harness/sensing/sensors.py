@@ -97,6 +97,7 @@ class Sensor:
 
     @property
     def n_rays(self) -> int:
+        """R, the rays of one measurement."""
         return len(self.directions)
 
     def render(self, scene, positions, rotations):

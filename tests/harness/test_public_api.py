@@ -72,3 +72,25 @@ def test_the_belief_a_policy_receives_is_the_documented_protocol():
     values = belief.ig_nodes(np.arange(2))
     assert values.shape == (2, len(METRICS)) == (2, 6)
     assert np.array_equal(belief.metric_values(np.arange(2), list(METRICS)), values)  # columns in METRICS' order
+
+
+def test_every_public_class_function_and_method_has_a_docstring():
+    """What `harness.__all__` names, and the public methods and properties of its classes,
+    each say what they do (docs/api.md renders them)."""
+    import inspect
+
+    missing = []
+    for name in harness.__all__:
+        obj = getattr(harness, name)
+        if not (inspect.isclass(obj) or inspect.isfunction(obj)):
+            continue
+        if not inspect.getdoc(obj):
+            missing.append(name)
+        members = vars(obj).items() if inspect.isclass(obj) else ()
+        for member, value in members:
+            if member.startswith("_"):
+                continue
+            target = value.fget if isinstance(value, property) else getattr(value, "__func__", value)
+            if inspect.isfunction(target) and not inspect.getdoc(target):
+                missing.append(f"{name}.{member}")
+    assert not missing, f"public names without a docstring: {missing}"
