@@ -10,8 +10,7 @@ from dataclasses import dataclass
 
 from .. import registry
 from ..spec.config import ResolvedSuite, stable_hash
-from ..spec.candidates import is_tuned
-from ..contracts.learner import is_learner
+from ..spec.candidates import is_trained
 from ..seeding import derive_seed
 from ..sensing.instance import instance_key
 
@@ -134,7 +133,7 @@ def trainings(resolved: ResolvedSuite, train_worlds: list | None = None) -> dict
     out = {}
     train_worlds = worlds(resolved, "train") if train_worlds is None else train_worlds
     for p_index, policy in enumerate(resolved.policies):
-        if not (is_learner(registry.resolve("policy", policy.id)) or is_tuned(policy)):
+        if not is_trained(policy):
             continue
         names = [d.name for d in resolved.datasets]
         for d_index, evaluated in enumerate(resolved.datasets):
@@ -192,5 +191,5 @@ def _units(resolved: ResolvedSuite, test_worlds: list, models: dict) -> list[Uni
 
 
 def needs_model(resolved: ResolvedSuite, unit: Unit) -> bool:
-    policy = resolved.policies[unit.policy_index]
-    return is_learner(registry.resolve("policy", policy.id)) or is_tuned(policy)
+    """Whether the unit's policy plays with a trained model (`is_trained`)."""
+    return is_trained(resolved.policies[unit.policy_index])

@@ -56,6 +56,17 @@ def candidate_grid(params_model, params: dict) -> list[dict] | None:
 
 
 def is_tuned(policy_spec) -> bool:
+    """Whether a policy spec's parameters are candidates to tune on validation worlds."""
     return TUNE_KEY in policy_spec.params
+
+
+def is_trained(policy_spec) -> bool:
+    """Whether a policy is fitted on a dataset's train split before it plays: a learner,
+    or a policy whose parameters are tuned (its stored model is the choice). The one test
+    planning, the runner and the suite's checks share."""
+    from .. import registry
+    from ..contracts.learner import is_learner
+
+    return is_learner(registry.resolve("policy", policy_spec.id)) or is_tuned(policy_spec)
 
 

@@ -14,11 +14,10 @@ from pydantic import ValidationError
 from .. import registry
 from .config import (MAX_GRID_VOXELS, DatasetSpec, PolicySpec, PoseGraphSpec, ProblemSpec, ResolvedDataset,
                      ResolvedSuite, SensorSpec, Suite)
-from .candidates import TUNE_KEY
+from .candidates import is_trained
 from .config import stable_hash
 from ..files import files_fingerprint
 from ..errors import ConfigError, HarnessError, UnknownId, shorten
-from ..contracts.learner import is_learner
 from .memory import check_memory
 from ..containment.plugin_probe import PluginSet, load_plugins
 from ..containment.bwrap import check_sandbox
@@ -158,7 +157,6 @@ def _resolve(suite: Suite, base_dir: str | None) -> ResolvedSuite:
         registry.check_known("policy", spec.id, f"{where}.id")
         policy_cls = registry.resolve("policy", spec.id, f"{where}.id")
         params = policy_params(policy_cls, spec.id, spec.params, where)
-        grid = params.get(TUNE_KEY)
         if spec.label in labels:
             raise ConfigError(f"{where}", "duplicate policy name (give it a distinct 'name')", spec.label)
         same = stable_hash({"id": spec.id, "params": params})
@@ -168,7 +166,7 @@ def _resolve(suite: Suite, base_dir: str | None) -> ResolvedSuite:
         for j, name in enumerate(spec.datasets or []):
             if name not in names:
                 raise UnknownId("dataset", name, names, f"{where}.datasets[{j}]")
-        if is_learner(policy_cls) or grid is not None:
+        if is_trained(spec):
             for d_index, dataset in enumerate(datasets):
                 if not spec.runs_on(dataset.name):
                     continue
