@@ -60,7 +60,7 @@ _PUBLIC = {
                                 "heuristic_scores",
                                 "FEATURE_SETS", "DEFAULT_CONSTRAINED_LAMBDA"),
     # playing episodes and rendering worlds (learners' roll-ins, belief-only references)
-    "harness.episode": ("run_episode", "Episode"),
+    "harness.episode": ("run_episode", "play_episode", "Episode"),
     "harness.sensing.instance": ("render_instance", "instance_key", "make_sensor"),
     "harness.sensing.posegraph": ("PoseGraph",),
     "harness.sensing.sensors": ("Sensor",),  # a sensor plug-in subclasses it

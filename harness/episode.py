@@ -176,3 +176,16 @@ def run_episode(policy: Policy, instance: Instance, problem: Problem, seed: int,
         cumulative.append(cumulative[-1])
     return EpisodeResult(episode.state.visited, rewards, cumulative, episode.state.travel, episode.state.t,
                          time.perf_counter() - started)
+
+
+def play_episode(policy: Policy, world, problem_spec, seed: int, belief_spec=None,
+                 clairvoyant: bool | None = None) -> EpisodeResult:
+    """One episode of `policy` on `world` (an `Instance`, or a handle whose `load()` gives
+    one: how a task is sent a world by reference) under `problem_spec`, with a fresh
+    belief of `belief_spec` where the policy needs one: a learner's validation episode, a
+    tuning candidate's, a bank oracle's."""
+    from .belief import belief_factory
+
+    instance = world.load() if hasattr(world, "load") else world
+    factory = belief_factory(belief_spec) if policy.needs_belief else None
+    return run_episode(policy, instance, Problem(problem_spec, instance.distances), seed, factory, clairvoyant)

@@ -12,7 +12,7 @@ from typing import Literal
 import numpy as np
 from pydantic import ConfigDict, Field, ValidationInfo, field_validator, model_serializer
 
-from harness import belief_factory, derive_seed, Learner, load_entry_point, Params as PluginParams, Problem, run_episode
+from harness import derive_seed, Learner, load_entry_point, Params as PluginParams, play_episode
 
 from .rollins import Labelling, Rollin, rollin_task, targets  # noqa: F401 (Rollin: public name)
 
@@ -119,9 +119,7 @@ LEGACY = {"label": "absolute", "actions": "uniform", "rollin_step": "drawn", "mi
 def validation_task(world, problem_spec, policy, seed: int, belief_spec, clairvoyant: bool):
     """One validation episode (a distributable unit): `policy` on the instance (or handle)
     `world`, with a fresh belief of `belief_spec`."""
-    instance = world.load() if hasattr(world, "load") else world
-    return run_episode(policy, instance, Problem(problem_spec, instance.distances), seed, belief_factory(belief_spec),
-                       clairvoyant)
+    return play_episode(policy, world, problem_spec, seed, belief_spec, clairvoyant)
 
 
 class ImitationLearner(Learner):

@@ -194,10 +194,8 @@ class HallucinatingOracle(Learner):
 
     def _validate(self, train, problem_spec, indices, seed: int) -> float:
         """Mean final reward on the validation worlds (train split, outside the bank)."""
-        from harness import run_episode
-        from harness import Problem
-        from harness import derive_seed
+        from harness import derive_seed, play_episode
 
-        scores = [run_episode(self.policy_, train[i], Problem(problem_spec, train[i].distances),
-                              derive_seed(seed, "validate", i)).final_reward for i in indices]
+        scores = [play_episode(self.policy_, train[i], problem_spec, derive_seed(seed, "validate", i)).final_reward
+                  for i in indices]
         return float(np.mean(scores))

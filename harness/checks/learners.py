@@ -12,11 +12,9 @@ from __future__ import annotations
 import inspect
 from functools import cached_property
 
-from .. import registry
-from ..errors import HarnessError
 from ..sensing.instance import build_instance
 from ..spec.suite import LOOSE_PARAMS, is_loose
-from .rules import Broken, ContractError, Rule, problems_of, tiny_dataset
+from .rules import Broken, ContractError, Rule, problems_of, resolved_class, tiny_dataset
 
 QUICK = {"iterations": 2, "rollins": 4}  # learner parameters the check shrinks, when the learner has them
 FIT = "fit must be fit(self, train, problem, oracle=None, belief_spec=None, progress=None)"
@@ -33,13 +31,8 @@ class _Learner:
     def cls(self):
         from ..contracts.learner import is_learner
 
-        try:
-            cls = registry.resolve("policy", self.id)
-        except HarnessError as exc:
-            raise Broken(str(exc)) from None
-        if not (isinstance(cls, type) and is_learner(cls)):
-            raise Broken(f"{self.id!r} is not a learner class (is_learner = True, a harness.Learner)")
-        return cls
+        return resolved_class(self.id, is_learner, lambda cls: f"{self.id!r} is not a learner class "
+                                                               "(is_learner = True, a harness.Learner)")
 
     @cached_property
     def signature(self) -> list[str]:

@@ -7,11 +7,9 @@ from __future__ import annotations
 
 from functools import cached_property
 
-from .. import registry
-from ..errors import HarnessError
 from ..sensing.instance import build_instance
 from ..spec.suite import LOOSE_PARAMS, is_loose
-from .rules import Broken, ContractError, Rule, problems_of, tiny_dataset
+from .rules import Broken, ContractError, Rule, problems_of, resolved_class, tiny_dataset
 
 
 class _Policy:
@@ -23,13 +21,8 @@ class _Policy:
         from ..contracts.learner import Learner
         from ..contracts.policy import Policy
 
-        try:
-            cls = registry.resolve("policy", self.id)
-        except HarnessError as exc:
-            raise Broken(str(exc)) from None
-        if not (isinstance(cls, type) and issubclass(cls, (Policy, Learner))):
-            raise Broken(f"{self.id!r} resolves to {cls!r:.80}, not a Policy or Learner class")
-        return cls
+        return resolved_class(self.id, lambda cls: issubclass(cls, (Policy, Learner)),
+                              lambda cls: f"{self.id!r} resolves to {cls!r:.80}, not a Policy or Learner class")
 
     @cached_property
     def instance(self):

@@ -21,6 +21,21 @@ class Broken(Exception):
     """A part of a check's context cannot be built: the message is the problem."""
 
 
+def resolved_class(policy_id: str, accepts, refusal):
+    """The class registered as policy `policy_id`, if `accepts(cls)`; else `Broken` with
+    `refusal(cls)` (the part every policy or learner rule needs)."""
+    from .. import registry
+    from ..errors import HarnessError
+
+    try:
+        cls = registry.resolve("policy", policy_id)
+    except HarnessError as exc:
+        raise Broken(str(exc)) from None
+    if not (isinstance(cls, type) and accepts(cls)):
+        raise Broken(refusal(cls))
+    return cls
+
+
 @dataclass(frozen=True)
 class Rule:
     name: str

@@ -82,14 +82,10 @@ class Tuner(Learner):
 def tune_task(world, problem_spec, policy, seed: int, belief_spec) -> float:
     """A candidate's final reward on one validation world (an instance or a handle): a
     distributable unit."""
-    from ..belief import belief_factory
-    from ..episode import run_episode
-    from ..contracts.problem import Problem
+    from ..episode import play_episode
 
-    instance = world.load() if hasattr(world, "load") else world
-    factory = belief_factory(belief_spec) if policy.needs_belief else None
     try:
-        return run_episode(policy, instance, Problem(problem_spec, instance.distances), seed, factory).final_reward
+        return play_episode(policy, world, problem_spec, seed, belief_spec).final_reward
     finally:
         if hasattr(policy, "close"):  # an isolated candidate: its process played this episode only
             policy.close()

@@ -156,3 +156,39 @@ def test_a_worker_that_cannot_sandbox_is_refused_under_isolation_sandbox_and_nam
     assert record["tcp://10.0.0.2:1"]["policies"] == "a fresh bubblewrap sandbox per episode"
     assert record["tcp://10.0.0.3:1"]["policies"].startswith("a fresh plain process")
     assert "not installed" in record["tcp://10.0.0.3:1"]["why"]
+
+
+@pytest.mark.slow
+def test_one_learners_rollins_on_workers_that_cannot_see_the_cache_train_the_same_forests(tmp_path):
+    """A single model fitted here with its roll-ins on the cluster: each roll-in's world is a
+    shipment (the workers cannot see the cache) and the policy a scattered future, both in
+    the same task; the forests are those of a fit in this process."""
+    import numpy as np
+
+    from harness.contracts.learner import TrainSplit
+    from harness.running.dask_executor import DaskExecutor
+    from harness.running.executors import instance_where
+    from harness.running.training import InstanceHandle, _executor_map
+    from harness.sensing.instance import build_instance
+    from harness.spec.config import ProblemSpec
+    from learners.aggrevate import RewardAgg
+    from tests.conftest import dataset_2d
+
+    hidden = tmp_path / "cache"
+    ds = dataset_2d("parallel_lines", 25, n_rays=61)
+    instances = tuple(build_instance(ds, seed, hidden) for seed in range(4))
+    params = dict(iterations=2, rollins=6, regressor_params={"n_estimators": 5, "min_samples_leaf": 3},
+                  random_state=2)
+    serial = RewardAgg(**params).fit(TrainSplit(instances, frozenset()), ProblemSpec(T=4))
+    with Cluster(tmp_path, hidden) as cluster, DaskExecutor(address=cluster.address) as executor:
+        assert executor.ships
+        handles = tuple(InstanceHandle(ds, seed, inst.key, instance_where(executor, hidden, inst.key))
+                        for seed, inst in zip(range(4), instances))
+        split = TrainSplit(instances, frozenset(), handles=handles, map=_executor_map(executor),
+                           shares=executor.share)
+        pooled = RewardAgg(**params).fit(split, ProblemSpec(T=4))
+        received = executor.received()
+    assert [h["validation"] for h in pooled.history_] == [h["validation"] for h in serial.history_]
+    x = np.random.default_rng(0).uniform(size=(20, 15))
+    np.testing.assert_array_equal(pooled.policy_.regressors[0].predict(x), serial.policy_.regressors[0].predict(x))
+    assert sum(r["entries"] for r in received.values()) >= 4  # every world reached a worker through the cluster
