@@ -103,8 +103,15 @@ def load(folder) -> Results:
                           "replicate": r.get("replicate", 0), "world_index": r["world_index"], "t": t,
                           "node": r["nodes"][t] if t < len(r["nodes"]) else None,
                           "reward": r["rewards"][t - 1] if t else 0.0, "cumulative": cumulative,
-                          "travel": r["travelled"][t] if t < len(r.get("travelled", ())) else float("nan")})
+                          "travel": _at(r, "travelled", t), "chamfer": _at(r, "chamfer_steps", t),
+                          "fscore": _at(r, "fscore_steps", t)})
     return Results(pd.DataFrame(episodes, columns=list(EPISODE_COLUMNS)), pd.DataFrame(steps), resolved)
+
+
+def _at(row: dict, column: str, t: int) -> float:
+    """A per-step column's value at step t (NaN where the episode was stored without it)."""
+    values = row.get(column) or ()
+    return float(values[t]) if t < len(values) else float("nan")
 
 
 def export(folder, out, force: bool = False) -> list[Path]:

@@ -25,18 +25,23 @@ def _legend_outside(ax):
 
 
 def plot_curves(rows, dataset, policies, styles: dict, confidence=0.95, ax=None):
-    """Cumulative reward vs step (mean and CI band per policy) on `ax`, one style per
-    policy (`styles`: label -> Style); returns the axes."""
+    """Cumulative reward (or the report's measure, where it has per-step values) vs step,
+    mean and CI band per policy, on `ax`, one style per policy (`styles`: label -> Style);
+    returns the axes."""
     import matplotlib.pyplot as plt
 
     if ax is None:
         _, ax = plt.subplots(figsize=(7.6, 4.2))
+    from ..spec.measures import MEASURES
+
     scores = score_matrix(rows)
+    bounds = MEASURES[scores.measure].bounds
     for policy in policies:
         curves = scores.curve_list(dataset, policy)
         if not curves:
             continue
         mean, lo, hi = curve_band(np.array(curves), confidence)
+        lo, hi = np.clip(lo, *bounds), np.clip(hi, *bounds)  # a band past what the measure can be says nothing
         steps = np.arange(len(mean))
         style = styles[policy]
         label = f"{policy} (n={len(curves)})" + style.tag
@@ -46,12 +51,24 @@ def plot_curves(rows, dataset, policies, styles: dict, confidence=0.95, ax=None)
     from matplotlib.ticker import MaxNLocator
 
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
-    ax.set_ylabel("cumulative reward (coverage / F(V))")
+    _measure_axis(ax, scores.measure)
     ax.set_title(f"{dataset}: mean and {confidence:.0%} CI over test worlds")
-    ax.set_ylim(0, 1.02)
     ax.grid(alpha=0.3)
     _legend_outside(ax)
     return ax
+
+
+def _measure_axis(ax, measure: str) -> None:
+    """The y axis of a per-step figure of `measure`: its name, and [0, 1] for a share."""
+    from ..spec.measures import MEASURES
+
+    if measure in ("final", "auc"):
+        ax.set_ylabel("cumulative reward (coverage / F(V))")
+    else:
+        ax.set_ylabel(MEASURES[measure].description.split(" (")[0] if measure != "chamfer" else
+                      "negated Chamfer distance (m)")
+    if MEASURES[measure].share:
+        ax.set_ylim(0, 1.02)
 
 
 def plot_travel(rows, dataset, policies, styles: dict, budget: float, ax=None):
@@ -74,10 +91,9 @@ def plot_travel(rows, dataset, policies, styles: dict, budget: float, ax=None):
         ax.plot(metres, np.mean(reached, axis=0), label=f"{policy} (n={len(episodes)})" + style.tag,
                 markevery=20, **style.line())
     ax.set_xlabel("metres travelled")
-    ax.set_ylabel("cumulative reward (coverage / F(V))")
+    _measure_axis(ax, scores.measure)
     ax.set_title(f"{dataset}: mean over test worlds, against travel (budget {budget:g} m)")
     ax.set_xlim(0, budget)
-    ax.set_ylim(0, 1.02)
     ax.grid(alpha=0.3)
     _legend_outside(ax)
     return ax

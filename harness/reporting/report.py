@@ -138,7 +138,7 @@ def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, plan,
     spec = resolved.suite.report
     datasets = [d.name for d in resolved.datasets]
     policies = [p.label for p in resolved.policies]
-    scores = score_matrix(rows)  # read by the tables, the comparisons and the figures alike
+    scores = score_matrix(rows, spec.measure)  # read by the tables, the comparisons and the figures alike
     records = summary_table(scores, datasets, policies, spec.confidence, spec.ci, resolved.suite.seed, spec.measure)
     planned = {d.name: d.test for d in resolved.datasets}
     visible = visible_shares(rows)

@@ -21,6 +21,7 @@ class ScoreMatrix:
     scores: dict = field(default_factory=dict)
     curves: dict = field(default_factory=dict)
     travels: dict = field(default_factory=dict)  # (dataset, policy) -> {(replicate, world): metres after each step}
+    measure: str = "final"  # whose per-step values the curves are (`MEASURES[measure].curve`)
 
     def add(self, dataset: str, policy: str, replicate: int, world: int, values: dict, curve=None,
             travelled=None) -> None:
@@ -79,7 +80,7 @@ class ScoreMatrix:
     def subset(self, dataset: str) -> "ScoreMatrix":
         """The matrix of `dataset` alone (what its figures read, sent to a worker)."""
         part = lambda table: {k: v for k, v in table.items() if k[0] == dataset}  # noqa: E731
-        return ScoreMatrix(part(self.scores), part(self.curves), part(self.travels))
+        return ScoreMatrix(part(self.scores), part(self.curves), part(self.travels), self.measure)
 
     def curve_list(self, dataset: str, policy: str) -> list:
         """The policy's curves on `dataset` in world id order: per world, the mean curve
@@ -90,16 +91,17 @@ class ScoreMatrix:
         return [curves[0] if len(curves) == 1 else np.mean(curves, axis=0) for _, curves in sorted(by_world.items())]
 
 
-def score_matrix(rows) -> ScoreMatrix:
-    """The score matrix of the test-split `rows` (a `ScoreMatrix` is returned as it is)."""
+def score_matrix(rows, measure: str = "final") -> ScoreMatrix:
+    """The score matrix of the test-split `rows` (a `ScoreMatrix` is returned as it is),
+    its curves those of `measure` (the cumulative reward for final and auc)."""
     if isinstance(rows, ScoreMatrix):
         return rows
-    out = ScoreMatrix()
+    out, curve = ScoreMatrix(measure=measure), MEASURES[measure].curve
     for r in rows:
         if r["split"] != "test":
             continue
         out.add(r["dataset"], r["policy"], int(r.get("replicate", 0)), r["world_index"],
-                {name: m.of(r) for name, m in MEASURES.items()}, r.get("cumulative"), r.get("travelled"))
+                {name: m.of(r) for name, m in MEASURES.items()}, curve(r), r.get("travelled"))
     return out
 
 

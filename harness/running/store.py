@@ -44,6 +44,8 @@ class EpisodeRow:
     chamfer: float = -1.0  # metres, the observed target points against the surface (-1: stored before it was kept)
     fscore: float = -1.0  # at one voxel (harness.sensing.reconstruction; -1: stored before it was kept)
     travelled: list = ()  # metres travelled after each step t = 0..T (empty: stored before it was kept)
+    chamfer_steps: list = ()  # the Chamfer distance after each step t = 0..T (empty: stored before it was kept)
+    fscore_steps: list = ()  # the F-score after each step t = 0..T (empty: stored before it was kept)
 
     def as_dict(self) -> dict:
         return {c: getattr(self, c) for c in COLUMNS}

@@ -116,17 +116,18 @@ def episode_task(unit, dataset: ResolvedDataset, policy_spec, cache_dir, belief_
             raise
         where = f"{unit.dataset}/{unit.policy} on {unit.split} world {unit.world_index} (unit {unit.unit_id})"
         return TaskFailure(where, one_line(exc), traceback.format_exc())
-    from ..sensing.reconstruction import reconstruction
+    from ..sensing.reconstruction import reconstruction_steps
 
-    chamfer, fscore = reconstruction(instance, result.nodes)
+    steps = len(result.cumulative)
+    chamfers, fscores = (padded(values, steps) for values in reconstruction_steps(instance, result.nodes))
     return EpisodeRow(
         unit_id=unit.unit_id, dataset=unit.dataset, split=unit.split, world_index=unit.world_index,
         world_seed=unit.world_seed, instance_key=unit.instance_key, policy=unit.policy,
         policy_spec=policy_spec.model_dump(mode="json"), problem=dataset.problem.model_dump(mode="json"),
         episode_seed=unit.episode_seed, nodes=result.nodes, rewards=result.rewards, cumulative=result.cumulative,
         final_reward=result.final_reward, travel=result.travel, steps=result.steps, wall_time=result.wall_time,
-        replicate=unit.replicate, visible_share=visible_share(instance), chamfer=chamfer, fscore=fscore,
-        travelled=travelled(instance.distances, result.nodes, len(result.cumulative)),
+        replicate=unit.replicate, visible_share=visible_share(instance), chamfer=chamfers[-1], fscore=fscores[-1],
+        travelled=travelled(instance.distances, result.nodes, steps), chamfer_steps=chamfers, fscore_steps=fscores,
     ).as_dict()
 
 
@@ -140,6 +141,12 @@ def here(containment):
     if containment is not None and containment.sandbox and not bwrap_status()[0]:
         return replace(containment, sandbox=False)
     return containment
+
+
+def padded(values: list, steps: int) -> list:
+    """Per-step `values` of an episode's visited nodes, the last repeated to `steps` (an
+    episode that ended early: its curves align with the others')."""
+    return list(values) + [values[-1]] * (steps - len(values))
 
 
 def visible_share(instance) -> float:

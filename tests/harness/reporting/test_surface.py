@@ -7,6 +7,8 @@ from __future__ import annotations
 import csv
 import math
 
+import numpy as np
+
 import pytest
 
 from tests.conftest import TINY_SUITE, run_cli
@@ -85,7 +87,8 @@ def test_each_episode_keeps_its_reconstruction_scores_and_reports_by_them(tiny_r
                                             & (episodes.world_index == world.index)].itertuples()}
     from harness.running.store import Store
 
-    rows = Store(tiny_run.parent, "tiny").rows()
+    rows = Store(tiny_run, "tiny", create=False).rows()
+    assert rows
     for row in rows:
         if row["dataset"] == dataset.name and row["world_index"] == world.index and row["split"] == "test":
             assert (store[row["policy"]].chamfer, store[row["policy"]].fscore) == reconstruction(instance, row["nodes"])
@@ -158,3 +161,29 @@ def test_an_unbounded_measure_keeps_its_interval_and_its_headroom_is_never_satur
     styles = policy_styles([("random", "random"), ("oracle_greedy", "oracle_greedy")])
     room = next(r for r in comparisons(rows, ["d"], styles, measure="chamfer") if r["what"] == "headroom")
     assert room["mean"] == pytest.approx(0.010) and room["verdict"] == "better"  # 1 cm is a lead, not saturation
+
+
+def test_the_reconstruction_scores_are_kept_after_each_step_and_curve_the_report(tiny_run):
+    """Each episode keeps its Chamfer distance and F-score after every step (the last is the
+    episode's), the steps table carries them, and a report scored by one of them draws its
+    curves from them."""
+    from harness.reporting.scores import score_matrix
+    from harness.results import load
+    from harness.running.store import Store
+
+    rows = [r for r in Store(tiny_run, "tiny", create=False).rows() if r["split"] == "test"]
+    assert len(rows) == 10  # 3 lines and 2 desk worlds, 2 policies
+    for r in rows:
+        assert len(r["chamfer_steps"]) == len(r["fscore_steps"]) == len(r["cumulative"])
+        assert (r["chamfer_steps"][-1], r["fscore_steps"][-1]) == (r["chamfer"], r["fscore"])
+    steps = load(tiny_run).steps
+    last = steps.sort_values("t").groupby(["dataset", "policy", "world_index"]).tail(1)
+    by = {(r["dataset"], r["policy"], r["world_index"]): r for r in rows}
+    for s in last.itertuples():
+        assert s.chamfer == by[(s.dataset, s.policy, s.world_index)]["chamfer"]
+    matrix = score_matrix([dict(r, dataset=r["dataset"]) for r in rows], "chamfer")
+    r = rows[0]
+    curve = matrix.curves[(r["dataset"], r["policy"])][(0, r["world_index"])]
+    np.testing.assert_array_equal(curve, [-c if np.isfinite(c) else np.nan for c in r["chamfer_steps"]])
+    assert (matrix.curves[(r["dataset"], r["policy"])][(0, r["world_index"])] !=
+            score_matrix(rows).curves[(r["dataset"], r["policy"])][(0, r["world_index"])]).any()

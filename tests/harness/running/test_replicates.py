@@ -97,7 +97,7 @@ def test_a_store_made_before_replicates_reads_its_rows_as_replicate_zero(tiny_su
     pipeline.run(resolved, tmp_path / "r", workers=1)
     path = tmp_path / "r" / "tiny" / "episodes.sqlite"
     db = sqlite3.connect(path)  # the store as it was: without the columns added since
-    for column in ("replicate", "visible_share", "chamfer", "fscore", "travelled"):
+    for column in ("replicate", "visible_share", "chamfer", "fscore", "travelled", "chamfer_steps", "fscore_steps"):
         db.execute(f"ALTER TABLE episodes DROP COLUMN {column}")
     db.commit()
     db.close()
@@ -105,6 +105,7 @@ def test_a_store_made_before_replicates_reads_its_rows_as_replicate_zero(tiny_su
     rows = store.rows()
     assert rows and {r["replicate"] for r in rows} == {0}
     assert {r["visible_share"] for r in rows} == {-1.0} and all(r["travelled"] == [] for r in rows)
+    assert all(r["chamfer_steps"] == [] and r["fscore_steps"] == [] for r in rows)
     store.close()
     again = pipeline.run(resolved, tmp_path / "r", workers=1)
     assert again.stored == 0 and again.skipped == again.planned

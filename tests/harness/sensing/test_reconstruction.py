@@ -50,3 +50,24 @@ def test_on_a_rendered_world_more_views_reconstruct_better_and_open3d_agrees(tmp
     observed = observed_points(instance, range(12))
     assert len(observed) and np.isfinite(observed).all()
     assert all_nodes == pytest.approx(_open3d(observed, surface_points(instance), instance.grid.voxel_size), abs=1e-9)
+
+
+def test_the_scores_after_each_step_are_those_of_each_prefix_of_the_nodes(tmp_path):
+    """`reconstruction_steps` (incremental) gives, bit for bit, what `reconstruction` gives
+    on each prefix of the visited nodes, a revisited node included; the last is the
+    episode's."""
+    from harness.sensing.instance import build_instance
+    from harness.sensing.reconstruction import reconstruction, reconstruction_steps
+    from harness.spec.config import DatasetSpec
+    from harness.spec.suite import resolve_dataset
+
+    dataset = resolve_dataset(DatasetSpec(name="d", world="office_desk", test=1,
+                                          pose_graph={"kind": "dome", "n": 16, "radius": 1.3},
+                                          sensor={"kind": "depth_camera", "width": 64, "height": 48}), None)
+    instance = build_instance(dataset, 0, tmp_path)
+    nodes = [0, 5, 9, 5, 12, 3, 14]
+    chamfers, fscores = reconstruction_steps(instance, nodes)
+    assert len(chamfers) == len(nodes)
+    for k in range(len(nodes)):
+        assert (chamfers[k], fscores[k]) == reconstruction(instance, nodes[:k + 1])
+    assert chamfers[-1] < chamfers[0] and fscores[-1] > fscores[0]
