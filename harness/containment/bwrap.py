@@ -70,6 +70,18 @@ def plugin_files(modules, folders) -> list[Path]:
     return found
 
 
+def package_roots() -> list[str]:
+    """The folders this process imports the harness's packages from (a checkout, or the
+    installed location): a contained child puts them first on its path, so that it runs
+    the same code as the process that started it, never another installed copy."""
+    roots = []
+    for name in POLICY_PACKAGES:
+        spec = importlib.util.find_spec(name)
+        if spec is not None and spec.origin:
+            roots.append(str(Path(spec.origin).parent.parent))
+    return list(dict.fromkeys(roots))
+
+
 def _bwrap_args(plugins: list[Path], files: list[Path], writable=(), tmp_bytes: int | None = None):
     """bwrap's arguments, and the (source, destination) copies the child makes at start:
     each package's compiled caches (Python's and numba's) are copied into a private tmpfs

@@ -25,7 +25,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from .bwrap import _AS_NOBODY, _bwrap_args, plugin_files
+from .bwrap import _AS_NOBODY, _bwrap_args, package_roots, plugin_files
 from .limits import ResourceLimits, enter_cgroup_command, pids_cgroup, remove_cgroup
 from .relay import relay_output
 
@@ -50,6 +50,7 @@ import os, shutil, sys
 for src, dst in {copies!r}:
     for name in os.listdir(src):
         shutil.copy2(os.path.join(src, name), dst)
+sys.path[:0] = {front!r}
 sys.path += {extra!r}
 from harness.containment.limits import ResourceLimits, apply_in_child
 apply_in_child({limits!r}, {in_cgroup!r})
@@ -92,7 +93,8 @@ class Child:
             args, copies = [], []
             extra = list(dict.fromkeys([*map(str, folders), *(str(p.parent) for p in shown)]))
             cwd = self._scratch = tempfile.mkdtemp(prefix="infogather-policy-")
-        command = [sys.executable, "-I", "-c", _BOOTSTRAP.format(copies=copies, extra=extra, limits=limits,
+        command = [sys.executable, "-I", "-c", _BOOTSTRAP.format(copies=copies, front=package_roots(), extra=extra,
+                                                                limits=limits,
                                                                 in_cgroup=self._cgroup is not None)]
         if unprivileged:
             command = [*_AS_NOBODY, *command]
