@@ -37,7 +37,7 @@ def labelled_rows(rows: list[dict], resolved: ResolvedSuite, units, where: Path)
     out = []
     for row in rows:
         unit = by_id[row["unit_id"]]
-        spec = resolved.policies[unit.policy_index]
+        spec = resolved.policy_of(unit)
         stored = row["policy_spec"]
         if stored.get("id") != spec.id or stored.get("params") != spec.model_dump(mode="json")["params"]:
             raise StoreError(f"{where}: stored episode {row['unit_id']} was run by policy {stored.get('id')!r} "

@@ -170,7 +170,7 @@ def _units(resolved: ResolvedSuite, test_worlds: list, models: dict) -> list[Uni
     units = []
     root = resolved.suite.seed
     for world in test_worlds:
-        dataset = resolved.datasets[world.dataset_index]
+        dataset = resolved.dataset_of(world)
         for p_index, policy in enumerate(resolved.policies):
             if not policy.runs_on(world.dataset):
                 continue
@@ -192,4 +192,4 @@ def _units(resolved: ResolvedSuite, test_worlds: list, models: dict) -> list[Uni
 
 def needs_model(resolved: ResolvedSuite, unit: Unit) -> bool:
     """Whether the unit's policy plays with a trained model (`is_trained`)."""
-    return is_trained(resolved.policies[unit.policy_index])
+    return is_trained(resolved.policy_of(unit))

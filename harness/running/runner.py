@@ -73,7 +73,7 @@ def render(missing: list[PlannedWorld], resolved: ResolvedSuite, executor, cache
     """Render missing instances into the cache; returns {instance key: failure}."""
     failures = {}
     where = None if ships(executor) else str(cache_dir)  # None: rendered on the worker, sent back
-    args = [(w.key, resolved.datasets[w.dataset_index], w.seed, where) for w in missing]
+    args = [(w.key, resolved.dataset_of(w), w.seed, where) for w in missing]
     names = {w.key: slot_unit_id(w) for w in missing}
     for result in executor.run(render_task, args):
         if isinstance(result, TaskFailure):
@@ -96,7 +96,7 @@ def execute(units: list[Unit], resolved: ResolvedSuite, executor, store: Store, 
     runnable = [u for u in units if u.instance_key not in broken_worlds
                 and (u.slot in models or not needs_model(resolved, u))]
     how = containment(resolved)
-    args = [(u, resolved.datasets[u.dataset_index], resolved.policies[u.policy_index],
+    args = [(u, resolved.dataset_of(u), resolved.policy_of(u),
              instance_where(executor, cache_dir, u.instance_key), belief, model_where(executor, models.get(u.slot)),
              how)
             for u in sorted(runnable, key=lambda u: (u.instance_key, u.policy_index))]

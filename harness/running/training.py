@@ -96,7 +96,7 @@ def _executor_map(executor):
 def training_name(resolved, training) -> str:
     """"policy@dataset" of a model, "#k" after it for replicate k > 0 (the training records'
     and the progress lines' name)."""
-    name = f"{resolved.policies[training.policy_index].label}@{resolved.datasets[training.dataset_index].name}"
+    name = f"{resolved.policy_of(training).label}@{resolved.dataset_of(training).name}"
     return name + (f"#{training.replicate}" if training.replicate else "")
 
 
@@ -155,7 +155,7 @@ def train(needed: set, resolved, trainings: dict, test_keys: set, out_dir: Path,
 def _expected_work(resolved, training) -> float:
     """A rough size of a training, to start the longest first: train worlds times the
     learner's iterations."""
-    params = resolved.policies[training.policy_index].params
+    params = resolved.policy_of(training).params
     return len(training.train_worlds) * float(params.get("iterations", 1) or 1)
 
 
@@ -196,7 +196,7 @@ def fit_one(training, resolved, test_keys, out_dir: Path, cache, say, executor):
     """Fit and store one model: (name, its path or a `TaskFailure`, seconds). Its roll-ins
     run on `executor`'s workers where it has several, else here. `cache` is the cache
     folder, or (in a worker that does not see it) the train worlds' shipments by key."""
-    dataset, spec = resolved.datasets[training.dataset_index], resolved.policies[training.policy_index]
+    dataset, spec = resolved.dataset_of(training), resolved.policy_of(training)
     name = training_name(resolved, training)
     path = model_path(out_dir, training.key)
     started = time.perf_counter()

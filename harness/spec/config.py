@@ -14,25 +14,13 @@ from ..contracts.params import Params
 
 MAX_GRID_VOXELS = 20_000_000
 MAX_NODES = 5_000
-RPG_UNKNOWN = (0.2, 0.8)  # rpg_ig semantics: unknown while lo <= P_o <= hi
-RPG_OCCUPIED = 0.8
+RPG_OCCUPIED = 0.8  # rpg_ig semantics: occupied above it (unknown while 0.2 <= P_o <= 0.8)
 
-# names become file and folder names: no leading dot (".", "..", ".cache"), no separators
-NAME_PATTERN = r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$"
+NAME_PATTERN = r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$"  # names become file and folder names: no leading dot, no /
 RESERVED_NAMES = {"con", "prn", "aux", "nul", *(f"com{i}" for i in range(1, 10)), *(f"lpt{i}" for i in range(1, 10))}
 
 
 Strict = Params  # the suite schema's base is the plug-ins' (frozen, unknown keys refused, finite)
-
-
-def _unsaid(data, defaults: dict):
-    """A dump without the keys that hold their default (so that hashes made before a key
-    existed stay the same)."""
-    if isinstance(data, dict):
-        for key, default in defaults.items():
-            if key in data and data[key] == default:
-                data.pop(key)
-    return data
 
 
 class Unsaid(Strict):
@@ -43,7 +31,12 @@ class Unsaid(Strict):
 
     @model_serializer(mode="wrap")
     def _defaults_unsaid(self, handler):
-        return _unsaid(handler(self), self.UNSAID)
+        data = handler(self)
+        if isinstance(data, dict):
+            for key, default in self.UNSAID.items():
+                if key in data and data[key] == default:
+                    data.pop(key)
+        return data
 
 
 def _not_reserved(name: str | None) -> str | None:
@@ -296,5 +289,12 @@ class ResolvedSuite(Strict):
 
     def to_json(self) -> dict:
         return {"suite": self.suite.model_dump(mode="json"),
-                "datasets": [d.model_dump(mode="json") for d in self.datasets],
-                "policies": [p.model_dump(mode="json") for p in self.policies]}
+                **{key: [x.model_dump(mode="json") for x in getattr(self, key)] for key in ("datasets", "policies")}}
+
+    def dataset_of(self, item) -> ResolvedDataset:
+        """The dataset of a unit, a planned world or a training (its `dataset_index`)."""
+        return self.datasets[item.dataset_index]
+
+    def policy_of(self, item) -> PolicySpec:
+        """The policy of a unit or a training (its `policy_index`)."""
+        return self.policies[item.policy_index]
