@@ -45,18 +45,25 @@ SUITE = {
 }
 
 
-def episodes_per_second(resolved, executor, cache_dir: Path) -> float:
+def timed_episodes(resolved, executor, cache_dir: Path) -> tuple[float, int, dict]:
+    """(wall seconds, episodes, bytes each worker received) of the episodes after the first
+    WARM: every worker warmed first (imports, compiled kernels), its start-up excluded."""
     units = planning.plan(resolved)
     with tempfile.TemporaryDirectory() as tmp:
         store = Store(Path(tmp), resolved.suite.name)
         with executor as ex:
-            # warm every worker (imports, compiled kernels) on a few units, then time the rest
             runner.execute(units[:WARM], resolved, ex, store, cache_dir)
             start = time.perf_counter()
             runner.execute(units[WARM:], resolved, ex, store, cache_dir)
             seconds = time.perf_counter() - start
+            received = ex.received() if hasattr(ex, "received") else {}
         store.close()
-    return (len(units) - WARM) / seconds
+    return seconds, len(units) - WARM, received
+
+
+def episodes_per_second(resolved, executor, cache_dir: Path) -> float:
+    seconds, n, _ = timed_episodes(resolved, executor, cache_dir)
+    return n / seconds
 
 
 def renders_per_second(backend: str, world: str) -> float:
@@ -91,21 +98,6 @@ def fig3_episodes(worlds: int):
     data["policies"] = [p for p in data["policies"] if not is_learner(registry.resolve("policy", p["id"]))]
     data["report"] = {"snapshots": []}
     return resolve_suite(Suite(**data))
-
-
-def timed_episodes(resolved, executor, cache_dir: Path) -> tuple[float, int, dict]:
-    """Wall seconds of the episodes after the first WARM (executor started and warmed)."""
-    units = planning.plan(resolved)
-    with tempfile.TemporaryDirectory() as tmp:
-        store = Store(Path(tmp), resolved.suite.name)
-        with executor as ex:
-            runner.execute(units[:WARM], resolved, ex, store, cache_dir)
-            start = time.perf_counter()
-            runner.execute(units[WARM:], resolved, ex, store, cache_dir)
-            seconds = time.perf_counter() - start
-            received = ex.received() if hasattr(ex, "received") else {}
-        store.close()
-    return seconds, len(units) - WARM, received
 
 
 def cluster_row(worlds: int) -> None:

@@ -47,8 +47,13 @@ def heuristic_scores(values: np.ndarray, distance: np.ndarray, motion_penalty: f
     metric_share = shares(values, values.sum(axis=0) if value_total is None else value_total)
     if not motion_penalty:
         return metric_share
-    distance_share = shares(distance, distance.sum() if distance_total is None else distance_total)
-    return metric_share - motion_penalty * (distance_share if np.ndim(values) == 1 else distance_share[:, None])
+    return penalised(metric_share, shares(distance, distance.sum() if distance_total is None else distance_total),
+                     motion_penalty)
+
+
+def penalised(metric_share: np.ndarray, distance_share: np.ndarray, motion_penalty: float) -> np.ndarray:
+    """`metric_share - lambda distance_share` (the heuristics' score from its two shares)."""
+    return metric_share - motion_penalty * (distance_share if np.ndim(metric_share) == 1 else distance_share[:, None])
 
 
 def extended_features(obs: Observation, candidates: np.ndarray, ig: np.ndarray, ig_feasible: np.ndarray,
@@ -76,10 +81,10 @@ def extended_features(obs: Observation, candidates: np.ndarray, ig: np.ndarray, 
         reach = ((distances[candidates][:, unvisited] <= left[:, None] + 1e-9).sum(axis=1)
                  - unvisited[candidates]).astype(float)
     reach /= max(n - 1, 1)
-    distance_total, ig_total = distances[obs.current, feasible].sum(), ig_feasible.sum(axis=0)
-    distance_share, metric_share = shares(distance, distance_total), shares(ig, ig_total)
+    distance_share = shares(distance, distances[obs.current, feasible].sum())
+    metric_share = shares(ig, ig_feasible.sum(axis=0))
     motion_penalty = default_penalty(obs.budget) if motion_penalty is None else motion_penalty
-    scores = heuristic_scores(ig, distance, motion_penalty, ig_total, distance_total)
+    scores = penalised(metric_share, distance_share, motion_penalty)
     return np.column_stack([distance, over_left, left_after, reach, distance_share, metric_share, scores])
 
 

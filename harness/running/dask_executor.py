@@ -70,7 +70,6 @@ class DaskExecutor:
         self.ships = not (shared_folder if shared_folder is not None else address is None)
         self.sent: dict = {}  # what was sent to the workers: path -> Shipment
         self.futures: dict = {}  # the futures of what was sent, by key
-        self.sent_bytes = 0  # bytes sent, counted once per worker that holds them
         self.worker_records: dict = {}  # worker address -> worker_record()
 
     @property

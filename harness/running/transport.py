@@ -3,8 +3,8 @@ cluster without a shared filesystem, `executor: {shared_folder: false}`).
 
 The client's results folder stays the only store: no worker writes to it. What a worker
 needs and lacks (a rendered instance, a trained model) is packed on the client, sent
-through the cluster once (`Shipment`: its name, the SHA-256 of its content and a Dask
-future of the bytes) and written into the worker's own folder, where it is checked
+through the cluster (`Shipment`: its name, the SHA-256 of its content and the Dask key of
+the bytes, which the scheduler holds as a task's argument) once per worker and written into the worker's own folder, where it is checked
 against that hash every time a task takes it from there: an entry altered on disk is
 fetched again, never used. What a worker makes (a rendered instance, a fitted model) is
 written in its own folder and returned packed; the client checks the hash and writes it
@@ -109,13 +109,13 @@ def unpack(packed: Packed, parent: Path) -> Path:
 class Shipment:
     """A file or folder of the client's, as a task carries it to a worker: its name, its
     content hash, the kind of entry (the worker's subfolder: "instances" or "models") and
-    the cluster's key of its `Packed` bytes (sent to every worker once; fetched from a peer
-    by a worker that joined later). The client holds the future that keeps them."""
+    the cluster's key of its `Packed` bytes (a task's result, fetched from a peer by each
+    worker that runs a task needing them). The client holds the future that keeps them."""
 
     name: str
     digest: str
     kind: str
-    payload: str  # the Dask key of the scattered `Packed`
+    payload: str  # the Dask key of the `Packed` bytes
 
     def local(self) -> Path:
         """The entry in this worker's own folder: the one there if its content hash is
