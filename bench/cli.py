@@ -63,6 +63,7 @@ def report_in_run(suite: str, results: Path) -> tuple[float, float]:
     figures on 2 workers (started before the clock, as a run's are)."""
     sys.path.insert(0, str(ROOT))
     from harness.pipeline import default_cache, report
+    from harness.running.context import RunContext
     from harness.running.executors import LocalExecutor
     from harness.running.planning import make_plan
     from harness.running.store import Store
@@ -73,11 +74,12 @@ def report_in_run(suite: str, results: Path) -> tuple[float, float]:
     cache = default_cache(results)
     try:
         start = time.perf_counter()
-        report(resolved, plan, store, results / "quickstart", cache)
+        run = RunContext(resolved, results / "quickstart", cache, store=store, plan=plan)
+        report(run)
         one = time.perf_counter() - start
         with LocalExecutor(2) as executor:
             start = time.perf_counter()
-            report(resolved, plan, store, results / "quickstart", cache, executor=executor)
+            report(run.with_(executor=executor))
             two = time.perf_counter() - start
     finally:
         store.close()

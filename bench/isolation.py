@@ -37,6 +37,7 @@ from harness.running import isolation, planning, runner  # noqa: E402
 from harness.running.executors import LocalExecutor  # noqa: E402
 from harness.running.isolation import (Containment, IsolatedPolicy, close_policy_processes,  # noqa: E402
                                        policy_process, sensor_geometry)
+from harness.running.context import RunContext  # noqa: E402
 from harness.running.store import Store  # noqa: E402
 from harness.containment.bwrap import bwrap_status  # noqa: E402
 from harness.seeding import generator  # noqa: E402
@@ -69,14 +70,15 @@ def episodes_per_second(resolved, cache_dir: Path, how, forked: bool = True, wor
     try:
         with tempfile.TemporaryDirectory() as tmp, LocalExecutor(workers) as executor:
             store = Store(Path(tmp), resolved.suite.name)
-            runner.render(runner.missing_worlds(units, cache_dir), resolved, executor, cache_dir)
+            run = RunContext(resolved, Path(tmp), cache_dir, executor, store)
+            runner.render(runner.missing_worlds(units, cache_dir), run)
             start = time.perf_counter()
-            runner.execute(units[:WARM * workers], resolved, executor, store, cache_dir)
+            runner.execute(units[:WARM * workers], run)
             cold = time.perf_counter() - start
             node_rays.clear()  # every pass builds each world's rays, as a run does: none is left from the last
             scans.clear()
             start = time.perf_counter()
-            failures = runner.execute(units[WARM * workers:], resolved, executor, store, cache_dir)
+            failures = runner.execute(units[WARM * workers:], run)
             seconds = time.perf_counter() - start
             store.close()
     finally:

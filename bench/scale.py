@@ -30,6 +30,7 @@ from harness.spec.suite import resolve_dataset, resolve_suite  # noqa: E402
 from harness.running.executors import LocalExecutor  # noqa: E402
 from harness.sensing.instance import make_pose_graph, make_scene, make_sensor  # noqa: E402
 from harness.sensing.sensors import prepare_scene  # noqa: E402
+from harness.running.context import RunContext  # noqa: E402
 from harness.running.store import Store  # noqa: E402
 
 WARM = 8
@@ -52,9 +53,10 @@ def timed_episodes(resolved, executor, cache_dir: Path) -> tuple[float, int, dic
     with tempfile.TemporaryDirectory() as tmp:
         store = Store(Path(tmp), resolved.suite.name)
         with executor as ex:
-            runner.execute(units[:WARM], resolved, ex, store, cache_dir)
+            run = RunContext(resolved, Path(tmp), cache_dir, ex, store)
+            runner.execute(units[:WARM], run)
             start = time.perf_counter()
-            runner.execute(units[WARM:], resolved, ex, store, cache_dir)
+            runner.execute(units[WARM:], run)
             seconds = time.perf_counter() - start
             received = ex.received() if hasattr(ex, "received") else {}
         store.close()

@@ -276,6 +276,7 @@ def cmd_report(args) -> int:
     from .pipeline import default_cache, report
     from .reporting.summary import print_summary
     from .results import opened
+    from .running.context import RunContext
     from .running.planning import make_plan
     from .running.sealing import stored_seal
 
@@ -283,7 +284,7 @@ def cmd_report(args) -> int:
         if args.ci is not None:
             suite = resolved.suite.model_copy(update={"report": resolved.suite.report.model_copy(update={"ci": args.ci})})
             resolved = resolved.model_copy(update={"suite": suite})
-        records = report(resolved, make_plan(resolved, stored_seal(store)), store, store.folder,
-                         default_cache(store.folder.parent))
+        records = report(RunContext(resolved, store.folder, default_cache(store.folder.parent), store=store,
+                                    plan=make_plan(resolved, stored_seal(store))))
     print_summary(records, Console())
     return 0

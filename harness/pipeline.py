@@ -14,7 +14,8 @@ from .reporting.manifest import record_run
 from .reporting.report import write_report
 from .running.executors import is_pooled, make_executor, ships
 from .running.workers import check_workers
-from .running.planning import Plan, make_plan
+from .running.planning import make_plan
+from .running.context import RunContext
 from .running.runner import RunOutcome, run_units, skip_done
 from .running.sealing import check_store_seal, open_seal
 from .running.store import STORE_NAME, Store, check_writable, remove_store
@@ -47,19 +48,19 @@ def labelled_rows(rows: list[dict], resolved: ResolvedSuite, units, where: Path)
     return out
 
 
-def report(resolved: ResolvedSuite, plan: Plan, store: Store, out_dir: Path, cache_dir: Path,
-           force: bool = True, strict: bool = True, executor=None) -> list[dict]:
-    """Write the report of the `plan`'s units from the store (with `force` off, only if
-    what it is made from changed); returns the summary records. With `strict` off, a named
-    comparison whose policies did not run on the same worlds is marked incomplete instead
-    of refused (a run whose units failed still reports, then lists the failures). With an
-    `executor` of more than one worker, each dataset's figures are drawn on its workers."""
-    rows = labelled_rows(store.rows({u.unit_id for u in plan.units}), resolved, plan.units, store.path)
+def report(run: RunContext, force: bool = True, strict: bool = True) -> list[dict]:
+    """Write the report of the run's planned units from its store into its results folder
+    (with `force` off, only if what it is made from changed); returns the summary records.
+    With `strict` off, a named comparison whose policies did not run on the same worlds is
+    marked incomplete instead of refused (a run whose units failed still reports, then
+    lists the failures). With an executor of more than one worker, each dataset's figures
+    are drawn on its workers."""
+    store, units = run.store, run.plan.units
+    rows = labelled_rows(store.rows({u.unit_id for u in units}), run.resolved, units, store.path)
     # figures are drawn on the workers only where they see the cache (snapshots read instances)
-    drawn_there = is_pooled(executor) and not ships(executor)
-    return write_report(out_dir, rows, resolved, plan, cache_dir, force, strict,
-                        json.loads(store.get_meta("revisions") or "[]"), executor.run if drawn_there else None,
-                        json.loads(store.get_meta("workers") or "{}"))
+    drawn_there = is_pooled(run.executor) and not ships(run.executor)
+    return write_report(run, rows, force, strict, json.loads(store.get_meta("revisions") or "[]"),
+                        run.executor.run if drawn_there else None, json.loads(store.get_meta("workers") or "{}"))
 
 
 def _seal(resolved: ResolvedSuite, out_dir: Path, key_file):
@@ -108,6 +109,7 @@ def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = No
                 store.set_meta("seal", json.dumps(seal.record()))
             the_plan = make_plan(resolved, seal)
             todo = skip_done(the_plan.units, store)
+            context = RunContext(resolved, out_dir, cache_dir, executor, store, the_plan, console)
             outcome = RunOutcome(planned=len(the_plan.units), skipped=len(the_plan.units) - len(todo))
             if todo:
                 record_run(store)
@@ -115,12 +117,11 @@ def run(resolved: ResolvedSuite, results_root: Path, cache_dir: Path | None = No
                                          executor.kernel_threads)
                 if compiling:
                     outcome.seconds["compiling"] = compiling
-                run_units(todo, the_plan, resolved, executor, store, out_dir, cache_dir, outcome, console)
+                run_units(todo, context, outcome)
             # `harness report` re-renders from the store alone: it keeps the configuration
             store.set_meta("resolved_suite", json.dumps(resolved.to_json(), sort_keys=True))
             store.set_meta("plugin_dirs", json.dumps(registry.plugin_dirs()))  # the suite's folder, for `report`
-            outcome.records = report(resolved, the_plan, store, out_dir, cache_dir, force=False,
-                                     strict=not outcome.failures, executor=executor)
+            outcome.records = report(context, force=False, strict=not outcome.failures)
         except HarnessError:
             if new_store and store.count() == 0:  # refused before any episode: leave nothing behind
                 store.close()

@@ -11,6 +11,7 @@ import json
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+from ..running.context import RunContext
 from ..spec.config import ResolvedSuite, stable_hash
 from ..files import atomic_write
 from ..seeding import derive_seed
@@ -124,16 +125,15 @@ def figure_jobs(resolved: ResolvedSuite, scores, policies, styles: dict, plan, b
     return [job for *_, job in sorted(snapshots, key=lambda s: s[:2])] + others
 
 
-def write_report(out_dir: Path, rows: list[dict], resolved: ResolvedSuite, plan,
-                 cache_dir: Path, force: bool = True, strict: bool = True, run_revisions=None,
+def write_report(run: RunContext, rows: list[dict], force: bool = True, strict: bool = True, run_revisions=None,
                  map=None, workers=None) -> list[dict]:
-    """Write every report file into `out_dir` from the store's `rows` of the `plan`'s
-    units (unless `force` is off and the report on disk was made from the same
+    """Write every report file into the run's results folder from the store's `rows` of
+    its plan's units (unless `force` is off and the report on disk was made from the same
     content); returns the summary records (and, with n = 0, the planned cells that have no
     stored episode). `map(fn, argument tuples)` yields `fn(*args)` for each (an executor's
     `run`; default: one after the other here). `workers`: the cluster's worker records
     (`dask_executor.worker_record`, by address) for the manifest's isolation record."""
-    out_dir = Path(out_dir)
+    out_dir, resolved, plan, cache_dir = Path(run.out_dir), run.resolved, run.plan, run.cache_dir
     rows = with_travel(rows, resolved, cache_dir)
     spec = resolved.suite.report
     datasets = [d.name for d in resolved.datasets]

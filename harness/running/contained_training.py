@@ -86,6 +86,14 @@ def _outbox(out_dir: Path):
         shutil.rmtree(outbox, ignore_errors=True)
 
 
+class _StderrLines:
+    """A console for the sandbox's lines: each on stderr, as it is (the parent relays them)."""
+
+    @staticmethod
+    def print(message: str) -> None:
+        print(message, file=sys.stderr, flush=True)
+
+
 class TrainingServer(Server):
     """The sandbox's side. Requests: ("plugins", modules), then ("train", resolved suite,
     trainings, results folder, instance cache, workers) -> {"models": [[dataset index,
@@ -96,15 +104,13 @@ class TrainingServer(Server):
 
     @staticmethod
     def on_train(resolved, trainings: dict, out_dir: str, cache_dir: str, workers: int) -> dict:
+        from .context import RunContext
         from .executors import LocalExecutor
         from .training import train
 
-        def say(message: str) -> None:
-            print(message, file=sys.stderr, flush=True)
-
         seconds: dict = {}
         with LocalExecutor(workers, list(resolved.suite.plugins)) as executor:
-            models, failures = train(set(trainings), resolved, trainings, frozenset(), Path(out_dir), Path(cache_dir),
-                                     say, executor, seconds)
+            run = RunContext(resolved, Path(out_dir), Path(cache_dir), executor, console=_StderrLines())
+            models, failures = train(set(trainings), run, trainings, frozenset(), seconds)
         return {"models": [[*slot, path] for slot, path in sorted(models.items())],
                 "failures": [[f.unit, f.error, f.detail] for f in failures], "seconds": seconds}

@@ -9,8 +9,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..spec.config import ResolvedSuite
-from .planning import PlannedWorld, Plan, Unit, needs_model
+from .planning import PlannedWorld, Unit, needs_model
+from .context import RunContext
 from .store import Store
 from .isolation import close_policy_processes, containment
 from .executors import instance_where, model_where, ships
@@ -54,14 +54,14 @@ def missing_worlds(units: list[Unit], cache_dir: Path) -> list[PlannedWorld]:
     return out
 
 
-def worlds_to_render(todo: list[Unit], plan: Plan, out_dir: Path, cache_dir: Path) -> list[PlannedWorld]:
+def worlds_to_render(todo: list[Unit], run: RunContext) -> list[PlannedWorld]:
     """Test worlds the units need, plus the train worlds of learners still to train, that
-    are not in the cache yet."""
-    missing = missing_worlds(todo, cache_dir)
+    are not in the run's cache yet."""
+    missing = missing_worlds(todo, run.cache_dir)
     needed = {u.slot for u in todo}
-    for key, training in plan.trainings.items():
-        if key in needed and not stored_model_ok(model_path(out_dir, training.key), quiet=True):
-            missing += [w for w in training.train_worlds if w not in missing and not _cached(cache_dir, w.key)]
+    for key, training in run.plan.trainings.items():
+        if key in needed and not stored_model_ok(model_path(run.out_dir, training.key), quiet=True):
+            missing += [w for w in training.train_worlds if w not in missing and not _cached(run.cache_dir, w.key)]
     return missing
 
 
@@ -69,29 +69,30 @@ def slot_unit_id(slot: PlannedWorld) -> str:
     return f"world {slot.dataset}/{slot.split}/{slot.index} (seed {slot.seed})"
 
 
-def render(missing: list[PlannedWorld], resolved: ResolvedSuite, executor, cache_dir: Path, progress=None):
-    """Render missing instances into the cache; returns {instance key: failure}."""
+def render(missing: list[PlannedWorld], run: RunContext, progress=None):
+    """Render missing instances into the run's cache; returns {instance key: failure}."""
     failures = {}
-    where = None if ships(executor) else str(cache_dir)  # None: rendered on the worker, sent back
-    args = [(w.key, resolved.dataset_of(w), w.seed, where) for w in missing]
+    where = None if ships(run.executor) else str(run.cache_dir)  # None: rendered on the worker, sent back
+    args = [(w.key, run.resolved.dataset_of(w), w.seed, where) for w in missing]
     names = {w.key: slot_unit_id(w) for w in missing}
-    for result in executor.run(render_task, args):
+    for result in run.executor.run(render_task, args):
         if isinstance(result, TaskFailure):
             failures[result.unit] = TaskFailure(names[result.unit], result.error, result.detail)
         elif isinstance(result, Packed):
-            unpack(result, cache_dir)  # checked against its hash first
+            unpack(result, run.cache_dir)  # checked against its hash first
         if progress:
             progress()
     return failures
 
 
-def execute(units: list[Unit], resolved: ResolvedSuite, executor, store: Store, cache_dir: Path,
-            progress=None, broken_worlds=frozenset(), models: dict | None = None):
-    """Run the units, storing each finished episode at once; returns the failures.
-    `models` maps a unit's `slot` (dataset index, policy index, replicate) to its trained
-    model's path."""
+def execute(units: list[Unit], run: RunContext, progress=None, broken_worlds=frozenset(),
+            models: dict | None = None):
+    """Run the units on the run's executor, storing each finished episode at once in its
+    store; returns the failures. `models` maps a unit's `slot` (dataset index, policy
+    index, replicate) to its trained model's path."""
     failures = []
     models = models or {}
+    resolved, executor, cache_dir = run.resolved, run.executor, run.cache_dir
     belief = resolved.suite.belief
     runnable = [u for u in units if u.instance_key not in broken_worlds
                 and (u.slot in models or not needs_model(resolved, u))]
@@ -104,7 +105,7 @@ def execute(units: list[Unit], resolved: ResolvedSuite, executor, store: Store, 
         if isinstance(result, TaskFailure):
             failures.append(result)
         else:
-            store.put(result)
+            run.store.put(result)
         if progress:
             progress()
     return failures
@@ -134,8 +135,7 @@ def _in_background(fn, *args):
     return result
 
 
-def run_units(todo: list[Unit], plan: Plan, resolved: ResolvedSuite, executor, store: Store, out_dir: Path,
-              cache_dir: Path, outcome: RunOutcome, console=None) -> None:
+def run_units(todo: list[Unit], run: RunContext, outcome: RunOutcome) -> None:
     """Render what is missing, train what is untrained, run the episodes `todo` of `plan`
     (each stored). On an executor of several workers, the episodes that need no trained
     model run while the learners train (their roll-ins and those episodes share the
@@ -143,14 +143,14 @@ def run_units(todo: list[Unit], plan: Plan, resolved: ResolvedSuite, executor, s
     rendering, training (with those episodes alongside) and the episodes left after it."""
     from .progress import progress_bar
 
-    say = console.print if console is not None else (lambda message: None)
-    stored_before = store.count()
+    resolved, executor, plan = run.resolved, run.executor, run.plan
+    stored_before = run.store.count()
     clock = time.perf_counter()
-    with progress_bar(console) as bar:
-        missing = worlds_to_render(todo, plan, out_dir, cache_dir)
+    with progress_bar(run.console) as bar:
+        missing = worlds_to_render(todo, run)
         broken = {}
         if missing:
-            broken = render(missing, resolved, executor, cache_dir, bar.task("rendering worlds", len(missing)))
+            broken = render(missing, run, bar.task("rendering worlds", len(missing)))
             outcome.rendered = len(missing) - len(broken)
             outcome.failures += list(broken.values())
         outcome.seconds["rendering"], clock = time.perf_counter() - clock, time.perf_counter()
@@ -158,8 +158,8 @@ def run_units(todo: list[Unit], plan: Plan, resolved: ResolvedSuite, executor, s
         if resolved.suite.sealed:  # in a sandbox that holds no test world, no key and no test seed
             from .contained_training import train_contained
 
-            trainer, training = train_contained, (needed, resolved, plan.trainings, out_dir, cache_dir, say,
-                                                  executor.workers, outcome.training_seconds)
+            trainer, training = train_contained, (needed, resolved, plan.trainings, run.out_dir, run.cache_dir,
+                                                  run.say, executor.workers, outcome.training_seconds)
         advance = bar.task("episodes", len(todo))
         needing = {u.unit_id for u in todo if needs_model(resolved, u)}
         untrained = [u for u in todo if u.unit_id not in needing]
@@ -167,13 +167,11 @@ def run_units(todo: list[Unit], plan: Plan, resolved: ResolvedSuite, executor, s
         # models training side by side leave a worker to the episodes alongside until they are done
         slots = threading.Semaphore(max(1, executor.workers - 1) if alongside else executor.workers)
         if not resolved.suite.sealed:
-            trainer, training = train, (needed, resolved, plan.trainings, plan.test_keys, out_dir, cache_dir, say,
-                                        executor, outcome.training_seconds, slots)
+            trainer, training = train, (needed, run, plan.trainings, plan.test_keys, outcome.training_seconds, slots)
         try:
             if alongside:  # the main thread stores the episodes; the training thread only trains
                 trained = _in_background(trainer, *training)
-                outcome.failures += execute(untrained, resolved, executor, store, cache_dir, advance,
-                                            frozenset(broken))
+                outcome.failures += execute(untrained, run, advance, frozenset(broken))
                 slots.release()  # those episodes are done: their worker trains too
                 models, train_failures = trained()
                 todo = [u for u in todo if u.unit_id in needing]
@@ -181,9 +179,8 @@ def run_units(todo: list[Unit], plan: Plan, resolved: ResolvedSuite, executor, s
                 models, train_failures = trainer(*training)
             outcome.failures += train_failures
             outcome.seconds["training"], clock = time.perf_counter() - clock, time.perf_counter()
-            outcome.failures += execute(todo, resolved, executor, store, cache_dir, advance, frozenset(broken),
-                                        models)
+            outcome.failures += execute(todo, run, advance, frozenset(broken), models)
         finally:
             close_policy_processes()  # those an in-process executor started
         outcome.seconds["episodes"] = time.perf_counter() - clock
-    outcome.stored = store.count() - stored_before
+    outcome.stored = run.store.count() - stored_before

@@ -252,6 +252,7 @@ def _episodes(tmp_path, name, how, fork_server: bool):
     from pathlib import Path
 
     from harness.running import isolation, planning, runner
+    from harness.running.context import RunContext
     from harness.running.executors import LocalExecutor
     from harness.running.store import Store
     from harness.spec.suite import load_suite, resolve_suite
@@ -265,9 +266,10 @@ def _episodes(tmp_path, name, how, fork_server: bool):
     try:
         with LocalExecutor(1) as executor:
             store = Store(tmp_path / name, resolved.suite.name)
-            runner.render(runner.missing_worlds(units, cache), resolved, executor, cache)
+            run = RunContext(resolved, tmp_path / name, cache, executor, store)
+            runner.render(runner.missing_worlds(units, cache), run)
             before = dict(isolation.STARTED)
-            assert not runner.execute(units, resolved, executor, store, cache)
+            assert not runner.execute(units, run)
             forked = {kind: n - before.get(kind, 0) for kind, n in isolation.STARTED.items() if n > before.get(kind, 0)}
             ahead = sum(server.ahead for server in isolation._SERVERS.values() if server is not None)
             assert not isolation._PROCESSES  # each episode's process ended with it
