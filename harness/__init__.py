@@ -56,8 +56,8 @@ _PUBLIC = {
     "harness.sensing.voxels": ("marginal_gains", "popcount"),
     # a belief and the learners' features
     "harness.belief": ("belief_factory",),
-    "harness.belief.features": ("feature_matrix", "feature_names", "gym_observation", "default_penalty", "shares",
-                                "heuristic_scores",
+    "harness.belief.features": ("FeatureSpec", "PAPER_FEATURES", "feature_matrix", "feature_names", "gym_observation",
+                                "default_penalty", "shares", "heuristic_scores",
                                 "FEATURE_SETS", "DEFAULT_CONSTRAINED_LAMBDA"),
     # playing episodes and rendering worlds (learners' roll-ins, belief-only references)
     "harness.episode": ("run_episode", "play_episode", "Episode"),

@@ -41,7 +41,7 @@ except ImportError as exc:  # pragma: no cover - the optional extra is missing
     raise ImportError("harness.gym needs gymnasium: pip install 'infogather-bench[gym]'") from exc
 
 from .belief import belief_factory
-from .belief.features import FEATURE_SETS, feature_names, gym_observation
+from .belief.features import FEATURE_SETS, FeatureSpec, gym_observation
 from .spec.config import BeliefSpec, DatasetSpec, ProblemSpec, ResolvedDataset
 from .episode import Episode
 from .contracts.problem import Problem
@@ -87,16 +87,16 @@ class InfoGatherEnv(gymnasium.Env):
             raise ValueError(f"dataset {data.name!r} has no {split} worlds")
         self.cache_dir = Path(cache_dir) if cache_dir is not None else None
         self.belief_spec = belief if isinstance(belief, BeliefSpec) else BeliefSpec(**(belief or {}))
-        self.belief_grid, self.relative, self.measurement = bool(belief_grid), bool(relative_features), bool(measurement)
+        self.belief_grid, self.measurement = bool(belief_grid), bool(measurement)
         if features not in FEATURE_SETS:
             raise ValueError(f"features must be one of {', '.join(FEATURE_SETS)} (got {features!r})")
-        self.features = features
+        self.feature_spec = FeatureSpec(features, bool(relative_features))
         self._factory = belief_factory(self.belief_spec)
         self._instances: OrderedDict[int, object] = OrderedDict()
         first = self._instance(0)
         n = len(first.positions)
         self.action_space = spaces.Discrete(n)
-        observation = {"features": spaces.Box(-np.inf, np.inf, (n, len(feature_names(self.relative, features=features))), np.float32),
+        observation = {"features": spaces.Box(-np.inf, np.inf, (n, len(self.feature_spec.names())), np.float32),
                        "action_mask": spaces.MultiBinary(n)}
         if self.belief_grid:
             observation["belief"] = spaces.Box(0.0, 1.0, tuple(first.grid.shape), np.float32)
@@ -124,8 +124,7 @@ class InfoGatherEnv(gymnasium.Env):
         return instance
 
     def _observation(self) -> dict:
-        return gym_observation(self.episode.observation(), self.belief_grid, self.relative, self.features,
-                               self.measurement)
+        return gym_observation(self.episode.observation(), self.belief_grid, self.feature_spec, self.measurement)
 
     def _info(self, **extra) -> dict:
         state = self.episode.state

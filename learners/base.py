@@ -12,7 +12,7 @@ from typing import Literal
 import numpy as np
 from pydantic import ConfigDict, Field, ValidationInfo, field_validator, model_serializer
 
-from harness import derive_seed, Learner, load_entry_point, Params as PluginParams, play_episode
+from harness import derive_seed, FeatureSpec, Learner, load_entry_point, Params as PluginParams, play_episode
 
 from .rollins import Labelling, Rollin, rollin_task, targets  # noqa: F401 (Rollin: public name)
 
@@ -81,8 +81,12 @@ class LearnerParams(PluginParams):
         return data
 
     def labelling(self, target: str, belief_spec) -> Labelling:
-        return Labelling(target, self.q_actions, self.actions, self.rollin_step, self.mixture, self.features,
-                         self.motion_penalty, self.relative_features, self.metrics, belief_spec)
+        return Labelling(target, self.q_actions, self.actions, self.rollin_step, self.mixture, self.feature_spec(),
+                         belief_spec)
+
+    def feature_spec(self) -> FeatureSpec:
+        """The columns this learner's feature matrix holds."""
+        return FeatureSpec(self.features, self.relative_features, self.metrics, self.motion_penalty)
 
     @field_validator("regressor")
     @classmethod
@@ -178,7 +182,7 @@ class ImitationLearner(Learner):
         from .policy import LearnedPolicy
 
         p = self.params
-        return LearnedPolicy(regressors, stationary, p.relative_features, p.metrics, p.features, p.motion_penalty)
+        return LearnedPolicy(regressors, stationary, p.feature_spec())
 
     def validate(self, policy, worlds, problem_spec) -> float:
         """Mean final reward of `policy` on the validation `worlds` (instances)."""

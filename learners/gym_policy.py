@@ -13,7 +13,7 @@ from typing import Literal
 
 from pydantic import ConfigDict, Field, field_validator
 
-from harness import gym_observation, load_entry_point, Observation, Params as PluginParams, Policy
+from harness import FeatureSpec, gym_observation, load_entry_point, Observation, Params as PluginParams, Policy
 
 
 class Params(PluginParams):
@@ -50,8 +50,9 @@ class GymPolicy(Policy):
         self.agent_ = agent
 
     def act(self, obs: Observation, world=None) -> int:
-        observation = gym_observation(obs, self.params.belief_grid, self.params.relative_features,
-                                      self.params.features, self.params.measurement)
+        observation = gym_observation(obs, self.params.belief_grid,
+                                      FeatureSpec(self.params.features, self.params.relative_features),
+                                      self.params.measurement)
         if hasattr(self.agent_, "predict"):
             action = self.agent_.predict(observation)
             action = action[0] if isinstance(action, tuple) else action

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from harness import feature_matrix, Observation, Policy
+from harness import feature_matrix, FeatureSpec, Observation, PAPER_FEATURES, Policy
 
 from .forest import portable
 
@@ -24,20 +24,11 @@ def predict(regressor, features: np.ndarray) -> np.ndarray:
 class LearnedPolicy(Policy):
     needs_belief = True
 
-    # models stored before these options have none of them
-    metrics: tuple[str, ...] = ()  # plug-in metric feature columns
-    features = "paper"             # the named feature set
-    motion_penalty = None          # lambda of the extended set's heuristic scores (None: the heuristics')
-
-    def __init__(self, regressors: list, stationary: bool = True, relative_features: bool = False,
-                 metrics: tuple[str, ...] = (), features: str = "paper", motion_penalty: float | None = None):
+    def __init__(self, regressors: list, stationary: bool = True, feature_spec: FeatureSpec = PAPER_FEATURES):
         self.params = None
         self.regressors = list(regressors)
         self.stationary = stationary
-        self.relative_features = relative_features
-        self.metrics = tuple(metrics)
-        self.features = features
-        self.motion_penalty = motion_penalty
+        self.feature_spec = feature_spec  # the columns it was trained on
 
     def __getstate__(self):
         """The state pickled: each convertible forest as a `Forest`."""
@@ -45,11 +36,19 @@ class LearnedPolicy(Policy):
         state["regressors"] = [portable(r) for r in self.regressors]
         return state
 
+    def __setstate__(self, state: dict):
+        """A model stored before the feature options were one `FeatureSpec` kept them as
+        attributes (some of them absent: the defaults)."""
+        if "feature_spec" not in state:
+            state = dict(state)
+            state["feature_spec"] = FeatureSpec(state.pop("features", "paper"), state.pop("relative_features", False),
+                                                state.pop("metrics", ()), state.pop("motion_penalty", None))
+        self.__dict__.update(state)
+
     def regressor_for(self, t: int):
         return self.regressors[0] if self.stationary else self.regressors[min(t, len(self.regressors) - 1)]
 
     def act(self, obs: Observation, world=None) -> int:
-        candidates, features = feature_matrix(obs, relative=self.relative_features, metrics=self.metrics,
-                                              features=self.features, motion_penalty=self.motion_penalty)
+        candidates, features = feature_matrix(obs, spec=self.feature_spec)
         predicted = predict(self.regressor_for(obs.t), features)
         return int(candidates[int(np.argmax(predicted))])

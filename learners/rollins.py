@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from harness import belief_factory, default_penalty, derive_seed, Episode, feature_matrix, generator, heuristic_scores
+from harness import (belief_factory, default_penalty, derive_seed, Episode, feature_matrix, FeatureSpec, generator,
+                     heuristic_scores, PAPER_FEATURES)
 from harness import Problem
 
 LABELS = ("absolute", "advantage", "regret", "rank")
@@ -44,10 +45,7 @@ class Labelling:
     actions: str = "uniform"            # which actions are labelled (`ACTIONS`)
     rollin_step: str = "drawn"          # "drawn" or "reached"
     mixture: str = "rollin"             # "rollin" or "step"
-    features: str = "paper"
-    motion_penalty: float | None = None  # lambda of the extended features' heuristic scores
-    relative: bool = False
-    metrics: tuple[str, ...] = ()
+    columns: FeatureSpec = PAPER_FEATURES  # the feature matrix's columns
     belief_spec: object = None
     prefix: str | None = None           # see `rollin_task`: the training whose learner roll-ins resume
 
@@ -82,7 +80,7 @@ def labelled_actions(episode: Episode, oracle, rng, how: Labelling) -> np.ndarra
         return feasible[np.sort(rng.choice(len(feasible), k, replace=False))]
     chosen = [int(episode.act(oracle, clairvoyant=True))]
     rest = k - 1
-    ranked = (feasible[np.argsort(-best_heuristic_scores(observation, feasible, how.motion_penalty), kind="stable")],
+    ranked = (feasible[np.argsort(-best_heuristic_scores(observation, feasible, how.columns.motion_penalty), kind="stable")],
               feasible[np.argsort(observation.graph.distances[observation.current, feasible], kind="stable")])
     for order in ranked:
         quota, taken = min(-(-rest // 3), k - len(chosen)), 0
@@ -143,8 +141,7 @@ def rollin_task(world, problem_spec, rollin: Rollin, policy, oracle, how: Labell
     if state is None:
         return rollin.index, None, None, (reached, None)
     candidates = labelled_actions(state, oracle, rng, how)
-    candidates, features = feature_matrix(state.observation(), candidates, how.relative, how.metrics,
-                                          how.features, how.motion_penalty)
+    candidates, features = feature_matrix(state.observation(), candidates, how.columns)
     return rollin.index, features, oracle.q_values(state.ground_truth(), candidates), (reached, state.state.t)
 
 

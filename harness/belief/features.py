@@ -5,9 +5,11 @@ columns), and `extended`, which adds what the motion-penalised heuristics compar
 travel distance to the candidate, that distance against the remaining budget, the budget
 left after the move, the share of nodes still reachable after it, each metric and the
 distance normalised over the state's feasible candidates, and the heuristics' own scores
-`m/sum(m) - lambda d/sum(d)` (37 columns)."""
+`m/sum(m) - lambda d/sum(d)` (32 columns)."""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -110,19 +112,43 @@ def ig_features(obs: Observation, candidates: np.ndarray) -> np.ndarray:
     return obs.belief.ig_nodes(candidates)
 
 
-def feature_matrix(obs: Observation, candidates: np.ndarray | None = None, relative: bool = False,
-                   metrics: tuple[str, ...] = (), features: str = "paper", motion_penalty: float | None = None):
-    """(candidates (k,), features (k, F)) for the feasible candidates (or those given):
-    the paper's 15 columns; with `features="extended"` the 17 `EXTENDED` columns next
-    (`motion_penalty`: their heuristic scores' lambda); with `relative`, each metric divided by its
-    largest value over the state's feasible candidates; then one column per plug-in metric
-    id in `metrics`. `feature_names` gives the order."""
-    if features not in FEATURE_SETS:
-        raise ValueError(f"unknown feature set {features!r} (known: {', '.join(FEATURE_SETS)})")
+@dataclass(frozen=True)
+class FeatureSpec:
+    """Which columns a feature matrix holds, in this order: the named set `features`
+    (`FEATURE_SETS`: the paper's 15 columns; `extended` adds the 17 `EXTENDED` ones, whose
+    heuristic scores use `motion_penalty` as lambda, None: the heuristics' default for the
+    problem), with `relative` each metric divided by its largest value over the state's
+    feasible candidates, then one column per plug-in metric id in `metrics`. A learner's
+    options and the Gymnasium environment's name one; a trained policy keeps its own."""
+
+    features: str = "paper"
+    relative: bool = False
+    metrics: tuple[str, ...] = ()
+    motion_penalty: float | None = None
+
+    def __post_init__(self):
+        if self.features not in FEATURE_SETS:
+            raise ValueError(f"unknown feature set {self.features!r} (known: {', '.join(FEATURE_SETS)})")
+        object.__setattr__(self, "metrics", tuple(self.metrics))
+
+    def names(self) -> tuple[str, ...]:
+        """The columns, in order."""
+        return (FEATURES + (EXTENDED if self.features == "extended" else ()) + (RELATIVE if self.relative else ())
+                + self.metrics)
+
+
+PAPER_FEATURES = FeatureSpec()
+
+
+def feature_matrix(obs: Observation, candidates: np.ndarray | None = None,
+                   spec: FeatureSpec = PAPER_FEATURES):
+    """(candidates (k,), features (k, F)) for the feasible candidates (or those given),
+    the columns `spec` names (`FeatureSpec`; default: the paper's 15)."""
     if candidates is None:
         candidates = np.flatnonzero(obs.feasible)
     candidates = np.asarray(candidates, dtype=np.int64)
-    width = len(feature_names(relative, metrics, features))
+    width = len(spec.names())
+    relative, features = spec.relative, spec.features
     if len(candidates) == 0:
         return candidates, np.zeros((0, width))
     ig = ig_features(obs, candidates)
@@ -131,30 +157,30 @@ def feature_matrix(obs: Observation, candidates: np.ndarray | None = None, relat
         feasible = np.flatnonzero(obs.feasible)
         ig_feasible = ig if np.array_equal(feasible, candidates) else ig_features(obs, feasible)
     if features == "extended":
-        columns.append(extended_features(obs, candidates, ig, ig_feasible, motion_penalty))
+        columns.append(extended_features(obs, candidates, ig, ig_feasible, spec.motion_penalty))
     if relative:
         scale = ig_feasible.max(axis=0)
         columns.append(np.divide(ig, scale, out=np.zeros_like(ig), where=scale > 0))
-    if metrics:
-        columns.append(obs.belief.metric_values(candidates, metrics))
+    if spec.metrics:
+        columns.append(obs.belief.metric_values(candidates, spec.metrics))
     return candidates, np.hstack(columns)
 
 
-def feature_names(relative: bool = False, metrics: tuple[str, ...] = (), features: str = "paper") -> tuple[str, ...]:
-    """The columns of `feature_matrix`, in order."""
-    return FEATURES + (EXTENDED if features == "extended" else ()) + (RELATIVE if relative else ()) + tuple(metrics)
+def feature_names(spec: FeatureSpec = PAPER_FEATURES) -> tuple[str, ...]:
+    """The columns of `feature_matrix` with `spec`, in order (`FeatureSpec.names`)."""
+    return spec.names()
 
 
-def gym_observation(obs: Observation, belief_grid: bool = False, relative: bool = False,
-                    features: str = "paper", measurement: bool = False) -> dict:
+def gym_observation(obs: Observation, belief_grid: bool = False, spec: FeatureSpec = PAPER_FEATURES,
+                    measurement: bool = False) -> dict:
     """The observation of the Gymnasium environment (and of `gym_policy` agents), from what
     a non-clairvoyant policy sees: `features` (|A|, F) float32, row i the features of node i
-    (`feature_names`; zeros where node i is not feasible), `action_mask` (|A|,) int8 of the
+    (the columns `spec` names; zeros where node i is not feasible), `action_mask` (|A|,) int8 of the
     feasible nodes, with `belief_grid` the occupancy probabilities as the grid's shape, and
     with `measurement` the current node's measurement (`measurement_observation`)."""
     n = len(obs.feasible)
-    candidates, values = feature_matrix(obs, relative=relative, features=features)
-    matrix = np.zeros((n, len(feature_names(relative, features=features))), np.float32)
+    candidates, values = feature_matrix(obs, spec=spec)
+    matrix = np.zeros((n, len(spec.names())), np.float32)
     matrix[candidates] = values
     out = {"features": matrix, "action_mask": obs.feasible.astype(np.int8)}
     if belief_grid:

@@ -7,7 +7,7 @@ from harness import registry
 from harness.belief import belief_factory
 from harness.spec.config import ProblemSpec
 from harness.episode import run_episode
-from harness.belief.features import FEATURES, feature_matrix
+from harness.belief.features import FEATURES, FeatureSpec, feature_matrix
 from harness.belief.kernels import METRICS
 from harness.contracts.problem import Problem
 from heuristics.information_gain import DEFAULT_CONSTRAINED_LAMBDA, InformationGainPolicy
@@ -104,7 +104,7 @@ def test_relative_features_scale_each_metric_by_the_best_candidate(instance):
     run_episode(policy, instance, Problem(ProblemSpec(T=2), instance.distances), 0, belief_factory(None))
     obs = policy.last_obs
     candidates, plain = feature_matrix(obs)
-    _, relative = feature_matrix(obs, relative=True)
+    _, relative = feature_matrix(obs, spec=FeatureSpec(relative=True))
     assert relative.shape == (len(candidates), len(FEATURES) + len(RELATIVE))
     np.testing.assert_array_equal(relative[:, : len(FEATURES)], plain)
     ig = plain[:, : len(METRICS)]
@@ -113,5 +113,5 @@ def test_relative_features_scale_each_metric_by_the_best_candidate(instance):
             np.testing.assert_allclose(relative[:, len(FEATURES) + column], ig[:, column] / ig[:, column].max())
     # a subset of candidates is still scaled by the best feasible candidate
     subset = candidates[::3]
-    _, partial = feature_matrix(obs, subset, relative=True)
+    _, partial = feature_matrix(obs, subset, FeatureSpec(relative=True))
     np.testing.assert_allclose(partial, relative[::3])

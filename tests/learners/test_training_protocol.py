@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from harness.belief import belief_factory
-from harness.belief.features import EXTENDED, feature_matrix, feature_names
+from harness.belief.features import EXTENDED, FeatureSpec, feature_matrix
 from harness.spec.config import ProblemSpec
 from harness.episode import Episode
 from harness.contracts.learner import TrainSplit
@@ -192,8 +192,8 @@ def test_the_per_step_mixture_hands_steps_to_both(worlds):
 def test_extended_features_budget_arithmetic_by_hand(worlds):
     episode = start(worlds[3], steps=2)
     obs = episode.observation()
-    candidates, x = feature_matrix(obs, features="extended")
-    names = feature_names(features="extended")
+    candidates, x = feature_matrix(obs, spec=FeatureSpec("extended"))
+    names = FeatureSpec("extended").names()
     assert x.shape == (len(candidates), len(names)) and len(names) == 15 + len(EXTENDED)
     column = {name: x[:, names.index(name)] for name in EXTENDED}
     d = obs.graph.distances[obs.current, candidates]
@@ -215,9 +215,9 @@ def test_the_extended_features_hold_each_heuristics_own_score(worlds):
     for steps in (0, 1, 2):
         episode = start(worlds[1], steps=steps)
         obs = episode.observation()
-        candidates, x = feature_matrix(obs, features="extended")
+        candidates, x = feature_matrix(obs, spec=FeatureSpec("extended"))
         assert len(candidates) > 1
-        names = feature_names(features="extended")
+        names = FeatureSpec("extended").names()
         for cls in (AverageEntropy, RearSideVoxel):
             heuristic = cls()
             heuristic.reset(generator(0), episode.graph, episode.problem)
@@ -252,7 +252,7 @@ def test_training_records_the_diagnostics(worlds):
     for record in learner.history_:
         assert {"spearman", "regret", "travel_half"} <= set(record)
         assert record["states"] == 4 * record["iteration"]  # every roll-in gave a state
-    assert learner.policy_.features == "extended"
+    assert learner.policy_.feature_spec == FeatureSpec("extended")
     quiet = RewardAgg(iterations=1, rollins=2, diagnostics=0, regressor_params=SMALL_RF, random_state=0)
     quiet.fit(TrainSplit(tuple(worlds), frozenset()), ProblemSpec(T=4))
     assert "spearman" not in quiet.history_[0] and quiet.diagnostics_ == {}

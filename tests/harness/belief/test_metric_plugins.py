@@ -11,7 +11,7 @@ from numba import njit
 
 from harness import registry
 from harness.belief import belief_factory
-from harness.belief.features import feature_matrix, feature_names
+from harness.belief.features import FeatureSpec, feature_matrix, feature_names
 from harness.belief.metrics import dilate
 from harness.spec.config import ProblemSpec
 from harness.episode import Episode
@@ -116,8 +116,8 @@ def test_dilate():
 def test_feature_columns_and_heuristic_id(metrics):
     episode = _episode()
     obs = episode.observation()
-    candidates, features = feature_matrix(obs, metrics=("proximity_count",))
-    assert features.shape[1] == len(feature_names(metrics=("proximity_count",))) == 16
+    candidates, features = feature_matrix(obs, spec=FeatureSpec(metrics=("proximity_count",)))
+    assert features.shape[1] == len(feature_names(FeatureSpec(metrics=("proximity_count",)))) == 16
     assert np.array_equal(features[:, -1], obs.belief.metric_values(candidates, ["proximity_count"])[:, 0])
     heuristic = registry.resolve("policy", "proximity_count")(**{})
     heuristic.reset(np.random.default_rng(0), episode.graph, episode.problem)
