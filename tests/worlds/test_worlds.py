@@ -14,6 +14,7 @@ from tests.conftest import ROOT, world_params
 WORLDS = [w for w in registry.ids("world") if not w.startswith("_")]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("dimension", [3, 2])
 @pytest.mark.parametrize("world", WORLDS)
 def test_check_world(world, dimension, request):

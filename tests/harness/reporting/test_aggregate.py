@@ -155,6 +155,7 @@ def test_the_auc_measure_scores_tables_comparisons_and_aggregates(two_stores, tm
     assert "coverage AUC" in (tmp_path / "r" / "tiny" / "aggregate.md").read_text()
 
 
+@pytest.mark.slow
 def test_two_runs_of_one_suite_are_two_strata_and_policies_never_paired_are_named(tmp_path):
     from tests.conftest import run_cli
 

@@ -72,6 +72,7 @@ def test_an_episode_stored_before_the_share_was_kept_has_no_surface_score():
     assert score(dict(row, visible_share=0.5), "surface") == 0.4
 
 
+@pytest.mark.slow
 def test_each_episode_keeps_its_reconstruction_scores_and_reports_by_them(tiny_run):
     from harness.results import load
     from harness.running.planning import worlds

@@ -8,6 +8,8 @@ import re
 import shutil
 import textwrap
 
+import pytest
+
 from tests.conftest import ROOT, run_cli
 
 SUITE = """
@@ -40,6 +42,7 @@ def _run(tmp_path):
     return done
 
 
+@pytest.mark.slow
 def test_an_edited_plugin_reruns_exactly_what_it_made(tmp_path):
     for name in ("pillars.py", "frontier.py"):
         shutil.copy(ROOT / "examples" / name, tmp_path / name)

@@ -229,6 +229,7 @@ def test_a_forked_childs_private_tmp_keeps_the_mounts_below_it(tmp_path):
     assert not (tmp_path / "written-inside").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not bwrap_status()[0], reason="bubblewrap cannot run here")
 def test_policies_forked_from_one_server_cannot_reach_each_other(tmp_path):
     (tmp_path / "siblings.py").write_text(textwrap.dedent(SIBLINGS))
@@ -286,6 +287,7 @@ def _episodes(tmp_path, name, how, fork_server: bool):
 
 @pytest.mark.parametrize("sandbox", [False, pytest.param(True, marks=pytest.mark.skipif(
     not bwrap_status()[0], reason="bubblewrap cannot run here"))])
+@pytest.mark.slow
 def test_forked_policy_processes_play_as_processes_of_their_own(tmp_path, sandbox):
     from harness.running.isolation import Containment
 

@@ -7,6 +7,8 @@ oracle's rendered bank) keeps its process; a plug-in that asks for it is not gra
 import json
 import textwrap
 
+import pytest
+
 from tests.conftest import TINY_SUITE, run_cli
 from tests.harness.running.test_isolation import _nodes
 
@@ -40,6 +42,7 @@ def _scores(folder):
     return (folder / "scores.csv").read_bytes()
 
 
+@pytest.mark.slow
 def test_a_stateful_policy_scores_the_same_on_any_worker_count(tmp_path):
     (tmp_path / "stateful.py").write_text(STATEFUL)
     suite = TINY_SUITE.replace("name: tiny\n", "name: tiny\nplugins: [stateful]\nisolation: process\n").replace(

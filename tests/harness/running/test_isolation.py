@@ -7,6 +7,8 @@ import csv
 import sqlite3
 import textwrap
 
+import pytest
+
 from tests.conftest import TINY_SUITE, run_cli
 
 PROBES = '''
@@ -83,6 +85,7 @@ def _nodes(folder, policy):
     return rows
 
 
+@pytest.mark.slow
 def test_probes_find_the_world_in_process_and_nothing_in_isolation(tmp_path):
     (tmp_path / "probes.py").write_text(textwrap.dedent(PROBES))
     suite = TINY_SUITE.replace("  - id: random\n  - id: oracle_greedy\n", POLICIES) + "plugins: [probes]\n"
@@ -184,6 +187,7 @@ registry.register("policy", "blind", "escapes:Blind", "the first feasible node")
 '''
 
 
+@pytest.mark.slow
 def test_escapes_find_nothing_under_the_default_isolation(tmp_path):
     from harness.containment.bwrap import bwrap_status
 

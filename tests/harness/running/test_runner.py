@@ -117,6 +117,7 @@ def test_cli_run_and_report(tiny_suite, tmp_path):
     assert (tmp_path / "r" / "tiny" / "table.csv").read_bytes() == table
 
 
+@pytest.mark.slow
 def test_cli_report_bootstrap_from_the_store_alone(tiny_suite, tmp_path):
     done = run_cli("run", tiny_suite, "--results", tmp_path / "r", "--workers", "1", "--quiet")
     assert done.returncode == 0, done.stderr

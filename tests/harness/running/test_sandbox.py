@@ -112,6 +112,7 @@ def test_a_crashing_policy_takes_no_honest_episode_with_it(isolation, reference,
     assert len(_rows(tmp_path / "r" / "tiny", "raw_bytes")) == 3
 
 
+@pytest.mark.slow
 def test_a_policy_past_its_time_limit_fails_its_units_and_the_run_goes_on(reference, tmp_path):
     (tmp_path / "broken.py").write_text(textwrap.dedent(BROKEN))
     suite = LINES_ONLY.replace("  - id: random\n", "  - id: random\n  - id: sleeps\n", 1)

@@ -169,6 +169,7 @@ def _run(tmp_path, results: str, *extra):
     return tmp_path / results / "sealed"
 
 
+@pytest.mark.slow
 def test_a_policy_that_rebuilds_the_public_test_worlds_is_blind_in_a_sealed_run(tmp_path):
     (tmp_path / "rebuild.py").write_text(REBUILD.format(suite=SUITE + "policies: [{id: random}]\nisolation: none\n"))
     _suite(tmp_path, "  - id: oracle_greedy\n  - id: rebuilder\n  - id: first_feasible\n", ["rebuild"])
@@ -192,6 +193,7 @@ def _diagnostics(folder) -> dict:
     return json.loads(model.read_text())["diagnostics"]
 
 
+@pytest.mark.slow
 def test_a_learner_that_searches_memory_and_disk_finds_no_key_and_no_test_seed_in_a_sealed_run(tmp_path):
     sealed_dir = tmp_path / "sealed" / "sealed"
     look = [str(tmp_path / "open" / "sealed"), str(sealed_dir), str(sealed_dir / "seal.key"),
