@@ -10,19 +10,6 @@ ROOT = Path(__file__).resolve().parents[1]
 SLOW_WEIGHT = 60  # a slow test (a whole run end to end) counts as this many quick ones
 
 
-def pytest_configure(config):
-    """Each pytest-xdist worker runs on cores of its own (the machine's cores dealt out
-    among the workers): a run a test starts then sees only those, as a run on a machine of
-    that size would, and does not start pool workers that would only contend for the
-    cores the other tests use. A test that wants a pool asks for one (`--workers 2`)."""
-    worker, count = os.environ.get("PYTEST_XDIST_WORKER", ""), int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
-    if not worker.startswith("gw") or count < 2 or not hasattr(os, "sched_setaffinity"):
-        return
-    cores = sorted(os.sched_getaffinity(0))
-    if len(cores) >= count:
-        os.sched_setaffinity(0, cores[int(worker[2:]) % count::count])
-
-
 def pytest_collection_modifyitems(config, items):
     """The test files heaviest first (a `slow` test weighs `SLOW_WEIGHT`, any other 1),
     each file's tests in their own order: pytest-xdist hands out whole files in this order
