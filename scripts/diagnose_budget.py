@@ -152,8 +152,9 @@ def main() -> None:
             for q in range(4):
                 part = [r for r in rows if q * dataset.problem.T // 4 <= r["t"] < (q + 1) * dataset.problem.T // 4]
                 if part:
-                    parts.append(f"Q{q + 1}: regret {np.mean([r['regret'] for r in part]):.4f} agree "
-                                 f"{np.mean([r['agree'] for r in part]):.2f} extra {np.mean([r['extra_distance'] for r in part]):+.2f} m")
+                    mean = {key: np.mean([r[key] for r in part]) for key in ("regret", "agree", "extra_distance")}
+                    parts.append(f"Q{q + 1}: regret {mean['regret']:.4f} agree {mean['agree']:.2f} "
+                                 f"extra {mean['extra_distance']:+.2f} m")
             print(f"{label}#{k}: " + "; ".join(parts))
 
 

@@ -102,13 +102,13 @@ def training_name(resolved, training) -> str:
 
 def train(needed: set, run, trainings: dict, test_keys: set, seconds: dict | None = None, slots=None):
     """Train every model of `trainings` that the slots `needed` ((dataset index, policy
-    index, replicate)) name, into the run's results folder (a `RunContext`; stored models
-    are reused). `test_keys` are the instance keys no learner may be handed. Returns ({slot: model path}, failures); `seconds` gets
-    each model's wall time. With several models to train and several workers, each worker
-    fits one model at a time, its roll-ins in that worker (replicates train side by side),
-    at most as many at once as `slots` (a semaphore; default: one per worker) allows, so
-    that episodes running alongside keep a worker; a single model fits here, its roll-ins
-    on the workers."""
+    index, replicate)) name, into the run's results folder (a `RunContext`; stored
+    models are reused). `test_keys` are the instance keys no learner may be handed.
+    Returns ({slot: model path}, failures); `seconds` gets each model's wall time. With
+    several models to train and several workers, each worker fits one model at a time,
+    its roll-ins in that worker (replicates train side by side), at most as many at once
+    as `slots` (a semaphore; default: one per worker) allows, so that episodes running
+    alongside keep a worker; a single model fits here, its roll-ins on the workers."""
     resolved, executor, out_dir, cache_dir, say = run.resolved, run.executor, run.out_dir, run.cache_dir, run.say
     models, failures, todo = {}, [], []
     for slot, training in sorted(trainings.items()):
