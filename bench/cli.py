@@ -13,6 +13,7 @@ report drawn in one process and with its figures on 2 workers, and the start-up 
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 import tempfile
@@ -79,7 +80,7 @@ def report_in_run(suite: str, results: Path) -> tuple[float, float]:
         one = time.perf_counter() - start
         with LocalExecutor(2) as executor:
             start = time.perf_counter()
-            report(run.with_(executor=executor))
+            report(dataclasses.replace(run, executor=executor))
             two = time.perf_counter() - start
     finally:
         store.close()

@@ -26,11 +26,12 @@ sys.path.insert(0, str(ROOT))
 from harness.belief import belief_factory  # noqa: E402
 from harness.contracts.learner import split_indices  # noqa: E402
 from harness.contracts.problem import Problem  # noqa: E402
-from harness.episode import Episode  # noqa: E402
+from harness.episode import Episode, play_episode  # noqa: E402
 from harness.registry import resolve  # noqa: E402
 from harness.running.policies import make_policy  # noqa: E402
 from harness.seeding import derive_seed, generator  # noqa: E402
 from harness.sensing.instance import render_instance  # noqa: E402
+from harness.sensing.voxels import unpack_bits  # noqa: E402
 from harness.spec.suite import load_suite  # noqa: E402
 from oracles.gcb import q_values  # noqa: E402
 
@@ -55,23 +56,18 @@ def face_masks(instance) -> dict[str, np.ndarray]:
 
 def covered_mask(instance, nodes) -> np.ndarray:
     """Which surface voxels the visited `nodes` cover."""
-    union = np.bitwise_or.reduce(instance.covered[list(nodes)], axis=0)
-    bits = np.unpackbits(union.view(np.uint8), bitorder="little")[:instance.n_surface]
-    return bits.astype(bool)
+    return unpack_bits(np.bitwise_or.reduce(instance.covered[list(nodes)], axis=0), instance.n_surface)[0]
 
 
-def episode_record(instance, problem: Problem, policy, seed: int, belief_spec, clairvoyant: bool) -> dict:
-    episode = Episode(instance, problem, policy.needs_belief, belief_factory(belief_spec))
-    policy.reset(generator(seed), episode.graph, Problem(problem.spec, episode.graph.distances))
-    travel = [0.0]
-    while not episode.done:
-        episode.step(episode.act(policy, clairvoyant))
-        travel.append(episode.state.travel)
-    horizon, budget = problem.horizon, problem.budget
+def episode_record(instance, problem_spec, policy, seed: int, belief_spec, clairvoyant: bool) -> dict:
+    played = play_episode(policy, instance, problem_spec, seed, belief_spec, clairvoyant)
+    nodes = played.nodes
+    travel = np.concatenate([[0.0], np.cumsum(instance.distances[nodes[:-1], nodes[1:]])])  # after each step
+    horizon, budget = problem_spec.T, problem_spec.budget
     at = {q: travel[min(len(travel) - 1, q * horizon // 4)] / budget for q in (1, 2, 3)}
-    covered, faces = covered_mask(instance, episode.state.visited), face_masks(instance)
+    covered, faces = covered_mask(instance, nodes), face_masks(instance)
     visible = covered_mask(instance, range(instance.n_nodes))
-    record = {"reward": episode.cumulative[-1], "steps": episode.state.t, "travel": travel[-1] / budget,
+    record = {"reward": played.final_reward, "steps": played.steps, "travel": travel[-1] / budget,
               **{f"travel_q{q}": v for q, v in at.items()}}
     for face in FACES:
         seen = visible & faces[face]
@@ -133,9 +129,8 @@ def main() -> None:
         for k, (policy, clairvoyant) in enumerate(members):
             records = []
             for w, world in enumerate(worlds):
-                problem = Problem(dataset.problem, world.distances)
                 played = policy() if isinstance(policy, type) else policy
-                records.append(episode_record(world, problem, played, derive_seed(0, "diagnose", w), belief,
+                records.append(episode_record(world, dataset.problem, played, derive_seed(0, "diagnose", w), belief,
                                               clairvoyant))
             if header is None:
                 header = f"{'policy':<22}" + " ".join(f"{key:>10}" for key in records[0])
@@ -143,7 +138,7 @@ def main() -> None:
             print(summary(f"{name}#{k}" if len(members) > 1 else name, records))
     print("\nalong the oracle's trajectory: reward-to-go given up (regret), agreement, extra metres, by quarter of T")
     for label in labels:
-        for k, learner in enumerate(stored_policies(results, label, dataset.name)):
+        for k, (learner, _) in enumerate(policies[label]):
             rows = []
             for w, world in enumerate(worlds):
                 rows += disagreement(world, Problem(dataset.problem, world.distances), learner, oracle_cls(),

@@ -4,7 +4,7 @@ rendering, training, the episodes and the report instead of their long argument 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -30,12 +30,3 @@ class RunContext:
         """Print one line to the user (nothing in a quiet run)."""
         if self.console is not None:
             self.console.print(message)
-
-    def with_(self, **changes) -> "RunContext":
-        """A copy with `changes` (dataclasses.replace)."""
-        return replace(self, **changes)
-
-    @property
-    def workers(self) -> int:
-        """How many workers the executor runs (1 without one)."""
-        return getattr(self.executor, "workers", 1) if self.executor is not None else 1
