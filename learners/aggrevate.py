@@ -12,7 +12,7 @@ from pydantic import Field
 
 from harness import derive_seed, generator, split_indices
 
-from .base import ImitationLearner, LearnerParams, Rollin
+from .base import ImitationLearner, Label, LearnerParams, Rollin
 from .diagnostics import Diagnosis
 
 
@@ -81,7 +81,7 @@ class RewardAggParams(LearnerParams):
     40 validation worlds per dataset by the learner ladder (suites/paper/learner_ladder.yaml,
     docs/results/paper/learner_ladder/LADDER.md); the other options stay the paper's."""
 
-    label: Literal["absolute", "advantage", "regret", "rank"] = Field(
+    label: Label = Field(
         "advantage", description="regression target from a state's labels (see LearnerParams)")
 
 
@@ -102,7 +102,7 @@ class QvalAggParams(LearnerParams):
 
     rollins: int = Field(60, ge=1, le=100_000, description="m: roll-ins per iteration")
     q_actions: int = Field(16, ge=1, le=100_000, description="k: actions labelled per state by reward-to-go")
-    label: Literal["absolute", "advantage", "regret", "rank"] = Field(
+    label: Label = Field(
         "rank", description="regression target from a state's labels (see LearnerParams)")
     actions: Literal["uniform", "stratified", "all"] = Field("stratified", description="which k actions are labelled")
     rollin_step: Literal["drawn", "reached"] = Field("reached", description="the labelled step")

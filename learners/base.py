@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import inspect
 import os
 import time
 import uuid
@@ -10,7 +11,7 @@ from dataclasses import replace
 from typing import Literal
 
 import numpy as np
-from pydantic import ConfigDict, Field, ValidationInfo, field_validator, model_serializer
+from pydantic import ConfigDict, Field, ValidationInfo, field_validator, model_serializer, model_validator
 
 from harness import derive_seed, FeatureSpec, Learner, load_entry_point, Params as PluginParams, play_episode
 
@@ -18,6 +19,9 @@ from .rollins import Labelling, Rollin, rollin_task, targets  # noqa: F401 (Roll
 
 
 DEFAULT_REGRESSOR = "sklearn.ensemble:RandomForestRegressor"
+# How a state's labels become what the regressor learns (`targets`; `pairwise`: the pairs of
+# learners.pairwise)
+Label = Literal["absolute", "advantage", "regret", "rank", "pairwise"]
 DEFAULT_REGRESSOR_PARAMS = {"n_estimators": 40, "min_samples_leaf": 5, "max_features": 0.33}
 
 
@@ -35,9 +39,10 @@ class LearnerParams(PluginParams):
     random_state: int | None = Field(None, ge=0)
     # How the learner is trained (docs/policies.md, "How the learners are trained"); the
     # values in LEGACY are the paper's protocol as first built, and leave no trace in dumps.
-    label: Literal["absolute", "advantage", "regret", "rank"] = Field(
+    label: Label = Field(
         "absolute", description="regression target from a state's labels: the value, minus the state's mean, "
-                                "minus its best, or the within-state rank")
+                                "minus its best, the within-state rank, or which of two actions is worth more "
+                                "(pairwise: the actions ranked by their wins)")
     actions: Literal["uniform", "stratified", "all"] = Field(
         "uniform", description="which k actions a state's reward-to-go labels (the one-step reward labels all)")
     rollin_step: Literal["drawn", "reached"] = Field(
@@ -114,6 +119,16 @@ class LearnerParams(PluginParams):
             raise ValueError(f"{regressor.__name__} does not take these parameters: {str(exc)[:200]}") from None
         return value
 
+    @model_validator(mode="after")
+    def _pairs_weighted(self):
+        """`label: pairwise` weighs each pair by its labels' difference: the regressor's fit
+        must take `sample_weight`."""
+        if self.label == "pairwise":
+            fit = load_entry_point(self.regressor).fit
+            if "sample_weight" not in inspect.signature(fit).parameters:
+                raise ValueError(f"label 'pairwise' weighs its pairs: {self.regressor}'s fit takes no sample_weight")
+        return self
+
 
 # the default number of diagnostic states changes no model (only its history): unsaid too
 LEGACY = {"label": "absolute", "actions": "uniform", "rollin_step": "drawn", "mixture": "rollin",
@@ -182,7 +197,7 @@ class ImitationLearner(Learner):
         from .policy import LearnedPolicy
 
         p = self.params
-        return LearnedPolicy(regressors, stationary, p.feature_spec())
+        return LearnedPolicy(regressors, stationary, p.feature_spec(), pairwise=p.label == "pairwise")
 
     def validate(self, policy, worlds, problem_spec) -> float:
         """Mean final reward of `policy` on the validation `worlds` (instances)."""
@@ -227,7 +242,13 @@ class ImitationLearner(Learner):
             hasattr(regressor, "n_estimators") and getattr(regressor, "n_jobs", 0) is None
         if threaded:
             regressor.set_params(n_jobs=threads)
-        regressor.fit(np.vstack(features), np.concatenate([targets(y, self.params.label) for y in labels]))
+        if self.params.label == "pairwise":
+            from .pairwise import training_set
+
+            rows, signs, weights = training_set(features, labels, derive_seed(seed, "pairwise"))
+            regressor.fit(rows, signs, sample_weight=weights)
+        else:
+            regressor.fit(np.vstack(features), np.concatenate([targets(y, self.params.label) for y in labels]))
         if threaded:
             regressor.set_params(n_jobs=None)
         return regressor

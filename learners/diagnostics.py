@@ -19,7 +19,6 @@ import numpy as np
 
 from harness import derive_seed
 
-from .policy import predict
 from .rollins import Rollin, rollin_task
 
 
@@ -61,7 +60,7 @@ def ranking_scores(policy, states: list[tuple]) -> dict:
 
     rhos, regrets = [], []
     for features, labels, t in states:
-        predicted = predict(policy.regressor_for(t), features)
+        predicted = policy.scores(features, t)
         regrets.append(float(labels.max() - labels[int(np.argmax(predicted))]))
         if np.ptp(labels) > 0 and np.ptp(predicted) > 0:
             rhos.append(float(spearmanr(predicted, labels).statistic))

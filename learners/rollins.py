@@ -19,7 +19,7 @@ from harness import (belief_factory, default_penalty, derive_seed, Episode, feat
                      heuristic_scores, PAPER_FEATURES)
 from harness import Problem
 
-LABELS = ("absolute", "advantage", "regret", "rank")
+LABELS = ("absolute", "advantage", "regret", "rank")  # and "pairwise" (learners.pairwise: not a target per action)
 ACTIONS = ("uniform", "stratified", "all")
 
 
