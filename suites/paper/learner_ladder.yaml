@@ -16,9 +16,17 @@
 #   *_3_rollins   + the labelled step drawn among the states the roll-in reaches
 #   *_4_features  + the extended feature set
 #   *_4_rank      the last rung with within-state rank labels (label: rank)
-# Selection rule: for each learner, the new default is the rung with the highest
-# validation score averaged over its datasets; a later rung must beat an earlier one by
-# more than 0.002 to be preferred (ties go to the simpler rung).
+#   *_5_pairwise  the last rung learning to rank: the pairwise reduction (label: pairwise,
+#                 the regressor fit on pairs of a state's actions, actions ranked by wins)
+# Every rung is trained 3 times (seeds: 3, replicate 0 with the seed a single model had),
+# so that a rung's gain is measured against the spread of retraining.
+# Selection rule, fixed before the run: for each learner, a rung's score on one replicate
+# is its validation score averaged over the learner's datasets; its gain over the current
+# default (q_4_rank for qval_agg, r_1_labels for reward_agg) is the difference of the
+# means over replicates, with a 95% Welch interval across the replicates. The default
+# changes only to a rung whose gain interval excludes 0 above it (among several, the
+# highest mean gain). A rung whose mean gain exceeds 0.002 but whose interval holds 0 is
+# close: it and the default are trained 5 times (seeds: 5) and the rule applied again.
 name: paper_learner_ladder
 seed: 2017
 problem: {kind: hidden_unc, T: 20}
@@ -86,45 +94,66 @@ datasets:
 policies:
   - id: qval_agg
     name: q_0_paper
+    seeds: 3
     datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con]
     params: {label: absolute, actions: uniform, rollin_step: drawn, features: paper}
   - id: qval_agg
     name: q_1_labels
+    seeds: 3
     datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con]
     params: {label: advantage, actions: uniform, rollin_step: drawn, features: paper}
   - id: qval_agg
     name: q_2_actions
+    seeds: 3
     datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con]
     params: {label: advantage, actions: stratified, rollin_step: drawn, features: paper}
   - id: qval_agg
     name: q_3_rollins
+    seeds: 3
     datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con]
     params: {label: advantage, actions: stratified, rollin_step: reached, features: paper}
   - id: qval_agg
     name: q_4_features
+    seeds: 3
     datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con]
     params: {label: advantage, actions: stratified, rollin_step: reached, features: extended}
   - id: qval_agg
     name: q_4_rank
+    seeds: 3
     datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con]
     params: {label: rank, actions: stratified, rollin_step: reached, features: extended}
+  - id: qval_agg
+    name: q_5_pairwise
+    seeds: 3
+    datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con]
+    params: {label: pairwise, actions: stratified, rollin_step: reached, features: extended}
   - id: reward_agg
     name: r_0_paper
+    seeds: 3
     datasets: [desk_2d_unc, forest_2d_unc, blocks_2d_unc, lines_2d_unc, desk_3d_unc]
     params: {label: absolute, actions: uniform, rollin_step: drawn, features: paper}
   - id: reward_agg
     name: r_1_labels
+    seeds: 3
     datasets: [desk_2d_unc, forest_2d_unc, blocks_2d_unc, lines_2d_unc, desk_3d_unc]
     params: {label: advantage, rollin_step: drawn, features: paper}
   - id: reward_agg
     name: r_3_rollins
+    seeds: 3
     datasets: [desk_2d_unc, forest_2d_unc, blocks_2d_unc, lines_2d_unc, desk_3d_unc]
     params: {label: advantage, rollin_step: reached, features: paper}
   - id: reward_agg
     name: r_4_features
+    seeds: 3
     datasets: [desk_2d_unc, forest_2d_unc, blocks_2d_unc, lines_2d_unc, desk_3d_unc]
     params: {label: advantage, rollin_step: reached, features: extended}
   - id: reward_agg
     name: r_4_rank
+    seeds: 3
     datasets: [desk_2d_unc, forest_2d_unc, blocks_2d_unc, lines_2d_unc, desk_3d_unc]
     params: {label: rank, rollin_step: reached, features: extended}
+  - id: reward_agg
+    name: r_5_pairwise
+    seeds: 3
+    datasets: [desk_2d_unc, forest_2d_unc, blocks_2d_unc, lines_2d_unc, desk_3d_unc]
+    params: {label: pairwise, rollin_step: reached, features: extended}
