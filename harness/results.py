@@ -146,15 +146,15 @@ def aggregate(folders, out, measure: str = "final", n_boot: int = 2000) -> dict:
     from .reporting.verdicts import aggregate_csv, aggregate_md, aggregate_tex, save_plots, verdicts
     from .seeding import derive_seed
 
-    stored = [(Path(folder), *_stored(Path(folder))) for folder in folders]
-    names = [resolved.suite.name for _, resolved, _ in stored]
+    stored = [(Path(folder), *_aggregated(Path(folder))) for folder in folders]
+    names = [suite for _, suite, _, _, _ in stored]
     if len(set(names)) < len(names):  # two runs of one suite (two seeds, say): told apart by folder
-        names = _folder_names([folder for folder, _, _ in stored])
+        names = _folder_names([folder for folder, *_ in stored])
     rows, strata, seeds = [], [], []
-    for name, (folder, resolved, mine) in zip(names, stored):
-        seeds.append(resolved.suite.seed)
-        for d in resolved.datasets:
-            strata.append((f"{name}/{d.name}", d.name, d.problem.kind))
+    for name, (folder, _, seed, datasets, mine) in zip(names, stored):
+        seeds.append(seed)
+        for dataset, kind in datasets:
+            strata.append((f"{name}/{dataset}", dataset, kind))
         rows += [dict(r, stratum=f"{name}/{r['dataset']}") for r in mine]
     result = verdicts(rows, strata, 0.95, derive_seed(seeds[0] if seeds else 0, "aggregate", *map(str, seeds)),
                       measure, n_boot)
@@ -168,6 +168,30 @@ def aggregate(folders, out, measure: str = "final", n_boot: int = 2000) -> dict:
     matplotlib.use("Agg")
     save_plots(result, out)
     return result
+
+
+def _aggregated(folder: Path):
+    """(suite name, root seed, [(dataset, problem kind)], test rows) of a results folder: its
+    store's episodes, or, where it holds no store, a report's scores.csv and manifest.json
+    (a committed report: `docs/results/...`)."""
+    from .running.store import STORE_NAME
+
+    if (folder / STORE_NAME).exists() or not (folder / "scores.csv").exists():
+        resolved, rows = _stored(folder)
+        return (resolved.suite.name, resolved.suite.seed,
+                [(d.name, d.problem.kind) for d in resolved.datasets], rows)
+    from .reporting.scores import read_scores, reported_rows
+
+    try:
+        config = json.loads((folder / "manifest.json").read_text())["config"]
+        suite = config["suite"]
+        datasets = [(d["name"], (d.get("problem") or suite["problem"])["kind"]) for d in config["datasets"]]
+        ids = {p.get("name") or p["id"]: p["id"] for p in config["policies"]}
+        matrix = read_scores(folder / "scores.csv")
+    except (OSError, KeyError, TypeError, ValueError) as exc:
+        raise StoreError(f"{folder}: neither a results store nor a readable report (scores.csv and "
+                         f"manifest.json: {type(exc).__name__} {str(exc)[:120]})") from None
+    return suite["name"], suite["seed"], datasets, reported_rows(matrix, ids)
 
 
 def _folder_names(folders: list[Path]) -> list[str]:

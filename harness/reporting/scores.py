@@ -93,16 +93,34 @@ class ScoreMatrix:
 
 def score_matrix(rows, measure: str = "final") -> ScoreMatrix:
     """The score matrix of the test-split `rows` (a `ScoreMatrix` is returned as it is),
-    its curves those of `measure` (the cumulative reward for final and auc)."""
+    its curves those of `measure` (the cumulative reward for final and auc). A row read
+    from a report's scores.csv (`reported_rows`) holds its measures' values as `scores`
+    and no curve."""
     if isinstance(rows, ScoreMatrix):
         return rows
     out, curve = ScoreMatrix(measure=measure), MEASURES[measure].curve
     for r in rows:
         if r["split"] != "test":
             continue
+        if "scores" in r:
+            out.add(r["dataset"], r["policy"], int(r["replicate"]), r["world_index"], r["scores"])
+            continue
         out.add(r["dataset"], r["policy"], int(r.get("replicate", 0)), r["world_index"],
                 {name: m.of(r) for name, m in MEASURES.items()}, curve(r), r.get("travelled"))
     return out
+
+
+def reported_rows(matrix: ScoreMatrix, ids: dict) -> list[dict]:
+    """The test rows of a report's score matrix (`read_scores`), each with its measures'
+    values as `scores` and its policy's id from `ids` (label -> id), as `score_matrix` and
+    the aggregate section read them."""
+    rows = []
+    for (dataset, policy), cells in sorted(matrix.scores.items()):
+        for replicate, world in sorted(cells.get("final", {})):
+            rows.append({"dataset": dataset, "policy": policy, "replicate": replicate, "world_index": world,
+                         "split": "test", "policy_spec": {"id": ids.get(policy, policy)},
+                         "scores": {m: cells.get(m, {}).get((replicate, world), float("nan")) for m in MEASURES}})
+    return rows
 
 
 KEYS = ("dataset", "policy", "replicate", "world_index")

@@ -87,7 +87,8 @@ def two_stores(tmp_path_factory):
     folder = tmp_path_factory.mktemp("stores")
     first = TINY_SUITE.replace("  - id: oracle_greedy\n", "  - id: oracle_greedy\n  - id: rear_side_voxel\n")
     second = first.replace("name: tiny", "name: other").replace("seed: 3", "seed: 4").replace(
-        "  - id: rear_side_voxel\n", "  - id: rear_side_voxel\n    datasets: [lines]\n")
+        "  - id: rear_side_voxel\n", "  - id: rear_side_voxel\n    datasets: [lines]\n").replace(
+        "  - id: oracle_greedy\n", "  - id: oracle_greedy\n    name: clairvoyant\n")  # found by its role
     for name, text in (("tiny", first), ("other", second)):
         (folder / f"{name}.yaml").write_text(text)
         assert main(["run", str(folder / f"{name}.yaml"), "--results", str(folder / "r"), "--workers", "2",
@@ -114,6 +115,32 @@ def test_aggregate_over_two_stores_names_a_policy_absent_from_a_dataset(two_stor
     assert "other/desk: rear_side_voxel did not run there" in text
     rows = list(csv.DictReader(open(tmp_path / "aggregate.csv")))
     assert {r["kind"] for r in rows} == {"mean", "iqm", "optimality_gap", "probability_of_improvement"}
+
+
+def test_aggregate_over_committed_reports_equals_the_one_over_their_stores(two_stores, tmp_path, capsys):
+    """A report folder without its store (scores.csv and manifest.json, as committed)
+    aggregates as its store does, to the byte; one without either is refused in one line."""
+    import shutil
+
+    from harness.cli import main
+
+    reports = []
+    for name in ("tiny", "other"):
+        kept = tmp_path / "reports" / name
+        kept.mkdir(parents=True)
+        for file in ("scores.csv", "manifest.json"):
+            shutil.copy(two_stores / name / file, kept / file)
+        reports.append(str(kept))
+    assert main(["aggregate", str(two_stores / "tiny"), str(two_stores / "other"), "-o", str(tmp_path / "a")]) == 0
+    assert main(["aggregate", *reports, "-o", str(tmp_path / "b")]) == 0
+    for file in ("aggregate.csv", "aggregate.md", "aggregate.tex"):
+        assert (tmp_path / "a" / file).read_bytes() == (tmp_path / "b" / file).read_bytes(), file
+    (tmp_path / "reports" / "tiny" / "manifest.json").write_text("{}")
+    capsys.readouterr()
+    assert main(["aggregate", reports[0], "-o", str(tmp_path / "c")]) == 2
+    assert not (tmp_path / "c").exists()
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "neither a results store nor a readable report" in err
 
 
 def test_results_load_and_export_are_tidy(two_stores, tmp_path):
