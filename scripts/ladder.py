@@ -1,7 +1,9 @@
 """The learner ladder's outcome, from its results folder alone (validation scores only):
 per learner, each rung's validation score on each dataset (its best iteration's mean final
-reward on the 40 validation worlds), their mean, the training diagnostics at that
-iteration, and the rung the suite's selection rule picks. Writes LADDER.md.
+reward on the 40 validation worlds) over its replicates (training seeds), their mean, the
+gain over the current default with a 95% Welch interval across the replicates, the
+training diagnostics at the best iteration, and the rung the suite's selection rule picks.
+Writes LADDER.md.
 
     .venv/bin/python scripts/ladder.py results/paper_learner_ladder docs/results/paper/learner_ladder/LADDER.md [COMMIT]
 
@@ -14,15 +16,20 @@ import json
 import sys
 from pathlib import Path
 
-TIE = 0.002  # a later rung must beat an earlier one by more than this (suites/paper/learner_ladder.yaml)
+import numpy as np
+
+CLOSE = 0.002  # a rung whose mean gain exceeds this but whose interval holds 0 is close (the suite's rule)
+DEFAULTS = {"q": "q_4_rank", "r": "r_1_labels"}  # the package defaults the rungs are measured against
 
 
 def records(folder: Path) -> dict:
-    """{learner prefix: {rung: {dataset: (score, diagnostics at the best iteration)}}}."""
+    """{learner prefix: {rung: {dataset: [(score, diagnostics at the best iteration) per
+    replicate, in replicate order]}}}."""
     manifest = json.loads((folder / "manifest.json").read_text())
     out = {}
     for name, record in manifest["training"].items():
-        rung, dataset = name.split("@")
+        rung, rest = name.split("@")
+        dataset, _, replicate = rest.partition("#")
         history = record["history"]
         best = history[record["best_iteration"] - 1]
         stored = json.loads((folder / "models" / f"{record['model']}.json").read_text())
@@ -31,18 +38,45 @@ def records(folder: Path) -> dict:
                        "oracle_travel_half": stored.get("diagnostics", {}).get("oracle_travel_half"),
                        "state_share": stored.get("diagnostics", {}).get("state_share"),
                        "states": best.get("states"), "rows": best.get("rows")}
-        out.setdefault(rung.split("_", 1)[0], {}).setdefault(rung, {})[dataset] = (best["validation"], diagnostics)
-    return out
+        cell = out.setdefault(rung.split("_", 1)[0], {}).setdefault(rung, {}).setdefault(dataset, {})
+        cell[int(replicate or 0)] = (best["validation"], diagnostics)
+    return {prefix: {rung: {d: [cell[k] for k in sorted(cell)] for d, cell in by.items()}
+                     for rung, by in rungs.items()} for prefix, rungs in out.items()}
 
 
-def choose(rungs: dict) -> str:
-    """The suite's rule: the best mean validation score; later rungs must win by > TIE."""
-    chosen, best = None, None
-    for rung, by_dataset in rungs.items():  # in the suite's order
-        mean = sum(s for s, _ in by_dataset.values()) / len(by_dataset)
-        if best is None or mean > best + TIE:
-            chosen, best = rung, mean
-    return chosen
+def replicate_scores(by_dataset: dict) -> np.ndarray:
+    """A rung's score on each replicate: its validation scores averaged over the datasets."""
+    n = min(len(v) for v in by_dataset.values())
+    return np.array([np.mean([by_dataset[d][k][0] for d in by_dataset]) for k in range(n)])
+
+
+def welch(a: np.ndarray, b: np.ndarray, confidence: float = 0.95) -> tuple[float, float, float]:
+    """mean(a) - mean(b) and its Welch interval (unequal variances, Welch-Satterthwaite df)."""
+    from scipy.stats import t
+
+    va, vb = a.var(ddof=1) / len(a), b.var(ddof=1) / len(b)
+    gap = float(a.mean() - b.mean())
+    if va + vb == 0:
+        return gap, gap, gap
+    df = (va + vb) ** 2 / (va ** 2 / (len(a) - 1) + vb ** 2 / (len(b) - 1))
+    half = float(t.ppf(0.5 + confidence / 2, df) * np.sqrt(va + vb))
+    return gap, gap - half, gap + half
+
+
+def gains(rungs: dict, default: str) -> dict:
+    """{rung: (gain, lo, hi)} over the default, across replicates."""
+    base = replicate_scores(rungs[default])
+    return {rung: welch(replicate_scores(by), base) for rung, by in rungs.items() if rung != default}
+
+
+def choose(rungs: dict, default: str) -> tuple[str, list[str]]:
+    """The suite's rule: the default changes only to a rung whose gain interval excludes 0
+    above it (the highest mean gain among several); and the close rungs (mean gain above
+    CLOSE, interval holding 0), which get 5 seeds before the rule is applied again."""
+    measured = gains(rungs, default)
+    winners = {rung: g for rung, g in measured.items() if g[1] > 0}
+    close = [rung for rung, (gain, lo, _) in measured.items() if gain > CLOSE and lo <= 0]
+    return (max(winners, key=lambda r: winners[r][0]) if winners else default), close
 
 
 def figure(value, digits: int = 3) -> str:
@@ -55,31 +89,47 @@ def markdown(folder: Path, commit: str) -> str:
     lines = ["# The learner ladder: validation scores", "",
              f"From `{folder}` (suites/paper/learner_ladder.yaml, the code of commit {commit}). Each cell: the rung's",
              "validation score on the dataset (its best iteration's mean final reward on the last quarter",
-             "of the 160 train worlds, 40 validation worlds); no test world was read. Selection rule",
-             f"(fixed in the suite file before it ran): the best mean, a later rung winning only by more than {TIE}.",
-             ""]
+             "of the 160 train worlds, 40 validation worlds), the mean over its replicates (training seeds) with",
+             "the least and greatest replicate in brackets; no test world was read. Gain: over the current default,",
+             "of the replicates' means over the datasets, with a 95% Welch interval across the replicates.",
+             "Selection rule (fixed in the suite file before it ran): the default changes only to a rung whose",
+             "gain interval excludes 0 above it; a rung whose mean gain exceeds "
+             f"{CLOSE} with an interval holding 0 is close (5 seeds, then the rule again).", ""]
     for prefix, rungs in learners.items():
         datasets = list(next(iter(rungs.values())))
-        chosen = choose(rungs)
+        default = DEFAULTS[prefix]
+        chosen, close = choose(rungs, default)
+        measured = gains(rungs, default)
         lines += [f"## {names.get(prefix, prefix)}", "",
-                  "| rung | " + " | ".join(datasets) + " | mean |", "|---" * (len(datasets) + 2) + "|"]
+                  "| rung | seeds | " + " | ".join(datasets) + " | mean | gain over the default |",
+                  "|---" * (len(datasets) + 4) + "|"]
         for rung, by_dataset in rungs.items():
-            mean = sum(s for s, _ in by_dataset.values()) / len(by_dataset)
-            cells = " | ".join(figure(by_dataset[d][0]) for d in datasets)
+            cells = []
+            for d in datasets:
+                scores = [s for s, _ in by_dataset[d]]
+                spread = f" ({min(scores):.3f}-{max(scores):.3f})" if len(scores) > 1 else ""
+                cells.append(f"{np.mean(scores):.3f}{spread}")
+            per = replicate_scores(by_dataset)
+            gain = "(the default)" if rung == default else "{:+.3f} [{:+.3f}, {:+.3f}]".format(*measured[rung])
             mark = "**" if rung == chosen else ""
-            lines.append(f"| {mark}{rung}{mark} | {cells} | {mark}{mean:.3f}{mark} |")
-        lines += ["", f"Chosen: **{chosen}**.", "",
-                  "Diagnostics at each rung's best iteration (validation states labelled with every feasible "
-                  "action): within-state Spearman / regret / travel by T/2 (the oracle's in brackets):", "",
+            lines.append(f"| {mark}{rung}{mark} | {len(per)} | " + " | ".join(cells) +
+                         f" | {mark}{per.mean():.3f}{mark} | {gain} |")
+        outcome = (f"the default **{default}** stays" if chosen == default else f"the default changes to **{chosen}**")
+        lines += ["", f"Outcome: {outcome}" + (f"; close: {', '.join(close)}." if close else "."), "",
+                  "Diagnostics at each rung's best iteration, the mean over its replicates (validation states "
+                  "labelled with every feasible action): within-state Spearman / regret / travel by T/2 (the "
+                  "oracle's in brackets):", "",
                   "| rung | " + " | ".join(datasets) + " |", "|---" * (len(datasets) + 1) + "|"]
         for rung, by_dataset in rungs.items():
             cells = []
             for d in datasets:
-                g = by_dataset[d][1]
-                cells.append(f"{figure(g['spearman'], 2)} / {figure(g['regret'])} / {figure(g['travel_half'], 1)} "
-                             f"({figure(g['oracle_travel_half'], 1)})")
+                mean = lambda key: float(np.nanmean([np.nan if g[key] is None else g[key]  # noqa: E731
+                                                     for _, g in by_dataset[d]]))
+                cells.append(f"{figure(mean('spearman'), 2)} / {figure(mean('regret'))} / "
+                             f"{figure(mean('travel_half'), 1)} ({figure(mean('oracle_travel_half'), 1)})")
             lines.append(f"| {rung} | " + " | ".join(cells) + " |")
-        shares = " ".join(f"{d} {figure(next(iter(rungs.values()))[d][1]['state_share'], 2)};" for d in datasets)
+        first = next(iter(rungs.values()))
+        shares = " ".join(f"{d} {figure(first[d][0][1]['state_share'], 2)};" for d in datasets)
         lines += ["", f"Share of the label variance between states (absolute labels): {shares}", ""]
     return "\n".join(lines).rstrip() + "\n"
 
