@@ -19,7 +19,7 @@ import numpy as np
 
 from harness import derive_seed
 
-from .rollins import Rollin, rollin_task
+from .rollins import average_ranks, Rollin, rollin_task
 
 
 def diagnostic_states(learner, train, val_worlds: list[int], problem_spec, oracle) -> list[tuple]:
@@ -56,18 +56,21 @@ def state_share(states: list[tuple]) -> float:
 def ranking_scores(policy, states: list[tuple]) -> dict:
     """The within-state Spearman correlation and the regret of the learned policy's argmax
     (its regressor for each state's step)."""
-    from scipy.stats import spearmanr  # here: scipy.stats takes half a second to import
-
     rhos, regrets = [], []
     for features, labels, t in states:
         predicted = policy.scores(features, t)
         regrets.append(float(labels.max() - labels[int(np.argmax(predicted))]))
         if np.ptp(labels) > 0 and np.ptp(predicted) > 0:
-            rhos.append(float(spearmanr(predicted, labels).statistic))
+            rhos.append(spearman(predicted, labels))
         elif np.ptp(labels) > 0:
             rhos.append(0.0)  # a constant prediction ranks nothing
     return {"spearman": float(np.mean(rhos)) if rhos else float("nan"),
             "regret": float(np.mean(regrets)) if regrets else float("nan")}
+
+
+def spearman(a: np.ndarray, b: np.ndarray) -> float:
+    """Spearman's rank correlation: the Pearson correlation of the average ranks."""
+    return float(np.corrcoef(average_ranks(a), average_ranks(b))[0, 1])
 
 
 def travel_by_half(episodes: list, worlds: list, horizon: int) -> float:

@@ -183,9 +183,21 @@ def targets(labels: np.ndarray, label: str) -> np.ndarray:
     if label == "regret":
         return labels - labels.max()
     if label == "rank":
-        from scipy.stats import rankdata  # here: scipy.stats takes half a second to import
-
         if len(labels) < 2:
             return np.full(len(labels), 0.5)
-        return (rankdata(labels) - 1.0) / (len(labels) - 1.0)
+        return (average_ranks(labels) - 1.0) / (len(labels) - 1.0)
     raise ValueError(f"unknown label {label!r} (known: {', '.join(LABELS)})")
+
+
+def average_ranks(values: np.ndarray) -> np.ndarray:
+    """The ranks 1..n of `values`, ties given their mean rank (scipy.stats.rankdata's
+    `average`, the same numbers; scipy.stats takes most of a second to import)."""
+    values = np.asarray(values, float)
+    order = np.argsort(values, kind="mergesort")
+    ordered = values[order]
+    group = np.cumsum(np.r_[True, ordered[1:] != ordered[:-1]]) - 1
+    ends = np.cumsum(np.bincount(group)).astype(float)  # the last rank of each group of ties
+    starts = np.r_[0.0, ends[:-1]] + 1.0
+    ranks = np.empty(len(values))
+    ranks[order] = (0.5 * (starts + ends))[group]
+    return ranks

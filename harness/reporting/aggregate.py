@@ -36,12 +36,16 @@ def normalized(scores: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndar
 
 
 def iqm(values: np.ndarray) -> float:
-    """Interquartile mean: the mean of the middle 50% (25% cut at each end) of the finite values."""
+    """Interquartile mean: the mean of the middle 50% (25% cut at each end) of the finite
+    values; `int(n / 4)` cut at each end, as scipy.stats.trim_mean(values, 0.25) cuts them
+    (the same partition, so the same number)."""
     values = np.asarray(values, float).ravel()
     values = values[np.isfinite(values)]
-    from scipy import stats as sps  # here, not at import: scipy.stats takes most of a second to import
-
-    return float(sps.trim_mean(values, 0.25)) if len(values) else float("nan")
+    if not len(values):
+        return float("nan")
+    cut = int(0.25 * len(values))
+    kept = np.partition(values, (cut, len(values) - cut - 1))[cut:len(values) - cut]
+    return float(np.mean(kept))
 
 
 def mean(values: np.ndarray) -> float:

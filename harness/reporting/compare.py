@@ -91,11 +91,15 @@ def _t_p_value(differences: np.ndarray) -> float:
     """Two-sided one-sample t-test p-value of mean 0 (0 or 1 where the differences do not vary)."""
     if len(differences) < 2:
         return 1.0
-    if float(differences.std(ddof=1)) == 0.0:
+    sd = float(differences.std(ddof=1))
+    if sd == 0.0:
         return 1.0 if float(differences.mean()) == 0.0 else 0.0
-    from scipy import stats as sps
+    from scipy.special import stdtr  # the t distribution's CDF, which scipy.stats.ttest_1samp evaluates;
+    # scipy.stats itself takes most of a second to import
 
-    return float(sps.ttest_1samp(differences, 0.0).pvalue)
+    n = len(differences)
+    t = float(differences.mean()) / (sd / np.sqrt(n))
+    return float(min(1.0, 2.0 * stdtr(n - 1, -abs(t))))
 
 
 def holm_verdicts(records: list[dict], confidence: float) -> list[dict]:

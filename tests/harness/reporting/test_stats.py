@@ -72,3 +72,23 @@ def test_the_bootstrap_is_paired_across_policies():
     a, b = summary_table(rows, ["d"], ["a", "b"], method="bootstrap", seed=1)
     assert b["ci_lo"] - a["ci_lo"] == pytest.approx(0.1, abs=1e-12)
     assert b["ci_hi"] - a["ci_hi"] == pytest.approx(0.1, abs=1e-12)
+
+
+def test_the_p_value_iqm_and_ranks_agree_with_scipy_stats():
+    """The report's t-test p-value, its interquartile mean and the learners' average ranks
+    and Spearman correlation are computed without scipy.stats (most of a second to import
+    in every report and training); they give scipy.stats' numbers."""
+    from harness.reporting.aggregate import iqm
+    from harness.reporting.compare import _t_p_value
+    from learners.diagnostics import spearman
+    from learners.rollins import average_ranks
+
+    rng = np.random.default_rng(7)
+    for n in (2, 3, 4, 7, 20, 101):
+        values = rng.normal(0.1, 1.0, n)
+        tied = np.round(values, 0)  # ties
+        assert _t_p_value(values) == pytest.approx(sps.ttest_1samp(values, 0.0).pvalue, rel=1e-12)
+        assert iqm(values) == float(sps.trim_mean(values, 0.25))
+        np.testing.assert_array_equal(average_ranks(tied), sps.rankdata(tied))
+        if np.ptp(tied) > 0:
+            assert spearman(tied, values) == pytest.approx(sps.spearmanr(tied, values).statistic, abs=1e-12)
