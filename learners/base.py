@@ -96,7 +96,11 @@ class LearnerParams(PluginParams):
     @field_validator("regressor")
     @classmethod
     def _regressor_class(cls, value: str) -> str:
-        """The regressor and its parameters are checked here, before any world is rendered."""
+        """The regressor and its parameters are checked here, before any world is rendered
+        (the default forest with its default parameters is known to be fine: checking it
+        would import scikit-learn, about a second, in every process that reads a suite)."""
+        if value == DEFAULT_REGRESSOR:
+            return value
         try:
             regressor = load_entry_point(value)
         except Exception as exc:  # PluginError: one line
@@ -108,7 +112,8 @@ class LearnerParams(PluginParams):
     @field_validator("regressor_params")
     @classmethod
     def _regressor_takes(cls, value: dict, info: ValidationInfo) -> dict:
-        if "regressor" not in info.data:
+        if "regressor" not in info.data or (info.data["regressor"] == DEFAULT_REGRESSOR
+                                             and value == DEFAULT_REGRESSOR_PARAMS):
             return value
         regressor = load_entry_point(info.data["regressor"])
         try:
@@ -123,7 +128,7 @@ class LearnerParams(PluginParams):
     def _pairs_weighted(self):
         """`label: pairwise` weighs each pair by its labels' difference: the regressor's fit
         must take `sample_weight`."""
-        if self.label == "pairwise":
+        if self.label == "pairwise" and self.regressor != DEFAULT_REGRESSOR:  # the forest takes weights
             fit = load_entry_point(self.regressor).fit
             if "sample_weight" not in inspect.signature(fit).parameters:
                 raise ValueError(f"label 'pairwise' weighs its pairs: {self.regressor}'s fit takes no sample_weight")
