@@ -83,3 +83,18 @@ def test_a_pairwise_learner_trains_and_ranks_its_validation_states():
     assert policy.pairwise and policy.regressors[0].n_features_in_ == 2 * len(policy.feature_spec.names())
     # the model ranks the diagnostic states better than chance (their labels are the GCB oracle's)
     assert np.nanmean([h["spearman"] for h in learner.history_]) > 0.2
+
+
+def test_a_regressor_and_its_parameters_are_checked_unless_they_are_the_default_forests():
+    import sys
+
+    from learners.base import DEFAULT_REGRESSOR, DEFAULT_REGRESSOR_PARAMS
+
+    assert LearnerParams().regressor == DEFAULT_REGRESSOR
+    with pytest.raises(ValueError, match="does not take these parameters"):
+        LearnerParams(regressor_params={**DEFAULT_REGRESSOR_PARAMS, "n_estimators": -1})
+    with pytest.raises(ValueError, match="does not take these parameters"):
+        LearnerParams(regressor_params={"no_such_option": 1})
+    with pytest.raises(ValueError, match="not a class with fit and predict"):
+        LearnerParams(regressor="numpy:ndarray", regressor_params={})
+    assert "sklearn" in sys.modules  # the checks above built the forest
