@@ -19,10 +19,10 @@ from .rollins import Labelling, Rollin, rollin_task, targets  # noqa: F401 (Roll
 
 
 DEFAULT_REGRESSOR = "sklearn.ensemble:RandomForestRegressor"
+DEFAULT_REGRESSOR_PARAMS = {"n_estimators": 40, "min_samples_leaf": 5, "max_features": 0.33}
 # How a state's labels become what the regressor learns (`targets`; `pairwise`: the pairs of
 # learners.pairwise)
 Label = Literal["absolute", "advantage", "regret", "rank", "pairwise"]
-DEFAULT_REGRESSOR_PARAMS = {"n_estimators": 40, "min_samples_leaf": 5, "max_features": 0.33}
 
 
 class LearnerParams(PluginParams):

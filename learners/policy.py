@@ -40,7 +40,8 @@ class LearnedPolicy(Policy):
 
     def __setstate__(self, state: dict):
         """A model stored before the feature options were one `FeatureSpec` kept them as
-        attributes (some of them absent: the defaults)."""
+        attributes (some of them absent: the defaults); one stored before pairwise scoring
+        existed scores pointwise."""
         state = dict(state)
         if "feature_spec" not in state:
             state["feature_spec"] = FeatureSpec(state.pop("features", "paper"), state.pop("relative_features", False),
