@@ -67,10 +67,10 @@ def main() -> int:
     if args[:1] == ["--"]:
         args = args[1:]
     with tempfile.TemporaryDirectory() as folder:
-        env = dict(os.environ, **{OUT: folder}, PYTHONPATH=os.pathsep.join(
-            [str(ROOT / "bench"), *filter(None, [os.environ.get("PYTHONPATH")])]))
+        env = dict(os.environ, **{OUT: folder})  # the plug-in by its package path: bench/ itself on the path
+        # would shadow the `learners` package with bench/learners.py in the tests' workers
         start = time.perf_counter()
-        done = subprocess.run([sys.executable, "-m", "pytest", "-p", "testrun", "-q", *args], cwd=ROOT, env=env)
+        done = subprocess.run([sys.executable, "-m", "pytest", "-p", "bench.testrun", "-q", *args], cwd=ROOT, env=env)
         wall = time.perf_counter() - start
         records = [json.loads(line) for path in Path(folder).glob("*.jsonl") for line in path.read_text().splitlines()]
     print(summary(records, wall))
