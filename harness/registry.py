@@ -181,7 +181,7 @@ _BUILTINS = [
     ("world", "mesh_file", "worlds.mesh_file:WORLD", "a mesh file (or one per seed from a folder) on a ground plane"),
     ("world", "monastery", "worlds.monastery:WORLD", "a region of pybullet_data's samurai monastery (125k triangles)"),
     ("world", "tum_rgbd", "worlds.tum_rgbd:WORLD", "a recorded TUM RGB-D sequence: its depth frames are the measurements"),
-    ("executor", "local", "harness.running.executors:LocalExecutor", "a process pool on this machine (spawned workers)"),
+    ("executor", "local", "harness.running.executors:LocalExecutor", "a process pool on this machine (workers forked from a fork server)"),
     ("executor", "dask", "harness.running.dask_executor:DaskExecutor",
      "a Dask cluster: a scheduler's address, or a local cluster (the [dask] extra)"),
     ("sensor", "depth_camera", "harness.sensing.sensors:DepthCamera", "pinhole depth camera, PyBullet TinyRenderer (3D)"),

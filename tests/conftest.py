@@ -10,6 +10,19 @@ ROOT = Path(__file__).resolve().parents[1]
 SLOW_WEIGHT = 60  # a slow test (a whole run end to end) counts as this many quick ones
 
 
+def pytest_sessionstart(session):
+    """Where a kernel variant the tests use is not cached (the set-up warms the pool
+    workers' serial builds; a test in one process uses the parallel ones), compile both
+    once here, before the test processes start: each would otherwise compile them on its
+    first run, at the same time as the others."""
+    if hasattr(session.config, "workerinput"):  # a pytest-xdist worker: its controller did it
+        return
+    from harness.warmup import cold, every_budget
+
+    if cold(every_budget()):
+        subprocess.run([sys.executable, "-m", "harness.warmup", "--all"], cwd=ROOT, check=True)
+
+
 def pytest_collection_modifyitems(config, items):
     """The test files heaviest first (a `slow` test weighs `SLOW_WEIGHT`, any other 1),
     each file's tests in their own order: pytest-xdist hands out whole files in this order

@@ -1,12 +1,11 @@
 """Executors run task functions over argument tuples and yield results as they finish
 (`Executor`: the protocol every one follows). They are a registry kind: `local` (a process
-pool of spawned workers; with one worker it runs in-process) and `dask`; a suite's
-`executor: {kind: ...}` names one, and a new executor is one module and one
-`register("executor", id, "module:Class", description)`."""
+pool of workers forked from a fork server; with one worker it runs in-process) and
+`dask`; a suite's `executor: {kind: ...}` names one, and a new executor is one module and
+one `register("executor", id, "module:Class", description)`."""
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 import signal
 from pathlib import Path
@@ -17,7 +16,7 @@ from typing import Iterator, Protocol, runtime_checkable
 
 from ..errors import RunAborted
 from .shared import SharedFiles
-from .workers import default_workers, kernel_threads, prepare_pool_worker
+from .workers import default_workers, kernel_threads, pool_context, prepare_pool_worker
 
 
 def _noop() -> None:
@@ -59,7 +58,8 @@ class Executor(Protocol):
 
 
 class LocalExecutor:
-    """A process pool of spawned workers on this machine; with one worker, in-process."""
+    """A process pool on this machine (workers forked from a fork server holding the
+    libraries, `workers.pool_context`); with one worker, in-process."""
 
     ships = False  # the workers share this machine's folders
 
@@ -74,7 +74,7 @@ class LocalExecutor:
     def __enter__(self):
         if self.workers > 1:
             threads = self.kernel_threads = kernel_threads(self.workers)
-            self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=pool_context(),
                                              initializer=prepare_pool_worker,
                                              initargs=(self.plugins, threads, os.getpid()))
             self._start_workers()

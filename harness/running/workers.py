@@ -3,6 +3,7 @@ their share of the cores, leave Ctrl-C to the main process."""
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 
 from ..errors import HarnessError
@@ -43,13 +44,48 @@ def prepare_worker(plugins: list[str], threads: int | None = None, parent: int |
         pass
 
 
+_SERVER_ENVIRONMENT: tuple | None = None  # os.environ as it was when this process's fork server started
+
+
+def pool_context():
+    """The multiprocessing context of a local pool's workers: forked from a fork server
+    that has imported `harness.running.preloaded` (the libraries every worker needs; the
+    harness and the plug-ins are imported by each worker, as under spawn). A forked worker
+    has the server's environment where a spawned one has its parent's, so the server is
+    started anew when this process's environment has changed since it started (a test's
+    variable, a plug-in folder added to the path); spawn where the platform has no fork
+    server or no way to stop one."""
+    global _SERVER_ENVIRONMENT
+    from multiprocessing import forkserver
+
+    server = getattr(forkserver, "_forkserver", None)
+    if "forkserver" not in multiprocessing.get_all_start_methods() or not hasattr(server, "_stop"):
+        return multiprocessing.get_context("spawn")
+    environment = tuple(sorted(os.environ.items()))
+    if _SERVER_ENVIRONMENT is not None and environment != _SERVER_ENVIRONMENT:
+        server._stop()  # waits for the server, which ends once its children have (none run now)
+    _SERVER_ENVIRONMENT = environment
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(["harness.running.preloaded"])
+    return context
+
+
 def prepare_pool_worker(plugins: list[str], threads: int, parent: int) -> None:
     """Initialiser of a `local` executor's pool workers: `prepare_worker`, and their exit
     without the interpreter's teardown (registered first, so it runs after every other
-    exit hook). A Dask worker is left to exit its own way."""
+    exit hook). The exit hooks run when the worker's tasks end, before multiprocessing
+    ends the process: a worker forked from a fork server leaves by `os._exit` and would
+    skip them (its policy processes' orderly close). A Dask worker is left to exit its own
+    way. What the worker itself starts with multiprocessing is spawned, as from a
+    spawned worker: with a fork server's start method numba would guard its threading
+    layer with a named semaphore, which a terminated worker leaves for the resource
+    tracker to report on the run's stderr."""
     import atexit
+    from multiprocessing import util
 
+    multiprocessing.set_start_method("spawn", force=True)
     atexit.register(exit_without_teardown)
+    util.Finalize(None, atexit._run_exitfuncs, exitpriority=-100)
     prepare_worker(plugins, threads, parent)
 
 
@@ -65,14 +101,29 @@ def exit_without_teardown(code: int = 0) -> None:
 
 
 def watch_parent(parent: int, interval: float = 1.0) -> None:
-    """Exit this process (at once, code 1) when its parent is no longer `parent`."""
-    import os
+    """Exit this process (at once, code 1) when process `parent` has ended, whether or not
+    it is this one's parent (a worker forked from a fork server is the server's child)."""
+    import select
     import threading
     import time
 
+    def alive() -> bool:
+        try:
+            os.kill(parent, 0)
+        except ProcessLookupError:
+            return False
+        except PermissionError:
+            pass
+        return True
+
     def watch():
-        while os.getppid() == parent:
-            time.sleep(interval)
+        try:
+            handle = os.pidfd_open(parent)  # readable once the process has ended
+        except (AttributeError, OSError):  # no pidfd on this system (or already gone): poll
+            while alive():
+                time.sleep(interval)
+        else:
+            select.select([handle], [], [])
         os._exit(1)
 
     threading.Thread(target=watch, name="watch-parent", daemon=True).start()

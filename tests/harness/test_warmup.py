@@ -25,7 +25,7 @@ class Listener(event.Listener):
         compiled.append(ev.data["dispatcher"].py_func.__module__ + "." + ev.data["dispatcher"].py_func.__name__)
 event.register("numba:compile", Listener())
 
-if __name__ == "__main__":  # workers are spawned: they import this module
+if __name__ == "__main__":  # every worker imports this module (as __mp_main__)
     from harness.pipeline import run
     from harness.spec.suite import load_suite
     outcome = run(load_suite(Path(sys.argv[1])), Path(sys.argv[2]), workers=int(sys.argv[3]))
