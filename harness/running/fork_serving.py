@@ -94,10 +94,9 @@ class ForkServer(Server):
                 continue
             if hasattr(cls, "warm_models"):  # a built-in learner's trained policies' modules and kernels
                 cls.warm_models()
-        if geometry is not None:
+        if geometry is not None and rays:  # a policy of the run keeps a belief: its kernels and rays
             warm_belief_kernels(geometry, belief_spec)
-            if rays:
-                prepared_node_rays(geometry, belief_spec)
+            prepared_node_rays(geometry, belief_spec)
         gc.freeze()  # what a fork inherits is not walked by its collector: fewer pages copied
         return None
 

@@ -58,7 +58,7 @@ class Containment:
     step_seconds: float | None = None
     episode_seconds: float | None = None
     limits: ResourceLimits | None = None  # memory, /tmp, tasks (harness.containment.limits)
-    rays: bool = False  # a policy of the run keeps a belief: fork servers build each pose graph's rays
+    rays: bool = False  # a policy of the run keeps a belief: fork servers load its kernels, build each pose graph's rays
 
 
 def containment(resolved):
@@ -164,8 +164,8 @@ def _forked(server, spec, files, containment: Containment, geometry, belief_spec
 def policy_process(spec, model_path, containment: Containment, geometry=None, belief_spec=None,
                    rays: bool = False) -> Child:
     """A new process for one episode of the policy `spec` (with its model): forked from
-    this worker's fork server (prepared for `geometry`'s kernels and, with `rays`, its pose
-    graph's rays, which a policy keeping a belief walks) where it can be, else a process of
+    this worker's fork server (prepared, with `rays`, for `geometry`'s belief kernels and its
+    pose graph's rays, which a policy keeping a belief uses) where it can be, else a process of
     its own. A forked process that fails to start where a process of its own
     starts retires the fork server: later policy processes start on their own. Nothing of
     an earlier episode is in it: no policy state can reach another world, and what a policy
