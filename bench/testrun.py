@@ -1,9 +1,12 @@
 """Where the test run's time goes: runs the README's test command (or the pytest arguments
 given) with a plug-in that records, for every test, its wall time and the CPU time of the
 test process and of the children it reaped (subprocesses, pool workers, bubblewrap and
-what it waited for; not grandchildren nobody waits for), then prints the totals, the
-files by CPU and the tests that wait most (wall minus CPU). The CPU total is what two
-cores must share: half of it is the least wall time the run can take.
+what it waited for; not grandchildren nobody waits for, such as a run's pool workers,
+children of its fork server, whose CPU lands on whichever test stops that server), then
+prints the totals, the files by CPU and the tests that wait most (wall minus CPU), and
+the machine's busy CPU over the whole run (/proc/stat: every process, right only when
+nothing else runs). That total is what two cores must share: half of it is the least
+wall time the run can take.
 
     .venv/bin/python bench/testrun.py [-- PYTEST ARGS]
 """
@@ -42,6 +45,12 @@ def pytest_runtest_protocol(item, nextitem):
         f.write(json.dumps(record) + "\n")
 
 
+def busy_seconds() -> float:
+    """The machine's CPU seconds spent so far, all processes (/proc/stat: all but idle and iowait)."""
+    fields = [int(x) for x in open("/proc/stat").readline().split()[1:]]
+    return (sum(fields) - fields[3] - fields[4]) / os.sysconf("SC_CLK_TCK")
+
+
 def summary(records: list[dict], wall: float) -> str:
     cpu = sum(r["cpu"] for r in records)
     slow = [r for r in records if r["slow"]]
@@ -69,11 +78,12 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as folder:
         env = dict(os.environ, **{OUT: folder})  # the plug-in by its package path: bench/ itself on the path
         # would shadow the `learners` package with bench/learners.py in the tests' workers
-        start = time.perf_counter()
+        start, busy = time.perf_counter(), busy_seconds()
         done = subprocess.run([sys.executable, "-m", "pytest", "-p", "bench.testrun", "-q", *args], cwd=ROOT, env=env)
-        wall = time.perf_counter() - start
+        wall, busy = time.perf_counter() - start, busy_seconds() - busy
         records = [json.loads(line) for path in Path(folder).glob("*.jsonl") for line in path.read_text().splitlines()]
     print(summary(records, wall))
+    print(f"\nthe machine's busy CPU over the run: {busy:.0f} s (every process; right only when nothing else runs)")
     return done.returncode
 
 
