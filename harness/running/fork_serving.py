@@ -78,8 +78,11 @@ class ForkServer(Server):
 
         if geometry is not None:  # a process forked ahead lacks this world's rays
             self._drop_ready()
-        from .. import belief, registry  # noqa: F401  (what a policy's session builds)
+        from .. import registry  # noqa: F401  (what a policy's session builds)
         from ..contracts import problem  # noqa: F401
+
+        if rays:  # a policy keeping a belief: its session builds one (with numba and the kernels)
+            from .. import belief  # noqa: F401
         from ..errors import HarnessError
 
         importlib.import_module(serves.split(":")[0])

@@ -5,6 +5,8 @@ measurements it is sent, and answers each step with a node index."""
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
 from ..containment.child import Server
@@ -18,18 +20,19 @@ class _Session:
     """One episode: the policy, its graph, problem and own belief."""
 
     def __init__(self, spec, model_path, geometry, belief_spec, rng, start, problem_spec, distances):
-        from ..belief import belief_factory, scans
         from ..contracts.problem import Problem
         from .policies import make_policy
 
-        scans.clear()  # no marks of an earlier episode's measurements stay here
         self.policy = make_policy(spec, model_path, PASSED_FILES.get(model_path))
+        belief = _belief() if self.policy.needs_belief or "harness.belief" in sys.modules else None
+        if belief is not None:
+            belief.scans.clear()  # no marks of an earlier episode's measurements stay here
         distances = np.array(distances, dtype=np.float64)
         distances.setflags(write=False)
         self.graph = GraphView(geometry.positions, geometry.rotations, distances, int(start))
         self.problem = Problem(problem_spec, distances)
         self.geometry = geometry
-        self.belief = belief_factory(belief_spec)(geometry) if self.policy.needs_belief else None
+        self.belief = belief.belief_factory(belief_spec)(geometry) if self.policy.needs_belief else None
         self.measurements = []
         self.policy.reset(rng, self.graph, self.problem)
 
@@ -58,18 +61,26 @@ POLICY_RAYS_BYTES = 64 * 2**20  # a policy process's pose-graph rays (the curren
 POLICY_SCAN_BYTES = 16 * 2**20  # and its cached scan marks
 
 
+def _belief():
+    """`harness.belief`, imported where this process's policy keeps a belief or where
+    something it imported holds the belief already (numba and the compiled kernels come
+    with it: a belief-free policy's process does without them), its caches sized for one
+    episode's process: the caches that pay across a worker's episodes would only hold
+    memory here."""
+    from .. import belief
+    from ..belief import node_rays, scans
+
+    node_rays.set_shared_bytes(POLICY_RAYS_BYTES)
+    scans.set_cache_bytes(POLICY_SCAN_BYTES)
+    return belief
+
+
 class PolicyServer(Server):
     """Requests: ("files", {path: descriptor}) and ("plugins", modules) once, then
     ("reset", ...) per episode and ("act", ...) per step."""
 
     def __init__(self):
-        from ..belief import node_rays, scans
-
         self.session = None
-        # one process per episode: the caches that pay across a worker's episodes would only
-        # hold memory here
-        node_rays.set_shared_bytes(POLICY_RAYS_BYTES)
-        scans.set_cache_bytes(POLICY_SCAN_BYTES)
 
     def on_plugins(self, modules):
         from .. import registry
