@@ -80,10 +80,10 @@ class ForkServer(Server):
             self._drop_ready()
         from .. import registry  # noqa: F401  (what a policy's session builds)
         from ..contracts import problem  # noqa: F401
+        from ..errors import HarnessError
 
         if rays:  # a policy keeping a belief: its session builds one (with numba and the kernels)
             from .. import belief  # noqa: F401
-        from ..errors import HarnessError
 
         importlib.import_module(serves.split(":")[0])
 
