@@ -167,7 +167,7 @@ def figure_png(fig, tight: bool = True) -> bytes:
     cropped to what it draws (`tight`: which draws the figure twice, once to measure it), or
     at its own size for a figure laid out with fixed margins."""
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=120, bbox_inches="tight" if tight else None, metadata={"Software": None}, pil_kwargs={"compress_level": 1})
+    fig.savefig(buffer, format="png", dpi=120, bbox_inches="tight" if tight else None, metadata={"Software": None})
     return buffer.getvalue()
 
 
