@@ -2,7 +2,7 @@
 (`workers.pool_context`): the third-party libraries every worker imports for its first
 tasks (numba for the kernels, trimesh and PyBullet for rendering, matplotlib for the
 report's figures), so that each worker starts with them in memory instead of importing
-them itself, about 1.7 s of CPU per worker. Libraries only: the server keeps no module of
+them itself (`bench/runcost.py` measures what a run saves). Libraries only: the server keeps no module of
 the harness but this one and its packages, so the harness and the plug-ins are imported
 in each worker from their files as they are when it starts, as a spawned worker would."""
 
