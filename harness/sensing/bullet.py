@@ -3,10 +3,12 @@ argv to stdout on import and connect), DIRECT clients, and a `Scene` loaded into
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
 import sys
 import threading
+import weakref
 
 import numpy as np
 
@@ -49,6 +51,7 @@ def pybullet():
 
 _IDLE: list = []  # this process's DIRECT clients between scenes, each emptied by resetSimulation
 _IDLE_LOCK = threading.Lock()
+_CLIENTS: weakref.WeakSet = weakref.WeakSet()  # every client this process connected, idle or not
 
 
 def new_client():
@@ -62,7 +65,9 @@ def new_client():
     with _quiet_fds():
         from pybullet_utils import bullet_client
 
-        return bullet_client.BulletClient(connection_mode=p.DIRECT)
+        client = bullet_client.BulletClient(connection_mode=p.DIRECT)
+    _CLIENTS.add(client)
+    return client
 
 
 def release_client(client) -> None:
@@ -77,10 +82,28 @@ def release_client(client) -> None:
             if len(_IDLE) < 4:
                 _IDLE.append(client)
                 return
-    try:
-        client.disconnect()
-    except Exception:
-        pass
+    _disconnect(client)
+
+
+def _disconnect(client) -> None:
+    """Disconnect `client` and mark it so (`_client = -1`): its `__del__` then does nothing,
+    where it would disconnect again, and at the interpreter's teardown fail with a
+    printed traceback."""
+    if client._client >= 0 and client._pid == os.getpid():
+        try:
+            client.disconnect()
+        except Exception:
+            pass
+    client._client = -1
+
+
+@atexit.register
+def _disconnect_all() -> None:
+    """Disconnect this process's clients at its exit, while `pybullet` is still whole."""
+    with _IDLE_LOCK:
+        _IDLE.clear()
+    for client in list(_CLIENTS):
+        _disconnect(client)
 
 
 MAX_CHUNK_FACES = 40_000  # PyBullet takes at most 131,072 vertices and 524,288 indices per shape
