@@ -24,7 +24,7 @@ def _parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a suite: render, execute, store, report")
     run.add_argument("suite", nargs="?", default=str(QUICKSTART),
                      help="suite file (YAML); default: the quickstart suite")
-    run.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    run.add_argument("--workers", type=int, default=None, help="worker processes (default: $INFOGATHER_WORKERS, else all cores)")
     run.add_argument("--results", default="results", help="results root (default: results/)")
     run.add_argument("--cache", default=None, help="instance cache (default: <results>/.cache/instances)")
     run.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -101,9 +101,6 @@ def main(argv: list[str] | None = None) -> int:
             signal.signal(signal.SIGINT, previous)
 
 
-MAX_WORKERS = 1024  # as a suite's executor.workers
-
-
 def _console(quiet: bool):
     from rich.console import Console
 
@@ -115,6 +112,7 @@ def cmd_run(args) -> int:
 
     from .pipeline import run
     from .reporting.summary import print_summary
+    from .running.workers import MAX_WORKERS
     from .spec.suite import load_suite
 
     if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:

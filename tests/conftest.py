@@ -23,6 +23,37 @@ def pytest_sessionstart(session):
         subprocess.run([sys.executable, "-m", "harness.warmup", "--all"], cwd=ROOT, check=True)
 
 
+MACHINE_CORES = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []  # before any pinning
+
+
+def pytest_configure(config):
+    """A pytest-xdist test process runs on cores of its own, its share of the machine's
+    (one each where there are as many processes as cores), and so does every process it
+    starts; numba keeps the machine's thread count, for the tests of the parallel kernels.
+    Without the pinning the test processes' runs contend for both cores and the test run
+    spends 5-10% more CPU (docs/performance.md). A run a test starts without
+    naming its workers runs in its test process (`INFOGATHER_WORKERS=1`): a pool would
+    add its start to every run. Tests of pooled runs name their workers; the runs a user
+    starts from the README (`run_cli(..., as_user=True)`) take the default on every core."""
+    workerinput = getattr(config, "workerinput", None)
+    if not workerinput:
+        return
+    from harness.running.workers import WORKERS_VARIABLE
+
+    os.environ.setdefault(WORKERS_VARIABLE, "1")
+    count, index = int(workerinput["workercount"]), int(workerinput["workerid"].removeprefix("gw"))
+    if MACHINE_CORES and count > 1 and index < count <= len(MACHINE_CORES):
+        share = MACHINE_CORES[index * len(MACHINE_CORES) // count:(index + 1) * len(MACHINE_CORES) // count]
+        os.environ.setdefault("NUMBA_NUM_THREADS", str(len(MACHINE_CORES)))
+        os.sched_setaffinity(0, share)
+
+
+def on_every_core() -> None:
+    """A subprocess's `preexec_fn`: the machine's cores, not its test process's share."""
+    if MACHINE_CORES:
+        os.sched_setaffinity(0, MACHINE_CORES)
+
+
 def pytest_collection_modifyitems(config, items):
     """The test files heaviest first (a `slow` test weighs `SLOW_WEIGHT`, any other 1),
     each file's tests in their own order: pytest-xdist hands out whole files in this order
@@ -124,8 +155,15 @@ def instance_2d(world: str, n: int, seed: int, half: float = 4.5, n_rays: int | 
     return render_instance(dataset_2d(world, n, half, n_rays), seed)
 
 
-def run_cli(*args, cwd=None, timeout=600):
-    """Run `python -m harness ...` in a subprocess; returns CompletedProcess."""
+def run_cli(*args, cwd=None, timeout=600, as_user=False):
+    """Run `python -m harness ...` in a subprocess; returns CompletedProcess. `as_user`:
+    on every core and without the test run's default worker count (`pytest_configure`),
+    as a user runs it."""
     env = dict(os.environ, PYTHONPATH=str(ROOT))
+    if as_user:
+        from harness.running.workers import WORKERS_VARIABLE
+
+        env.pop(WORKERS_VARIABLE, None)
     return subprocess.run([sys.executable, "-m", "harness", *map(str, args)], capture_output=True, text=True,
-                          errors="replace", cwd=cwd or ROOT, env=env, timeout=timeout)
+                          errors="replace", cwd=cwd or ROOT, env=env, timeout=timeout,
+                          preexec_fn=on_every_core if as_user else None)

@@ -52,7 +52,7 @@ def readme_suite() -> str:
 @pytest.mark.slow
 def test_the_readmes_suite_runs_as_written(tmp_path):
     (tmp_path / "my_suite.yaml").write_text(readme_suite())
-    done = run_cli("run", "my_suite.yaml", "--quiet", cwd=tmp_path, timeout=900)
+    done = run_cli("run", "my_suite.yaml", "--quiet", cwd=tmp_path, timeout=900, as_user=True)
     assert done.returncode == 0, done.stderr[-2000:]
     table = (tmp_path / "results" / "my_suite" / "table.csv").read_text()
     assert "qval_agg" in table and "oracle_gcb" in table

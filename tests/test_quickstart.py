@@ -9,7 +9,7 @@ from tests.conftest import ROOT, run_cli
 
 @pytest.mark.slow
 def test_quickstart_oracle_beats_random(tmp_path):
-    done = run_cli("run", ROOT / "suites" / "quickstart.yaml", "--results", tmp_path, "--quiet")
+    done = run_cli("run", ROOT / "suites" / "quickstart.yaml", "--results", tmp_path, "--quiet", as_user=True)
     assert done.returncode == 0, done.stderr
     with open(tmp_path / "quickstart" / "table.csv") as f:
         records = list(csv.DictReader(f))
@@ -18,5 +18,5 @@ def test_quickstart_oracle_beats_random(tmp_path):
     assert len(datasets) == 3
     for dataset in datasets:
         assert by[(dataset, "oracle_greedy")] > by[(dataset, "random")], dataset
-    again = run_cli("run", ROOT / "suites" / "quickstart.yaml", "--results", tmp_path, "--quiet")
+    again = run_cli("run", ROOT / "suites" / "quickstart.yaml", "--results", tmp_path, "--quiet", as_user=True)
     assert "0 run now" in again.stdout

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from ..errors import HarnessError
 from .transport import Shipment, delivered, pack, received, set_worker_root, shipments_in
-from .workers import default_workers, prepare_worker
+from .workers import cores, default_workers, prepare_worker
 
 try:
     from distributed.diagnostics.plugin import WorkerPlugin
@@ -98,7 +98,7 @@ class DaskExecutor:
                 self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
                                             dashboard_address=None, silence_logs=logging.ERROR)
             self.client = Client(self.cluster)
-            threads = max(1, default_workers() // self.workers)
+            threads = max(1, cores() // self.workers)
         self.kernel_threads = threads
         self.client.register_plugin(_ImportPlugins(self.plugins, threads))
         self.worker_records = dict(sorted(self.client.run(worker_record).items()))

@@ -14,14 +14,31 @@ INTERRUPTED = False  # set by a real Ctrl-C in this process (`note_interrupt`)
 _KERNEL_THREADS: int | None = None  # set by prepare_worker; applied in the thread running a task
 
 
-def default_workers() -> int:
+WORKERS_VARIABLE = "INFOGATHER_WORKERS"  # the worker count of a run that names none
+MAX_WORKERS = 1024  # as a suite's executor.workers
+
+
+def cores() -> int:
+    """The cores this process may run on."""
     return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
+
+
+def default_workers() -> int:
+    """The worker count of a run that names none (neither `--workers` nor the suite's
+    `executor.workers`): `INFOGATHER_WORKERS` where it is set (a machine shared with other
+    jobs, a test run whose test processes share the cores already), else one per core."""
+    value = os.environ.get(WORKERS_VARIABLE, "").strip()
+    if not value:
+        return cores()
+    if not value.isdigit() or not 1 <= int(value) <= MAX_WORKERS:
+        raise HarnessError(f"{WORKERS_VARIABLE}: must be a whole number from 1 to {MAX_WORKERS} (got {value!r})")
+    return int(value)
 
 
 def kernel_threads(workers: int) -> int | None:
     """The compiled kernels' threads in each of `workers` local worker processes (so that
     workers x threads fits the cores); None for one worker: the run is in-process."""
-    return max(1, default_workers() // workers) if workers > 1 else None
+    return max(1, cores() // workers) if workers > 1 else None
 
 
 def prepare_worker(plugins: list[str], threads: int | None = None, parent: int | None = None) -> None:

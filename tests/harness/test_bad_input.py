@@ -111,6 +111,16 @@ def test_bad_cli_values(tiny_suite, tmp_path, capsys):
     assert not (tmp_path / "r").exists()
 
 
+@pytest.mark.parametrize("value", ["0", "two", "-1", "1025"])
+def test_a_bad_default_worker_count_is_refused_before_anything_is_written(value, tiny_suite, tmp_path, capsys,
+                                                                          monkeypatch):
+    monkeypatch.setenv("INFOGATHER_WORKERS", value)
+    assert main(["run", str(tiny_suite), "--results", str(tmp_path / "r"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert f"INFOGATHER_WORKERS: must be a whole number from 1 to 1024 (got '{value}')" in err
+    assert len(err.strip().splitlines()) == 1 and not (tmp_path / "r" / "tiny").exists()
+
+
 def test_a_module_attr_id_that_is_not_a_policy_never_runs(tmp_path, capsys):
     marker = tmp_path / "owned"
     suite = tmp_path / "s.yaml"

@@ -10,7 +10,7 @@ import textwrap
 
 import pytest
 
-from tests.conftest import ROOT, TINY_SUITE
+from tests.conftest import MACHINE_CORES, ROOT, TINY_SUITE, on_every_core
 
 RUN_AND_COUNT = """
 import sys
@@ -56,13 +56,14 @@ def test_a_run_on_a_cold_cache_warms_it_first_and_a_run_after_compiles_nothing(t
     in this process (all threads: the parallel variants), compiles no kernel of ours."""
     import numba
 
-    from harness.running.workers import default_workers
+    from harness.running.workers import WORKERS_VARIABLE
 
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "kernels"), PYTHONPATH=str(ROOT))
+    env.pop(WORKERS_VARIABLE, None)  # the default worker count on the machine's cores: one per core
 
     def is_cold(threads: str) -> bool:
         check = [sys.executable, "-c", f"from harness.warmup import cold; print('COLD', cold({threads}))"]
-        out = subprocess.run(check, env=env, capture_output=True, text=True, cwd=ROOT).stdout
+        out = subprocess.run(check, env=env, preexec_fn=on_every_core, capture_output=True, text=True, cwd=ROOT).stdout
         assert "COLD" in out
         return "COLD True" in out
 
@@ -74,18 +75,18 @@ def test_a_run_on_a_cold_cache_warms_it_first_and_a_run_after_compiles_nothing(t
 
     def run(results: str, workers: int) -> str:
         done = subprocess.run([sys.executable, str(tmp_path / "count.py"), str(suite), str(tmp_path / results),
-                               str(workers)], env=env, capture_output=True, text=True, cwd=ROOT, timeout=900)
+                               str(workers)], env=env, preexec_fn=on_every_core, capture_output=True, text=True, cwd=ROOT, timeout=900)
         assert done.returncode == 0, done.stderr[-2000:]
         return done.stdout
 
     def warmup(*args: str) -> None:
-        done = subprocess.run([sys.executable, "-m", "harness.warmup", *args], env=env, capture_output=True,
+        done = subprocess.run([sys.executable, "-m", "harness.warmup", *args], env=env, preexec_fn=on_every_core, capture_output=True,
                               text=True, cwd=ROOT, timeout=900)
         assert done.returncode == 0 and "compiled kernels ready" in done.stdout, done.stderr
 
     first = run("first", 2)
     assert "'compiling'" in first, first[-2000:]
-    threads = max(1, default_workers() // 2)  # each of the 2 workers' kernel threads
+    threads = max(1, len(MACHINE_CORES) // 2)  # each of the 2 workers' kernel threads
     several = numba.config.NUMBA_NUM_THREADS >= 2
     built = {"parallel" if min(threads, numba.config.NUMBA_NUM_THREADS) > 1 else "serial"}
     assert _variants(tmp_path / "kernels") == built
@@ -98,6 +99,6 @@ def test_a_run_on_a_cold_cache_warms_it_first_and_a_run_after_compiles_nothing(t
     second = run("second", 1)
     assert "COMPILED []" in second and "'compiling'" not in second, second[-2000:]
     # the learners' trained policies' kernels too (a forest's prediction, in a policy process)
-    learners = subprocess.run([sys.executable, "-c", LEARNERS_COUNT], env=env, capture_output=True, text=True, cwd=ROOT,
+    learners = subprocess.run([sys.executable, "-c", LEARNERS_COUNT], env=env, preexec_fn=on_every_core, capture_output=True, text=True, cwd=ROOT,
                               timeout=300)
     assert "COMPILED []" in learners.stdout, learners.stdout + learners.stderr[-2000:]

@@ -45,3 +45,15 @@ def test_a_plugin_edited_between_two_pools_of_one_process_is_imported_as_edited(
     assert {view[3] for view in _views("pool_test_plugin")} == {1}
     plugin.write_text("VALUE = 22  # edited\n")
     assert {view[3] for view in _views("pool_test_plugin")} == {22}
+
+
+def test_a_run_that_names_no_workers_takes_the_environments_count_else_one_per_core(monkeypatch):
+    from harness.running.workers import cores, kernel_threads
+
+    monkeypatch.setenv("INFOGATHER_WORKERS", "3")
+    assert LocalExecutor().workers == 3 and LocalExecutor(2).workers == 2
+    assert kernel_threads(3) == max(1, cores() // 3)  # the kernels share the cores, not the default count
+    monkeypatch.delenv("INFOGATHER_WORKERS")
+    assert LocalExecutor().workers == cores()
+    with LocalExecutor(1) as executor:  # one worker: in this process
+        assert {pid for pid, *_ in executor.run(_worker_view, [("",)] * 2)} == {os.getpid()}
