@@ -50,9 +50,9 @@ def test_a_plugin_edited_between_two_pools_of_one_process_is_imported_as_edited(
 def test_a_run_that_names_no_workers_takes_the_environments_count_else_one_per_core(monkeypatch):
     from harness.running.workers import cores, kernel_threads
 
-    monkeypatch.setenv("INFOGATHER_WORKERS", "3")
-    assert LocalExecutor().workers == 3 and LocalExecutor(2).workers == 2
-    assert kernel_threads(3) == max(1, cores() // 3)  # the kernels share the cores, not the default count
+    monkeypatch.setenv("INFOGATHER_WORKERS", "64")
+    assert LocalExecutor().workers == 64 and LocalExecutor(2).workers == 2  # no pool before it is entered
+    assert kernel_threads(2) == max(1, cores() // 2)  # the kernels share the cores, not the default count
     monkeypatch.delenv("INFOGATHER_WORKERS")
     assert LocalExecutor().workers == cores()
     with LocalExecutor(1) as executor:  # one worker: in this process
