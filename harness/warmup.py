@@ -217,7 +217,14 @@ def main() -> None:
         warm_learners()
         sys.stdout.flush()
         os._exit(0)  # without the interpreter's teardown of numba and its compiled code (1-1.5 s)
-    print(f"compiled kernels ready ({warm(every_budget() if args.all else None):.1f} s)")
+    from .errors import HarnessError
+
+    try:
+        seconds = warm(every_budget() if args.all else None)
+    except HarnessError as exc:  # a bad INFOGATHER_WORKERS, which sets the default run's budget
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(exc.exit_code)
+    print(f"compiled kernels ready ({seconds:.1f} s)")
 
 
 if __name__ == "__main__":

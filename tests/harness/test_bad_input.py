@@ -3,6 +3,7 @@ naming the place (the `# expect:` line of the file), exit code 2, and writes not
 stores of another suite or format, and unusable results folders, are refused without
 touching what is stored."""
 
+import os
 import sqlite3
 from pathlib import Path
 
@@ -119,6 +120,19 @@ def test_a_bad_default_worker_count_is_refused_before_anything_is_written(value,
     err = capsys.readouterr().err
     assert f"INFOGATHER_WORKERS: must be a whole number from 1 to 1024 (got '{value}')" in err
     assert len(err.strip().splitlines()) == 1 and not (tmp_path / "r" / "tiny").exists()
+
+
+def test_the_warmup_refuses_a_bad_default_worker_count_in_one_line():
+    import subprocess
+    import sys
+
+    from tests.conftest import ROOT
+
+    env = dict(os.environ, INFOGATHER_WORKERS="two", PYTHONPATH=str(ROOT))
+    done = subprocess.run([sys.executable, "-m", "harness.warmup"], env=env, capture_output=True, text=True, cwd=ROOT,
+                          timeout=120)
+    assert done.returncode == 2 and done.stderr.strip().splitlines() == [
+        "error: INFOGATHER_WORKERS: must be a whole number from 1 to 1024 (got 'two')"], done.stderr
 
 
 def test_a_module_attr_id_that_is_not_a_policy_never_runs(tmp_path, capsys):
