@@ -30,8 +30,8 @@ def pytest_configure(config):
     """A pytest-xdist test process runs on cores of its own, its share of the machine's
     (one each where there are as many processes as cores), and so does every process it
     starts; numba keeps the machine's thread count, for the tests of the parallel kernels.
-    Without the pinning the test processes' runs contend for both cores and the test run
-    spends 5-10% more CPU (docs/performance.md). A run a test starts without
+    Without the pinning the test processes' runs contend for both cores (docs/performance.md
+    has the test runs with and without it). A run a test starts without
     naming its workers runs in its test process (`INFOGATHER_WORKERS=1`): a pool would
     add its start to every run. Tests of pooled runs name their workers; the runs a user
     starts from the README (`run_cli(..., as_user=True)`) take the default on every core."""
