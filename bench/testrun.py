@@ -6,8 +6,7 @@ children of its fork server, whose CPU lands on whichever test stops that server
 prints the totals, the files by CPU and the tests that wait most (wall minus CPU), and
 the machine's busy CPU over the whole run (/proc/stat: every process, right only when
 nothing else runs). That total is what two cores must share: half of it is the least
-wall time the run can take. Last, the machine's speed over the run (`bench/speed.py`'s
-work, once a minute): two runs compare only at like speeds.
+wall time the run can take.
 
     .venv/bin/python bench/testrun.py [-- PYTEST ARGS]
 """
@@ -72,42 +71,6 @@ def summary(records: list[dict], wall: float) -> str:
     return "\n".join(lines)
 
 
-class SpeedSampler:
-    """`bench/speed.py`'s fixed work, timed once a minute in a thread while the tests run
-    (a sample costs about 0.5 s of one core): the machine's speed over the run, by which
-    two runs of the test suite compare (the VM runs at speeds up to half apart)."""
-
-    def __init__(self, every: float = 60.0):
-        import threading
-
-        self.every, self.samples, self._stop = every, [], threading.Event()
-        self._thread = threading.Thread(target=self._sample, daemon=True)
-
-    def _sample(self) -> None:
-        sys.path.insert(0, str(ROOT / "bench"))
-        from speed import reference_seconds
-
-        while not self._stop.wait(self.every):
-            self.samples.append(reference_seconds(repeats=1))
-
-    def __enter__(self):
-        self._thread.start()
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self._stop.set()
-        self._thread.join()
-
-    def summary(self) -> str:
-        if not self.samples:
-            return "the machine's speed over the run: no sample (a run under a minute)"
-        import statistics
-
-        return (f"the machine's speed over the run (bench/speed.py's work, once a minute, seconds; lower is faster): "
-                f"median {statistics.median(self.samples):.3f}, {min(self.samples):.3f}-{max(self.samples):.3f} "
-                f"over {len(self.samples)} samples")
-
-
 def main() -> int:
     args = sys.argv[1:]
     if args[:1] == ["--"]:
@@ -116,14 +79,11 @@ def main() -> int:
         env = dict(os.environ, **{OUT: folder})  # the plug-in by its package path: bench/ itself on the path
         # would shadow the `learners` package with bench/learners.py in the tests' workers
         start, busy = time.perf_counter(), busy_seconds()
-        with SpeedSampler() as speed:
-            done = subprocess.run([sys.executable, "-m", "pytest", "-p", "bench.testrun", "-q", *args], cwd=ROOT,
-                                  env=env)
+        done = subprocess.run([sys.executable, "-m", "pytest", "-p", "bench.testrun", "-q", *args], cwd=ROOT, env=env)
         wall, busy = time.perf_counter() - start, busy_seconds() - busy
         records = [json.loads(line) for path in Path(folder).glob("*.jsonl") for line in path.read_text().splitlines()]
     print(summary(records, wall))
     print(f"\nthe machine's busy CPU over the run: {busy:.0f} s (every process; right only when nothing else runs)")
-    print(speed.summary())
     return done.returncode
 
 
