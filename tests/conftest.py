@@ -44,14 +44,20 @@ def pytest_configure(config):
     count, index = int(workerinput["workercount"]), int(workerinput["workerid"].removeprefix("gw"))
     if MACHINE_CORES and count > 1 and index < count <= len(MACHINE_CORES):
         share = MACHINE_CORES[index * len(MACHINE_CORES) // count:(index + 1) * len(MACHINE_CORES) // count]
+        try:
+            os.sched_setaffinity(0, share)
+        except OSError:  # a container that forbids it: the processes share the cores, as without xdist
+            return
         os.environ.setdefault("NUMBA_NUM_THREADS", str(len(MACHINE_CORES)))
-        os.sched_setaffinity(0, share)
 
 
 def on_every_core() -> None:
     """A subprocess's `preexec_fn`: the machine's cores, not its test process's share."""
     if MACHINE_CORES:
-        os.sched_setaffinity(0, MACHINE_CORES)
+        try:
+            os.sched_setaffinity(0, MACHINE_CORES)
+        except OSError:
+            pass
 
 
 def pytest_collection_modifyitems(config, items):
