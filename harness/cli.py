@@ -112,11 +112,11 @@ def cmd_run(args) -> int:
 
     from .pipeline import run
     from .reporting.summary import print_summary
-    from .running.workers import MAX_WORKERS
+    from .running.workers import checked_workers
     from .spec.suite import load_suite
 
-    if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
-        raise HarnessError(f"--workers: must be from 1 to {MAX_WORKERS} (got {args.workers})")
+    if args.workers is not None:
+        checked_workers(args.workers, "--workers", args.workers)
     resolved = load_suite(args.suite, sealed=args.sealed or args.seal_key is not None)
     console = _console(args.quiet)
     outcome = run(resolved, Path(args.results), args.cache, args.workers, None if args.quiet else console,

@@ -161,15 +161,22 @@ def instance_2d(world: str, n: int, seed: int, half: float = 4.5, n_rays: int | 
     return render_instance(dataset_2d(world, n, half, n_rays), seed)
 
 
+def user_env(**values) -> dict:
+    """This process's environment with `values`, without the test run's default worker
+    count (`pytest_configure`): a subprocess's, started as a user starts it (give it
+    `preexec_fn=on_every_core` too)."""
+    from harness.running.workers import WORKERS_VARIABLE
+
+    env = dict(os.environ, **values)
+    env.pop(WORKERS_VARIABLE, None)
+    return env
+
+
 def run_cli(*args, cwd=None, timeout=600, as_user=False):
     """Run `python -m harness ...` in a subprocess; returns CompletedProcess. `as_user`:
     on every core and without the test run's default worker count (`pytest_configure`),
     as a user runs it."""
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    if as_user:
-        from harness.running.workers import WORKERS_VARIABLE
-
-        env.pop(WORKERS_VARIABLE, None)
+    env = user_env(PYTHONPATH=str(ROOT)) if as_user else dict(os.environ, PYTHONPATH=str(ROOT))
     return subprocess.run([sys.executable, "-m", "harness", *map(str, args)], capture_output=True, text=True,
                           errors="replace", cwd=cwd or ROOT, env=env, timeout=timeout,
                           preexec_fn=on_every_core if as_user else None)

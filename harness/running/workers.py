@@ -30,9 +30,15 @@ def default_workers() -> int:
     value = os.environ.get(WORKERS_VARIABLE, "").strip()
     if not value:
         return cores()
-    if not value.isdigit() or not 1 <= int(value) <= MAX_WORKERS:
-        raise HarnessError(f"{WORKERS_VARIABLE}: must be a whole number from 1 to {MAX_WORKERS} (got {value!r})")
-    return int(value)
+    return checked_workers(int(value) if value.isdigit() else 0, WORKERS_VARIABLE, value)
+
+
+def checked_workers(count: int, where: str, given) -> int:
+    """`count`, or a one-line error naming `where` and what was `given` where it is not
+    a worker count (1 to MAX_WORKERS)."""
+    if not 1 <= count <= MAX_WORKERS:
+        raise HarnessError(f"{where}: must be a whole number from 1 to {MAX_WORKERS} (got {given!r})")
+    return count
 
 
 def kernel_threads(workers: int) -> int | None:

@@ -10,7 +10,7 @@ import textwrap
 
 import pytest
 
-from tests.conftest import MACHINE_CORES, ROOT, TINY_SUITE, on_every_core
+from tests.conftest import MACHINE_CORES, ROOT, TINY_SUITE, on_every_core, user_env
 
 RUN_AND_COUNT = """
 import sys
@@ -56,10 +56,7 @@ def test_a_run_on_a_cold_cache_warms_it_first_and_a_run_after_compiles_nothing(t
     in this process (all threads: the parallel variants), compiles no kernel of ours."""
     import numba
 
-    from harness.running.workers import WORKERS_VARIABLE
-
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "kernels"), PYTHONPATH=str(ROOT))
-    env.pop(WORKERS_VARIABLE, None)  # the default worker count on the machine's cores: one per core
+    env = user_env(NUMBA_CACHE_DIR=str(tmp_path / "kernels"), PYTHONPATH=str(ROOT))  # the default workers: one per core
 
     def is_cold(threads: str) -> bool:
         check = [sys.executable, "-c", f"from harness.warmup import cold; print('COLD', cold({threads}))"]
