@@ -41,9 +41,10 @@ def become_forked_child(requests: int, replies: int, errors: int, files: list[in
     os._exit(0)
 
 
-def await_episode(control: int, sandboxed: bool, tmpfs: str = "") -> None:
+def await_episode(control: int, sandboxed: bool, tmpfs: str = "", meanwhile=None) -> None:
     """In a process forked from a fork server ahead of its episode: be contained first
-    (namespaces, mounts, capabilities), holding nothing but the socket `control`, then wait
+    (namespaces, mounts, capabilities), holding nothing but the socket `control`, run
+    `meanwhile()` (work the episode would otherwise wait for), then wait
     there for the episode's pipes and files (requests, replies, errors, *files, with "s"
     and the scratch folder's path as the message) and serve them as `become_forked_child` does;
     never returns. The fork server's end of `control` closing (it ended, or it dropped this
@@ -57,6 +58,11 @@ def await_episode(control: int, sandboxed: bool, tmpfs: str = "") -> None:
         close_all_but({2, control})
         if sandboxed:
             confine(tmpfs)
+        if meanwhile is not None:
+            try:
+                meanwhile()
+            except Exception:  # noqa: BLE001: the episode does the work itself, and reports its failure
+                pass
         link = socket.socket(fileno=control)
         message, fds, _, _ = socket.recv_fds(link, 4096, 3 + 64)
         if len(fds) < 3:

@@ -124,11 +124,33 @@ class Child:
         return self.process.poll() is None
 
     def call(self, request, timeout: float | None = None, doing: str = "reply"):
+        return self.calls([request], timeout, [doing])[0]
+
+    def calls(self, requests: list, timeout: float | None = None, doings: list | None = None) -> list:
+        """The replies to `requests`, all sent before the first reply is read (small
+        requests with small replies: what a pipe holds), within one time limit; the first
+        error raised once every reply is in (`doings`: what each request asks, for messages)."""
         import pickle
 
-        data = pickle.dumps(request, protocol=pickle.HIGHEST_PROTOCOL)
+        doings = doings or ["reply"] * len(requests)
         deadline = None if timeout is None else time.monotonic() + timeout
-        self._write(struct.pack("<Q", len(data)) + data, deadline, doing, timeout)
+        data = b"".join(struct.pack("<Q", len(d)) + d for d in
+                        (pickle.dumps(r, protocol=pickle.HIGHEST_PROTOCOL) for r in requests))
+        self._write(data, deadline, doings[0], timeout)
+        replies, failed = [], None
+        for doing in doings:
+            try:
+                replies.append(self._reply(deadline, doing, timeout))
+            except ChildError as exc:
+                if exc.fatal:
+                    raise
+                failed = failed or exc
+                replies.append(None)
+        if failed is not None:
+            raise failed
+        return replies
+
+    def _reply(self, deadline, doing: str, timeout):
         header = self._read(8, deadline, doing, timeout)
         (size,) = struct.unpack("<Q", header)
         if size > MAX_REPLY:

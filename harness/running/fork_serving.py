@@ -9,7 +9,7 @@ import os
 import socket
 
 from ..containment.child import Server
-from .preparation import prepared_node_rays, warm_belief_kernels
+from .preparation import build_ahead, prepare_geometry, prepared_node_rays, warm_belief_kernels
 
 
 class ForkServer(Server):
@@ -100,6 +100,8 @@ class ForkServer(Server):
         if geometry is not None and rays:  # a policy of the run keeps a belief: its kernels and rays
             warm_belief_kernels(geometry, belief_spec)
             prepared_node_rays(geometry, belief_spec)
+        if geometry is not None:
+            prepare_geometry(geometry, belief_spec, rays)
         gc.freeze()  # what a fork inherits is not walked by its collector: fewer pages copied
         return None
 
@@ -144,8 +146,9 @@ class ForkServer(Server):
             link.close()
 
     def after_reply(self) -> None:
-        """Once a policy process is handed out, fork the next one, which contains itself while
-        the episode plays: the next episode's process is then ready when asked for."""
+        """Once a policy process is handed out, fork the next one, which contains itself and
+        builds a fresh belief of the prepared geometry (`preparation.build_ahead`) while the
+        episode plays: the next episode's process is then ready when asked for."""
         if not self._next or self._ready is not None:
             return
         self._next = False
@@ -155,7 +158,7 @@ class ForkServer(Server):
         pid = os.fork()
         if pid == 0:
             ours.close()
-            await_episode(theirs.detach(), self._sandboxed, self._tmpfs)
+            await_episode(theirs.detach(), self._sandboxed, self._tmpfs, build_ahead)
         theirs.close()
         self._ready = (pid, ours)
 

@@ -42,6 +42,7 @@ class ForkedChild(Child):
         self._in = os.fdopen(requests, "wb")
         self._out = replies
         self._closed = False
+        self.geometry = None  # the geometry it holds from its server's preparation (it need not be sent it)
 
     def alive(self) -> bool:
         if self._closed:
@@ -86,6 +87,7 @@ class ForkServerProcess:
         self._socket = ours
         self._timeout = timeout
         self._geometry, self._policies, self._serves = (None, False), set(), set()  # what the server is prepared for
+        self.geometry = None  # the last geometry it was prepared for, which the processes it forks hold
         self.ahead = 0  # policy processes handed out that were forked ahead of their episode
         try:
             self.child.call(SERVER, timeout, "start a fork server")
@@ -106,18 +108,20 @@ class ForkServerProcess:
         from ..belief.node_rays import array_digest
 
         digest = None if geometry is None else (repr(geometry.grid), geometry.max_range, repr(belief_spec),
+                                                tuple(geometry.image_shape),
                                                 array_digest(geometry.positions, geometry.rotations,
                                                              geometry.directions))
         fresh = [policy_id for policy_id in policy_ids if policy_id not in self._policies]
         known = digest == self._geometry[0] and (self._geometry[1] or not rays)
-        if known and not fresh and serves in self._serves:
-            return
-        self.child.call(("prepare", None if known else geometry, belief_spec, fresh, serves, rays), self._timeout,
-                        "prepare policy processes")
-        self._policies.update(fresh)
-        self._serves.add(serves)
-        if not known:
-            self._geometry = (digest, rays)
+        if not (known and not fresh and serves in self._serves):
+            self.child.call(("prepare", None if known else geometry, belief_spec, fresh, serves, rays),
+                            self._timeout, "prepare policy processes")
+            self._policies.update(fresh)
+            self._serves.add(serves)
+            if not known:
+                self._geometry = (digest, rays)
+        if geometry is not None:  # the server holds it (or one equal to it) now
+            self.geometry = geometry
 
     def spawn(self, files=(), label: str = "policy") -> ForkedChild:
         """A new policy process holding read-only descriptors of `files`; `.files` maps
@@ -145,6 +149,7 @@ class ForkServerProcess:
         relay_output(errors_r, label)
         child = ForkedChild(self, int(pid), requests_w, replies_r, scratch)
         child.files = {str(path): int(fd) for path, fd in numbers.items()}
+        child.geometry = self.geometry
         return child
 
     def kill(self, pid: int) -> None:

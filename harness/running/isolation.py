@@ -140,10 +140,15 @@ def fork_server(containment: Containment):
 
 
 def _started(child, containment: Containment):
-    child.call(POLICY_SERVER, STARTUP_SECONDS, "start")
+    """`child`, once it serves policies, holds its model's files and has imported the plug-ins
+    (asked at once, answered in turn)."""
+    requests, doings = [POLICY_SERVER], ["start"]
     if getattr(child, "files", None):
-        child.call(("files", child.files), STARTUP_SECONDS, "take its model")
-    child.call(("plugins", list(containment.plugins)), STARTUP_SECONDS, "import its plug-ins")
+        requests.append(("files", child.files))
+        doings.append("take its model")
+    requests.append(("plugins", list(containment.plugins)))
+    doings.append("import its plug-ins")
+    child.calls(requests, STARTUP_SECONDS, doings)
     return child
 
 
@@ -263,8 +268,9 @@ class IsolatedPolicy(Policy):
         self._sent = 0
         episode = self._containment.episode_seconds
         self._deadline = None if episode is None else time.monotonic() + episode
-        self._call(("reset", spec, model_path, geometry, belief_spec, rng, graph.start, problem.spec,
-                    np.array(graph.distances)), "start an episode", 0)
+        held = getattr(self._child, "geometry", None) is geometry  # forked from a server prepared with it
+        self._call(("reset", spec, model_path, None if held else geometry, belief_spec, rng, graph.start,
+                    problem.spec, np.array(graph.distances)), "start an episode", 0)
 
     def _marks(self, measurement):
         """The measurement's packed belief marks, traversed here once per world and kept

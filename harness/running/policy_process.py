@@ -22,8 +22,11 @@ class _Session:
     def __init__(self, spec, model_path, geometry, belief_spec, rng, start, problem_spec, distances):
         from ..contracts.problem import Problem
         from .policies import make_policy
+        from .preparation import fresh_belief, prepared_geometry
 
         self.policy = make_policy(spec, model_path, PASSED_FILES.get(model_path))
+        if geometry is None:  # the one its fork server was prepared with
+            geometry = prepared_geometry()
         belief = _belief() if self.policy.needs_belief or "harness.belief" in sys.modules else None
         if belief is not None:
             belief.scans.clear()  # no marks of an earlier episode's measurements stay here
@@ -32,7 +35,7 @@ class _Session:
         self.graph = GraphView(geometry.positions, geometry.rotations, distances, int(start))
         self.problem = Problem(problem_spec, distances)
         self.geometry = geometry
-        self.belief = belief.belief_factory(belief_spec)(geometry) if self.policy.needs_belief else None
+        self.belief = fresh_belief(geometry, belief_spec) if self.policy.needs_belief else None
         self.measurements = []
         self.policy.reset(rng, self.graph, self.problem)
 

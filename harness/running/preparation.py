@@ -1,7 +1,9 @@
 """What a fork server prepares once, for every policy process it forks: the belief's
 compiled kernels (`warm_belief_kernels`, also run by `harness.warmup` and by a worker
-before its first sandboxed policy) and the current pose graph's rays
-(`prepared_node_rays`)."""
+before its first sandboxed policy), the current pose graph's rays
+(`prepared_node_rays`) and its geometry (`prepare_geometry`), which a policy process
+forked from it is not sent; and, in each process forked ahead of its episode, a fresh
+belief of it (`build_ahead`), which the episode takes (`fresh_belief`)."""
 
 from __future__ import annotations
 
@@ -9,6 +11,8 @@ import numpy as np
 
 
 _WARMED: set = set()
+_PREPARED: dict = {}  # "geometry": the current pose graph's; "spec": (its belief spec,) where a belief is
+# built ahead, else None; "belief": (that spec's repr, a belief built ahead)
 
 
 def warm_belief_kernels(geometry, belief_spec, ig: bool = True) -> None:
@@ -51,3 +55,41 @@ def prepared_node_rays(geometry, belief_spec) -> None:
     rays.sequences()
     if rays.n_rays >= INDEX_MIN_RAYS or geometry.grid.shape[2] == 1:
         rays.index()
+
+
+def prepare_geometry(geometry, belief_spec, belief: bool) -> None:
+    """Keep `geometry` here: the pose graph's that policy processes forked from now on
+    play (they are not sent it); with `belief`, each process forked ahead of its episode
+    builds a fresh belief of it while it waits (`build_ahead`)."""
+    _PREPARED.clear()
+    _PREPARED["geometry"] = geometry
+    _PREPARED["spec"] = (belief_spec,) if belief else None
+
+
+def build_ahead() -> None:
+    """In a process forked ahead of its episode, while it waits: a fresh belief of the
+    prepared geometry, for `fresh_belief` to hand out. Its pages are this process's own,
+    written here, on a core the harness leaves idle while it plays the episode before."""
+    spec = _PREPARED.get("spec")
+    if spec is not None:
+        from ..belief import belief_factory
+
+        _PREPARED["belief"] = (repr(spec[0]), belief_factory(spec[0])(_PREPARED["geometry"]))
+
+
+def prepared_geometry():
+    """The geometry this process was forked with (`prepare_geometry`); an error if none."""
+    if "geometry" not in _PREPARED:
+        raise RuntimeError("sent no geometry, and none was prepared in this process")
+    return _PREPARED["geometry"]
+
+
+def fresh_belief(geometry, belief_spec):
+    """A fresh belief of `geometry`: the one built ahead (`build_ahead`; taken once, never
+    handed out twice) where it is of this geometry and belief spec, else a new one."""
+    from ..belief import belief_factory
+
+    built = _PREPARED.pop("belief", None)
+    if built is not None and _PREPARED.get("geometry") is geometry and built[0] == repr(belief_spec):
+        return built[1]
+    return belief_factory(belief_spec)(geometry)

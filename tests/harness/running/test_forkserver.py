@@ -386,3 +386,49 @@ def test_a_fork_server_builds_the_pose_graphs_rays_its_children_walk():
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["True", "1", "True"]
+
+
+def test_a_belief_built_ahead_is_handed_out_once_and_only_for_its_geometry():
+    """A process forked ahead of its episode builds a fresh belief of the prepared pose
+    graph while it waits; its episode takes it, equal to one built then. It is handed out
+    once: a process that plays a second episode (a kept one) gets a new belief, never the
+    one its first episode wrote to, and a belief of another geometry or spec is built anew."""
+    import numpy as np
+
+    from harness.belief import belief_factory
+    from harness.spec.config import BeliefSpec
+    from harness.running import preparation
+    from harness.running.isolation import SensorGeometry
+    from harness.sensing.voxels import Grid
+
+    def geometry():
+        positions = np.array([[2.0, 2.0, 0.5], [6.0, 6.0, 0.5]])
+        directions = np.column_stack([np.cos(np.linspace(-0.5, 0.5, 8)), np.sin(np.linspace(-0.5, 0.5, 8)),
+                                      np.zeros(8)])
+        return SensorGeometry(Grid((0.0, 0.0, 0.45), 0.1, (80, 80, 1)), directions, (1, 8), 4.0, positions,
+                              np.repeat(np.eye(3)[None], 2, axis=0))
+
+    prepared, other = geometry(), geometry()
+    try:
+        preparation.prepare_geometry(prepared, None, True)
+        preparation.build_ahead()
+        ahead = preparation._PREPARED["belief"][1]
+        first = preparation.fresh_belief(prepared, None)
+        assert first is ahead and preparation.prepared_geometry() is prepared
+        fresh = belief_factory(None)(prepared)
+        assert all(np.array_equal(getattr(first, name), getattr(fresh, name))
+                   for name in ("log_odds", "prob", "known", "ig_table", "stamps"))
+        first.update(prepared.positions[0], prepared.rotations[0], prepared.directions, np.full(8, 1.0, np.float32),
+                     np.ones(8, bool))
+        second = preparation.fresh_belief(prepared, None)
+        assert second is not first and np.array_equal(second.log_odds, fresh.log_odds)
+        for geometry, spec in ((other, None), (prepared, BeliefSpec(prior=0.4))):
+            preparation.build_ahead()
+            ahead = preparation._PREPARED["belief"][1]
+            built = preparation.fresh_belief(geometry, spec)
+            assert built is not ahead and built.spec == (spec or BeliefSpec())
+        preparation.prepare_geometry(prepared, None, False)  # no policy keeps a belief: none is built ahead
+        preparation.build_ahead()
+        assert "belief" not in preparation._PREPARED
+    finally:
+        preparation._PREPARED.clear()

@@ -148,3 +148,22 @@ def test_a_sandboxed_policy_of_a_harness_run_as_root_holds_no_host_privilege(tmp
     assert done.returncode == 0, done.stderr[-2000:]
     said = {line for line in done.stderr.splitlines() if line.startswith("policy 'peek': ")}
     assert said == {"policy 'peek': uid 65534 euid 65534 shadow PermissionError"}, done.stderr
+
+
+def test_requests_sent_at_once_are_answered_in_turn_and_the_first_error_raised_after_all():
+    """Requests sent before any reply is read (a policy process's start) are answered in
+    their order; a failed one is raised once every reply is in, so the next exchange reads
+    its own reply, never one left over from the batch."""
+    from harness.containment.sandbox import Child, ChildError
+    from harness.running.isolation import POLICY_SERVER
+
+    child = Child(sandbox=False, label="test")
+    try:
+        with pytest.raises(ChildError, match="before 'reset'") as failed:
+            child.calls([POLICY_SERVER, ("act", [], 0, (), 0.0, None), ("nonsense",), ("plugins", [])], 60.0,
+                        ["start", "act", "refuse", "import"])
+        assert not failed.value.fatal
+        assert child.call(("plugins", []), 60.0, "import its plug-ins") is None
+        assert child.alive()
+    finally:
+        child.kill()
