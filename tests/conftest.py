@@ -29,11 +29,12 @@ MACHINE_CORES = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinit
 def pytest_configure(config):
     """A pytest-xdist test process runs on cores of its own, its share of the machine's
     (one each where there are as many processes as cores), and so does every process it
-    starts. Its compiled kernels take one thread per core of that share, as a run's would
-    there (one: the serial variants); numba's pool keeps the machine's cores, for the tests
-    of the parallel kernels, which ask for them. Without the pinning the test processes'
-    runs contend for both cores (docs/performance.md has the test runs with and without
-    it), and two kernel threads on one core only take turns. A run a test starts without
+    starts. Its own compiled kernels take one thread per core of that share (one: the
+    serial variants), since two threads on one core only take turns; numba's pool keeps
+    the machine's cores, for the tests of the parallel kernels, which ask for them, and so
+    do the processes it starts but its policy processes (which take the budget of the
+    thread that starts them). Without the pinning the test processes' runs contend for both
+    cores (docs/performance.md has the test runs with and without it). A run a test starts without
     naming its workers runs in its test process (`INFOGATHER_WORKERS=1`): a pool would
     add its start to every run. Tests of pooled runs name their workers; the runs a user
     starts from the README (`run_cli(..., as_user=True)`) take the default on every core."""
@@ -50,13 +51,10 @@ def pytest_configure(config):
             os.sched_setaffinity(0, share)
         except OSError:  # a container that forbids it: the processes share the cores, as without xdist
             return
-        given = "NUMBA_NUM_THREADS" in os.environ
-        os.environ.setdefault("NUMBA_NUM_THREADS", str(len(MACHINE_CORES)))
-        import numba  # its pool: the machine's cores (read where numba is imported first, here or before the pinning)
+        os.environ.setdefault("NUMBA_NUM_THREADS", str(len(MACHINE_CORES)))  # numba's pool, read once at its import
+        import numba
 
         numba.set_num_threads(min(len(share), numba.config.NUMBA_NUM_THREADS))
-        if not given:  # the processes it starts take their cores' count, as numba does by default
-            del os.environ["NUMBA_NUM_THREADS"]
 
 
 def on_every_core() -> None:

@@ -106,14 +106,10 @@ def close_policy_processes() -> None:
     servers = [server for server in _SERVERS.values() if server is not None] + _RETIRED
     _SERVERS.clear()
     _RETIRED.clear()
-    for child in children:
-        child.hang_up()
-    for server in servers:
-        server.child.hang_up()
-    for child in children:
-        child.close()
-    for server in servers:
-        server.close()
+    for process in (*children, *(server.child for server in servers)):
+        process.hang_up()
+    for process in (*children, *servers):
+        process.close()
 
 
 atexit.register(close_policy_processes)
@@ -142,13 +138,9 @@ def fork_server(containment: Containment):
 def _started(child, containment: Containment):
     """`child`, once it serves policies, holds its model's files and has imported the plug-ins
     (asked at once, answered in turn)."""
-    requests, doings = [POLICY_SERVER], ["start"]
-    if getattr(child, "files", None):
-        requests.append(("files", child.files))
-        doings.append("take its model")
-    requests.append(("plugins", list(containment.plugins)))
-    doings.append("import its plug-ins")
-    child.calls(requests, STARTUP_SECONDS, doings)
+    files = [(("files", child.files), "take its model")] if getattr(child, "files", None) else []
+    asked = [(POLICY_SERVER, "start"), *files, (("plugins", list(containment.plugins)), "import its plug-ins")]
+    child.calls([request for request, _ in asked], STARTUP_SECONDS, [doing for _, doing in asked])
     return child
 
 
