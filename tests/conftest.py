@@ -30,10 +30,9 @@ def pytest_configure(config):
     """A pytest-xdist test process runs on cores of its own, its share of the machine's
     (one each where there are as many processes as cores), and so does every process it
     starts. Its own compiled kernels take one thread per core of that share (one: the
-    serial variants), since two threads on one core only take turns; numba's pool keeps
-    the machine's cores, for the tests of the parallel kernels, which ask for them, and so
-    do the processes it starts but its policy processes (which take the budget of the
-    thread that starts them). Without the pinning the test processes' runs contend for both
+    serial variants), since two threads on one core only take turns, and so do the runs it
+    starts (`run_cli`) and their policy processes; numba's pool keeps the machine's cores,
+    for the tests of the parallel kernels, which ask for them. Without the pinning the test processes' runs contend for both
     cores (docs/performance.md has the test runs with and without it). A run a test starts without
     naming its workers runs in its test process (`INFOGATHER_WORKERS=1`): a pool would
     add its start to every run. Tests of pooled runs name their workers; the runs a user
@@ -179,10 +178,13 @@ def user_env(**values) -> dict:
 
 
 def run_cli(*args, cwd=None, timeout=600, as_user=False):
-    """Run `python -m harness ...` in a subprocess; returns CompletedProcess. `as_user`:
-    on every core and without the test run's default worker count (`pytest_configure`),
-    as a user runs it."""
-    env = user_env(PYTHONPATH=str(ROOT)) if as_user else dict(os.environ, PYTHONPATH=str(ROOT))
+    """Run `python -m harness ...` in a subprocess; returns CompletedProcess. It runs on the
+    test process's cores with its kernel threads (`pytest_configure`); `as_user`: on every
+    core and without the test run's default worker count, as a user runs it."""
+    import numba
+
+    env = user_env(PYTHONPATH=str(ROOT)) if as_user else dict(os.environ, PYTHONPATH=str(ROOT),
+                                                              NUMBA_NUM_THREADS=str(numba.get_num_threads()))
     return subprocess.run([sys.executable, "-m", "harness", *map(str, args)], capture_output=True, text=True,
                           errors="replace", cwd=cwd or ROOT, env=env, timeout=timeout,
                           preexec_fn=on_every_core if as_user else None)
