@@ -32,11 +32,12 @@ def pytest_configure(config):
     starts. Its own compiled kernels take one thread per core of that share (one: the
     serial variants), since two threads on one core only take turns, and so do the runs it
     starts (`run_cli`) and their policy processes; numba's pool keeps the machine's cores,
-    for the tests of the parallel kernels, which ask for them. Without the pinning the test processes' runs contend for both
-    cores (docs/performance.md has the test runs with and without it). A run a test starts without
-    naming its workers runs in its test process (`INFOGATHER_WORKERS=1`): a pool would
-    add its start to every run. Tests of pooled runs name their workers; the runs a user
-    starts from the README (`run_cli(..., as_user=True)`) take the default on every core."""
+    for the tests of the parallel kernels, which ask for them. Without the pinning the test
+    processes' runs contend for both cores (docs/performance.md has the test runs with and
+    without it). A run a test starts without naming its workers runs in its test process
+    (`INFOGATHER_WORKERS=1`): a pool would add its start to every run. Tests of pooled runs
+    name their workers; the runs a user starts from the README (`run_cli(..., as_user=True)`)
+    take the default on every core."""
     workerinput = getattr(config, "workerinput", None)
     if not workerinput:
         return
