@@ -18,6 +18,10 @@
 #   *_4_rank      the last rung with within-state rank labels (label: rank)
 #   *_5_pairwise  the last rung learning to rank: the pairwise reduction (label: pairwise,
 #                 the regressor fit on pairs of a state's actions, actions ranked by wins)
+# This suite holds reward_agg's rungs on the Hidden-Unc datasets; learner_ladder_q.yaml holds
+# the other learner's. They are two suites so that each finishes in one sitting; a model's
+# training seed is derived from the root seed, the dataset, the rung's name and the
+# replicate, never from the suite's name, so the split changes no model.
 # Every rung is trained 3 times (seeds: 3, replicate 0 with the seed a single model had),
 # so that a rung's gain is measured against the spread of retraining.
 # Selection rule, fixed before the run: for each learner, a rung's score on one replicate
@@ -27,7 +31,7 @@
 # changes only to a rung whose gain interval excludes 0 above it (among several, the
 # highest mean gain). A rung whose mean gain exceeds 0.002 but whose interval holds 0 is
 # close: it and the default are trained 5 times (seeds: 5) and the rule applied again.
-name: paper_learner_ladder
+name: paper_learner_ladder_r
 seed: 2017
 problem: {kind: hidden_unc, T: 20}
 datasets:
@@ -37,22 +41,10 @@ datasets:
     problem: {kind: hidden_unc, T: 20}
     train: 160
     test: 1
-  - name: desk_2d_con
-    world: office_desk
-    dimension: 2
-    problem: {kind: hidden_con, T: 20, budget: 5.0}
-    train: 160
-    test: 1
   - name: forest_2d_unc
     world: forest
     dimension: 2
     problem: {kind: hidden_unc, T: 20}
-    train: 160
-    test: 1
-  - name: forest_2d_con
-    world: forest
-    dimension: 2
-    problem: {kind: hidden_con, T: 20, budget: 15.0}
     train: 160
     test: 1
   - name: blocks_2d_unc
@@ -61,22 +53,10 @@ datasets:
     problem: {kind: hidden_unc, T: 20}
     train: 160
     test: 1
-  - name: blocks_2d_con
-    world: blocks
-    dimension: 2
-    problem: {kind: hidden_con, T: 20, budget: 20.0}
-    train: 160
-    test: 1
   - name: lines_2d_unc
     world: parallel_lines
     dimension: 2
     problem: {kind: hidden_unc, T: 20}
-    train: 160
-    test: 1
-  - name: lines_2d_con
-    world: parallel_lines
-    dimension: 2
-    problem: {kind: hidden_con, T: 20, budget: 20.0}
     train: 160
     test: 1
   - name: desk_3d_unc
@@ -85,48 +65,7 @@ datasets:
     problem: {kind: hidden_unc, T: 10}
     train: 160
     test: 1
-  - name: desk_3d_con
-    world: office_desk
-    dimension: 3
-    problem: {kind: hidden_con, T: 10, budget: 5.0}
-    train: 160
-    test: 1
 policies:
-  - id: qval_agg
-    name: q_0_paper
-    seeds: 3
-    datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con]
-    params: {label: absolute, actions: uniform, rollin_step: drawn, features: paper}
-  - id: qval_agg
-    name: q_1_labels
-    seeds: 3
-    datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con]
-    params: {label: advantage, actions: uniform, rollin_step: drawn, features: paper}
-  - id: qval_agg
-    name: q_2_actions
-    seeds: 3
-    datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con]
-    params: {label: advantage, actions: stratified, rollin_step: drawn, features: paper}
-  - id: qval_agg
-    name: q_3_rollins
-    seeds: 3
-    datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con]
-    params: {label: advantage, actions: stratified, rollin_step: reached, features: paper}
-  - id: qval_agg
-    name: q_4_features
-    seeds: 3
-    datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con]
-    params: {label: advantage, actions: stratified, rollin_step: reached, features: extended}
-  - id: qval_agg
-    name: q_4_rank
-    seeds: 3
-    datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con]
-    params: {label: rank, actions: stratified, rollin_step: reached, features: extended}
-  - id: qval_agg
-    name: q_5_pairwise
-    seeds: 3
-    datasets: [desk_2d_con, forest_2d_con, blocks_2d_con, lines_2d_con, desk_3d_con]
-    params: {label: pairwise, actions: stratified, rollin_step: reached, features: extended}
   - id: reward_agg
     name: r_0_paper
     seeds: 3
