@@ -33,7 +33,7 @@
 # close: it and the default are trained 5 times (seeds: 5) and the rule applied again.
 name: paper_learner_ladder_q
 seed: 2017
-problem: {kind: hidden_con, T: 20}
+problem: {kind: hidden_con, T: 20, budget: 5.0}
 datasets:
   - name: desk_2d_con
     world: office_desk
