@@ -78,7 +78,7 @@ class AggLearner(ImitationLearner):
 
 class RewardAggParams(LearnerParams):
     """reward_agg's defaults: labels minus the state's mean (`label: advantage`), chosen on
-    40 validation worlds per dataset by the learner ladder (suites/paper/learner_ladder.yaml,
+    40 validation worlds per dataset by the learner ladder (suites/paper/learner_ladder_r.yaml,
     docs/results/paper/learner_ladder/LADDER.md); the other options stay the paper's."""
 
     label: Label = Field(
@@ -96,7 +96,7 @@ class QvalAggParams(LearnerParams):
     """qval_agg's defaults: m = 60 roll-ins per iteration and k = 16 actions labelled per
     state (chosen on validation worlds, suites/paper/qval_probe.yaml), and the training
     protocol the learner ladder chose on 40 validation worlds per dataset
-    (suites/paper/learner_ladder.yaml, docs/results/paper/learner_ladder/LADDER.md): within-state
+    (suites/paper/learner_ladder_q.yaml, docs/results/paper/learner_ladder/LADDER.md): within-state
     rank labels, the oracle's action among the stratified labelled ones, the labelled step
     among the states a roll-in reaches, the extended features."""
 

@@ -1,19 +1,21 @@
-"""The learner ladder's outcome, from its results folder alone (validation scores only):
+"""The learner ladder's outcome, from its results folders alone (validation scores only):
 per learner, each rung's validation score on each dataset (its best iteration's mean final
 reward on the 40 validation worlds) over its replicates (training seeds), their mean, the
 gain over the current default with a 95% Welch interval across the replicates, the
 training diagnostics at the best iteration, and the rung the suite's selection rule picks.
-Writes LADDER.md.
+Writes LADDER.md. One results folder per ladder suite (suites/paper/learner_ladder_q.yaml and
+learner_ladder_r.yaml, one learner each), in any order:
 
-    .venv/bin/python scripts/ladder.py results/paper_learner_ladder docs/results/paper/learner_ladder/LADDER.md [COMMIT]
+    .venv/bin/python scripts/ladder.py results/paper_learner_ladder_q results/paper_learner_ladder_r \
+        -o docs/results/paper/learner_ladder/LADDER.md
 
-COMMIT names the code the run started from (default: the manifest's git revision).
+Each folder's section names the commit its run started from (its manifest's git revision).
 """
 
 from __future__ import annotations
 
+import argparse
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -83,11 +85,18 @@ def figure(value, digits: int = 3) -> str:
     return "-" if value is None or value != value else f"{value:.{digits}f}"
 
 
-def markdown(folder: Path, commit: str) -> str:
-    learners = records(folder)
+def revision(folder: Path) -> str:
+    return (json.loads((folder / "manifest.json").read_text()).get("git_revision") or "unknown")[:7]
+
+
+def markdown(folders: list[Path]) -> str:
+    learners, sources = {}, {}
+    for folder in folders:
+        for prefix, rungs in records(folder).items():
+            learners[prefix], sources[prefix] = rungs, folder
     names = {"q": "qval_agg (Hidden-Con)", "r": "reward_agg (Hidden-Unc)"}
     lines = ["# The learner ladder: validation scores", "",
-             f"From `{folder}` (suites/paper/learner_ladder.yaml, the code of commit {commit}). Each cell: the rung's",
+             "Each learner's section names its results folder and suite. Each cell: the rung's",
              "validation score on the dataset (its best iteration's mean final reward on the last quarter",
              "of the 160 train worlds, 40 validation worlds), the mean over its replicates (training seeds) with",
              "the least and greatest replicate in brackets; no test world was read. Gain: over the current default,",
@@ -101,6 +110,8 @@ def markdown(folder: Path, commit: str) -> str:
         chosen, close = choose(rungs, default)
         measured = gains(rungs, default)
         lines += [f"## {names.get(prefix, prefix)}", "",
+                  f"From `{sources[prefix]}` (suites/paper/learner_ladder_{prefix}.yaml, the code of commit "
+                  f"{revision(sources[prefix])}).", "",
                   "| rung | seeds | " + " | ".join(datasets) + " | mean | gain over the default |",
                   "|---" * (len(datasets) + 4) + "|"]
         for rung, by_dataset in rungs.items():
@@ -135,9 +146,10 @@ def markdown(folder: Path, commit: str) -> str:
 
 
 if __name__ == "__main__":
-    folder, out = Path(sys.argv[1]), Path(sys.argv[2])
-    commit = sys.argv[3] if len(sys.argv) > 3 else \
-        (json.loads((folder / "manifest.json").read_text()).get("git_revision") or "unknown")[:7]
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(markdown(folder, commit))
-    print(out.read_text())
+    parser = argparse.ArgumentParser(description="The learner ladder's LADDER.md from its results folders.")
+    parser.add_argument("folders", nargs="+", type=Path, metavar="RESULTS_DIR")
+    parser.add_argument("-o", "--output", type=Path, required=True)
+    args = parser.parse_args()
+    args.output.parent.mkdir(parents=True, exist_ok=True)
+    args.output.write_text(markdown(args.folders))
+    print(args.output.read_text())

@@ -10,7 +10,7 @@
 #   - qval_agg_paper (the paper's training protocol as first built): its roll-ins per
 #     iteration m from {20, 60} (the paper gives no m); k = 8 actions labelled per state;
 #   - qval_agg at the package defaults: the training protocol the learner ladder chose on
-#     validation worlds of the spectrum's datasets (suites/paper/learner_ladder.yaml:
+#     validation worlds of the spectrum's datasets (suites/paper/learner_ladder_q.yaml:
 #     m = 60, k = 16, rank labels, stratified labelled actions with the oracle's own, the
 #     labelled step among the states reached, the extended features), not re-tuned here;
 #   - the hallucinating oracle (a belief-only reference, not a competitor): a bank of 50

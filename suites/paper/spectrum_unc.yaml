@@ -1,6 +1,6 @@
 # The spectrum's Hidden-Unc datasets (suites/paper/spectrum.yaml: same names, root seed,
 # train and test worlds) with reward_agg at the training protocol the learner ladder chose
-# on validation worlds (suites/paper/learner_ladder.yaml: advantage labels, every feasible
+# on validation worlds (suites/paper/learner_ladder_r.yaml: advantage labels, every feasible
 # action labelled by the one-step reward, the paper's features), against reward_agg with
 # the paper's protocol as first built, reward_agg with the extended features (the same
 # labels; a column of its own so the two feature sets can be compared), reward_ft
