@@ -225,6 +225,10 @@ class Child:
             shutil.rmtree(self._scratch, ignore_errors=True)
             self._scratch = None
 
+    def end(self) -> None:
+        """End it once its work is done (a process of its own: killed now)."""
+        self.kill()
+
     def hang_up(self) -> None:
         """Close its request pipe: it ends at once (a child exits when its requests end)."""
         try:

@@ -59,6 +59,14 @@ class ForkedChild(Child):
             self._server.kill(self._pid)
         self.close()
 
+    def end(self) -> None:
+        """End it once its episode is over: hung up, it exits by itself (it reads its
+        requests' end); the kill that makes sure of it goes with its server's next request."""
+        if not self._closed:
+            self.hang_up()
+            self._server.end(self._pid)
+        self.close()
+
     def close(self) -> None:
         if self._closed:
             return
@@ -89,6 +97,7 @@ class ForkServerProcess:
         self._geometry, self._policies, self._serves = (None, False), set(), set()  # what the server is prepared for
         self.geometry = None  # the last geometry it was prepared for, which the processes it forks hold
         self.ahead = 0  # policy processes handed out that were forked ahead of their episode
+        self._ended = []  # pids of hung-up policy processes, to kill with the next request
         try:
             self.child.call(SERVER, timeout, "start a fork server")
             self.available = bool(self.child.call(("start", theirs_fd, sandbox, tmpfs_options(limits)), timeout,
@@ -114,8 +123,8 @@ class ForkServerProcess:
         fresh = [policy_id for policy_id in policy_ids if policy_id not in self._policies]
         known = digest == self._geometry[0] and (self._geometry[1] or not rays)
         if not (known and not fresh and serves in self._serves):
-            self.child.call(("prepare", None if known else geometry, belief_spec, fresh, serves, rays),
-                            self._timeout, "prepare policy processes")
+            self._call(("prepare", None if known else geometry, belief_spec, fresh, serves, rays),
+                       "prepare policy processes")
             self._policies.update(fresh)
             self._serves.add(serves)
             if not known:
@@ -134,8 +143,8 @@ class ForkServerProcess:
         scratch = None if self.child.sandboxed else tempfile.mkdtemp(prefix="infogather-policy-")
         try:
             socket.send_fds(self._socket, [b"f"], [requests_r, replies_w, errors_w, *opened])
-            pid, numbers, ahead = self.child.call(("fork", len(opened), [str(p) for p in files], scratch),
-                                                  self._timeout, "fork a policy process")
+            pid, numbers, ahead = self._call(("fork", len(opened), [str(p) for p in files], scratch),
+                                             "fork a policy process")
             self.ahead += bool(ahead)
         except (ChildError, OSError):
             for fd in (requests_w, replies_r, errors_r):
@@ -154,11 +163,35 @@ class ForkServerProcess:
 
     def kill(self, pid: int) -> None:
         try:
-            self.child.call(("kill", pid), self._timeout, "end a policy process")
+            self._call(("kill", pid), "end a policy process")
         except ChildError:
             self.child.kill()  # the sandbox, and every process in it, ends
 
+    def end(self, pid: int) -> None:
+        """Kill the hung-up policy process `pid` with the next request (no round trip now)."""
+        self._ended.append(pid)
+
+    def _call(self, request, doing: str):
+        """The reply to `request` (None: none), sent after the kills of the processes ended
+        since the last request."""
+        asked = [(("kill", pid), "end a policy process") for pid in self._ended]
+        self._ended = []
+        if request is not None:
+            asked.append((request, doing))
+        replies = self.child.calls([r for r, _ in asked], self._timeout, [d for _, d in asked]) if asked else []
+        return replies[-1] if request is not None else None
+
+    def flush(self) -> None:
+        """Kill now the policy processes ended since the last request (one still busy when
+        it was hung up, say); before the server is hung up."""
+        if self._ended and self.child.alive():
+            try:
+                self._call(None, "")
+            except ChildError:
+                self.child.kill()
+
     def close(self) -> None:
+        self.flush()
         self.child.hang_up()
         self._socket.close()
         self.child.close()

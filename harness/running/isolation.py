@@ -106,6 +106,8 @@ def close_policy_processes() -> None:
     servers = [server for server in _SERVERS.values() if server is not None] + _RETIRED
     _SERVERS.clear()
     _RETIRED.clear()
+    for server in servers:
+        server.flush()
     for process in (*children, *(server.child for server in servers)):
         process.hang_up()
     for process in (*children, *servers):
@@ -193,7 +195,7 @@ def policy_process(spec, model_path, containment: Containment, geometry=None, be
 def end_policy_process(child: Child) -> None:
     """End an episode's policy process."""
     _PROCESSES.pop(id(child), None)
-    child.kill()
+    child.end()
 
 
 def kept_policy_process(spec, model_path, containment: Containment, geometry=None, belief_spec=None,

@@ -432,3 +432,64 @@ def test_a_belief_built_ahead_is_handed_out_once_and_only_for_its_geometry():
         assert "belief" not in preparation._PREPARED
     finally:
         preparation._PREPARED.clear()
+
+
+def _gone(pid: int, within: float = 5.0) -> bool:
+    import os
+    import time
+
+    end = time.monotonic() + within
+    while time.monotonic() < end:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return True
+        time.sleep(0.02)
+    return False
+
+
+def test_a_policy_process_ended_while_busy_is_killed_with_the_servers_next_request(tmp_path):
+    """An episode's policy process is ended without a round trip (hung up; it exits when it
+    reads its requests' end), and its kill goes with its server's next request, or with the
+    server's close: one still busy when it was hung up (it reads nothing) is killed then,
+    not left running."""
+    import os
+    import pickle
+    import signal
+    import struct
+
+    from harness.running.forkserver import ForkServerProcess
+    from harness.running.isolation import POLICY_SERVER
+
+    (tmp_path / "spin.py").write_text("while True:\n    pass\n")
+    server = ForkServerProcess((), (str(tmp_path),), False, 120.0)  # plain: its children are ours to see
+
+    def busy():
+        child = server.spawn()
+        child.call(POLICY_SERVER, 60.0, "start")
+        request = pickle.dumps(("plugins", ["spin"]))
+        child._write(struct.pack("<Q", len(request)) + request, None, "import a plug-in", None)
+        return child
+
+    pids = []
+    try:
+        try:
+            assert server.available
+            first = busy()
+            pids.append(first._pid)
+            first.end()
+            assert not _gone(pids[0], 0.5)  # it spins, reading nothing: the hang-up alone does not end it
+            server.spawn().end()  # the next request carries its kill
+            assert _gone(pids[0])
+            second = busy()
+            pids.append(second._pid)
+            second.end()
+        finally:
+            server.close()
+        assert _gone(pids[-1])
+    finally:  # none left spinning, whatever failed
+        for pid in pids:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
