@@ -155,6 +155,17 @@ class ImitationLearner(Learner):
     model_imports = ("joblib", "learners.policy")  # a model file's forests are arrays (learners.forest)
 
     @classmethod
+    def rows_per_state(cls, params: dict, labelled: int) -> tuple[int, int]:
+        """(training rows, their width in feature rows) of one state with `labelled` labelled
+        actions, for the suite's memory estimate: one row each, or with `label: pairwise`
+        each pair kept in both orders, a pair's row two feature rows wide (`learners.pairwise`)."""
+        if params.get("label") != "pairwise":
+            return labelled, 1
+        from .pairwise import PAIRS_PER_ACTION
+
+        return 2 * min(labelled * (labelled - 1) // 2, PAIRS_PER_ACTION * labelled), 2
+
+    @classmethod
     def warm_models(cls) -> None:
         super().warm_models()
         from .forest import warm

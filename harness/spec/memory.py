@@ -8,7 +8,9 @@ The estimates are upper bounds of the large arrays only: an instance's ranges an
 kinds (4 + 1 bytes a ray and node; rendered all at once), the belief grid (about 16 bytes
 a voxel: log-odds, palette codes, the table), the stored IG ray sequences (1 byte a voxel
 crossing, about 1.7 crossings a voxel of range) and, where it is built, their inverted
-index (4 more bytes a crossing), and a learner's aggregated rows (8 bytes a feature), and a forest's nodes (64 bytes each, two a leaf)."""
+index (4 more bytes a crossing), a learner's aggregated rows (8 bytes a feature; a pairwise
+learner's pairs, each kept in both orders and two feature rows wide), and a forest's nodes
+(64 bytes each, two a leaf)."""
 
 from __future__ import annotations
 
@@ -90,19 +92,24 @@ def dataset_needs(ds, belief, extent=None) -> list[tuple[str, int]]:
     return needs
 
 
-def learner_needs(params: dict, nodes: int = 1, labels_all: bool = False, horizon: int | None = None) \
-        -> list[tuple[str, int]]:
+def learner_needs(params: dict, nodes: int = 1, labels_all: bool = False, horizon: int | None = None,
+                  rows_per_state=None) -> list[tuple[str, int]]:
     """(setting, bytes) of a learner's aggregated training rows (all iterations): per roll-in
     `q_actions` labelled actions, or each of the `nodes` where it labels every feasible one
     (`labels_all`: the one-step reward, `actions: all`); a non-stationary learner rolls in
-    `rollins` per step of the `horizon` instead of per iteration."""
+    `rollins` per step of the `horizon` instead of per iteration. `rows_per_state(params,
+    labelled)`: the learner's (rows, row width in feature rows) of one labelled state where
+    they are not one row of one feature row per labelled action (the learner class's own
+    `rows_per_state`: a pairwise reduction's pairs)."""
     iterations = int(params.get("iterations", 1)) if horizon is None else int(horizon)
     rollins = int(params.get("rollins", 1))
-    actions = nodes if labels_all or params.get("actions") == "all" else int(params.get("q_actions", 1))
-    rows = iterations * rollins * max(actions, 1)
+    actions = max(1, nodes if labels_all or params.get("actions") == "all" else int(params.get("q_actions", 1)))
+    per_state, width = rows_per_state(params, actions) if rows_per_state is not None else (actions, 1)
+    rows = iterations * rollins * per_state
     counted = f"{'T' if horizon is not None else 'iterations'} ({iterations}) x rollins ({rollins}) x " + \
-        (f"nodes ({nodes})" if actions == nodes else f"q_actions ({actions})")
-    needs = [(counted, rows * FEATURES_BOUND * 8)]
+        (f"nodes ({nodes})" if actions == nodes else f"q_actions ({actions})") + \
+        (f" ({per_state:,} rows of {width} feature rows a state)" if (per_state, width) != (actions, 1) else "")
+    needs = [(counted, rows * width * FEATURES_BOUND * 8)]
     regressor = params.get("regressor_params") or {}
     trees = regressor.get("n_estimators")
     if isinstance(trees, int):  # a forest: about two nodes a leaf, a leaf per min_samples_leaf rows
@@ -134,7 +141,8 @@ def check_memory(resolved, extents: dict, limit: int | None = None) -> None:
         for params in policy.params.get(TUNE_KEY) or [policy.params]:  # candidates train one after another
             if not isinstance(params, dict) or "rollins" not in params:
                 continue
-            for setting, size in learner_needs(params, nodes, labels_all, horizon):
+            rows_per_state = getattr(cls, "rows_per_state", None)
+            for setting, size in learner_needs(params, nodes, labels_all, horizon, rows_per_state):
                 if size > limit:
                     raise ConfigError(f"policies[{index}].params", f"training would need about {_gib(size)} "
                                                                    f"({setting}), this machine has {_gib(limit)} "

@@ -98,3 +98,37 @@ def test_a_regressor_and_its_parameters_are_checked_unless_they_are_the_default_
     with pytest.raises(ValueError, match="not a class with fit and predict"):
         LearnerParams(regressor="numpy:ndarray", regressor_params={})
     assert "sklearn" in sys.modules  # the checks above built the forest
+
+
+def test_the_memory_estimate_counts_a_pairwise_learners_pairs(tmp_path):
+    """A pairwise learner's training set holds each of a state's kept pairs in both orders,
+    each row two feature rows wide: the suite's memory estimate counts them, so a setting
+    whose pointwise rows fit and whose pairs do not is refused before anything runs."""
+    from harness.errors import ConfigError
+    from harness.spec.memory import check_memory, learner_needs
+    from harness.spec.suite import load_suite
+
+    k = 40
+    pointwise = {"iterations": 2, "rollins": 10_000, "q_actions": k, "label": "rank"}
+    pairwise = dict(pointwise, label="pairwise")
+    pairs = min(k * (k - 1) // 2, PAIRS_PER_ACTION * k)
+    assert QvalAgg.rows_per_state(pointwise, k) == (k, 1) and QvalAgg.rows_per_state(pairwise, k) == (2 * pairs, 2)
+    (small,), (large,) = (learner_needs(p, rows_per_state=QvalAgg.rows_per_state) for p in (pointwise, pairwise))
+    assert large[1] == small[1] * (2 * pairs * 2) // k
+    suites = {}
+    for label in ("rank", "pairwise"):
+        (tmp_path / f"{label}.yaml").write_text(f"""
+name: {label}
+seed: 1
+problem: {{kind: hidden_con, T: 3, budget: 5.0}}
+datasets:
+  - {{name: lines, world: parallel_lines, dimension: 2, train: 2, test: 1}}
+policies:
+  - {{id: qval_agg, params: {{iterations: 2, rollins: 10000, q_actions: {k}, label: {label}}}}}
+limits: {{check_memory: false}}
+""")
+        suites[label] = load_suite(tmp_path / f"{label}.yaml")
+    limit = (small[1] + large[1]) // 2
+    check_memory(suites["rank"], {}, limit)
+    with pytest.raises(ConfigError, match=r"policies\[0\]\.params: training would need .*feature rows a state"):
+        check_memory(suites["pairwise"], {}, limit)
