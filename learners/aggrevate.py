@@ -95,15 +95,16 @@ class RewardAgg(AggLearner):
 class QvalAggParams(LearnerParams):
     """qval_agg's defaults: m = 60 roll-ins per iteration and k = 16 actions labelled per
     state (chosen on validation worlds, suites/paper/qval_probe.yaml), and the training
-    protocol the learner ladder chose on 40 validation worlds per dataset
-    (suites/paper/learner_ladder_q.yaml, docs/results/paper/learner_ladder/LADDER.md): within-state
-    rank labels, the oracle's action among the stratified labelled ones, the labelled step
-    among the states a roll-in reaches, the extended features."""
+    protocol the learner ladder chose on 40 validation worlds per dataset, three training
+    seeds per rung (suites/paper/learner_ladder_q.yaml, docs/results/paper/learner_ladder/LADDER.md):
+    learning to rank by the pairwise reduction (`label: pairwise`), the oracle's action among
+    the stratified labelled ones, the labelled step among the states a roll-in reaches, the
+    extended features."""
 
     rollins: int = Field(60, ge=1, le=100_000, description="m: roll-ins per iteration")
     q_actions: int = Field(16, ge=1, le=100_000, description="k: actions labelled per state by reward-to-go")
     label: Label = Field(
-        "rank", description="regression target from a state's labels (see LearnerParams)")
+        "pairwise", description="regression target from a state's labels (see LearnerParams)")
     actions: Literal["uniform", "stratified", "all"] = Field("stratified", description="which k actions are labelled")
     rollin_step: Literal["drawn", "reached"] = Field("reached", description="the labelled step")
     features: Literal["paper", "extended"] = Field("extended", description="the named feature set")

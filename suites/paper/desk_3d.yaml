@@ -9,9 +9,10 @@
 #   - each heuristic's motion penalty lambda from {0.25, 0.5, 1.0};
 #   - qval_agg_paper (the paper's training protocol as first built): its roll-ins per
 #     iteration m from {20, 60} (the paper gives no m); k = 8 actions labelled per state;
-#   - qval_agg at the package defaults: the training protocol the learner ladder chose on
+#   - qval_agg at the training protocol the learner ladder chose at one seed per rung on
 #     validation worlds of the spectrum's datasets (suites/paper/learner_ladder_q.yaml:
-#     m = 60, k = 16, rank labels, stratified labelled actions with the oracle's own, the
+#     m = 60, k = 16, rank labels (spelled out: with three seeds per rung the ladder chose
+#     pairwise labels, docs/results/paper/learner_ladder/LADDER.md), stratified labelled actions with the oracle's own, the
 #     labelled step among the states reached, the extended features), not re-tuned here;
 #   - the hallucinating oracle (a belief-only reference, not a competitor): a bank of 50
 #     train worlds at its package defaults, fixed before it ran.
@@ -43,7 +44,8 @@ policies:
   - id: qval_agg              # the paper's protocol as first built, m tuned
     name: qval_agg_paper
     params: {rollins: [20, 60], q_actions: 8, label: absolute, actions: uniform, rollin_step: drawn, features: paper}
-  - id: qval_agg              # the package defaults: the protocol the learner ladder chose
+  - id: qval_agg              # the protocol the learner ladder chose at one seed per rung
+    params: {label: rank}
   - id: oracle_hallucinating
   - id: oracle_gcb
 report:

@@ -34,7 +34,8 @@ policies:
     name: qval_agg_paper
     params: {rollins: [20, 60], q_actions: 8, label: absolute, actions: uniform, rollin_step: drawn, features: paper}
     seeds: 5
-  - id: qval_agg              # the package defaults: the protocol the learner ladder chose
+  - id: qval_agg              # the protocol the learner ladder chose at one seed per rung
+    params: {label: rank}
     seeds: 5
   - id: oracle_hallucinating
   - id: oracle_gcb

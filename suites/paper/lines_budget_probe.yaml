@@ -14,7 +14,8 @@
 # Selection rule: the candidate with the highest mean validation score over its 5 seeds
 # replaces the default on this dataset only if its gain over lambda = 0.5 has a 95%
 # interval across seeds (Welch) that excludes 0. The one test world exists because a suite
-# needs one; it is not part of this study and is not read.
+# needs one; it is not part of this study and is not read. The learner's other options
+# are the ladder's one-seed choice (rank labels, spelled out below).
 name: paper_lines_budget_probe
 seed: 2017
 problem: {kind: hidden_con, T: 20, budget: 20.0}
@@ -27,13 +28,14 @@ datasets:
     test: 1
 policies:
   - id: qval_agg
+    params: {label: rank}
     seeds: 5
   - id: qval_agg
     name: qval_agg_l025
-    params: {lambda: 0.25}
+    params: {label: rank, lambda: 0.25}
     seeds: 5
   - id: qval_agg
     name: qval_agg_l0
-    params: {lambda: 0.0}
+    params: {label: rank, lambda: 0.0}
     seeds: 5
 report: {snapshots: []}

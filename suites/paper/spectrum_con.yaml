@@ -87,7 +87,8 @@ policies:
     name: qval_agg_paper
     params: {label: absolute, actions: uniform, rollin_step: drawn, features: paper}
     seeds: 5
-  - id: qval_agg              # the package defaults: the protocol the ladder chose
+  - id: qval_agg              # the protocol the ladder chose at one seed per rung
+    params: {label: rank}
     seeds: 5
   - id: qval_ft               # ForwardTraining with the ladder's labels, actions and features
     params: {q_actions: 16, label: rank, actions: stratified, features: extended}

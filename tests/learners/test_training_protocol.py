@@ -292,7 +292,7 @@ def test_a_suite_that_spells_out_the_first_protocol_trains_with_it(write_suite):
     for params in (built[0], built[2]):
         assert (params.label, params.actions, params.rollin_step, params.features) == \
             ("absolute", "uniform", "drawn", "paper")
-    assert built[1].label == "advantage" and built[3].label == "rank" and built[3].features == "extended"
+    assert built[1].label == "advantage" and built[3].label == "pairwise" and built[3].features == "extended"
     keys = {resolved.policies[t.policy_index].label: t.key for t in make_plan(resolved).trainings.values()}
     assert len(set(keys.values())) == 4
 
