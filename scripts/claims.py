@@ -201,7 +201,7 @@ NOTES: dict[str, str] = {
                  "are close to the re-run's (0.843, 0.887), which keeps m = 60 and gains +0.037: a "
                  "retraining's spread, like the spectrum's, is the likeliest reason for the difference."),
     "spectrum": ("from suites/paper/spectrum_unc.yaml and spectrum_con.yaml (the spectrum's datasets and "
-                "worlds), every learner trained with 5 seeds: with the current defaults the learner is better "
+                "worlds), every learner trained with 5 seeds: with the protocols the one-seed ladder chose the learner is better "
                 "than the best heuristic on 7 of 14 non-saturated datasets (Hidden-Unc 3 of 6: the 2D lines, "
                 "the 3D forest and the 3D blocks; Hidden-Con 4 of 8) and worse on none. The budgeted 2D lines "
                 "are the one dataset where every replicate is below the best heuristic (-0.041 [-0.076, "
@@ -261,12 +261,12 @@ def claim_rows(reports: Path) -> list[str]:
     return lines
 
 
-# the spectrum's learners per suite: {label: what it is}; the first is the current default
+# the spectrum's learners per suite: {label: what it is}; the first is the ladder's choice it ran with
 SPECTRUM = {"paper_spectrum_unc": {"reward_agg": "the ladder's protocol, the package defaults",
                                    "reward_agg_paper": "the paper's protocol as first built",
                                    "reward_agg_extended": "the ladder's protocol with the extended features",
                                    "reward_ft": "ForwardTraining, package defaults"},
-            "paper_spectrum_con": {"qval_agg": "the ladder's protocol, the package defaults",
+            "paper_spectrum_con": {"qval_agg": "the one-seed ladder's protocol, rank labels",
                                    "qval_agg_paper": "the paper's protocol as first built",
                                    "qval_ft": "ForwardTraining with the ladder's labels, labelled actions and "
                                               "features, k = 16"}}
@@ -301,7 +301,8 @@ def spectrum_rows(reports: Path) -> list[str]:
     chosen = [tally.get((suite, next(iter(learners))), [0, 0, 0]) for suite, learners in SPECTRUM.items()]
     won, counted = sum(t[0] for t in chosen), sum(t[1] for t in chosen)
     overall = "reproduced" if counted and won > counted / 2 else "not reproduced"
-    lines += ["", f"With the current defaults (reward_agg on Hidden-Unc, qval_agg on Hidden-Con) the learner is better "
+    lines += ["", f"With the protocols the ladder chose at one seed per rung (reward_agg on Hidden-Unc, qval_agg with "
+                  f"rank labels on Hidden-Con; qval_agg's default is now pairwise labels, not yet run here) the learner is better "
                   f"on {won} of {counted} non-saturated datasets: **{overall}** (the paper: the learnt policies "
                   "outperform all heuristics on most datasets)."]
     lines += ["", *aggregate_headline(current)]

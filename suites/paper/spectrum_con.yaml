@@ -1,8 +1,9 @@
 # The spectrum's Hidden-Con datasets (suites/paper/spectrum.yaml: same names, root seed,
 # train and test worlds) with qval_agg at the training protocol the learner ladder chose
-# on validation worlds (suites/paper/learner_ladder_q.yaml: rank labels, stratified labelled
-# actions with the oracle's own, the labelled step among the states reached, the extended
-# features; m = 60, k = 16), against qval_agg with the paper's protocol as first built and
+# on validation worlds at one seed per rung (suites/paper/learner_ladder_q.yaml: rank labels,
+# spelled out below since with three seeds per rung the ladder chose pairwise labels;
+# stratified labelled actions with the oracle's own, the labelled step among the states
+# reached, the extended features; m = 60, k = 16), against qval_agg with the paper's protocol as first built and
 # qval_ft (ForwardTraining: one forest per step, m = 20 roll-ins per step, its package
 # default) with the ladder's labels, labelled actions, features and k = 16, not re-tuned,
 # the six information-gain heuristics, each with its motion penalty lambda chosen on the
