@@ -99,7 +99,7 @@ def markdown(folders: list[Path]) -> str:
              "Each learner's section names its results folder and suite. Each cell: the rung's",
              "validation score on the dataset (its best iteration's mean final reward on the last quarter",
              "of the 160 train worlds, 40 validation worlds), the mean over its replicates (training seeds) with",
-             "the least and greatest replicate in brackets; no test world's score enters it. Gain: over the current default,",
+             "the least and greatest replicate in brackets; no test world's score enters it. Gain: over the package default when the suite ran,",
              "of the replicates' means over the datasets, with a 95% Welch interval across the replicates.",
              "Selection rule (fixed in the suite file before it ran): the default changes only to a rung whose",
              "gain interval excludes 0 above it; a rung whose mean gain exceeds "
