@@ -1,7 +1,7 @@
 """The learner ladder's outcome, from its results folders alone (validation scores only):
 per learner, each rung's validation score on each dataset (its best iteration's mean final
 reward on the 40 validation worlds) over its replicates (training seeds), their mean, the
-gain over the current default with a 95% Welch interval across the replicates, the
+gain over the package default when the suite ran, with a 95% Welch interval across the replicates, the
 training diagnostics at the best iteration, and the rung the suite's selection rule picks.
 Writes LADDER.md. One results folder per ladder suite (suites/paper/learner_ladder_q.yaml and
 learner_ladder_r.yaml, one learner each), in any order:
@@ -21,7 +21,8 @@ from pathlib import Path
 import numpy as np
 
 CLOSE = 0.002  # a rung whose mean gain exceeds this but whose interval holds 0 is close (the suite's rule)
-DEFAULTS = {"q": "q_4_rank", "r": "r_1_labels"}  # the package defaults the rungs are measured against
+DEFAULTS = {"q": "q_4_rank", "r": "r_1_labels"}  # the package defaults when the ladder suites ran: their rule
+# measures every rung against these
 
 
 def records(folder: Path) -> dict:

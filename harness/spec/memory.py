@@ -135,13 +135,13 @@ def check_memory(resolved, extents: dict, limit: int | None = None) -> None:
     for index, policy in enumerate(resolved.policies):
         cls = registry.resolve("policy", policy.id)
         labels_all = getattr(cls, "target", None) == "reward"
+        rows_per_state = getattr(cls, "rows_per_state", None)
         mine = [ds for ds in resolved.datasets if policy.runs_on(ds.name)] or resolved.datasets
         nodes = max(_nodes(ds)[0] for ds in mine)
         horizon = max(ds.problem.T for ds in mine) if getattr(cls, "stationary", True) is False else None
         for params in policy.params.get(TUNE_KEY) or [policy.params]:  # candidates train one after another
             if not isinstance(params, dict) or "rollins" not in params:
                 continue
-            rows_per_state = getattr(cls, "rows_per_state", None)
             for setting, size in learner_needs(params, nodes, labels_all, horizon, rows_per_state):
                 if size > limit:
                     raise ConfigError(f"policies[{index}].params", f"training would need about {_gib(size)} "
