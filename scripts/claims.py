@@ -36,27 +36,68 @@ class Scores(dict):
     runs = None
 
 
+class Dataset(dict):
+    """{policy: Scores} of one dataset, with `validation`: {policy: its score on the
+    validation worlds of its training or tuning (from the train split; the mean over its
+    replicates)}, from the report's manifest."""
+
+    validation: dict = {}
+
+
+def validation_of(report: Path) -> dict:
+    """{dataset: {policy: validation score}} from a report's manifest.json ({} without one)."""
+    import json
+
+    from harness.reporting.manifest import validation_scores
+
+    path = report / "manifest.json"
+    if not path.exists():
+        return {}
+    trainings = []
+    for key, record in json.loads(path.read_text()).get("training", {}).items():
+        policy, dataset = key.split("#")[0].split("@")
+        trainings.append({**record, "policy": policy, "dataset": dataset})
+    return validation_scores(trainings)
+
+
 def scores(reports: Path, suite: str) -> dict:
-    """{dataset: {policy: Scores}} of a suite's test episodes ({} if its report has no
-    scores.csv)."""
+    """{dataset: Dataset} of a suite's test episodes ({} if its report has no scores.csv)."""
     from harness.reporting.scores import read_scores
 
     path = report_dir(reports, suite) / "scores.csv"
     if not path.exists():
         return {}
     matrix = read_scores(path)
+    validation = validation_of(path.parent)
     out: dict = {}
     for dataset, policy in sorted(matrix.scores):
         cell = Scores(matrix.values(dataset, policy))
         cell.runs = matrix.runs(dataset, policy, "final", sorted(cell))
-        out.setdefault(dataset, {})[policy] = cell
+        if dataset not in out:
+            out[dataset] = Dataset()
+            out[dataset].validation = validation.get(dataset, {})
+        out[dataset][policy] = cell
     return out
 
 
 def best(data: dict, members) -> str | None:
+    """The member of best validation score where every member that ran has one (chosen on
+    the train split, never on the test worlds; `chosen_on` says which), else the member of
+    best test mean."""
     from harness.reporting.compare import best_by_mean
 
+    ran = [m for m in members if data.get(m)]
+    scored = getattr(data, "validation", {})
+    if ran and all(m in scored for m in ran):
+        return max(ran, key=scored.get)
     return best_by_mean(data, members)
+
+
+def chosen_on(data: dict, members) -> str:
+    """How `best(data, members)` chose: "validation" or "test mean"."""
+    ran = [m for m in members if data.get(m)]
+    scored = getattr(data, "validation", {})
+    return "validation" if ran and all(m in scored for m in ran) else "test mean"
 
 
 def compare(data: dict, a: str, b: str) -> dict | None:
@@ -190,9 +231,11 @@ NOTES: dict[str, str] = {
     "desk_qval": ("the paper's setting (B = 12 m) is saturated: random reaches 0.935 and the GCB oracle 0.964 "
                  "(headroom 0.030), so no comparison there means much. On the B = 4 m variant (chosen on train "
                  "worlds for its headroom), with every learner trained with 5 seeds, qval_agg is ahead of the "
-                 "best penalised heuristic (Occlusion Aware, lambda chosen on validation worlds) by +0.080 "
-                 "[+0.069, +0.091] at the ladder's protocol (better with 5 of 5 replicates) and +0.029 "
-                 "[+0.014, +0.046] at the paper's (0.872; 4 of 5): reproduced both ways; at the ladder's "
+                 "penalised heuristic of best validation score (Average Entropy; each heuristic's lambda chosen on "
+                 "validation worlds) by +0.087 [+0.074, +0.102] at the ladder's protocol (better with 5 of 5 "
+                 "replicates) and +0.037 [+0.020, +0.056] at the paper's (0.872; 5 of 5), and ahead of the one of "
+                 "best test mean (Occlusion Aware, the strictest opponent) by +0.080 [+0.069, +0.091] and +0.029 "
+                 "[+0.014, +0.046] (4 of 5): reproduced both ways; at the ladder's "
                  "protocol it is level with the clairvoyant GCB oracle it imitates (0.922 against 0.923, "
                  "-0.001 [-0.010, +0.006]: an argmax over GCB's reward-to-go can match GCB's own plan). Its "
                  "single model had +0.084 [+0.072, +0.095] and +0.037 [+0.024, +0.049]. The earlier report of the "
@@ -200,35 +243,54 @@ NOTES: dict[str, str] = {
                  "revision its store did not record; its validation scores (0.847 at m = 20, 0.851 at m = 60) "
                  "are close to the re-run's (0.843, 0.887), which keeps m = 60 and gains +0.037: a "
                  "retraining's spread, like the spectrum's, is the likeliest reason for the difference."),
-    "spectrum": ("from suites/paper/spectrum_unc.yaml and spectrum_con.yaml (the spectrum's datasets and "
-                "worlds), every learner trained with 5 seeds: with the protocols the one-seed ladder chose the learner is better "
-                "than the best heuristic on 7 of 14 non-saturated datasets (Hidden-Unc 3 of 6: the 2D lines, "
-                "the 3D forest and the 3D blocks; Hidden-Con 4 of 8) and worse on none. The budgeted 2D lines "
-                "are the one dataset where every replicate is below the best heuristic (-0.041 [-0.076, "
-                "-0.011]); the verdict rule calls it inconclusive because four of the five replicates alone do "
-                "not exclude 0, and a diagnosis on validation worlds finds the learner travel-averse "
-                "(docs/results/paper/lines_budget_probe/PROBE.md). The paper's 'most datasets' is not reached. "
-                "The paper's protocol as first built, trained on the same worlds with 5 seeds, is better on 1 "
-                "of 6 Hidden-Unc datasets (the 3D forest; worse on the 2D blocks) and on none of the 8 "
-                "Hidden-Con datasets (worse on 5): the training protocol the ladder chose on validation worlds "
-                "is what makes the budgeted learner competitive. ForwardTraining with that protocol is better "
-                "on 4 of 8 Hidden-Con datasets and worse on the 2D lines (qval_ft), and on 1 of 6 Hidden-Unc "
-                "datasets, worse on the 2D blocks (reward_ft). At one training seed the chosen protocol had "
-                "been worse on the 2D lines and the 3D blocks (Hidden-Con); at five, the 3D blocks' replicate "
-                "means range over 0.478-0.574, as wide as that loss: one training's verdict moves with its "
-                "seed. The single models' training diagnostics (the manifest; validation states labelled with "
-                "every feasible action, best iteration) showed the 3D blocks the hardest to rank (within-state "
-                "Spearman 0.17, regret 0.083) and the 2D lines ranked well step by step (0.64, 0.006), so there "
-                "the loss builds up over the 20 steps."),
+    "spectrum": ("from suites/paper/spectrum_unc.yaml, spectrum_con.yaml and spectrum_con_pairwise.yaml "
+                 "(the spectrum's datasets and worlds; the last holds qval_agg at its package default, pairwise "
+                 "labels, which the three-seed ladder chose on validation worlds, against the same tuned "
+                 "heuristics, whose every test score is the same as in spectrum_con.yaml), every learner trained "
+                 "with 5 seeds. At the package defaults the learner is better than the best heuristic on 9 of 14 "
+                 "non-saturated datasets and worse on none: Hidden-Con 6 of 8 (tied on the 2D lines, +0.017 "
+                 "[-0.007, +0.040], and the 3D blocks, +0.007 [-0.040, +0.054]; the 3D forest's +0.069 holds "
+                 "with 3 of 5 replicates alone), Hidden-Unc 3 of 6 (the 2D lines, the 3D forest and the 3D "
+                 "blocks; tied on the 2D blocks, the 2D forest and the 3D lines, where the ladder's reward_agg "
+                 "rungs all score within 0.944-0.949 on validation: no training option it tried separates "
+                 "them). Pairwise labels against the rank labels the one-seed ladder had chosen, on the same "
+                 "test worlds, 5 seeds each: better on the 2D lines (+0.058 [+0.030, +0.089]), the 2D forest "
+                 "(+0.059 [+0.036, +0.081]), the 2D blocks (+0.028 [+0.005, +0.053]) and the 3D blocks (+0.048 "
+                 "[+0.001, +0.095]), level on the desks, the 3D forest and the 3D lines: where the ladder's "
+                 "validation gain was largest. With rank labels the budgeted 2D lines were the one dataset "
+                 "where every replicate was below the best heuristic (-0.041 [-0.076, -0.011]); a diagnosis on "
+                 "validation worlds had found that learner travel-averse "
+                 "(docs/results/paper/lines_budget_probe/PROBE.md), and the pairwise learner spends its budget "
+                 "as the oracle does (travel by T/2 on validation 10.6 m against the GCB oracle's 10.8, rank "
+                 "labels 9.3). The paper's protocol as first built, trained on the same worlds with 5 seeds, is "
+                 "better on 1 of 6 Hidden-Unc datasets (the 3D forest; worse on the 2D blocks) and on none of the "
+                 "8 Hidden-Con datasets (worse on 5): the training protocol the ladder chose on validation worlds "
+                 "is what makes the learner competitive. ForwardTraining with the one-seed ladder's protocol is "
+                 "better on 4 of 8 Hidden-Con datasets and worse on the 2D lines (qval_ft), and on 1 of 6 "
+                 "Hidden-Unc datasets, worse on the 2D blocks (reward_ft)."),
 }
 
 
-def resolve_b(data: dict, a: str, b: str) -> str | None:
+def candidates(data: dict, a: str, b: str) -> list | None:
+    """The policies `b` stands for when it names a choice ("best_heuristic", "best_other"), else None."""
     if b == "best_heuristic":
-        return best(data, [h for h in HEURISTICS if h != a])
+        return [h for h in HEURISTICS if h != a]
     if b == "best_other":  # the best other non-clairvoyant policy (heuristic or learner)
-        return best(data, [p for p in data if p not in REFERENCES + (a, "random", "lawnmower")])
-    return b
+        return [p for p in data if p not in REFERENCES + (a, "random", "lawnmower")]
+    return None
+
+
+def resolve_b(data: dict, a: str, b: str) -> str | None:
+    members = candidates(data, a, b)
+    return b if members is None else best(data, members)
+
+
+def named_b(data: dict, a: str, b: str, other: str | None) -> str:
+    """`other` as the table shows it: with how it was chosen where `b` names a choice."""
+    members = candidates(data, a, b)
+    if other is None:
+        return b
+    return other if members is None else f"{other} ({chosen_on(data, members)})"
 
 
 def claim_rows(reports: Path) -> list[str]:
@@ -256,12 +318,12 @@ def claim_rows(reports: Path) -> list[str]:
                 alt_result = compare(alt, a, alt_b) if alt_b else None
                 rpg = f"{verdict(alt_result, headroom(alt))}: vs {alt_b} {cell(alt_result)}"
             room_text = "-" if room is None else f"{room['mean']:.3f} [{room['ci_lo']:.3f}, {room['ci_hi']:.3f}]"
-            lines.append(f"| {text} | {suite} / {dataset} | {a} | {other or b} | {cell(result)} | {room_text} | "
+            lines.append(f"| {text} | {suite} / {dataset} | {a} | {named_b(data, a, b, other)} | {cell(result)} | {room_text} | "
                          f"{verdict(result, room)} | {rpg} |")
     return lines
 
 
-# the spectrum's learners per suite: {label: what it is}; the first is the ladder's choice it ran with
+# the spectrum's learners per suite: {label: what it is}
 SPECTRUM = {"paper_spectrum_unc": {"reward_agg": "the ladder's protocol, the package defaults",
                                    "reward_agg_paper": "the paper's protocol as first built",
                                    "reward_agg_extended": "the ladder's protocol with the extended features",
@@ -269,12 +331,16 @@ SPECTRUM = {"paper_spectrum_unc": {"reward_agg": "the ladder's protocol, the pac
             "paper_spectrum_con": {"qval_agg": "the one-seed ladder's protocol, rank labels",
                                    "qval_agg_paper": "the paper's protocol as first built",
                                    "qval_ft": "ForwardTraining with the ladder's labels, labelled actions and "
-                                              "features, k = 16"}}
+                                              "features, k = 16"},
+            "paper_spectrum_con_pairwise": {"qval_agg": "the three-seed ladder's protocol, pairwise labels, the "
+                                                        "package defaults"}}
+# the learner at the package defaults per half of the spectrum: the headline is about these
+CURRENT = {"paper_spectrum_unc": "reward_agg", "paper_spectrum_con_pairwise": "qval_agg"}
 
 
 def spectrum_rows(reports: Path) -> list[str]:
     """Per spectrum dataset: each learner against the best heuristic, and a tally per learner."""
-    lines = ["| dataset | learner | best heuristic | learner - heuristic, 95% CI | headroom | verdict |",
+    lines = ["| suite / dataset | learner | best heuristic | learner - heuristic, 95% CI | headroom | verdict |",
              "|---|---|---|---|---|---|"]
     tally: dict = {}
     current: dict = {}
@@ -282,8 +348,10 @@ def spectrum_rows(reports: Path) -> list[str]:
         data = scores(reports, suite)
         for dataset in sorted(data):
             heuristic = best(data[dataset], HEURISTICS)
+            shown = f"{heuristic} ({chosen_on(data[dataset], HEURISTICS)})"
             room = headroom(data[dataset])
-            current[dataset] = (data[dataset], next(iter(learners)))
+            if suite in CURRENT:
+                current[dataset] = (data[dataset], CURRENT[suite])
             for learner in [p for p in learners if p in data[dataset]]:
                 result = compare(data[dataset], learner, heuristic)
                 found = verdict(result, room)
@@ -293,16 +361,16 @@ def spectrum_rows(reports: Path) -> list[str]:
                     counts[1] += 1
                     counts[2] += found.startswith("not reproduced")
                 room_text = "-" if room is None else f"{room['mean']:.3f}"
-                lines.append(f"| {dataset} | {learner} | {heuristic} | {cell(result)} | {room_text} | {found} |")
+                lines.append(f"| {suite} / {dataset} | {learner} | {shown} | {cell(result)} | {room_text} | {found} |")
     lines.append("")
     for (suite, learner), (won, counted, lost) in tally.items():
         lines.append(f"- {learner} ({suite}: {SPECTRUM[suite][learner]}): better than the best heuristic on {won} "
                      f"of {counted} non-saturated datasets, worse on {lost}, tied on {counted - won - lost}.")
-    chosen = [tally.get((suite, next(iter(learners))), [0, 0, 0]) for suite, learners in SPECTRUM.items()]
+    chosen = [tally.get((suite, learner), [0, 0, 0]) for suite, learner in CURRENT.items()]
     won, counted = sum(t[0] for t in chosen), sum(t[1] for t in chosen)
     overall = "reproduced" if counted and won > counted / 2 else "not reproduced"
-    lines += ["", f"With the protocols the ladder chose at one seed per rung (reward_agg on Hidden-Unc, qval_agg with "
-                  f"rank labels on Hidden-Con; qval_agg's default is now pairwise labels, not yet run here) the learner is better "
+    lines += ["", f"At the package defaults (reward_agg on Hidden-Unc, qval_agg with pairwise labels on Hidden-Con, "
+                  f"the protocols the ladder chose on validation worlds) the learner is better "
                   f"on {won} of {counted} non-saturated datasets: **{overall}** (the paper: the learnt policies "
                   "outperform all heuristics on most datasets)."]
     lines += ["", *aggregate_headline(current)]
@@ -338,8 +406,8 @@ def aggregate_headline(current: dict, n_boot: int = 2000, seed: int = 2017) -> l
             f"datasets, 95% stratified bootstrap interval, {n_boot} draws): P(learner > best heuristic) = "
             f"{record['probability']:.2f} [{record['ci_lo']:.2f}, {record['ci_hi']:.2f}] on a test world: the "
             f"learner is {verdict} than the best heuristic across the spectrum (0.5: as likely to win as to "
-            "lose; the best heuristic is chosen per dataset on the test worlds: the strictest opponent for the "
-            "learner; a learner of several replicates counts every replicate against it)."]
+            "lose; the best heuristic is chosen per dataset as in the table: on validation worlds where every "
+            "heuristic was tuned there, else on the test worlds, the strictest opponent for the learner; a learner of several replicates counts every replicate against it)."]
 
 
 def gap_rows(reports: Path) -> list[str]:
@@ -409,9 +477,13 @@ many replicates alone are better or worse); verdict *reproduced* when the CI exc
 in the claimed direction, *not reproduced (reversed)* when it excludes 0 the other way,
 *inconclusive* otherwise, and also where the CI excludes 0 but no more than half of the
 replicates alone say so (the verdict would rest on some retrains only); a dataset whose headroom (best oracle minus `random`) is below
-0.10 is *saturated* and gets no verdict. "best_heuristic": the heuristic with the best
-mean on that dataset (chosen on the same test worlds, so a claim against it is the
-strictest one). The last column repeats a heuristic-only comparison with Isler et al.'s
+0.10 is *saturated* and gets no verdict. "best_heuristic" (and "best_other", the best
+other policy that sees no world): chosen on the train split where every candidate has a
+validation score there (a tuned heuristic's, of its chosen lambda, and a learner's, of its
+kept iteration, on the validation worlds of the train split, the mean over its replicates:
+"(validation)"), else the one of best mean on the test worlds ("(test mean)": chosen on
+the worlds it is compared on, which favours it, so a claim against it is the strictest
+one). The last column repeats a heuristic-only comparison with Isler et al.'s
 metric semantics (`belief: {semantics: rpg_ig}`)."""
 
 
