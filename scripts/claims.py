@@ -80,24 +80,27 @@ def scores(reports: Path, suite: str) -> dict:
     return out
 
 
+def _validated(data: dict, members) -> list:
+    """The members that ran on `data`'s dataset where every one of them has a validation
+    score, else []."""
+    ran = [m for m in members if data.get(m)]
+    scored = getattr(data, "validation", {})
+    return ran if all(m in scored for m in ran) else []
+
+
 def best(data: dict, members) -> str | None:
     """The member of best validation score where every member that ran has one (chosen on
     the train split, never on the test worlds; `chosen_on` says which), else the member of
     best test mean."""
     from harness.reporting.compare import best_by_mean
 
-    ran = [m for m in members if data.get(m)]
-    scored = getattr(data, "validation", {})
-    if ran and all(m in scored for m in ran):
-        return max(ran, key=scored.get)
-    return best_by_mean(data, members)
+    ran = _validated(data, members)
+    return max(ran, key=data.validation.get) if ran else best_by_mean(data, members)
 
 
 def chosen_on(data: dict, members) -> str:
     """How `best(data, members)` chose: "validation" or "test mean"."""
-    ran = [m for m in members if data.get(m)]
-    scored = getattr(data, "validation", {})
-    return "validation" if ran and all(m in scored for m in ran) else "test mean"
+    return "validation" if _validated(data, members) else "test mean"
 
 
 def compare(data: dict, a: str, b: str) -> dict | None:
