@@ -18,7 +18,7 @@ import signal
 import struct
 import sys
 
-from .namespaces import close_all_but, confine, own_namespaces
+from .namespaces import close_all_but, confine, own_namespaces, refuse_shared_memory
 
 
 def become_forked_child(requests: int, replies: int, errors: int, files: list[int], sandboxed: bool,
@@ -30,6 +30,7 @@ def become_forked_child(requests: int, replies: int, errors: int, files: list[in
     try:
         signal.signal(signal.SIGCHLD, signal.SIG_DFL)
         os.dup2(errors, 2)
+        refuse_shared_memory()
         if sandboxed:
             own_namespaces()
         _take(requests, replies, files)
@@ -53,6 +54,7 @@ def await_episode(control: int, sandboxed: bool, tmpfs: str = "", meanwhile=None
 
     try:
         signal.signal(signal.SIGCHLD, signal.SIG_DFL)
+        refuse_shared_memory()
         if sandboxed:
             own_namespaces()
         close_all_but({2, control})

@@ -44,6 +44,46 @@ def close_all_but(keep: set, fds: list[int] | None = None) -> None:
                 pass
 
 
+SHARED_READ_ONLY = ("/usr/",)  # where a shared mapping may point: files no process of the run writes
+_BEFORE_PLUGINS: frozenset | None = None  # the shared mappings this process held before it imported plug-ins
+
+
+def shared_mappings(maps: str = "/proc/self/maps") -> frozenset:
+    """This process's shared memory mappings (address, device, inode, permissions, path), a
+    read-only mapping of a system file (the C library's locale cache) left out."""
+    found = set()
+    with open(maps) as lines:
+        for line in lines:
+            fields = line.split(maxsplit=5)
+            perms, path = fields[1], (fields[5].strip() if len(fields) > 5 else "")
+            if perms[3] == "s" and ("w" in perms or not path.startswith(SHARED_READ_ONLY)):
+                found.add((fields[0], fields[3], fields[4], perms, path))
+    return frozenset(found)
+
+
+def before_plugins() -> None:
+    """Note the shared mappings held now, before this process (a fork server) imports a
+    plug-in for the first time: what the harness's own modules made (numba's lock of its
+    threads' start)."""
+    global _BEFORE_PLUGINS
+    if _BEFORE_PLUGINS is None:
+        _BEFORE_PLUGINS = shared_mappings()
+
+
+def refuse_shared_memory() -> None:
+    """In a process just forked from a fork server that imported plug-ins: raise where it
+    holds a shared mapping the server did not hold before that (one every process forked
+    from it would share, which a plug-in's import could make), so that no state passes
+    from one episode's process to another's."""
+    if _BEFORE_PLUGINS is None:  # no plug-in ran where this process was forked
+        return
+    made = shared_mappings() - _BEFORE_PLUGINS
+    if made:
+        _, _, _, perms, path = sorted(made)[0]
+        raise RuntimeError(f"it inherited shared memory ({perms} {path or 'anonymous'}) made by a plug-in in its fork "
+                           "server: no state may pass from one episode's process to another's")
+
+
 def own_namespaces() -> None:
     """Unshare everything but the file system's content, map this uid onto itself, then fork
     once more (a new PID namespace holds only the children made after it): the caller goes

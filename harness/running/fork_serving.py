@@ -9,13 +9,15 @@ import os
 import socket
 
 from ..containment.child import Server
-from .preparation import build_ahead, prepare_geometry, prepared_node_rays, warm_belief_kernels
+from .preparation import (build_ahead, prepare_geometry, prepared_geometry, prepared_node_rays, warm_belief_kernels,
+                          warm_plugin_metrics)
 
 
 class ForkServer(Server):
     """The fork server's side, in its contained process. Requests: ("start", socket fd,
     sandboxed, its children's /tmp size option) -> whether forked children can be contained here; ("prepare", geometry,
-    belief spec, policy ids, "module:function" the children serve with); ("fork", number of files, their host paths, scratch folder)
+    belief spec, policy ids, "module:function" the children serve with, whether a policy keeps a belief, the sets of
+    metric names its policies ask for, the suite's plug-in modules); ("fork", number of files, their host paths, scratch folder)
     with the child's three pipes and files sent over the socket -> [pid, {path: descriptor}, whether it was
     forked ahead];
     ("kill", pid)."""
@@ -73,7 +75,7 @@ class ForkServer(Server):
         finally:
             signal.signal(signal.SIGCHLD, signal.SIG_IGN)
 
-    def _prepare(self, geometry, belief_spec, policy_ids, serves, rays=False) -> None:
+    def _prepare(self, geometry, belief_spec, policy_ids, serves, rays=False, metrics=(), plugins=()) -> None:
         import importlib
 
         if geometry is not None:  # a process forked ahead lacks this world's rays
@@ -102,6 +104,9 @@ class ForkServer(Server):
             prepared_node_rays(geometry, belief_spec)
         if geometry is not None:
             prepare_geometry(geometry, belief_spec, rays)
+        if metrics and rays and warm_plugin_metrics(prepared_geometry(), belief_spec, metrics, plugins):
+            self._drop_ready()  # a plug-in metric's kernel, compiled here once, not in every episode's process:
+            # the process forked ahead lacks it
         gc.freeze()  # what a fork inherits is not walked by its collector: fewer pages copied
         return None
 

@@ -4,8 +4,9 @@ side of the harness and the built-in policies a run names and loads their compil
 kernels, once; each policy process is then a fork of it, which starts in milliseconds
 instead of the second an interpreter takes to import numba and load the kernels.
 
-The fork server never imports a suite's plug-in modules (a policy process imports them
-itself, after the fork, as before), never sees a world (only the current pose graph's
+The fork server imports a suite's plug-in modules only where a policy of the run asks its
+belief for a plug-in metric, to compile that metric's kernel once (a policy process imports
+them itself, after the fork); it never sees a world (only the current pose graph's
 geometry, whose rays it builds) and holds a trained model's file
 only while it forks the process that loads it. A forked child of a sandbox gets namespaces
 of its own and drops every capability (`harness.containment.child.become_forked_child`), so policies
@@ -93,8 +94,10 @@ class ForkServerProcess:
             theirs_fd = theirs.fileno()
             theirs.close()
         self._socket = ours
+        self._plugins = list(plugins)
         self._timeout = timeout
         self._geometry, self._policies, self._serves = (None, False), set(), set()  # what the server is prepared for
+        self._metrics = set()  # the sets of metric names whose plug-in kernels it compiled
         self.geometry = None  # the last geometry it was prepared for, which the processes it forks hold
         self.ahead = 0  # policy processes handed out that were forked ahead of their episode
         self._ended = []  # pids of hung-up policy processes, to kill with the next request
@@ -109,11 +112,12 @@ class ForkServerProcess:
     def alive(self) -> bool:
         return self.available and self.child.alive()
 
-    def prepare(self, geometry, belief_spec, policy_ids, serves: str, rays: bool = False) -> None:
+    def prepare(self, geometry, belief_spec, policy_ids, serves: str, rays: bool = False, metrics=()) -> None:
         """Load, in the server, what policy processes of this geometry and these policies
         use, and the module of `serves` ("module:function"), which they will serve with;
-        with `rays`, the pose graph's rays their beliefs walk. Asked again for the same,
-        it is not sent again."""
+        with `rays`, the pose graph's rays their beliefs walk and the kernels of the plug-in
+        metrics among the sets of names `metrics` (`preparation.warm_plugin_metrics`, which
+        imports the suite's plug-ins there). Asked again for the same, it is not sent again."""
         from ..belief.node_rays import array_digest
 
         digest = None if geometry is None else (repr(geometry.grid), geometry.max_range, repr(belief_spec),
@@ -122,10 +126,13 @@ class ForkServerProcess:
                                                              geometry.directions))
         fresh = [policy_id for policy_id in policy_ids if policy_id not in self._policies]
         known = digest == self._geometry[0] and (self._geometry[1] or not rays)
-        if not (known and not fresh and serves in self._serves):
-            self._call(("prepare", None if known else geometry, belief_spec, fresh, serves, rays),
-                       "prepare policy processes")
+        kernels = [tuple(names) for names in metrics if (repr(belief_spec), tuple(names)) not in self._metrics] \
+            if rays else []
+        if not (known and not fresh and not kernels and serves in self._serves):
+            self._call(("prepare", None if known else geometry, belief_spec, fresh, serves, rays, kernels,
+                        self._plugins if kernels else []), "prepare policy processes")
             self._policies.update(fresh)
+            self._metrics.update((repr(belief_spec), names) for names in kernels)
             self._serves.add(serves)
             if not known:
                 self._geometry = (digest, rays)

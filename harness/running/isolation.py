@@ -23,28 +23,11 @@ from ..containment.limits import ResourceLimits
 from ..contracts.policy import Observation, Policy
 from ..containment.sandbox import STARTUP_SECONDS, Child, ChildError
 from . import forkserver
-from .preparation import warm_belief_kernels
+from .preparation import SensorGeometry, metric_sets, sensor_geometry, warm_belief_kernels  # noqa: F401 (the
+# geometry a policy process is sent, named here too)
 
 POLICY_SERVER = "harness.running.policy_process:PolicyServer"  # what a policy process serves with
 USE_FORK_SERVER = True   # False: every policy process starts as a process of its own (benchmarks and tests compare)
-
-
-@dataclass(frozen=True)
-class SensorGeometry:
-    """What a belief needs besides measurements: known to the robot before it moves."""
-
-    grid: object
-    directions: np.ndarray
-    image_shape: tuple
-    max_range: float
-    positions: np.ndarray
-    rotations: np.ndarray
-
-
-def sensor_geometry(instance) -> SensorGeometry:
-    """The part of an instance a policy process is sent (copies; no world content)."""
-    return SensorGeometry(instance.grid, np.array(instance.directions), tuple(instance.image_shape),
-                          float(instance.max_range), np.array(instance.positions), np.array(instance.rotations))
 
 
 @dataclass(frozen=True)
@@ -117,12 +100,19 @@ def close_policy_processes() -> None:
 atexit.register(close_policy_processes)
 
 
-def fork_server(containment: Containment):
+def _server_key(containment: Containment, policy: str | None = None) -> str:
+    return repr(containment) if policy is None else f"{containment!r} for {policy}"
+
+
+def fork_server(containment: Containment, policy: str | None = None):
     """This worker's fork server for `containment`, started on first use; None where policy
-    processes cannot be forked contained (each then starts as a process of its own)."""
+    processes cannot be forked contained (each then starts as a process of its own). With
+    `policy` (the label of a policy asking for a plug-in metric), a server of that policy's
+    own: the plug-ins it imports to compile the metric's kernel reach no other policy's
+    processes."""
     if not USE_FORK_SERVER:
         return None
-    key = repr(containment)
+    key = _server_key(containment, policy)
     server = _SERVERS.get(key)
     if server is not None and server.alive():
         return server
@@ -146,12 +136,12 @@ def _started(child, containment: Containment):
     return child
 
 
-def _forked(server, spec, files, containment: Containment, geometry, belief_spec, rays: bool):
+def _forked(server, spec, files, containment: Containment, geometry, belief_spec, rays: bool, metrics):
     """A started policy process forked from `server`, or the error that stopped it (the
     server's, or a broken socket to it)."""
     child = None
     try:
-        server.prepare(geometry, belief_spec, [spec.id], POLICY_SERVER, rays)
+        server.prepare(geometry, belief_spec, [spec.id], POLICY_SERVER, rays, metrics)
         child = server.spawn(files, f"policy {spec.label!r}")
         return _started(child, containment)
     except (ChildError, OSError) as exc:
@@ -170,9 +160,12 @@ def policy_process(spec, model_path, containment: Containment, geometry=None, be
     an earlier episode is in it: no policy state can reach another world, and what a policy
     scores cannot depend on which episodes a worker played before."""
     files = [model_path] if model_path else []
-    server = fork_server(containment)
+    metrics = metric_sets(spec)  # plug-in metrics its belief is asked for: compiled in a server of its own
+    dedicated = spec.label if metrics else None
+    server = fork_server(containment, dedicated)
     rays = rays or containment.rays  # built with the world's first episode, whichever policy plays it
-    child = _forked(server, spec, files, containment, geometry, belief_spec, rays) if server is not None else None
+    child = _forked(server, spec, files, containment, geometry, belief_spec, rays, metrics) \
+        if server is not None else None
     if not isinstance(child, Child):  # None (no fork server) or the forked process's error
         forked_error, child = child, None
         try:
@@ -186,7 +179,7 @@ def policy_process(spec, model_path, containment: Containment, geometry=None, be
             print(f"policy processes: a forked one did not start ({forked_error}); each starts on its own from "
                   "here", file=sys.stderr, flush=True)
             _RETIRED.append(server)  # its running children stay up until the run's end
-            _SERVERS[repr(containment)] = None
+            _SERVERS[_server_key(containment, dedicated)] = None
     STARTED[type(child).__name__] += 1
     _PROCESSES[id(child)] = child
     return child

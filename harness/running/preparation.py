@@ -1,13 +1,36 @@
-"""What a fork server prepares once, for every policy process it forks: the belief's
+"""The pose graph's geometry a policy process is sent (`SensorGeometry`: poses, sensor
+and grid, no world content), and what a fork server prepares once, for every policy
+process it forks: the belief's
 compiled kernels (`warm_belief_kernels`, also run by `harness.warmup` and by a worker
-before its first sandboxed policy), the current pose graph's rays
+before its first sandboxed policy), the kernels of the plug-in metrics its policies ask
+for (`warm_plugin_metrics`), the current pose graph's rays
 (`prepared_node_rays`) and its geometry (`prepare_geometry`), which a policy process
 forked from it is not sent; and, in each process forked ahead of its episode, a fresh
 belief of it (`build_ahead`), which the episode takes (`fresh_belief`)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
+
+
+@dataclass(frozen=True)
+class SensorGeometry:
+    """What a belief needs besides measurements: known to the robot before it moves."""
+
+    grid: object
+    directions: np.ndarray
+    image_shape: tuple
+    max_range: float
+    positions: np.ndarray
+    rotations: np.ndarray
+
+
+def sensor_geometry(instance) -> SensorGeometry:
+    """The part of an instance a policy process is sent (copies; no world content)."""
+    return SensorGeometry(instance.grid, np.array(instance.directions), tuple(instance.image_shape),
+                          float(instance.max_range), np.array(instance.positions), np.array(instance.rotations))
 
 
 _WARMED: set = set()
@@ -39,6 +62,53 @@ def warm_belief_kernels(geometry, belief_spec, ig: bool = True) -> None:
     if ig:
         belief.ig(geometry.positions[:1], geometry.rotations[:1])
         _WARMED.add(key)
+
+
+def warm_plugin_metrics(geometry, belief_spec, metric_sets, plugins) -> bool:
+    """Compile here, once per process, kind of grid and set, the ray kernel of each set of
+    plug-in metrics in `metric_sets` (names a policy of the run asks its belief for: the
+    plug-ins among them, in their order, make one kernel, `belief.metrics.ray_kernel`),
+    importing the suite's `plugins` that register them first. A kernel with a plug-in's
+    call in it is made from generated source, so numba cannot keep it on disk: without
+    this, every policy process would compile it anew (seconds) in every episode. Synthetic
+    measurements from two nodes, no world content. Returns whether it compiled one."""
+    from .. import registry
+    from ..belief import belief_factory
+    from ..belief.metrics import plugin_names
+
+    from ..containment.namespaces import before_plugins
+
+    before_plugins()  # what the processes forked from here may share: nothing a plug-in made
+    registry.import_plugins(plugins)
+    known, compiled = set(registry.ids("metric")), False
+    for names in metric_sets:
+        extras = plugin_names([name for name in names if name in known])
+        key = (geometry.grid.shape[2] == 1, repr(belief_spec), extras)
+        if not extras or key in _WARMED:
+            continue
+        belief = belief_factory(belief_spec)(geometry)
+        ranges = np.full(len(geometry.directions), 0.9 * geometry.max_range, np.float32)
+        hit = np.arange(len(geometry.directions)) % 2 == 0
+        belief.update(geometry.positions[0], geometry.rotations[0], geometry.directions, ranges, hit)
+        belief.metric_values(np.arange(min(len(geometry.positions), 4)), extras)
+        _WARMED.add(key)
+        compiled = True
+    return compiled
+
+
+def metric_sets(spec) -> list[tuple]:
+    """The sets of metric names the policy `spec` may ask its belief for that hold a plug-in
+    metric, as far as its spec says: its id (a metric's heuristic has the metric's id) and a
+    `metrics` parameter (a learner's feature columns)."""
+    from .. import registry
+    from ..belief.kernels import METRICS
+
+    plugins = set(registry.ids("metric")) - set(METRICS)
+    metrics = spec.params.get("metrics")
+    sets = [(spec.id,)]
+    if isinstance(metrics, (list, tuple)) and all(isinstance(name, str) for name in metrics):
+        sets.append(tuple(metrics))
+    return [names for names in sets if plugins.intersection(names)]
 
 
 def prepared_node_rays(geometry, belief_spec) -> None:

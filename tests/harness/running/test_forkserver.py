@@ -493,3 +493,147 @@ def test_a_policy_process_ended_while_busy_is_killed_with_the_servers_next_reque
                 os.kill(pid, signal.SIGKILL)
             except ProcessLookupError:
                 pass
+
+
+PLUGIN_METRIC_SERVER = """
+    import os
+    import signal
+    import sys
+
+    from harness import registry
+    from harness.belief import metrics
+    from harness.containment import namespaces
+    from harness.running.fork_serving import ForkServer
+    from harness.running.isolation import POLICY_SERVER, sensor_geometry
+    from tests.conftest import instance_2d
+
+    plugin, metric = sys.argv[1], sys.argv[2]
+    registry.add_plugin_dirs([sys.argv[3]])
+    geometry = sensor_geometry(instance_2d("blocks", 12, seed=1))
+    ForkServer()._prepare(geometry, None, [metric], POLICY_SERVER, True, [(metric,)], [plugin])
+    print("compiled", len(metrics._KERNELS[(metric,)].dispatcher().signatures))
+    signal.signal(signal.SIGCHLD, signal.SIG_DFL)  # the server reaps none of its children: this one is waited for
+    pid = os.fork()
+    if pid == 0:  # what a policy process forked from it checks first
+        try:
+            namespaces.refuse_shared_memory()
+            os._exit(0)
+        except RuntimeError as exc:
+            print("refused:", exc, flush=True)
+            os._exit(3)
+    print("child", os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1]), flush=True)
+"""
+
+SHARED_MEMORY_PLUGIN = '''
+import mmap
+
+from numba import njit
+
+from harness import Metric, register
+
+COUNTER = mmap.mmap(-1, 4096, flags=mmap.MAP_SHARED)  # every process forked from here would share it
+
+
+@njit(inline="always")
+def unknown_voxel(p, h, unknown, visibility, table, c, i, j, k, shape, occupied_above):
+    return 1.0 if unknown else 0.0
+
+
+METRIC = Metric(unknown_voxel, reduce="sum")
+register("metric", "counting_metric", "counting:METRIC")
+'''
+
+
+def _plugin_metric_server(plugin: str, metric: str, folder) -> str:
+    import subprocess
+    import sys
+
+    from tests.conftest import ROOT
+
+    done = subprocess.run([sys.executable, "-c", textwrap.dedent(PLUGIN_METRIC_SERVER), plugin, metric, str(folder)],
+                          capture_output=True, text=True, timeout=300, cwd=ROOT,
+                          env={**__import__("os").environ, "PYTHONPATH": f"{ROOT}:{ROOT / 'examples'}"})
+    assert done.returncode == 0, done.stderr[-3000:]
+    return done.stdout
+
+
+def test_a_fork_server_compiles_a_plugin_metrics_kernel_once_for_its_children():
+    """A kernel with a plug-in metric's call in it is made from generated source, which
+    numba cannot keep on disk: the fork server compiles it once for the policies that ask
+    for the metric, so a forked episode's process inherits it instead of compiling it
+    (seconds) itself. The harness's own shared memory (numba's lock) is no plug-in's."""
+    from tests.conftest import ROOT
+
+    out = _plugin_metric_server("proximity", "proximity_count", ROOT / "examples")
+    assert "compiled 1" in out and "child 0" in out, out
+
+
+def test_a_process_forked_from_a_server_holding_a_plugins_shared_memory_refuses_to_start(tmp_path):
+    """A plug-in imported in the fork server could map memory every process forked from it
+    shares, and carry state from one episode to the next: a forked process holding shared
+    memory the server did not hold before its plug-ins refuses to start (the policy's
+    processes then start on their own)."""
+    (tmp_path / "counting.py").write_text(SHARED_MEMORY_PLUGIN)
+    out = _plugin_metric_server("counting", "counting_metric", tmp_path)
+    assert "compiled 1" in out and "child 3" in out and "refused: it inherited shared memory (rw-s" in out, out
+
+
+COUNTING_SUITE = """
+name: counting
+seed: 4
+problem: {kind: hidden_unc, T: 3}
+isolation: process
+datasets:
+  - name: blocks
+    world: blocks
+    dimension: 2
+    pose_graph: {kind: uniform, n: 12, look: random, lo: [-4, -4, 0.5], hi: [4, 4, 0.5]}
+    test: 2
+policies:
+  - id: random
+  - id: counting_metric
+plugins: [counting]
+"""
+
+
+def test_a_run_whose_plugin_shares_memory_plays_each_episode_in_a_process_of_its_own(tmp_path):
+    """The same through a run: the policy's own fork server imports the plug-in to compile
+    its metric's kernel, its forked processes refuse to start, and its episodes play in
+    processes started on their own, which inherit nothing. The other policies' fork server
+    never imported it: their forked processes start."""
+    (tmp_path / "counting.py").write_text(SHARED_MEMORY_PLUGIN)
+    (tmp_path / "suite.yaml").write_text(COUNTING_SUITE)
+    done = run_cli("run", tmp_path / "suite.yaml", "--results", tmp_path / "r", "--quiet", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "inherited shared memory (rw-s" in done.stderr and "each starts on its own from here" in done.stderr, \
+        done.stderr[-3000:]
+    assert "4 run now" in done.stdout, done.stdout[-2000:]
+    refused = [line for line in done.stderr.splitlines() if "inherited shared memory" in line]
+    assert refused and not any("random" in line for line in refused), done.stderr[-3000:]
+
+
+def test_a_policy_asking_for_a_plugin_metric_forks_from_a_server_of_its_own(tmp_path):
+    """The plug-ins a fork server imports to compile a metric's kernel reach only the
+    processes of the policy that asks for it: that policy's processes fork from a server
+    of its own, every other policy's from the shared one, which imports no plug-in."""
+    from harness import registry
+    from harness.running import isolation
+    from harness.running.isolation import Containment, policy_process, sensor_geometry
+    from harness.spec.config import PolicySpec
+    from tests.conftest import instance_2d
+
+    (tmp_path / "counting_free.py").write_text(SHARED_MEMORY_PLUGIN.replace("COUNTER = ", "# COUNTER = ")
+                                               .replace('"counting_metric", "counting:', '"free_metric", "counting_free:'))
+    registry.add_plugin_dirs([str(tmp_path)])
+    registry.import_plugins(["counting_free"])
+    how = Containment(False, plugins=("counting_free",), folders=(str(tmp_path),), rays=True)
+    geometry = sensor_geometry(instance_2d("blocks", 12, seed=1))
+    try:
+        for policy in ("random", "free_metric", "rear_side_voxel"):
+            isolation.end_policy_process(policy_process(PolicySpec(id=policy), None, how, geometry, None, True))
+        servers = {key: server for key, server in isolation._SERVERS.items() if key.startswith(repr(how))}
+        assert set(servers) == {repr(how), f"{how!r} for free_metric"}
+        assert all(server is not None and server.alive() for server in servers.values())
+        assert servers[repr(how)]._metrics == set() and servers[f"{how!r} for free_metric"]._metrics
+    finally:
+        isolation.close_policy_processes()
