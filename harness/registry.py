@@ -220,16 +220,21 @@ for _kind, _id, _ep, _desc in _BUILTINS:
 BUILT_IN_PACKAGES = ("harness", "heuristics", "learners", "oracles", "worlds")  # keyed by their version fields
 
 
+def plugin_package(kind: str, id: str) -> str | None:
+    """The top-level package of a plug-in's entry point; None for a built-in (or an id that
+    names no entry point)."""
+    entry_point = _REGISTRY.get(kind, {}).get(id).entry_point if id in _REGISTRY.get(kind, {}) else id
+    top = entry_point.partition(":")[0].split(".")[0]
+    return None if ":" not in entry_point or top in BUILT_IN_PACKAGES else top
+
+
 def code_hash(kind: str, id: str) -> str | None:
     """A hash of the source of the module (or the whole package) a plug-in's entry point
     lives in, found without importing it: part of the keys of what the plug-in makes
     (instances, models, episodes), so an edit reruns what it affects. None for the
     built-in plug-ins, whose stored results are keyed by version fields instead."""
-    entry_point = _REGISTRY.get(kind, {}).get(id).entry_point if id in _REGISTRY.get(kind, {}) else id
-    top = entry_point.partition(":")[0].split(".")[0]
-    if ":" not in entry_point or top in BUILT_IN_PACKAGES:
-        return None
-    return _source_hash(top, tuple(plugin_dirs()))
+    top = plugin_package(kind, id)
+    return None if top is None else _source_hash(top, tuple(plugin_dirs()))
 
 
 def module_location(top: str, folders=()):

@@ -86,6 +86,14 @@ class ForkServer(Server):
 
         if rays:  # a policy keeping a belief: its session builds one (with numba and the kernels)
             from .. import belief  # noqa: F401
+        if plugins:  # a server of one plug-in policy's own (`ForkServerProcess`): its module, its metrics
+            import numba
+
+            from ..containment.namespaces import before_plugins
+
+            numba.get_num_threads()  # starts numba's threads, whose start's lock is shared memory of the harness's
+            before_plugins()  # what the processes forked from here may share: nothing a plug-in made
+            registry.import_plugins(plugins)
 
         importlib.import_module(serves.split(":")[0])
 
@@ -94,7 +102,7 @@ class ForkServer(Server):
                 continue
             self._prepared.add(("policy", policy_id))
             try:
-                cls = registry.resolve("policy", policy_id)  # a built-in's module; a plug-in's is not imported here
+                cls = registry.resolve("policy", policy_id)  # a built-in's module; a plug-in's where imported
             except (HarnessError, KeyError, ImportError):
                 continue
             if hasattr(cls, "warm_models"):  # a built-in learner's trained policies' modules and kernels
@@ -104,7 +112,7 @@ class ForkServer(Server):
             prepared_node_rays(geometry, belief_spec)
         if geometry is not None:
             prepare_geometry(geometry, belief_spec, rays)
-        if metrics and rays and warm_plugin_metrics(prepared_geometry(), belief_spec, metrics, plugins):
+        if metrics and rays and warm_plugin_metrics(prepared_geometry(), belief_spec, metrics):
             self._drop_ready()  # a plug-in metric's kernel, compiled here once, not in every episode's process:
             # the process forked ahead lacks it
         gc.freeze()  # what a fork inherits is not walked by its collector: fewer pages copied

@@ -4,9 +4,10 @@ side of the harness and the built-in policies a run names and loads their compil
 kernels, once; each policy process is then a fork of it, which starts in milliseconds
 instead of the second an interpreter takes to import numba and load the kernels.
 
-The fork server imports a suite's plug-in modules only where a policy of the run asks its
-belief for a plug-in metric, to compile that metric's kernel once (a policy process imports
-them itself, after the fork); it never sees a world (only the current pose graph's
+The shared fork server never imports a suite's plug-in modules (a policy process imports
+them itself, after the fork). A plug-in policy, or one asking its belief for a plug-in
+metric, has a server of its own, which imports them once, with its policy's module and the
+metric's compiled kernel, for that policy's processes only. A fork server never sees a world (only the current pose graph's
 geometry, whose rays it builds) and holds a trained model's file
 only while it forks the process that loads it. A forked child of a sandbox gets namespaces
 of its own and drops every capability (`harness.containment.child.become_forked_child`), so policies
@@ -85,7 +86,9 @@ class ForkedChild(Child):
 class ForkServerProcess:
     """The harness's side of one fork server."""
 
-    def __init__(self, plugins, folders, sandbox: bool, timeout: float, limits=None):
+    def __init__(self, plugins, folders, sandbox: bool, timeout: float, limits=None, imports_plugins: bool = False):
+        """`imports_plugins`: a server of one policy's own, which imports the suite's plug-ins
+        `plugins` (its policy's module, the metrics it asks for) with its first preparation."""
         ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
         try:  # its limits hold it and the episode's policy process forked from it (one at a time)
             self.child = Child(plugins, folders, (), sandbox, keep_fds=(theirs.fileno(),), label="policy processes",
@@ -94,7 +97,7 @@ class ForkServerProcess:
             theirs_fd = theirs.fileno()
             theirs.close()
         self._socket = ours
-        self._plugins = list(plugins)
+        self._plugins = list(plugins) if imports_plugins else []
         self._timeout = timeout
         self._geometry, self._policies, self._serves = (None, False), set(), set()  # what the server is prepared for
         self._metrics = set()  # the sets of metric names whose plug-in kernels it compiled
@@ -116,8 +119,8 @@ class ForkServerProcess:
         """Load, in the server, what policy processes of this geometry and these policies
         use, and the module of `serves` ("module:function"), which they will serve with;
         with `rays`, the pose graph's rays their beliefs walk and the kernels of the plug-in
-        metrics among the sets of names `metrics` (`preparation.warm_plugin_metrics`, which
-        imports the suite's plug-ins there). Asked again for the same, it is not sent again."""
+        metrics among the sets of names `metrics` (`preparation.warm_plugin_metrics`). Asked
+        again for the same, it is not sent again."""
         from ..belief.node_rays import array_digest
 
         digest = None if geometry is None else (repr(geometry.grid), geometry.max_range, repr(belief_spec),
@@ -130,7 +133,7 @@ class ForkServerProcess:
             if rays else []
         if not (known and not fresh and not kernels and serves in self._serves):
             self._call(("prepare", None if known else geometry, belief_spec, fresh, serves, rays, kernels,
-                        self._plugins if kernels else []), "prepare policy processes")
+                        self._plugins), "prepare policy processes")
             self._policies.update(fresh)
             self._metrics.update((repr(belief_spec), names) for names in kernels)
             self._serves.add(serves)

@@ -23,7 +23,7 @@ from ..containment.limits import ResourceLimits
 from ..contracts.policy import Observation, Policy
 from ..containment.sandbox import STARTUP_SECONDS, Child, ChildError
 from . import forkserver
-from .preparation import SensorGeometry, metric_sets, sensor_geometry, warm_belief_kernels  # noqa: F401 (the
+from .preparation import SensorGeometry, metric_sets, needs_plugins, sensor_geometry, warm_belief_kernels  # noqa: F401 (the
 # geometry a policy process is sent, named here too)
 
 POLICY_SERVER = "harness.running.policy_process:PolicyServer"  # what a policy process serves with
@@ -107,9 +107,9 @@ def _server_key(containment: Containment, policy: str | None = None) -> str:
 def fork_server(containment: Containment, policy: str | None = None):
     """This worker's fork server for `containment`, started on first use; None where policy
     processes cannot be forked contained (each then starts as a process of its own). With
-    `policy` (the label of a policy asking for a plug-in metric), a server of that policy's
-    own: the plug-ins it imports to compile the metric's kernel reach no other policy's
-    processes."""
+    `policy` (the label of a policy running plug-in code, `preparation.needs_plugins`), a
+    server of that policy's own, which imports the suite's plug-ins: they reach no other
+    policy's processes."""
     if not USE_FORK_SERVER:
         return None
     key = _server_key(containment, policy)
@@ -119,7 +119,7 @@ def fork_server(containment: Containment, policy: str | None = None):
     if key in _SERVERS and server is None:
         return None
     server = forkserver.ForkServerProcess(containment.plugins, containment.folders, containment.sandbox, STARTUP_SECONDS,
-                                          containment.limits)
+                                          containment.limits, imports_plugins=policy is not None)
     _SERVERS[key] = server if server.available else None
     if not server.available:
         server.close()
@@ -160,8 +160,8 @@ def policy_process(spec, model_path, containment: Containment, geometry=None, be
     an earlier episode is in it: no policy state can reach another world, and what a policy
     scores cannot depend on which episodes a worker played before."""
     files = [model_path] if model_path else []
-    metrics = metric_sets(spec)  # plug-in metrics its belief is asked for: compiled in a server of its own
-    dedicated = spec.label if metrics else None
+    metrics = metric_sets(spec)  # plug-in metrics its belief is asked for: compiled in its server
+    dedicated = spec.label if needs_plugins(spec) else None  # a plug-in's: a server of its own imports it
     server = fork_server(containment, dedicated)
     rays = rays or containment.rays  # built with the world's first episode, whichever policy plays it
     child = _forked(server, spec, files, containment, geometry, belief_spec, rays, metrics) \

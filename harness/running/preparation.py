@@ -64,11 +64,11 @@ def warm_belief_kernels(geometry, belief_spec, ig: bool = True) -> None:
         _WARMED.add(key)
 
 
-def warm_plugin_metrics(geometry, belief_spec, metric_sets, plugins) -> bool:
+def warm_plugin_metrics(geometry, belief_spec, metric_sets) -> bool:
     """Compile here, once per process, kind of grid and set, the ray kernel of each set of
     plug-in metrics in `metric_sets` (names a policy of the run asks its belief for: the
     plug-ins among them, in their order, make one kernel, `belief.metrics.ray_kernel`),
-    importing the suite's `plugins` that register them first. A kernel with a plug-in's
+    the plug-ins that register them imported. A kernel with a plug-in's
     call in it is made from generated source, so numba cannot keep it on disk: without
     this, every policy process would compile it anew (seconds) in every episode. Synthetic
     measurements from two nodes, no world content. Returns whether it compiled one."""
@@ -76,10 +76,6 @@ def warm_plugin_metrics(geometry, belief_spec, metric_sets, plugins) -> bool:
     from ..belief import belief_factory
     from ..belief.metrics import plugin_names
 
-    from ..containment.namespaces import before_plugins
-
-    before_plugins()  # what the processes forked from here may share: nothing a plug-in made
-    registry.import_plugins(plugins)
     known, compiled = set(registry.ids("metric")), False
     for names in metric_sets:
         extras = plugin_names([name for name in names if name in known])
@@ -94,6 +90,14 @@ def warm_plugin_metrics(geometry, belief_spec, metric_sets, plugins) -> bool:
         _WARMED.add(key)
         compiled = True
     return compiled
+
+
+def needs_plugins(spec) -> bool:
+    """Whether the policy `spec` runs plug-in code: a plug-in policy, or one asking its
+    belief for a plug-in metric (`metric_sets`)."""
+    from .. import registry
+
+    return registry.plugin_package("policy", spec.id) is not None or bool(metric_sets(spec))
 
 
 def metric_sets(spec) -> list[tuple]:

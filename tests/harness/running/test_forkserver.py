@@ -612,10 +612,27 @@ def test_a_run_whose_plugin_shares_memory_plays_each_episode_in_a_process_of_its
     assert refused and not any("random" in line for line in refused), done.stderr[-3000:]
 
 
+FIRST_NODE_POLICY = """
+
+import numpy as np
+
+from harness import Policy
+
+
+class FirstNode(Policy):
+    def act(self, obs, world=None):
+        return int(np.flatnonzero(obs.feasible)[0])
+
+
+register("policy", "first_node", "counting_free:FirstNode")
+"""
+
+
 def test_a_policy_asking_for_a_plugin_metric_forks_from_a_server_of_its_own(tmp_path):
-    """The plug-ins a fork server imports to compile a metric's kernel reach only the
-    processes of the policy that asks for it: that policy's processes fork from a server
-    of its own, every other policy's from the shared one, which imports no plug-in."""
+    """The plug-ins a fork server imports (to compile a metric's kernel, or a plug-in
+    policy's module) reach only that policy's processes: a plug-in policy's processes, and
+    those of a policy asking for a plug-in metric, fork from a server of its own; every
+    other policy's from the shared one, which imports no plug-in."""
     from harness import registry
     from harness.running import isolation
     from harness.running.isolation import Containment, policy_process, sensor_geometry
@@ -623,16 +640,17 @@ def test_a_policy_asking_for_a_plugin_metric_forks_from_a_server_of_its_own(tmp_
     from tests.conftest import instance_2d
 
     (tmp_path / "counting_free.py").write_text(SHARED_MEMORY_PLUGIN.replace("COUNTER = ", "# COUNTER = ")
-                                               .replace('"counting_metric", "counting:', '"free_metric", "counting_free:'))
+                                               .replace('"counting_metric", "counting:', '"free_metric", "counting_free:')
+                                               + FIRST_NODE_POLICY)
     registry.add_plugin_dirs([str(tmp_path)])
     registry.import_plugins(["counting_free"])
     how = Containment(False, plugins=("counting_free",), folders=(str(tmp_path),), rays=True)
     geometry = sensor_geometry(instance_2d("blocks", 12, seed=1))
     try:
-        for policy in ("random", "free_metric", "rear_side_voxel"):
+        for policy in ("random", "free_metric", "rear_side_voxel", "first_node"):
             isolation.end_policy_process(policy_process(PolicySpec(id=policy), None, how, geometry, None, True))
         servers = {key: server for key, server in isolation._SERVERS.items() if key.startswith(repr(how))}
-        assert set(servers) == {repr(how), f"{how!r} for free_metric"}
+        assert set(servers) == {repr(how), f"{how!r} for free_metric", f"{how!r} for first_node"}
         assert all(server is not None and server.alive() for server in servers.values())
         assert servers[repr(how)]._metrics == set() and servers[f"{how!r} for free_metric"]._metrics
     finally:
