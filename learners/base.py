@@ -167,10 +167,17 @@ class ImitationLearner(Learner):
 
     @classmethod
     def warm_models(cls) -> None:
+        """Also the module of a regressor by default other than the forest (whose models are
+        arrays): a trained policy's model file names it (`examples/knn.py`'s)."""
         super().warm_models()
+        import importlib
+
         from .forest import warm
 
         warm()
+        regressor = cls.Params.model_fields["regressor"].default
+        if regressor != DEFAULT_REGRESSOR:
+            importlib.import_module(regressor.partition(":")[0])
 
     # -- pieces ---------------------------------------------------------------------
     def default_oracle(self):

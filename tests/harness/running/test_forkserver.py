@@ -347,6 +347,22 @@ def test_a_fork_server_prepared_for_a_learner_loads_what_its_models_need():
     assert done.stdout.split() == ["False", "True", "1"]
 
 
+def test_a_plugin_learners_warm_up_imports_its_default_regressors_module():
+    """A plug-in learner keeping a regressor other than the forest (the example's k-NN):
+    its own fork server imports that regressor's module once, which every model file of it
+    names (a second of import in every episode's process otherwise)."""
+    import subprocess
+    import sys
+
+    from tests.conftest import ROOT
+
+    script = "import sys; from knn import KnnAgg; KnnAgg.warm_models(); print('sklearn.neighbors' in sys.modules)"
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, cwd=ROOT / "examples",
+                          env={**__import__("os").environ, "PYTHONPATH": f"{ROOT}:{ROOT / 'examples'}"})
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["True"]
+
+
 def test_a_fork_server_builds_the_pose_graphs_rays_its_children_walk():
     """A policy keeping a belief walks its pose graph's rays in every step: the fork server
     builds them once per pose graph (its voxel sequences, and the index a 2D belief builds),
