@@ -161,7 +161,7 @@ def policy_process(spec, model_path, containment: Containment, geometry=None, be
     scores cannot depend on which episodes a worker played before."""
     files = [model_path] if model_path else []
     metrics = metric_sets(spec)  # plug-in metrics its belief is asked for: compiled in its server
-    dedicated = spec.label if needs_plugins(spec) else None  # a plug-in's: a server of its own imports it
+    dedicated = spec.label if needs_plugins(spec, metrics) else None  # a plug-in's: a server of its own imports it
     server = fork_server(containment, dedicated)
     rays = rays or containment.rays  # built with the world's first episode, whichever policy plays it
     child = _forked(server, spec, files, containment, geometry, belief_spec, rays, metrics) \

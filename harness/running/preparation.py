@@ -38,6 +38,15 @@ _PREPARED: dict = {}  # "geometry": the current pose graph's; "spec": (its belie
 # built ahead, else None; "belief": (that spec's repr, a belief built ahead)
 
 
+def _synthetic_scan(belief, geometry, node: int) -> None:
+    """Integrate into `belief` a made-up scan from `node` (every other ray a return at 0.9
+    of the range): what compiles a belief's kernels, without any world content."""
+    rays = len(geometry.directions)
+    ranges = np.full(rays, 0.9 * geometry.max_range, np.float32)
+    belief.update(geometry.positions[node], geometry.rotations[node], geometry.directions, ranges,
+                  np.arange(rays) % 2 == 0)
+
+
 def warm_belief_kernels(geometry, belief_spec, ig: bool = True) -> None:
     """Compile (or load) here, once per process and kind of grid, the belief's kernels a
     policy process will call: a sandboxed process cannot write the compiled-kernel cache
@@ -52,11 +61,8 @@ def warm_belief_kernels(geometry, belief_spec, ig: bool = True) -> None:
 
     belief = belief_factory(belief_spec)(geometry)
     n = len(geometry.positions)
-    rays = len(geometry.directions)
     for node in (0, min(1, n - 1)):
-        ranges = np.full(rays, 0.9 * geometry.max_range, np.float32)
-        hit = np.arange(rays) % 2 == 0
-        belief.update(geometry.positions[node], geometry.rotations[node], geometry.directions, ranges, hit)
+        _synthetic_scan(belief, geometry, node)
         if ig:
             belief.ig_nodes(np.arange(min(n, 4)))
     if ig:
@@ -83,21 +89,20 @@ def warm_plugin_metrics(geometry, belief_spec, metric_sets) -> bool:
         if not extras or key in _WARMED:
             continue
         belief = belief_factory(belief_spec)(geometry)
-        ranges = np.full(len(geometry.directions), 0.9 * geometry.max_range, np.float32)
-        hit = np.arange(len(geometry.directions)) % 2 == 0
-        belief.update(geometry.positions[0], geometry.rotations[0], geometry.directions, ranges, hit)
+        _synthetic_scan(belief, geometry, 0)
         belief.metric_values(np.arange(min(len(geometry.positions), 4)), extras)
         _WARMED.add(key)
         compiled = True
     return compiled
 
 
-def needs_plugins(spec) -> bool:
+def needs_plugins(spec, metrics=None) -> bool:
     """Whether the policy `spec` runs plug-in code: a plug-in policy, or one asking its
-    belief for a plug-in metric (`metric_sets`)."""
+    belief for a plug-in metric (`metrics`, its `metric_sets` where already known)."""
     from .. import registry
 
-    return registry.plugin_package("policy", spec.id) is not None or bool(metric_sets(spec))
+    return registry.plugin_package("policy", spec.id) is not None or bool(
+        metric_sets(spec) if metrics is None else metrics)
 
 
 def metric_sets(spec) -> list[tuple]:
