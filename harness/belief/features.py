@@ -12,7 +12,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .kernels import METRICS
 from ..contracts.policy import Observation
@@ -98,6 +97,9 @@ def motion_features(obs: Observation, candidates: np.ndarray) -> np.ndarray:
     rotation = graph.rotations[current]
     translation = (graph.positions[candidates] - graph.positions[current]) @ rotation
     relative = np.einsum("ji,kjl->kil", rotation, graph.rotations[candidates])
+    from scipy.spatial.transform import Rotation  # here: scipy.spatial is 25 MB that every policy process and
+    # fork server would hold (and copy in each fork) for the learners' motion features alone
+
     rotvec = Rotation.from_matrix(relative).as_rotvec()
     k = len(candidates)
     budget_left = 1.0 if obs.budget is None else max(0.0, (obs.budget - obs.travel) / obs.budget)

@@ -363,6 +363,37 @@ def test_a_plugin_learners_warm_up_imports_its_default_regressors_module():
     assert done.stdout.split() == ["True"]
 
 
+def test_a_fork_server_prepared_for_the_heuristics_holds_no_scipy_spatial():
+    """What a fork server holds, every fork copies: preparing one for the built-in
+    heuristics (their modules, the belief's kernels, a pose graph's rays) imports no
+    scipy.spatial (25 MB resident), which only the learners' motion features use."""
+    import subprocess
+    import sys
+
+    script = textwrap.dedent("""
+        import sys
+        import numpy as np
+        from harness import registry
+        from harness.running.fork_serving import ForkServer
+        from harness.running.isolation import POLICY_SERVER, SensorGeometry
+        from harness.sensing.voxels import Grid
+
+        positions = np.array([[2.0, 2.0, 0.5], [6.0, 6.0, 0.5], [2.0, 6.0, 0.5]])
+        directions = np.column_stack([np.cos(np.linspace(-0.5, 0.5, 8)), np.sin(np.linspace(-0.5, 0.5, 8)),
+                                      np.zeros(8)])
+        geometry = SensorGeometry(Grid((0.0, 0.0, 0.45), 0.1, (80, 80, 1)), directions, (1, 8), 4.0, positions,
+                                  np.repeat(np.eye(3)[None], 3, axis=0))
+        heuristics = [policy for policy in registry.ids("policy")
+                      if registry.resolve("policy", policy).__module__.startswith("heuristics")]
+        ForkServer()._prepare(geometry, None, heuristics, POLICY_SERVER, True)
+        print(len(heuristics), "scipy.spatial" in sys.modules)
+    """)
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    count, held = done.stdout.split()
+    assert int(count) >= 5 and held == "False", done.stdout
+
+
 def test_a_fork_server_builds_the_pose_graphs_rays_its_children_walk():
     """A policy keeping a belief walks its pose graph's rays in every step: the fork server
     builds them once per pose graph (its voxel sequences, and the index a 2D belief builds),
