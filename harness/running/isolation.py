@@ -28,6 +28,7 @@ from .preparation import SensorGeometry, metric_sets, needs_plugins, sensor_geom
 
 POLICY_SERVER = "harness.running.policy_process:PolicyServer"  # what a policy process serves with
 USE_FORK_SERVER = True   # False: every policy process starts as a process of its own (benchmarks and tests compare)
+BELIEF_FREE = object()  # the server of the built-in policies that keep no belief (`fork_server`)
 
 
 @dataclass(frozen=True)
@@ -100,8 +101,9 @@ def close_policy_processes() -> None:
 atexit.register(close_policy_processes)
 
 
-def _server_key(containment: Containment, policy: str | None = None) -> str:
-    return repr(containment) if policy is None else f"{containment!r} for {policy}"
+def _server_key(containment: Containment, policy=None) -> str:
+    return repr(containment) if policy is None else f"{containment!r} " + (
+        "without a belief" if policy is BELIEF_FREE else f"for {policy}")
 
 
 def fork_server(containment: Containment, policy: str | None = None):
@@ -109,7 +111,8 @@ def fork_server(containment: Containment, policy: str | None = None):
     processes cannot be forked contained (each then starts as a process of its own). With
     `policy` (the label of a policy running plug-in code, `preparation.needs_plugins`), a
     server of that policy's own, which imports the suite's plug-ins: they reach no other
-    policy's processes."""
+    policy's processes; with `BELIEF_FREE`, the built-in belief-free policies' server, which
+    never loads numba, a belief or a pose graph (a fork copies 40 MB of it, not 190)."""
     if not USE_FORK_SERVER:
         return None
     key = _server_key(containment, policy)
@@ -119,7 +122,7 @@ def fork_server(containment: Containment, policy: str | None = None):
     if key in _SERVERS and server is None:
         return None
     server = forkserver.ForkServerProcess(containment.plugins, containment.folders, containment.sandbox, STARTUP_SECONDS,
-                                          containment.limits, imports_plugins=policy is not None)
+                                          containment.limits, imports_plugins=policy not in (None, BELIEF_FREE))
     _SERVERS[key] = server if server.available else None
     if not server.available:
         server.close()
@@ -159,13 +162,16 @@ def policy_process(spec, model_path, containment: Containment, geometry=None, be
     starts retires the fork server: later policy processes start on their own. Nothing of
     an earlier episode is in it: no policy state can reach another world, and what a policy
     scores cannot depend on which episodes a worker played before."""
+    from .. import registry
+
     files = [model_path] if model_path else []
     metrics = metric_sets(spec)  # plug-in metrics its belief is asked for: compiled in its server
     dedicated = spec.label if needs_plugins(spec, metrics) else None  # a plug-in's: a server of its own imports it
-    server = fork_server(containment, dedicated)
-    rays = rays or containment.rays  # built with the world's first episode, whichever policy plays it
-    child = _forked(server, spec, files, containment, geometry, belief_spec, rays, metrics) \
-        if server is not None else None
+    free = dedicated is None and not keeps_belief(registry.resolve("policy", spec.id))
+    server = fork_server(containment, BELIEF_FREE if free else dedicated)
+    rays = (rays or containment.rays) and not free  # built with the world's first episode, whichever policy plays it
+    child = _forked(server, spec, files, containment, None if free else geometry, belief_spec, rays, metrics) \
+        if server is not None else None  # belief-free: sent its geometry, so forked ahead whatever the world
     if not isinstance(child, Child):  # None (no fork server) or the forked process's error
         forked_error, child = child, None
         try:
@@ -179,7 +185,7 @@ def policy_process(spec, model_path, containment: Containment, geometry=None, be
             print(f"policy processes: a forked one did not start ({forked_error}); each starts on its own from "
                   "here", file=sys.stderr, flush=True)
             _RETIRED.append(server)  # its running children stay up until the run's end
-            _SERVERS[_server_key(containment, dedicated)] = None
+            _SERVERS[_server_key(containment, BELIEF_FREE if free else dedicated)] = None
     STARTED[type(child).__name__] += 1
     _PROCESSES[id(child)] = child
     return child

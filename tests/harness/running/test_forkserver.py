@@ -279,9 +279,9 @@ def _episodes(tmp_path, name, how, fork_server: bool):
         runner.containment, isolation.USE_FORK_SERVER = original
         isolation.close_policy_processes()
     assert forked == {"ForkedChild" if fork_server else "Child": len(units)}, forked  # one process per episode
-    # all but each world's first were forked ahead of their episode (a world's first is forked once its rays are
-    # built)
-    assert ahead == (len(units) - len({u.instance_key for u in units}) if fork_server else 0), ahead
+    # the belief-free policy's processes, all but its first, were forked ahead of their episode (its server holds no
+    # pose graph); the belief-keeping one plays each world once, each process forked once its world's rays are built
+    assert ahead == (len({u.instance_key for u in units}) - 1 if fork_server else 0), ahead
     return _rows(tmp_path / name, "random") + _rows(tmp_path / name, "rear_side_voxel")
 
 
@@ -318,7 +318,7 @@ def test_a_fork_server_whose_children_do_not_start_is_retired(monkeypatch):
     try:
         first = isolation.policy_process(PolicySpec(id="random"), None, how)
         assert not isinstance(first, forkserver.ForkedChild) and first.alive()
-        assert isolation._SERVERS[repr(how)] is None
+        assert isolation._SERVERS[isolation._server_key(how, isolation.BELIEF_FREE)] is None
         later = isolation.policy_process(PolicySpec(id="lawnmower"), None, how)
         assert not isinstance(later, forkserver.ForkedChild) and later.alive()
     finally:
@@ -679,7 +679,8 @@ def test_a_policy_asking_for_a_plugin_metric_forks_from_a_server_of_its_own(tmp_
     """The plug-ins a fork server imports (to compile a metric's kernel, or a plug-in
     policy's module) reach only that policy's processes: a plug-in policy's processes, and
     those of a policy asking for a plug-in metric, fork from a server of its own; every
-    other policy's from the shared one, which imports no plug-in."""
+    other policy's from the shared one (or, keeping no belief, the belief-free one), which
+    imports no plug-in."""
     from harness import registry
     from harness.running import isolation
     from harness.running.isolation import Containment, policy_process, sensor_geometry
@@ -697,7 +698,11 @@ def test_a_policy_asking_for_a_plugin_metric_forks_from_a_server_of_its_own(tmp_
         for policy in ("random", "free_metric", "rear_side_voxel", "first_node"):
             isolation.end_policy_process(policy_process(PolicySpec(id=policy), None, how, geometry, None, True))
         servers = {key: server for key, server in isolation._SERVERS.items() if key.startswith(repr(how))}
-        assert set(servers) == {repr(how), f"{how!r} for free_metric", f"{how!r} for first_node"}
+        assert set(servers) == {repr(how), f"{how!r} for free_metric", f"{how!r} for first_node",
+                                f"{how!r} without a belief"}  # random's: the built-in belief-free policies'
+        free = servers[f"{how!r} without a belief"]
+        assert free._policies == {"random"} and free.geometry is None and free._geometry == (None, False)  # it
+        # was never sent a pose graph, nor asked for a belief's kernels and rays (numba is not loaded there)
         assert all(server is not None and server.alive() for server in servers.values())
         assert servers[repr(how)]._metrics == set() and servers[f"{how!r} for free_metric"]._metrics
     finally:
