@@ -112,7 +112,7 @@ def fork_server(containment: Containment, policy: str | None = None):
     `policy` (the label of a policy running plug-in code, `preparation.needs_plugins`), a
     server of that policy's own, which imports the suite's plug-ins: they reach no other
     policy's processes; with `BELIEF_FREE`, the built-in belief-free policies' server, which
-    never loads numba, a belief or a pose graph (a fork copies 40 MB of it, not 190)."""
+    never loads numba, a belief or a pose graph (43 MB resident, against 171 MB and more)."""
     if not USE_FORK_SERVER:
         return None
     key = _server_key(containment, policy)
