@@ -152,7 +152,8 @@ class ImitationLearner(Learner):
     Params = LearnerParams
     target = "reward"
     stationary = True
-    model_imports = ("joblib", "learners.policy")  # a model file's forests are arrays (learners.forest)
+    model_imports = ("joblib", "learners.policy",  # a model file's forests are arrays (learners.forest)
+                     "scipy.spatial.transform")  # the motion features' rotations, imported lazily by the features
 
     @classmethod
     def rows_per_state(cls, params: dict, labelled: int) -> tuple[int, int]:

@@ -42,6 +42,12 @@ class GymPolicy(Policy):
     needs_belief = True
     Params = Params
 
+    @classmethod
+    def warm_models(cls) -> None:
+        """What its observations need in each episode's process, loaded once in the fork
+        server: the motion features' rotations (scipy.spatial, imported lazily there)."""
+        import scipy.spatial.transform  # noqa: F401
+
     def reset(self, rng, graph, problem) -> None:
         super().reset(rng, graph, problem)
         agent = load_entry_point(self.params.agent)

@@ -167,7 +167,8 @@ def policy_process(spec, model_path, containment: Containment, geometry=None, be
     files = [model_path] if model_path else []
     metrics = metric_sets(spec)  # plug-in metrics its belief is asked for: compiled in its server
     dedicated = spec.label if needs_plugins(spec, metrics) else None  # a plug-in's: a server of its own imports it
-    free = dedicated is None and not keeps_belief(registry.resolve("policy", spec.id))
+    free = not (dedicated or containment.plugins or keeps_belief(registry.resolve("policy", spec.id)))  # where a
+    # suite has plug-ins, each process imports them, and they may import what the shared server holds
     server = fork_server(containment, BELIEF_FREE if free else dedicated)
     rays = (rays or containment.rays) and not free  # built with the world's first episode, whichever policy plays it
     child = _forked(server, spec, files, containment, None if free else geometry, belief_spec, rays, metrics) \

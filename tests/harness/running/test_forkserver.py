@@ -273,6 +273,10 @@ def _episodes(tmp_path, name, how, fork_server: bool):
             assert not runner.execute(units, run)
             forked = {kind: n - before.get(kind, 0) for kind, n in isolation.STARTED.items() if n > before.get(kind, 0)}
             ahead = sum(server.ahead for server in isolation._SERVERS.values() if server is not None)
+            if fork_server:  # random's: never sent a pose graph, nor asked for a belief's kernels and rays (numba is
+                # not loaded there)
+                free = isolation._SERVERS[isolation._server_key(how, isolation.BELIEF_FREE)]
+                assert free._policies == {"random"} and free.geometry is None and free._geometry == (None, False)
             assert not isolation._PROCESSES  # each episode's process ended with it
             store.close()
     finally:
@@ -363,10 +367,12 @@ def test_a_plugin_learners_warm_up_imports_its_default_regressors_module():
     assert done.stdout.split() == ["True"]
 
 
-def test_a_fork_server_prepared_for_the_heuristics_holds_no_scipy_spatial():
+def test_a_fork_server_holds_scipy_spatial_only_for_the_policies_computing_motion_features():
     """What a fork server holds, every fork copies: preparing one for the built-in
     heuristics (their modules, the belief's kernels, a pose graph's rays) imports no
-    scipy.spatial (25 MB resident), which only the learners' motion features use."""
+    scipy.spatial (25 MB resident); preparing it for a learner or the Gymnasium adapter,
+    whose features' rotations use it in every step, imports it once there, not in every
+    episode's process."""
     import subprocess
     import sys
 
@@ -385,13 +391,18 @@ def test_a_fork_server_prepared_for_the_heuristics_holds_no_scipy_spatial():
                                   np.repeat(np.eye(3)[None], 3, axis=0))
         heuristics = [policy for policy in registry.ids("policy")
                       if registry.resolve("policy", policy).__module__.startswith("heuristics")]
-        ForkServer()._prepare(geometry, None, heuristics, POLICY_SERVER, True)
+        server = ForkServer()
+        server._prepare(geometry, None, heuristics, POLICY_SERVER, True)
         print(len(heuristics), "scipy.spatial" in sys.modules)
+        server._prepare(None, None, [sys.argv[1]], POLICY_SERVER, True)
+        print("scipy.spatial.transform" in sys.modules)
     """)
-    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
-    assert done.returncode == 0, done.stderr
-    count, held = done.stdout.split()
-    assert int(count) >= 5 and held == "False", done.stdout
+    for computing_features in ("reward_agg", "gym_policy"):
+        done = subprocess.run([sys.executable, "-c", script, computing_features], capture_output=True, text=True,
+                              timeout=120)
+        assert done.returncode == 0, done.stderr
+        count, held, features = done.stdout.split()
+        assert int(count) >= 5 and held == "False" and features == "True", (computing_features, done.stdout)
 
 
 def test_a_fork_server_builds_the_pose_graphs_rays_its_children_walk():
@@ -679,8 +690,8 @@ def test_a_policy_asking_for_a_plugin_metric_forks_from_a_server_of_its_own(tmp_
     """The plug-ins a fork server imports (to compile a metric's kernel, or a plug-in
     policy's module) reach only that policy's processes: a plug-in policy's processes, and
     those of a policy asking for a plug-in metric, fork from a server of its own; every
-    other policy's from the shared one (or, keeping no belief, the belief-free one), which
-    imports no plug-in."""
+    other policy's from the shared one, which imports no plug-in (and so do the built-in
+    belief-free policies' processes, which import the suite's plug-ins too)."""
     from harness import registry
     from harness.running import isolation
     from harness.running.isolation import Containment, policy_process, sensor_geometry
@@ -698,11 +709,8 @@ def test_a_policy_asking_for_a_plugin_metric_forks_from_a_server_of_its_own(tmp_
         for policy in ("random", "free_metric", "rear_side_voxel", "first_node"):
             isolation.end_policy_process(policy_process(PolicySpec(id=policy), None, how, geometry, None, True))
         servers = {key: server for key, server in isolation._SERVERS.items() if key.startswith(repr(how))}
-        assert set(servers) == {repr(how), f"{how!r} for free_metric", f"{how!r} for first_node",
-                                f"{how!r} without a belief"}  # random's: the built-in belief-free policies'
-        free = servers[f"{how!r} without a belief"]
-        assert free._policies == {"random"} and free.geometry is None and free._geometry == (None, False)  # it
-        # was never sent a pose graph, nor asked for a belief's kernels and rays (numba is not loaded there)
+        # random's too: with the suite's plug-ins imported in each process, not the belief-free policies' server
+        assert set(servers) == {repr(how), f"{how!r} for free_metric", f"{how!r} for first_node"}
         assert all(server is not None and server.alive() for server in servers.values())
         assert servers[repr(how)]._metrics == set() and servers[f"{how!r} for free_metric"]._metrics
     finally:
