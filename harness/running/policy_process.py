@@ -8,9 +8,13 @@ from __future__ import annotations
 import sys
 
 import numpy as np
+import numpy.random  # noqa: F401 (with the grid's module below: what a reset request's rng and geometry
+# unpickle with, imported here, in the fork server, once; else every episode's process imports them: 15-20 ms)
 
 from ..containment.child import Server
 from ..contracts.policy import GraphView, Measurement, Observation
+from ..sensing import voxels  # noqa: F401
+from .policies import make_policy
 
 
 PASSED_FILES: dict = {}  # in a forked policy process: a model's host path -> the descriptor it holds of it
@@ -21,7 +25,6 @@ class _Session:
 
     def __init__(self, spec, model_path, geometry, belief_spec, rng, start, problem_spec, distances):
         from ..contracts.problem import Problem
-        from .policies import make_policy
         from .preparation import fresh_belief, prepared_geometry
 
         self.policy = make_policy(spec, model_path, PASSED_FILES.get(model_path))

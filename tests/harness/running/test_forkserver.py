@@ -405,6 +405,46 @@ def test_a_fork_server_holds_scipy_spatial_only_for_the_policies_computing_motio
         assert int(count) >= 5 and held == "False" and features == "True", (computing_features, done.stdout)
 
 
+def test_a_belief_free_policys_process_unpickles_its_reset_request_without_an_import():
+    """What a reset request carries (the policy spec, the episode's generator, the
+    geometry's grid, the problem) is unpickled in every episode's process, which then
+    starts its episode: the server of the belief-free policies, which loads no belief,
+    imports what that takes itself, once, or each episode's process would (numpy.random
+    and the voxel grid: 15-20 ms)."""
+    import pickle
+    import subprocess
+    import sys
+
+    import numpy as np
+
+    from harness.running.isolation import SensorGeometry
+    from harness.seeding import generator
+    from harness.sensing.voxels import Grid
+    from harness.spec.config import PolicySpec, ProblemSpec
+    from tests.conftest import ROOT
+
+    geometry = SensorGeometry(Grid((0.0, 0.0, 0.45), 0.1, (8, 8, 1)), np.eye(3)[:2], (1, 2), 4.0,
+                              np.zeros((2, 3)), np.repeat(np.eye(3)[None], 2, axis=0))
+    request = ("reset", PolicySpec(id="random"), None, geometry, None, generator(0), 0,
+               ProblemSpec(kind="hidden_unc", T=4), np.zeros((2, 2)))
+    script = textwrap.dedent("""
+        import pickle, sys
+        from harness.running.fork_serving import ForkServer
+        from harness.running.isolation import POLICY_SERVER
+        from harness.running.policy_process import PolicyServer
+
+        ForkServer()._prepare(None, None, ["random", "lawnmower"], POLICY_SERVER, False)  # as the belief-free one
+        held = set(sys.modules)
+        request = pickle.loads(sys.stdin.buffer.read())
+        PolicyServer()(request)  # the episode's start
+        print(request[1].id, sorted(set(sys.modules) - held), "harness.belief" in sys.modules)
+    """)
+    done = subprocess.run([sys.executable, "-c", script], input=pickle.dumps(request, protocol=pickle.HIGHEST_PROTOCOL),
+                          capture_output=True, timeout=120, cwd=ROOT)
+    assert done.returncode == 0, done.stderr.decode()
+    assert done.stdout.decode().split() == ["random", "[]", "False"], done.stdout.decode()
+
+
 def test_a_fork_server_builds_the_pose_graphs_rays_its_children_walk():
     """A policy keeping a belief walks its pose graph's rays in every step: the fork server
     builds them once per pose graph (its voxel sequences, and the index a 2D belief builds),
