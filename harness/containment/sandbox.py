@@ -14,6 +14,7 @@ standard library first and plug-in folders last on its path, in an emptied envir
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import select
@@ -33,6 +34,19 @@ MAX_REPLY = 1 << 20  # bytes: a reply is a node index or a short description
 STARTUP_SECONDS = 300.0  # a contained child's start and imports (a cold numba cache compiles)
 _KEPT_ENV = ("LANG", "LC_ALL", "OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE", "NUMBA_THREADING_LAYER", "NUMBA_NUM_THREADS",
              "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+REQUEST_PIPE_BYTES = 1 << 20  # what a request pipe holds: a 3D depth scan's step (200 KB and more) in one write
+
+
+def widen_requests(fd: int) -> None:
+    """Let the pipe whose write end is `fd` hold `REQUEST_PIPE_BYTES` (a pipe holds 64 KiB:
+    a larger request waits for the child's reads, chunk after chunk); where the system
+    refuses (the user's pipe quota is spent), it stays as it is."""
+    try:
+        fcntl.fcntl(fd, fcntl.F_SETPIPE_SZ, REQUEST_PIPE_BYTES)
+    except OSError:
+        pass
 
 
 class ChildError(RuntimeError):
@@ -117,6 +131,7 @@ class Child:
             for fd in (errors_w, *self.files.values(), *(passed[:1] if sandbox else ())):
                 os.close(fd)
         relay_output(errors_r, label)
+        widen_requests(self.process.stdin.fileno())
         self._in = self.process.stdin
         self._out = self.process.stdout.fileno()
 
@@ -170,7 +185,7 @@ class Child:
 
     def _write(self, data: bytes, deadline, doing: str, timeout) -> None:
         """Send a request within the call's time limit: a child that stops reading its pipe
-        (a full pipe holds 64 KiB) is killed at the deadline, as one that stops replying."""
+        (a full pipe, `REQUEST_PIPE_BYTES`) is killed at the deadline, as one that stops replying."""
         try:
             fd = self._in.fileno()
         except ValueError:  # closed

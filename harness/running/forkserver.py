@@ -28,7 +28,7 @@ import tempfile
 
 from ..containment.limits import tmpfs_options
 from ..containment.relay import relay_output
-from ..containment.sandbox import Child, ChildError
+from ..containment.sandbox import Child, ChildError, widen_requests
 
 SERVER = "harness.running.fork_serving:ForkServer"  # the server's side, in its contained process
 
@@ -147,6 +147,7 @@ class ForkServerProcess:
         each path to its descriptor there (a forked process sees no host path); each line
         of its output is shown prefixed with `label`."""
         requests_r, requests_w = os.pipe()
+        widen_requests(requests_w)
         replies_r, replies_w = os.pipe()
         errors_r, errors_w = os.pipe()
         opened = [os.open(path, os.O_RDONLY | os.O_CLOEXEC) for path in files]

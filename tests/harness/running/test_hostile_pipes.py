@@ -1,6 +1,6 @@
 """Every exchange with a policy process has a deadline, both directions: a policy that
 forges a reply on its reply pipe and then stops reading its requests (the next one, a
-depth image of 160 x 120 rays, is larger than the 64 KiB a pipe holds) fails its own
+depth image of 640 x 480 rays, is larger than the 1 MiB its pipe holds) fails its own
 episodes at the step time limit instead of hanging the harness in a write. A policy's
 output is labelled as its own, its escapes written out; a sandboxed policy of a harness
 run as root is an unprivileged host user."""
@@ -56,7 +56,7 @@ datasets:
   - name: desk
     world: office_desk
     pose_graph: {kind: dome, n: 6, radius: 1.3}
-    sensor: {kind: depth_camera, width: 160, height: 120}
+    sensor: {kind: depth_camera, width: 640, height: 480}
     test: 1
 policies:
   - id: random
@@ -101,7 +101,7 @@ registry.register("policy", "noisy", "noisy:Noisy", "prints like the harness")
 
 def test_a_policys_output_is_labelled_as_its_own_and_its_escapes_written_out(tmp_path):
     (tmp_path / "noisy.py").write_text(NOISY)
-    suite = SUITE.replace("forger", "noisy").replace("width: 160, height: 120", "width: 40, height: 30")
+    suite = SUITE.replace("forger", "noisy").replace("width: 640, height: 480", "width: 40, height: 30")
     (tmp_path / "suite.yaml").write_text(textwrap.dedent(suite))
     done = run_cli("run", "suite.yaml", "--results", tmp_path / "r", "--workers", "1", "--quiet", cwd=tmp_path)
     assert done.returncode == 0, done.stderr[-2000:]
@@ -141,7 +141,7 @@ registry.register("policy", "peek", "peek:Peek", "tries a root-only file")
 @pytest.mark.skipif(os.geteuid() != 0 or not bwrap_status()[0], reason="run as root, with bubblewrap")
 def test_a_sandboxed_policy_of_a_harness_run_as_root_holds_no_host_privilege(tmp_path):
     (tmp_path / "peek.py").write_text(PEEK)
-    suite = SUITE.replace("forger", "peek").replace("width: 160, height: 120", "width: 40, height: 30")
+    suite = SUITE.replace("forger", "peek").replace("width: 640, height: 480", "width: 40, height: 30")
     (tmp_path / "suite.yaml").write_text(textwrap.dedent(suite).replace("plugins: [peek]", "plugins: [peek]\n"
                                                                        "isolation: sandbox"))
     done = run_cli("run", "suite.yaml", "--results", tmp_path / "r", "--workers", "1", "--quiet", cwd=tmp_path)
@@ -167,3 +167,27 @@ def test_requests_sent_at_once_are_answered_in_turn_and_the_first_error_raised_a
         assert child.alive()
     finally:
         child.kill()
+
+
+@pytest.mark.parametrize("forked", [True, False])
+def test_a_policy_process_takes_a_depth_scans_request_in_one_write(forked):
+    """A request pipe holds 1 MiB, not a pipe's 64 KiB: a 3D depth scan's step (200 KB and
+    more) is written whole, not chunk after chunk as the policy process reads."""
+    import fcntl
+
+    from harness.containment.sandbox import REQUEST_PIPE_BYTES
+    from harness.running import isolation
+    from harness.running.isolation import Containment, end_policy_process, policy_process
+    from harness.spec.config import PolicySpec
+
+    isolation.USE_FORK_SERVER = forked
+    try:
+        child = policy_process(PolicySpec(id="random"), None, Containment(False))
+        try:
+            assert child.alive()
+            assert fcntl.fcntl(child._in.fileno(), fcntl.F_GETPIPE_SZ) >= REQUEST_PIPE_BYTES >= 2**20
+        finally:
+            end_policy_process(child)
+    finally:
+        isolation.close_policy_processes()
+        isolation.USE_FORK_SERVER = True
