@@ -40,6 +40,7 @@ class Params(PluginParams):
 
 class GymPolicy(Policy):
     needs_belief = True
+    loads_code = True  # its agent's module, which may be a plug-in
     Params = Params
 
     @classmethod

@@ -149,6 +149,10 @@ class Policy:
     # determine (never what an episode saw) may keep it across a worker's episodes; a
     # plug-in's process is always fresh per episode (docs/isolation.md)
     reuses_process: bool = False
+    # a built-in policy that imports code its parameters name (`gym_policy`'s agent): in a
+    # suite with plug-ins its processes hold them (a learner's too: its model may unpickle a
+    # plug-in's class); every other built-in policy's process imports no plug-in
+    loads_code: bool = False
     # roles in a report (docs/results.md): the floor normalised scores start from (0) and
     # the headroom is measured above; the problem kinds a clairvoyant oracle is the ceiling
     # (1) of, first choice for those, any other oracle's fallback elsewhere

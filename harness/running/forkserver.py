@@ -98,6 +98,7 @@ class ForkServerProcess:
             theirs.close()
         self._socket = ours
         self._plugins = list(plugins) if imports_plugins else []
+        self.imports_plugins = imports_plugins  # its processes hold the suite's plug-ins
         self._timeout = timeout
         self._geometry, self._policies, self._serves = (None, False), set(), set()  # what the server is prepared for
         self._metrics = set()  # the sets of metric names whose plug-in kernels it compiled

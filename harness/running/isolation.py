@@ -130,23 +130,23 @@ def fork_server(containment: Containment, policy: str | None = None):
     return server
 
 
-def _started(child, containment: Containment):
-    """`child`, once it serves policies, holds its model's files and has imported the plug-ins
-    (asked at once, answered in turn)."""
+def _started(child, containment: Containment, plugins: bool):
+    """`child`, once it serves policies, holds its model's files and, where its policy runs
+    plug-in code (`plugins`), has imported the suite's plug-ins (asked at once, answered in turn)."""
     files = [(("files", child.files), "take its model")] if getattr(child, "files", None) else []
-    asked = [(POLICY_SERVER, "start"), *files, (("plugins", list(containment.plugins)), "import its plug-ins")]
+    modules = list(containment.plugins) if plugins else []
+    asked = [(POLICY_SERVER, "start"), *files, (("plugins", modules), "import its plug-ins")]
     child.calls([request for request, _ in asked], STARTUP_SECONDS, [doing for _, doing in asked])
     return child
 
 
 def _forked(server, spec, files, containment: Containment, geometry, belief_spec, rays: bool, metrics):
-    """A started policy process forked from `server`, or the error that stopped it (the
-    server's, or a broken socket to it)."""
+    """A started policy process forked from `server`, or what stopped it (its error, a broken socket)."""
     child = None
     try:
         server.prepare(geometry, belief_spec, [spec.id], POLICY_SERVER, rays, metrics)
         child = server.spawn(files, f"policy {spec.label!r}")
-        return _started(child, containment)
+        return _started(child, containment, server.imports_plugins)
     except (ChildError, OSError) as exc:
         if child is not None:
             child.kill()
@@ -158,18 +158,18 @@ def policy_process(spec, model_path, containment: Containment, geometry=None, be
     """A new process for one episode of the policy `spec` (with its model): forked from
     this worker's fork server (prepared, with `rays`, for `geometry`'s belief kernels and its
     pose graph's rays, which a policy keeping a belief uses) where it can be, else a process of
-    its own. A forked process that fails to start where a process of its own
-    starts retires the fork server: later policy processes start on their own. Nothing of
-    an earlier episode is in it: no policy state can reach another world, and what a policy
-    scores cannot depend on which episodes a worker played before."""
+    its own. A forked process that fails to start where a process of its own starts retires
+    the fork server: later policy processes start on their own. Nothing of an earlier episode
+    is in it: no policy state reaches another world, nor depends on a worker's earlier episodes."""
     from .. import registry
 
     files = [model_path] if model_path else []
     metrics = metric_sets(spec)  # plug-in metrics its belief is asked for: compiled in its server
-    dedicated = spec.label if needs_plugins(spec, metrics) else None  # a plug-in's: a server of its own imports it
-    free = not (dedicated or containment.plugins or keeps_belief(registry.resolve("policy", spec.id)))  # where a
-    # suite has plug-ins, each process imports them, and they may import what the shared server holds
-    server = fork_server(containment, BELIEF_FREE if free else dedicated)
+    dedicated = spec.label if needs_plugins(spec, metrics, bool(containment.plugins)) else None  # a server of its
+    # own imports the suite's plug-ins; no other policy's process imports one
+    free = not (dedicated or keeps_belief(registry.resolve("policy", spec.id)))
+    kind = BELIEF_FREE if free else dedicated  # which of the worker's fork servers
+    server = fork_server(containment, kind)
     rays = (rays or containment.rays) and not free  # built with the world's first episode, whichever policy plays it
     child = _forked(server, spec, files, containment, None if free else geometry, belief_spec, rays, metrics) \
         if server is not None else None  # belief-free: sent its geometry, so forked ahead whatever the world
@@ -177,7 +177,7 @@ def policy_process(spec, model_path, containment: Containment, geometry=None, be
         forked_error, child = child, None
         try:
             child = _started(Child(containment.plugins, containment.folders, files, containment.sandbox,
-                                   label=f"policy {spec.label!r}", limits=containment.limits), containment)
+                                   label=f"policy {spec.label!r}", limits=containment.limits), containment, bool(dedicated))
         except ChildError as exc:
             if child is not None:
                 child.kill()
@@ -186,7 +186,7 @@ def policy_process(spec, model_path, containment: Containment, geometry=None, be
             print(f"policy processes: a forked one did not start ({forked_error}); each starts on its own from "
                   "here", file=sys.stderr, flush=True)
             _RETIRED.append(server)  # its running children stay up until the run's end
-            _SERVERS[_server_key(containment, BELIEF_FREE if free else dedicated)] = None
+            _SERVERS[_server_key(containment, kind)] = None
     STARTED[type(child).__name__] += 1
     _PROCESSES[id(child)] = child
     return child

@@ -96,13 +96,18 @@ def warm_plugin_metrics(geometry, belief_spec, metric_sets) -> bool:
     return compiled
 
 
-def needs_plugins(spec, metrics=None) -> bool:
-    """Whether the policy `spec` runs plug-in code: a plug-in policy, or one asking its
-    belief for a plug-in metric (`metrics`, its `metric_sets` where already known)."""
+def needs_plugins(spec, metrics=None, suite_plugins: bool = True) -> bool:
+    """Whether the policy `spec` runs plug-in code: a plug-in policy, one asking its belief
+    for a plug-in metric (`metrics`, its `metric_sets` where already known), or, where the
+    suite has plug-ins (`suite_plugins`), a built-in that loads code its parameters or its
+    model name (`Policy.loads_code`, a learner)."""
     from .. import registry
+    from ..contracts.learner import is_learner
 
-    return registry.plugin_package("policy", spec.id) is not None or bool(
-        metric_sets(spec) if metrics is None else metrics)
+    if registry.plugin_package("policy", spec.id) is not None or (metric_sets(spec) if metrics is None else metrics):
+        return True
+    cls = registry.resolve("policy", spec.id)
+    return suite_plugins and (getattr(cls, "loads_code", False) is True or is_learner(cls))
 
 
 def metric_sets(spec) -> list[tuple]:

@@ -729,29 +729,50 @@ register("policy", "first_node", "counting_free:FirstNode")
 def test_a_policy_asking_for_a_plugin_metric_forks_from_a_server_of_its_own(tmp_path):
     """The plug-ins a fork server imports (to compile a metric's kernel, or a plug-in
     policy's module) reach only that policy's processes: a plug-in policy's processes, and
-    those of a policy asking for a plug-in metric, fork from a server of its own; every
-    other policy's from the shared one, which imports no plug-in (and so do the built-in
-    belief-free policies' processes, which import the suite's plug-ins too)."""
+    those of a policy asking for a plug-in metric, fork from a server of its own, which
+    imports the suite's plug-ins once; every other policy's from the shared one or the
+    belief-free policies' one, and no process of theirs imports a plug-in."""
+    import os
+
     from harness import registry
     from harness.running import isolation
     from harness.running.isolation import Containment, policy_process, sensor_geometry
     from harness.spec.config import PolicySpec
     from tests.conftest import instance_2d
 
-    (tmp_path / "counting_free.py").write_text(SHARED_MEMORY_PLUGIN.replace("COUNTER = ", "# COUNTER = ")
-                                               .replace('"counting_metric", "counting:', '"free_metric", "counting_free:')
-                                               + FIRST_NODE_POLICY)
+    log = tmp_path / "imports.log"
+    (tmp_path / "counting_free.py").write_text(
+        f"import os\nwith open({str(log)!r}, 'a') as _log:\n    _log.write(f'{{os.getpid()}}\\n')\n"
+        + SHARED_MEMORY_PLUGIN.replace("COUNTER = ", "# COUNTER = ")
+        .replace('"counting_metric", "counting:', '"free_metric", "counting_free:') + FIRST_NODE_POLICY)
     registry.add_plugin_dirs([str(tmp_path)])
     registry.import_plugins(["counting_free"])
     how = Containment(False, plugins=("counting_free",), folders=(str(tmp_path),), rays=True)
     geometry = sensor_geometry(instance_2d("blocks", 12, seed=1))
     try:
-        for policy in ("random", "free_metric", "rear_side_voxel", "first_node"):
-            isolation.end_policy_process(policy_process(PolicySpec(id=policy), None, how, geometry, None, True))
+        for _ in range(3):
+            for policy in ("random", "free_metric", "rear_side_voxel", "first_node"):
+                isolation.end_policy_process(policy_process(PolicySpec(id=policy), None, how, geometry, None, True))
         servers = {key: server for key, server in isolation._SERVERS.items() if key.startswith(repr(how))}
-        # random's too: with the suite's plug-ins imported in each process, not the belief-free policies' server
-        assert set(servers) == {repr(how), f"{how!r} for free_metric", f"{how!r} for first_node"}
+        assert set(servers) == {repr(how), f"{how!r} without a belief", f"{how!r} for free_metric",
+                                f"{how!r} for first_node"}
         assert all(server is not None and server.alive() for server in servers.values())
         assert servers[repr(how)]._metrics == set() and servers[f"{how!r} for free_metric"]._metrics
+        importers = {int(pid) for pid in log.read_text().split()} - {os.getpid()}
+        assert len(importers) == 2, importers  # the two plug-in servers, none of the 12 episodes' processes
     finally:
         isolation.close_policy_processes()
+
+
+def test_a_builtin_policy_loading_code_its_parameters_name_holds_the_suites_plugins():
+    """A built-in policy that loads code its parameters or its model name (`gym_policy`'s
+    agent, a learner's model) may load a plug-in: in a suite with plug-ins, it forks from a
+    server of its own, which imports them; a built-in heuristic never does."""
+    from harness.running.preparation import needs_plugins
+    from harness.spec.config import PolicySpec
+
+    agent = PolicySpec(id="gym_policy", params={"agent": "gym_agents:most_unobserved"})
+    for spec in (agent, PolicySpec(id="reward_agg")):
+        assert needs_plugins(spec, None, suite_plugins=True) and not needs_plugins(spec, None, suite_plugins=False)
+    for heuristic in ("random", "rear_side_voxel", "average_entropy"):
+        assert not needs_plugins(PolicySpec(id=heuristic), None, suite_plugins=True)
