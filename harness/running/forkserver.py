@@ -4,10 +4,12 @@ side of the harness and the built-in policies a run names and loads their compil
 kernels, once; each policy process is then a fork of it, which starts in milliseconds
 instead of the second an interpreter takes to import numba and load the kernels.
 
-The shared fork server never imports a suite's plug-in modules (a policy process imports
-them itself, after the fork). A plug-in policy, or one asking its belief for a plug-in
-metric, has a server of its own, which imports them once, with its policy's module and the
-metric's compiled kernel, for that policy's processes only. A fork server never sees a world (only the current pose graph's
+The shared fork servers never import a suite's plug-in modules, nor do the processes
+forked from them (a built-in policy runs no plug-in code). A plug-in policy, one asking its
+belief for a plug-in metric, and, in a suite with plug-ins, a built-in one that loads code
+its parameters or model name (`preparation.needs_plugins`) has a server of its own, which
+imports them once, with its policy's module and the metric's compiled kernel, for that
+policy's processes only. A fork server never sees a world (only the current pose graph's
 geometry, whose rays it builds) and holds a trained model's file
 only while it forks the process that loads it. A forked child of a sandbox gets namespaces
 of its own and drops every capability (`harness.containment.child.become_forked_child`), so policies
