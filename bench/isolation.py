@@ -9,7 +9,8 @@ preparation for it, a later fork) and each a process of its own, until each answ
 for its first step. Every timed pass starts without the pose graphs' rays and the scans'
 marks an earlier pass left in this process (a run builds each world's once). With
 `--suite`, the episodes per second on that suite's first dataset instead (its policies but
-the learners and the hallucinating oracle); with `--workers N`, the quickstart's on N
+the learners, the hallucinating oracle and plug-in policies, which have no in-process
+figure; its plug-ins imported where a run imports them); with `--workers N`, the quickstart's on N
 workers (forked modes only). Prints its figures.
 
     .venv/bin/python bench/isolation.py [--suite suites/paper/fig3_2d.yaml [--test 8]] [--workers 2]
@@ -49,11 +50,12 @@ WARM = 7  # one of each policy: imports, compiled kernels, each policy process's
 
 def resolved_untrained(suite: Path, isolation: str, test: int, datasets: int | None = None):
     """`suite` (its first `datasets`) with `test` test worlds each and no train split: its
-    policies but the learners and the hallucinating oracle (which need train worlds)."""
+    policies but the learners and the hallucinating oracle (which need train worlds) and the
+    plug-in policies (which never run in the harness's process: no in-process figure)."""
     base = load_suite(suite).suite
     kept = [d.model_copy(update={"test": test, "train": 0}) for d in base.datasets[:datasets]]
     policies = [p for p in base.policies if not is_learner(registry.resolve("policy", p.id))
-                and p.id != "oracle_hallucinating"]
+                and p.id != "oracle_hallucinating" and registry.plugin_package("policy", p.id) is None]
     return resolve_suite(base.model_copy(update={"datasets": kept, "policies": policies, "isolation": isolation,
                                                  "report": base.report.model_copy(update={"compare": []})}))
 
@@ -172,6 +174,8 @@ def main() -> None:
     args = parser.parse_args()
     usable, why = bwrap_status()
     limits = {"step_seconds": 600.0, "episode_seconds": 7200.0, "rays": True}  # as a run with belief policies has it
+    if args.suite is not None:  # its plug-ins, and the folders they are found in, as a run of it has them
+        limits.update(plugins=tuple(load_suite(args.suite).suite.plugins), folders=tuple(registry.plugin_dirs()))
     modes = {"in-process (isolation: none)": (None, True), "plain policy processes": (Containment(False, **limits), True)}
     if usable:
         modes["bubblewrap sandboxes (the default)"] = (Containment(True, **limits), True)
