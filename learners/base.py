@@ -180,6 +180,16 @@ class ImitationLearner(Learner):
         if regressor != DEFAULT_REGRESSOR:
             importlib.import_module(regressor.partition(":")[0])
 
+    @classmethod
+    def model_modules(cls, params: dict) -> tuple[str, ...]:
+        """The modules a trained policy's model unpickles with that its suite `params` name,
+        beyond `warm_models`': a `regressor` other than the class's default (its fork server
+        imports them, not every episode's process)."""
+        regressor = params.get("regressor")
+        if not isinstance(regressor, str) or regressor == cls.Params.model_fields["regressor"].default:
+            return ()
+        return (regressor.partition(":")[0],)
+
     # -- pieces ---------------------------------------------------------------------
     def default_oracle(self):
         if self.target == "reward":

@@ -17,7 +17,7 @@ class ForkServer(Server):
     """The fork server's side, in its contained process. Requests: ("start", socket fd,
     sandboxed, its children's /tmp size option) -> whether forked children can be contained here; ("prepare", geometry,
     belief spec, policy ids, "module:function" the children serve with, whether a policy keeps a belief, the sets of
-    metric names its policies ask for, the suite's plug-in modules); ("fork", number of files, their host paths, scratch folder)
+    metric names its policies ask for, the suite's plug-in modules, the modules their models name); ("fork", number of files, their host paths, scratch folder)
     with the child's three pipes and files sent over the socket -> [pid, {path: descriptor}, whether it was
     forked ahead];
     ("kill", pid)."""
@@ -75,7 +75,8 @@ class ForkServer(Server):
         finally:
             signal.signal(signal.SIGCHLD, signal.SIG_IGN)
 
-    def _prepare(self, geometry, belief_spec, policy_ids, serves, rays=False, metrics=(), plugins=()) -> None:
+    def _prepare(self, geometry, belief_spec, policy_ids, serves, rays=False, metrics=(), plugins=(),
+                 modules=()) -> None:
         import importlib
 
         if geometry is not None:  # a process forked ahead lacks this world's rays
@@ -107,6 +108,11 @@ class ForkServer(Server):
                 continue
             if hasattr(cls, "warm_models"):  # a built-in learner's trained policies' modules and kernels
                 cls.warm_models()
+        for module in modules:  # what a trained policy's model names from its suite parameters (a regressor)
+            try:
+                importlib.import_module(module)
+            except Exception:  # noqa: BLE001: the episode's process imports it, and reports its failure
+                pass
         if geometry is not None and rays:  # a policy of the run keeps a belief: its kernels and rays
             warm_belief_kernels(geometry, belief_spec)
             prepared_node_rays(geometry, belief_spec)

@@ -104,6 +104,7 @@ class ForkServerProcess:
         self._timeout = timeout
         self._geometry, self._policies, self._serves = (None, False), set(), set()  # what the server is prepared for
         self._metrics = set()  # the sets of metric names whose plug-in kernels it compiled
+        self.modules = set()  # the modules it imported for the models its processes load
         self.geometry = None  # the last geometry it was prepared for, which the processes it forks hold
         self.ahead = 0  # policy processes handed out that were forked ahead of their episode
         self._ended = []  # pids of hung-up policy processes, to kill with the next request
@@ -118,12 +119,14 @@ class ForkServerProcess:
     def alive(self) -> bool:
         return self.available and self.child.alive()
 
-    def prepare(self, geometry, belief_spec, policy_ids, serves: str, rays: bool = False, metrics=()) -> None:
+    def prepare(self, geometry, belief_spec, policy_ids, serves: str, rays: bool = False, metrics=(),
+                modules=()) -> None:
         """Load, in the server, what policy processes of this geometry and these policies
         use, and the module of `serves` ("module:function"), which they will serve with;
         with `rays`, the pose graph's rays their beliefs walk and the kernels of the plug-in
-        metrics among the sets of names `metrics` (`preparation.warm_plugin_metrics`). Asked
-        again for the same, it is not sent again."""
+        metrics among the sets of names `metrics` (`preparation.warm_plugin_metrics`); and the
+        `modules` a trained policy's model names from its parameters. Asked again for the
+        same, it is not sent again."""
         from ..belief.node_rays import array_digest
 
         digest = None if geometry is None else (repr(geometry.grid), geometry.max_range, repr(belief_spec),
@@ -134,10 +137,12 @@ class ForkServerProcess:
         known = digest == self._geometry[0] and (self._geometry[1] or not rays)
         kernels = [tuple(names) for names in metrics if (repr(belief_spec), tuple(names)) not in self._metrics] \
             if rays else []
-        if not (known and not fresh and not kernels and serves in self._serves):
+        imports = [module for module in modules if module not in self.modules]
+        if not (known and not fresh and not kernels and not imports and serves in self._serves):
             self._call(("prepare", None if known else geometry, belief_spec, fresh, serves, rays, kernels,
-                        self._plugins), "prepare policy processes")
+                        self._plugins, imports), "prepare policy processes")
             self._policies.update(fresh)
+            self.modules.update(imports)
             self._metrics.update((repr(belief_spec), names) for names in kernels)
             self._serves.add(serves)
             if not known:

@@ -23,8 +23,8 @@ from ..containment.limits import ResourceLimits
 from ..contracts.policy import Observation, Policy
 from ..containment.sandbox import STARTUP_SECONDS, Child, ChildError
 from . import forkserver
-from .preparation import SensorGeometry, metric_sets, needs_plugins, sensor_geometry, warm_belief_kernels  # noqa: F401 (the
-# geometry a policy process is sent, named here too)
+from .preparation import (SensorGeometry, metric_sets, model_modules, needs_plugins, sensor_geometry,  # noqa: F401 (the
+                          warm_belief_kernels)  # geometry a policy process is sent, named here too)
 
 POLICY_SERVER = "harness.running.policy_process:PolicyServer"  # what a policy process serves with
 USE_FORK_SERVER = True   # False: every policy process starts as a process of its own (benchmarks and tests compare)
@@ -144,7 +144,7 @@ def _forked(server, spec, files, containment: Containment, geometry, belief_spec
     """A started policy process forked from `server`, or what stopped it (its error, a broken socket)."""
     child = None
     try:
-        server.prepare(geometry, belief_spec, [spec.id], POLICY_SERVER, rays, metrics)
+        server.prepare(geometry, belief_spec, [spec.id], POLICY_SERVER, rays, metrics, model_modules(spec))
         child = server.spawn(files, f"policy {spec.label!r}")
         return _started(child, containment, server.imports_plugins)
     except (ChildError, OSError) as exc:

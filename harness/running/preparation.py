@@ -110,6 +110,15 @@ def needs_plugins(spec, metrics=None, suite_plugins: bool = True) -> bool:
     return suite_plugins and (getattr(cls, "loads_code", False) is True or is_learner(cls))
 
 
+def model_modules(spec) -> list[str]:
+    """The modules the trained model of the policy `spec` names from its parameters, which
+    its fork server imports (a learner's `model_modules`: a regressor other than its default)."""
+    from .. import registry
+
+    named = getattr(registry.resolve("policy", spec.id), "model_modules", None)
+    return list(named(dict(spec.params))) if callable(named) else []
+
+
 def metric_sets(spec) -> list[tuple]:
     """The sets of metric names the policy `spec` may ask its belief for that hold a plug-in
     metric, as far as its spec says: its id (a metric's heuristic has the metric's id) and a

@@ -367,6 +367,40 @@ def test_a_plugin_learners_warm_up_imports_its_default_regressors_module():
     assert done.stdout.split() == ["True"]
 
 
+def test_a_regressor_named_in_a_learners_suite_params_is_imported_in_its_fork_server():
+    """A built-in learner given another regressor in its suite parameters: every model file
+    of it names that regressor's module, so its fork server imports it once (a second of
+    import in every episode's process otherwise); the default forest's models are arrays,
+    and a module the server cannot import is left to the episode's process to report."""
+    import subprocess
+    import sys
+
+    from harness.running import isolation
+    from harness.running.isolation import Containment, end_policy_process, policy_process
+    from harness.spec.config import PolicySpec
+    from learners.aggrevate import RewardAgg
+
+    knn = {"regressor": "sklearn.neighbors:KNeighborsRegressor", "regressor_params": {"n_neighbors": 3}}
+    assert RewardAgg.model_modules(knn) == ("sklearn.neighbors",)
+    assert RewardAgg.model_modules({}) == RewardAgg.model_modules({"regressor": RewardAgg.Params().regressor}) == ()
+    how = Containment(False, step_seconds=60.0, episode_seconds=600.0)
+    try:
+        end_policy_process(policy_process(PolicySpec(id="reward_agg", params=knn), None, how))
+        assert isolation._SERVERS[isolation._server_key(how)].modules == {"sklearn.neighbors"}
+    finally:
+        isolation.close_policy_processes()
+    script = textwrap.dedent("""
+        import sys
+        from harness.running.fork_serving import ForkServer
+        from harness.running.isolation import POLICY_SERVER
+        ForkServer()._prepare(None, None, ["reward_agg"], POLICY_SERVER, False, (), (), ["sklearn.neighbors", "no_such"])
+        print("sklearn.neighbors" in sys.modules)
+    """)
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["True"]
+
+
 def test_a_fork_server_holds_scipy_spatial_only_for_the_policies_computing_motion_features():
     """What a fork server holds, every fork copies: preparing one for the built-in
     heuristics (their modules, the belief's kernels, a pose graph's rays) imports no
