@@ -176,19 +176,17 @@ class ImitationLearner(Learner):
         from .forest import warm
 
         warm()
-        regressor = cls.Params.model_fields["regressor"].default
-        if regressor != DEFAULT_REGRESSOR:
-            importlib.import_module(regressor.partition(":")[0])
+        for module in cls.model_modules({}):
+            importlib.import_module(module)
 
     @classmethod
     def model_modules(cls, params: dict) -> tuple[str, ...]:
-        """The modules a trained policy's model unpickles with that its suite `params` name,
-        beyond `warm_models`': a `regressor` other than the class's default (its fork server
-        imports them, not every episode's process)."""
-        regressor = params.get("regressor")
-        if not isinstance(regressor, str) or regressor == cls.Params.model_fields["regressor"].default:
-            return ()
-        return (regressor.partition(":")[0],)
+        """The modules a trained policy's model unpickles with, from its suite `params`: the
+        module of its regressor (the class's default where `params` names none) unless it
+        is the forest, whose models are arrays (its fork server imports them, not every
+        episode's process)."""
+        regressor = params.get("regressor", cls.Params.model_fields["regressor"].default)
+        return () if not isinstance(regressor, str) or regressor == DEFAULT_REGRESSOR else (regressor.partition(":")[0],)
 
     # -- pieces ---------------------------------------------------------------------
     def default_oracle(self):

@@ -100,7 +100,6 @@ class ForkServerProcess:
             theirs.close()
         self._socket = ours
         self._plugins = list(plugins) if imports_plugins else []
-        self.imports_plugins = imports_plugins  # its processes hold the suite's plug-ins
         self._timeout = timeout
         self._geometry, self._policies, self._serves = (None, False), set(), set()  # what the server is prepared for
         self._metrics = set()  # the sets of metric names whose plug-in kernels it compiled
@@ -115,6 +114,11 @@ class ForkServerProcess:
         except ChildError:
             self.child.kill()
             self.available = False
+
+    @property
+    def imports_plugins(self) -> bool:
+        """Whether its processes hold the suite's plug-ins (a server of one policy's own)."""
+        return bool(self._plugins)
 
     def alive(self) -> bool:
         return self.available and self.child.alive()
